@@ -1,0 +1,28 @@
+# The README's two commands: `make demo` (set up, build, run the main job) and `make test`.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+RESULTS ?= results
+
+.PHONY: demo test bench clean
+
+$(BIN)/.installed: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[test,parquet,cluster]'
+	touch $@
+
+demo: $(BIN)/.installed
+	$(BIN)/twolink build
+	$(BIN)/twolink validate
+	mkdir -p $(RESULTS)
+	$(BIN)/twolink simulate-plant --out $(RESULTS)/plant_free_swing.csv
+
+test: $(BIN)/.installed
+	$(BIN)/python -m pytest -q
+
+bench: $(BIN)/.installed
+	$(BIN)/python benchmarks/bench_plant.py
+
+clean:
+	rm -rf $(VENV) $(RESULTS) fmus/*.fmu

@@ -1,0 +1,1 @@
+"""The FL-CMBPC controller: a pure-Python core and its FMU adapter."""

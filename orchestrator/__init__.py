@@ -1,0 +1,1 @@
+"""Builds, validates and co-simulates the project's FMUs with FMPy."""

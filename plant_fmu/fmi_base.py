@@ -1,0 +1,124 @@
+"""The pythonfmu base class both FMUs use.
+
+pythonfmu 0.7 writes no units and no <InitialUnknowns>; this base registers
+declared variables (plant_fmu/declaration.py) and writes `unit` attributes,
+<UnitDefinitions> and <ModelStructure><InitialUnknowns> into the description.
+"""
+from __future__ import annotations
+
+from xml.etree.ElementTree import Element, SubElement
+
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability
+from pythonfmu.enums import Fmi2Initial, Fmi2Status
+from pythonfmu.variables import Boolean, Integer, Real, String
+
+from plant_fmu.declaration import Variable
+
+# SI exponents (and factor) of every unit the project's FMUs use, for <UnitDefinitions>.
+BASE_UNITS = {
+    "s": {"s": 1},
+    "us": {"s": 1, "factor": 1e-6},
+    "kg": {"kg": 1},
+    "m": {"m": 1},
+    "rad": {"rad": 1},
+    "rad/s": {"rad": 1, "s": -1},
+    "rad/s2": {"rad": 1, "s": -2},
+    "m/s2": {"m": 1, "s": -2},
+    "kg.m2": {"kg": 1, "m": 2},
+    "N.m": {"kg": 1, "m": 2, "s": -2},
+    "J": {"kg": 1, "m": 2, "s": -2},
+}
+
+_TYPES = {float: Real, int: Integer, bool: Boolean, str: String}
+
+
+class DeclaredSlave(Fmi2Slave):
+    """pythonfmu slave whose variables carry units and whose outputs are initial unknowns."""
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._units: dict[str, str] = {}
+        self.initialization_error: str | None = "exitInitializationMode was not called"
+
+    def declare(self, var: Variable, causality: str, getter, setter=None):
+        """Register `var` as 'input', 'output' or 'parameter' (fixed) of the FMU."""
+        kind = _TYPES[type(var.start)]
+        options = dict(description=var.description, getter=getter, setter=setter)
+        if causality == "parameter":
+            options.update(causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+                           start=var.start)
+        elif causality == "input":
+            options.update(causality=Fmi2Causality.input, start=var.start)
+        elif causality == "output":
+            # Outputs depend on parameters (q starts at q_start): calculated, listed in InitialUnknowns.
+            options.update(causality=Fmi2Causality.output, initial=Fmi2Initial.calculated)
+        else:
+            raise ValueError(f"causality {causality!r}: must be input, output or parameter")
+        if kind is not Real and causality != "parameter":
+            options["variability"] = Fmi2Variability.discrete
+        if var.unit is not None:
+            if var.unit not in BASE_UNITS:
+                raise ValueError(f"variable {var.name}: unit {var.unit!r} is not in BASE_UNITS")
+            self._units[var.name] = var.unit
+        self.register_variable(kind(var.name, **options))
+
+    def log_error(self, message: str):
+        self.log(message, Fmi2Status.error)
+
+    # pythonfmu 0.7 turns a Python exception into fmi2Fatal and releases the Python
+    # object; a host that then frees the instance, as most do, corrupts the
+    # interpreter (a segfault a few instances later). So no exception may leave
+    # the slave: failures are logged with fmi2Error and the steps refused.
+
+    def exit_initialization_mode(self):
+        """Calls `initialize`; if it fails the error is logged and every step refused."""
+        try:
+            self.initialize()
+            self.initialization_error = None
+        except Exception as error:
+            self.initialization_error = f"initialization failed: {error}"
+            self.log_error(self.initialization_error)
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        """Calls `step`; an exception is logged and the step refused (fmi2Discard), never fmi2Fatal."""
+        if self.initialization_error:
+            self.log_error(f"t = {current_time:g} s: step refused: {self.initialization_error}")
+            return False
+        try:
+            return self.step(current_time, step_size)
+        except Exception as error:  # the host must never lose the instance to a Python error
+            self.log_error(f"t = {current_time:g} s: step refused, state kept: {error}")
+            return False
+
+    def initialize(self):
+        """Build the model from the parameters; raise ValueError naming a bad one."""
+
+    def step(self, current_time: float, step_size: float) -> bool:
+        raise NotImplementedError
+
+    def to_xml(self, model_options=dict()) -> Element:
+        root = super().to_xml(model_options)
+        for element in root.find("ModelVariables"):
+            unit = self._units.get(element.get("name"))
+            if unit is not None:
+                element.find("Real").set("unit", unit)
+        self._insert_unit_definitions(root)
+        self._insert_initial_unknowns(root)
+        return root
+
+    def _insert_unit_definitions(self, root: Element):
+        definitions = Element("UnitDefinitions")
+        for name in sorted(set(self._units.values())):
+            unit = SubElement(definitions, "Unit", name=name)
+            SubElement(unit, "BaseUnit", {k: f"{v:g}" for k, v in BASE_UNITS[name].items()})
+        position = list(root).index(root.find("CoSimulation")) + 1
+        root.insert(position, definitions)
+
+    def _insert_initial_unknowns(self, root: Element):
+        structure = root.find("ModelStructure")
+        calculated = [i for i, v in enumerate(self.vars.values(), start=1)
+                      if v.causality == Fmi2Causality.output and v.initial == Fmi2Initial.calculated]
+        if calculated:
+            unknowns = SubElement(structure, "InitialUnknowns")
+            for index in calculated:
+                SubElement(unknowns, "Unknown", index=str(index))

@@ -1,0 +1,136 @@
+"""The two-link arm of Son, Choi, Ryu, Kwon, eq. (17)-(18) and Table 1.
+
+The one place where the arm's equations live. Written like a Modelica model:
+parameters with units and defaults, the state x = [q1, q1dot, q2, q2dot]
+(the paper's x1..x4), and the derivative equation
+
+    H(q) qdd + C(q, qd) qd + g(q) = tau                          # eq. (17)
+
+Angles are absolute (the coupling uses q1 - q2); q = 0 is upright and
+q1 = q2 = pi hangs down. Plain Python floats throughout: a 10 ms step with
+RK4 substeps must cost tens of microseconds, and numpy on 2-vectors would
+cost more than the arithmetic.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+
+from plant_fmu.declaration import Variable
+
+
+def _parameter(start: float, unit: str, description: str):
+    return field(default=start, metadata={"unit": unit, "description": description})
+
+
+@dataclass(frozen=True)
+class ArmParameters:
+    """Physical parameters of the arm, Table 1 defaults; validated on construction."""
+
+    m1: float = _parameter(10.0, "kg", "Mass of link 1")
+    m2: float = _parameter(5.0, "kg", "Mass of link 2")
+    l1: float = _parameter(1.0, "m", "Length of link 1")
+    l2: float = _parameter(1.0, "m", "Length of link 2")
+    lc1: float = _parameter(0.5, "m", "Distance from joint 1 to the centre of mass of link 1")
+    lc2: float = _parameter(0.5, "m", "Distance from joint 2 to the centre of mass of link 2")
+    I1: float = _parameter(0.833, "kg.m2", "Moment of inertia of link 1 about its centre of mass")
+    I2: float = _parameter(0.417, "kg.m2", "Moment of inertia of link 2 about its centre of mass")
+    g: float = _parameter(9.8, "m/s2", "Gravitational acceleration")
+
+    def __post_init__(self):
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"parameter {f.name} = {value!r}: must be a finite number > 0")
+        for lc, l in (("lc1", "l1"), ("lc2", "l2")):
+            if getattr(self, lc) > getattr(self, l):
+                raise ValueError(
+                    f"parameter {lc} = {getattr(self, lc)!r}: must be in (0, {l}] = (0, {getattr(self, l)!r}]"
+                )
+
+    def coefficients(self) -> "ArmCoefficients":
+        """The lumped coefficients of eq. (18)."""
+        return ArmCoefficients(
+            H11=self.m1 * self.lc1**2 + self.m2 * self.l1**2 + self.I1,
+            H22=self.m2 * self.lc2**2 + self.I2,
+            H12=self.m2 * self.l1 * self.lc2,
+            h=self.m2 * self.l1 * self.lc2,
+            g11=-(self.m1 * self.lc1 + self.m2 * self.l1) * self.g,
+            g22=-self.m2 * self.lc2 * self.g,
+        )
+
+
+# The parameter declarations of the model, for the FMU adapters.
+PARAMETERS = tuple(Variable(f.name, f.default, f.metadata["unit"], f.metadata["description"])
+                   for f in fields(ArmParameters))
+
+
+@dataclass(frozen=True)
+class ArmCoefficients:
+    """Eq. (18). H12 = H21 is the amplitude of the cos(q1 - q2) coupling."""
+
+    H11: float
+    H22: float
+    H12: float
+    h: float
+    g11: float
+    g22: float
+
+
+def inertia_matrix(c: ArmCoefficients, q1: float, q2: float) -> tuple[float, float, float]:
+    """H(q) of eq. (17) as (H11, H12 cos(q1 - q2), H22); it is symmetric."""
+    return c.H11, c.H12 * math.cos(q1 - q2), c.H22
+
+
+def bias_torques(c: ArmCoefficients, x) -> tuple[float, float]:
+    """C(q, qd) qd + g(q) of eq. (17): Coriolis, centripetal and gravity torques.
+
+    This is alpha(x) of the feedback linearization (21).
+    """
+    q1, qd1, q2, qd2 = x
+    s = c.h * math.sin(q1 - q2)
+    return s * qd2 * qd2 + c.g11 * math.sin(q1), -s * qd1 * qd1 + c.g22 * math.sin(q2)
+
+
+def linearizing_terms(c: ArmCoefficients, x):
+    """beta(x) = H(q) (a 2x2 nested tuple) and alpha(x), eq. (21): tau = beta v + alpha."""
+    H11, H12, H22 = inertia_matrix(c, x[0], x[2])
+    return ((H11, H12), (H12, H22)), bias_torques(c, x)
+
+
+def acceleration_law(c: ArmCoefficients):
+    """Eq. (17) solved for qdd: a function (q1, qd1, q2, qd2, tau1, tau2) -> (qdd1, qdd2).
+
+    The coefficients are bound as locals of a closure: this is the integrators'
+    hot path, and attribute look-ups would double its cost.
+    """
+    H11, H22, H12, h, g11, g22 = c.H11, c.H22, c.H12, c.h, c.g11, c.g22
+    sin, cos = math.sin, math.cos
+
+    def qdd(q1, qd1, q2, qd2, tau1, tau2):
+        d = q1 - q2
+        s = h * sin(d)
+        m12 = H12 * cos(d)
+        r1 = tau1 - s * qd2 * qd2 - g11 * sin(q1)
+        r2 = tau2 + s * qd1 * qd1 - g22 * sin(q2)
+        inv_det = 1.0 / (H11 * H22 - m12 * m12)
+        return (H22 * r1 - m12 * r2) * inv_det, (H11 * r2 - m12 * r1) * inv_det
+
+    return qdd
+
+
+def derivatives(qdd, x, tau1: float, tau2: float) -> tuple[float, float, float, float]:
+    """dx/dt for x = [q1, q1dot, q2, q2dot] under the acceleration law `qdd`."""
+    a1, a2 = qdd(x[0], x[1], x[2], x[3], tau1, tau2)
+    return x[1], a1, x[3], a2
+
+
+def total_energy(c: ArmCoefficients, x) -> float:
+    """Kinetic plus potential energy, J; the potential is zero with both links horizontal.
+
+    The gravity torques of (17) are the gradient of V = -g11 cos q1 - g22 cos q2.
+    """
+    q1, qd1, q2, qd2 = x
+    H12 = c.H12 * math.cos(q1 - q2)
+    kinetic = 0.5 * (c.H11 * qd1 * qd1 + 2.0 * H12 * qd1 * qd2 + c.H22 * qd2 * qd2)
+    return kinetic - c.g11 * math.cos(q1) - c.g22 * math.cos(q2)

@@ -1,0 +1,85 @@
+"""pythonfmu adapter of the plant: FMI 2.0 co-simulation FMU `TwoLinkPlant`.
+
+A thin layer over plant_fmu.plant.Plant. The module name is unique to this FMU
+(pythonfmu imports the slave script by module name, one interpreter per process).
+"""
+from __future__ import annotations
+
+from pythonfmu import DefaultExperiment
+
+from plant_fmu.declaration import Variable
+from plant_fmu.fmi_base import DeclaredSlave
+from plant_fmu.integrators import INTEGRATORS
+from plant_fmu.model import PARAMETERS, ArmParameters
+from plant_fmu.plant import TAU_MAX, Plant
+
+STATE = (  # (position, velocity) per joint, x = [q1, q1dot, q2, q2dot]
+    ("q[{i}]", "rad", "Absolute angle of link {i} (0 upright, pi hanging)"),
+    ("qd[{i}]", "rad/s", "Angular velocity of link {i}"),
+)
+SETTINGS = (
+    Variable("saturate", True, None, "If true the actuators clip tau to +-tau_max; tau_applied shows what was applied"),
+    Variable("integrator", "rk8", None, f"Integrator over each communication step: {', '.join(INTEGRATORS)} "
+             "(rk8: fixed-step 8th order, default; rk4: fixed-step; dop853: tolerance-controlled)"),
+    Variable("substeps", 1, None, "Fixed-step integrators: equal substeps per communication step (>= 1)"),
+    Variable("rtol", 1e-10, None, "dop853: relative tolerance (> 0)"),
+    Variable("atol", 1e-12, None, "dop853: absolute tolerance (> 0)"),
+)
+
+
+class TwoLinkPlant(DeclaredSlave):
+    author = "twolink-flmpc"
+    description = ("Two-link arm of Son, Choi, Ryu, Kwon, eq. (17)-(18), Table 1: "
+                   "H(q) qdd + C(q, qd) qd + g(q) = tau, absolute angles, q = 0 upright. "
+                   "The torque input is held over each communication step (zero-order hold).")
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=10.0, step_size=0.01)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.parameters = {p.name: p.start for p in PARAMETERS}
+        self.parameters.update({s.name: s.start for s in SETTINGS})
+        self.tau = [0.0, 0.0]
+        self.plant = None
+        for p in PARAMETERS + SETTINGS:
+            self._declare_parameter(p)
+        for i in (1, 2):
+            self._declare_parameter(Variable(f"q_start[{i}]", 0.0, "rad", f"Initial angle of link {i}"))
+            self._declare_parameter(Variable(f"qd_start[{i}]", 0.0, "rad/s", f"Initial angular velocity of link {i}"))
+            self._declare_parameter(Variable(f"tau_max[{i}]", TAU_MAX[i - 1], "N.m", f"Actuator limit of joint {i} (> 0)"))
+        for i in (1, 2):
+            self.declare(Variable(f"tau[{i}]", 0.0, "N.m", f"Torque commanded at joint {i}"), "input",
+                         getter=lambda k=i - 1: self.tau[k], setter=lambda v, k=i - 1: self.tau.__setitem__(k, v))
+        for i in (1, 2):
+            for k, (name, unit, text) in enumerate(STATE):
+                self.declare(Variable(name.format(i=i), 0.0, unit, text.format(i=i)), "output",
+                             getter=lambda n=2 * (i - 1) + k: self._state()[n])
+        for i in (1, 2):
+            self.declare(Variable(f"tau_applied[{i}]", 0.0, "N.m", f"Torque the actuator of joint {i} applied over the last step"),
+                         "output", getter=lambda k=i - 1: self.plant.tau_applied[k] if self.plant else 0.0)
+        self.declare(Variable("energy", 0.0, "J", "Total mechanical energy (potential zero with both links horizontal)"),
+                     "output", getter=lambda: self.plant.energy if self.plant else float("nan"))
+
+    def _declare_parameter(self, var: Variable):
+        self.parameters.setdefault(var.name, var.start)
+        self.declare(var, "parameter", getter=lambda: self.parameters[var.name],
+                     setter=lambda v: self.parameters.__setitem__(var.name, v))
+
+    def _make_plant(self) -> Plant:
+        p = self.parameters
+        return Plant(ArmParameters(**{a.name: p[a.name] for a in PARAMETERS}),
+                     x0=(p["q_start[1]"], p["qd_start[1]"], p["q_start[2]"], p["qd_start[2]"]),
+                     tau_max=(p["tau_max[1]"], p["tau_max[2]"]), saturate=p["saturate"],
+                     integrator=p["integrator"], substeps=p["substeps"], rtol=p["rtol"], atol=p["atol"])
+
+    def _state(self):
+        if self.plant is not None:
+            return self.plant.x
+        p = self.parameters
+        return p["q_start[1]"], p["qd_start[1]"], p["q_start[2]"], p["qd_start[2]"]
+
+    def initialize(self):
+        self.plant = self._make_plant()
+
+    def step(self, current_time: float, step_size: float) -> bool:
+        self.plant.step(self.tau[0], self.tau[1], step_size)
+        return True
