@@ -1,0 +1,286 @@
+/* A small, generic FMI 2.0 co-simulation host: proves an FMU runs outside any Python process.
+ *
+ * usage: fmi2_host -m MODEL_IDENTIFIER -g GUID -s STEP_SIZE -n STEPS -o VR[,VR...] FMU_DIR [T:VR=VALUE ...]
+ *
+ *   FMU_DIR   the extracted FMU (holds modelDescription.xml, binaries/, resources/)
+ *   -o        value references of the Real variables printed as CSV after initialization
+ *             and after every step: time,vr<VR>,...
+ *   T:VR=V    a start value set before initialization; T is r (Real), i (Integer),
+ *             b (Boolean, 0 or 1) or s (String), e.g. r:12=0.5 s:10=rk4
+ *
+ * Exit status: 0 on success, 1 on a usage or loading error, 2 when the FMU returns fmi2Discard,
+ * fmi2Error, fmi2Fatal or fmi2Pending (the message names the call, the status and the time).
+ * Build: cc -std=c99 -Wall -I <fmpy>/c-code -o fmi2_host fmi2_host.c -ldl
+ */
+#define _XOPEN_SOURCE 700 /* realpath, getopt */
+
+#include <dlfcn.h>
+#include <limits.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "fmi2FunctionTypes.h"
+
+#define MAX_OUTPUTS 64
+#define MAX_ASSIGNMENTS 64
+
+typedef struct {
+    fmi2InstantiateTYPE *Instantiate;
+    fmi2FreeInstanceTYPE *FreeInstance;
+    fmi2SetupExperimentTYPE *SetupExperiment;
+    fmi2EnterInitializationModeTYPE *EnterInitializationMode;
+    fmi2ExitInitializationModeTYPE *ExitInitializationMode;
+    fmi2TerminateTYPE *Terminate;
+    fmi2SetRealTYPE *SetReal;
+    fmi2SetIntegerTYPE *SetInteger;
+    fmi2SetBooleanTYPE *SetBoolean;
+    fmi2SetStringTYPE *SetString;
+    fmi2GetRealTYPE *GetReal;
+    fmi2DoStepTYPE *DoStep;
+    void (*finalize_python)(void); /* pythonfmu only, optional: see finish() */
+} Fmi2Api;
+
+static Fmi2Api api; /* the FMU's functions, set by load_api */
+
+typedef struct {
+    const char *arg;  /* as given, for messages */
+    char type;        /* r, i, b or s */
+    fmi2ValueReference vr;
+    const char *text; /* the value as given */
+    double number;    /* the value for r, i, b */
+} Assignment;
+
+typedef struct {
+    const char *model_id, *guid, *fmu_dir;
+    double step_size;
+    long steps;
+    fmi2ValueReference outputs[MAX_OUTPUTS];
+    size_t n_outputs;
+    Assignment assignments[MAX_ASSIGNMENTS];
+    int n_assignments;
+} Options;
+
+static const char *USAGE =
+    "usage: fmi2_host -m MODEL_IDENTIFIER -g GUID -s STEP_SIZE -n STEPS -o VR[,VR...] FMU_DIR [T:VR=VALUE ...]";
+
+static void finish(int status);
+
+/* Prints "fmi2_host: <message>" and exits with status 1. */
+static void fail(const char *format, ...)
+{
+    va_list args;
+    va_start(args, format);
+    fputs("fmi2_host: ", stderr);
+    vfprintf(stderr, format, args);
+    fputc('\n', stderr);
+    va_end(args);
+    finish(1);
+}
+
+static const char *status_name(fmi2Status status)
+{
+    static const char *names[] = {"fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal", "fmi2Pending"};
+    return status <= fmi2Pending ? names[status] : "an unknown status";
+}
+
+static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
+                   fmi2String category, fmi2String message, ...)
+{
+    va_list args;
+    (void)env;
+    fprintf(stderr, "[%s] %s %s: ", instance ? instance : "?", status_name(status), category ? category : "");
+    va_start(args, message);
+    vfprintf(stderr, message, args);
+    va_end(args);
+    fputc('\n', stderr);
+}
+
+static void *symbol(void *library, const char *name)
+{
+    void *address = dlsym(library, name);
+    if (address == NULL)
+        fail("the FMU binary has no function %s: %s", name, dlerror());
+    return address;
+}
+
+static void load_api(const char *fmu_dir, const char *model_id)
+{
+    char path[PATH_MAX];
+    snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", fmu_dir, model_id);
+    void *library = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    if (library == NULL)
+        fail("cannot load %s: %s", path, dlerror());
+    api.Instantiate = symbol(library, "fmi2Instantiate");
+    api.FreeInstance = symbol(library, "fmi2FreeInstance");
+    api.SetupExperiment = symbol(library, "fmi2SetupExperiment");
+    api.EnterInitializationMode = symbol(library, "fmi2EnterInitializationMode");
+    api.ExitInitializationMode = symbol(library, "fmi2ExitInitializationMode");
+    api.Terminate = symbol(library, "fmi2Terminate");
+    api.SetReal = symbol(library, "fmi2SetReal");
+    api.SetInteger = symbol(library, "fmi2SetInteger");
+    api.SetBoolean = symbol(library, "fmi2SetBoolean");
+    api.SetString = symbol(library, "fmi2SetString");
+    api.GetReal = symbol(library, "fmi2GetReal");
+    api.DoStep = symbol(library, "fmi2DoStep");
+    *(void **)&api.finalize_python = dlsym(library, "finalizePythonInterpreter");
+}
+
+/* file:// URI of FMU_DIR/resources. pythonfmu 0.7 decodes only %20, so only spaces are escaped. */
+static void resource_uri(const char *fmu_dir, char *uri, size_t size)
+{
+    char absolute[PATH_MAX];
+    if (realpath(fmu_dir, absolute) == NULL)
+        fail("cannot resolve the FMU folder %s", fmu_dir);
+    strcpy(uri, "file://");
+    char *end = uri + strlen(uri);
+    for (const char *c = absolute; *c; c++) {
+        if (end + 3 + sizeof "/resources" > uri + size)
+            fail("the FMU folder path is too long: %s", absolute);
+        if (*c == ' ') {
+            memcpy(end, "%20", 3);
+            end += 3;
+        } else {
+            *end++ = *c;
+        }
+    }
+    strcpy(end, "/resources");
+}
+
+/* pythonfmu finalizes its embedded interpreter in a library destructor, which runs at exit after
+ * the static destructors of C++ extension modules (scipy's _uarray) have already run: Py_Finalize
+ * then frees their objects twice (SIGSEGV after all output is written). Finalizing explicitly,
+ * while every library is intact, avoids it. Call once, after the last instance is freed. */
+static void finish(int status)
+{
+    if (api.finalize_python)
+        api.finalize_python();
+    exit(status);
+}
+
+/* Exits with status 2 unless status is fmi2OK or fmi2Warning; frees the instance unless fmi2Fatal. */
+static void check(fmi2Status status, const char *call, double time, fmi2Component c)
+{
+    if (status == fmi2OK || status == fmi2Warning)
+        return;
+    fprintf(stderr, "fmi2_host: %s at t = %g s returned %s\n", call, time, status_name(status));
+    if (status != fmi2Fatal)
+        api.FreeInstance(c);
+    finish(2);
+}
+
+static double parse_number(const char *text, const char *what)
+{
+    char *end;
+    double value = strtod(text, &end);
+    if (end == text || *end != '\0')
+        fail("%s: '%s' is not a number", what, text);
+    return value;
+}
+
+/* A T:VR=VALUE argument, checked before the FMU is loaded. */
+static Assignment parse_assignment(const char *arg)
+{
+    Assignment a = {.arg = arg};
+    unsigned vr;
+    int offset = 0;
+    if (sscanf(arg, "%c:%u=%n", &a.type, &vr, &offset) != 2 || offset == 0 || !strchr("ribs", a.type))
+        fail("bad assignment '%s': expected T:VR=VALUE with T one of r i b s", arg);
+    a.vr = vr;
+    a.text = arg + offset;
+    if (a.type != 's')
+        a.number = parse_number(a.text, arg);
+    return a;
+}
+
+static fmi2Status assign(fmi2Component c, const Assignment *a)
+{
+    fmi2Integer integer = (fmi2Integer)a->number;
+    fmi2Boolean boolean = a->number != 0;
+    switch (a->type) {
+    case 'r': return api.SetReal(c, &a->vr, 1, &a->number);
+    case 'i': return api.SetInteger(c, &a->vr, 1, &integer);
+    case 'b': return api.SetBoolean(c, &a->vr, 1, &boolean);
+    default: return api.SetString(c, &a->vr, 1, &a->text);
+    }
+}
+
+static void parse_outputs(char *list, Options *options)
+{
+    for (char *item = strtok(list, ","); item; item = strtok(NULL, ",")) {
+        if (options->n_outputs == MAX_OUTPUTS)
+            fail("at most %d outputs", MAX_OUTPUTS);
+        options->outputs[options->n_outputs++] = (fmi2ValueReference)parse_number(item, "-o");
+    }
+}
+
+static Options parse_options(int argc, char **argv)
+{
+    Options options = {0};
+    int flag;
+    while ((flag = getopt(argc, argv, "m:g:s:n:o:")) != -1) {
+        switch (flag) {
+        case 'm': options.model_id = optarg; break;
+        case 'g': options.guid = optarg; break;
+        case 's': options.step_size = parse_number(optarg, "-s"); break;
+        case 'n': options.steps = (long)parse_number(optarg, "-n"); break;
+        case 'o': parse_outputs(optarg, &options); break;
+        default: fail("%s", USAGE);
+        }
+    }
+    if (!options.model_id || !options.guid || options.step_size <= 0 || options.steps < 0
+        || options.n_outputs == 0 || optind >= argc)
+        fail("%s", USAGE);
+    options.fmu_dir = argv[optind];
+    if (argc - optind - 1 > MAX_ASSIGNMENTS)
+        fail("at most %d assignments", MAX_ASSIGNMENTS);
+    for (int k = optind + 1; k < argc; k++)
+        options.assignments[options.n_assignments++] = parse_assignment(argv[k]);
+    return options;
+}
+
+static void print_row(fmi2Component c, const Options *options, double time)
+{
+    fmi2Real values[MAX_OUTPUTS];
+    check(api.GetReal(c, options->outputs, options->n_outputs, values), "fmi2GetReal", time, c);
+    printf("%.17g", time);
+    for (size_t k = 0; k < options->n_outputs; k++)
+        printf(",%.17g", values[k]);
+    putchar('\n');
+}
+
+int main(int argc, char **argv)
+{
+    Options options = parse_options(argc, argv);
+    setvbuf(stdout, NULL, _IOLBF, 0); /* every row is out even if the FMU crashes the process later */
+    load_api(options.fmu_dir, options.model_id);
+
+    char uri[PATH_MAX + 32];
+    resource_uri(options.fmu_dir, uri, sizeof uri);
+    fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
+    fmi2Component c = api.Instantiate("host", fmi2CoSimulation, options.guid, uri, &callbacks, fmi2False, fmi2True);
+    if (c == NULL)
+        fail("fmi2Instantiate failed for %s (resources %s)", options.model_id, uri);
+
+    for (int k = 0; k < options.n_assignments; k++)
+        check(assign(c, &options.assignments[k]), options.assignments[k].arg, 0.0, c);
+    check(api.SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0), "fmi2SetupExperiment", 0.0, c);
+    check(api.EnterInitializationMode(c), "fmi2EnterInitializationMode", 0.0, c);
+    check(api.ExitInitializationMode(c), "fmi2ExitInitializationMode", 0.0, c);
+
+    printf("time");
+    for (size_t k = 0; k < options.n_outputs; k++)
+        printf(",vr%u", (unsigned)options.outputs[k]);
+    putchar('\n');
+    print_row(c, &options, 0.0);
+    for (long k = 0; k < options.steps; k++) {
+        double time = k * options.step_size;
+        check(api.DoStep(c, time, options.step_size, fmi2True), "fmi2DoStep", time, c);
+        print_row(c, &options, (k + 1) * options.step_size);
+    }
+    check(api.Terminate(c), "fmi2Terminate", options.steps * options.step_size, c);
+    api.FreeInstance(c);
+    finish(0);
+}
