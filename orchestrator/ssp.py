@@ -1,0 +1,371 @@
+"""A system description (see orchestrator.master) as an SSP 1.0 archive, and that archive run in FMPy and libcosim.
+
+The archive holds SystemStructure.ssd and the FMUs under resources/. Every SSP tool
+steps the components Jacobi-fashion (all read the outputs of time t, then all step),
+so only systems with master "jacobi" are exported: a "gauss-seidel" system would
+silently gain a step of delay between components.
+
+The SSD carries, per component, a connector for every Real/Integer output, every
+connected input and every parameter set, typed explicitly (libcosim requires it),
+and the parameter values inline as an ssv:ParameterSet with names relative to the
+component. The step size goes into the DefaultExperiment as the OSP annotation
+libcosim reads; FMPy's SSP runner reads neither the step nor the parameter
+bindings, so `run_ssp_fmpy` passes both in.
+"""
+from __future__ import annotations
+
+import math
+import zipfile
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+import numpy as np
+import pandas as pd
+
+from orchestrator.csv_output import atomic_output
+from orchestrator.errors import UserError
+from orchestrator.fmu_files import checked_fmu
+from orchestrator.master import split_name
+
+SSD_NAME = "SystemStructure.ssd"
+NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+      "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+      "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+      "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations"}
+for _prefix, _uri in NS.items():
+    # libcosim matches these exact prefixes, and needs every xmlns on the root element
+    ET.register_namespace(_prefix, _uri)
+CONNECTED_TYPES = ("Real", "Integer")  # what the master exchanges and records
+
+
+def _tag(qualified: str) -> str:
+    prefix, _, name = qualified.partition(":")
+    return f"{{{NS[prefix]}}}{name}"
+
+
+@dataclass
+class _Component:
+    name: str
+    fmu: Path
+    description: object  # fmpy ModelDescription
+    parameters: dict = field(default_factory=dict)  # variable name -> value as SSV text
+    connected_inputs: set = field(default_factory=set)
+
+    def variable(self, name: str):
+        for v in self.description.modelVariables:
+            if v.name == name:
+                return v
+        raise UserError(f"FMU {self.fmu} ({self.name}): no variable named {name!r}")
+
+    def has_connector(self, v) -> bool:
+        """Every Real/Integer output, connected input and parameter set; not an unconnected input,
+        which FMPy's runner would set to 0.0 every step."""
+        if v.causality == "output":
+            return v.type in CONNECTED_TYPES
+        if v.causality == "input":
+            return v.name in self.connected_inputs
+        return v.causality == "parameter" and v.name in self.parameters
+
+
+def write_ssp(description: dict, path: Path, stop_time: float | None = None) -> Path:
+    """Writes the system as an SSP 1.0 archive at `path` (atomically); returns the path."""
+    step = _checked_step(description)
+    if stop_time is not None and not (math.isfinite(stop_time) and stop_time > 0):
+        raise UserError(f"stop time {stop_time!r}: must be a number > 0")
+    components = _checked_components(description)
+    connections = _checked_connections(description.get("connections", []), components)
+    resources = _resource_names(components)
+    ssd = _ssd(components, connections, resources, step, stop_time)
+    with atomic_output(path) as tmp:
+        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as archive:
+            ET.indent(ssd)
+            archive.writestr(SSD_NAME, ET.tostring(ssd, encoding="UTF-8", xml_declaration=True))
+            for fmu, resource in resources.items():
+                archive.write(fmu, resource)
+    return Path(path)
+
+
+def _checked_step(description: dict) -> float:
+    master = description.get("master", "gauss-seidel")
+    if master != "jacobi":
+        raise UserError(f"master {master!r}: SSP tools step Jacobi-fashion; export a system with master 'jacobi'")
+    step = description.get("step", 0.01)
+    if not (isinstance(step, (int, float)) and math.isfinite(step) and step > 0):
+        raise UserError(f"system step = {step!r}: must be a number > 0")
+    return float(step)
+
+
+def _checked_components(description: dict) -> dict[str, _Component]:
+    specs = description.get("components") or {}
+    if not specs:
+        raise UserError("system description: no components")
+    components = {}
+    for name, spec in specs.items():
+        if not name or "." in name:
+            raise UserError(f"component name {name!r}: must be non-empty and without '.'")
+        if not spec.get("fmu"):
+            raise UserError(f"component {name!r}: no 'fmu' file given")
+        fmu = Path(spec["fmu"])
+        component = _Component(name, fmu, checked_fmu(fmu, spec.get("model")))
+        for variable, value in spec.get("parameters", {}).items():
+            component.parameters[variable] = _ssv_value(component, variable, value)
+        components[name] = component
+    return components
+
+
+def _ssv_value(component: _Component, name: str, value) -> str:
+    """The value as SSV text for the variable's type; a one-line UserError if it does not fit."""
+    v = component.variable(name)
+    where = f"{component.name}.{name} = {value!r}"
+    if v.causality not in ("parameter", "input"):
+        raise UserError(f"{where}: {name} is not a parameter or input (causality {v.causality})")
+    try:
+        if v.type == "Real" and math.isfinite(float(value)):
+            return repr(float(value))
+        if v.type == "Integer" and not isinstance(value, bool) and int(value) == value:
+            return str(int(value))
+        if v.type == "Boolean" and value in (True, False):
+            return "true" if value else "false"
+        if v.type == "String" and isinstance(value, str):
+            return value
+    except (TypeError, ValueError):
+        pass
+    raise UserError(f"{where}: not a valid {v.type} value")
+
+
+def _checked_connections(connections, components: dict[str, _Component]) -> list[tuple[str, str, str, str]]:
+    checked = []
+    for source, target in connections:
+        ends = []
+        for end, causality in ((source, "output"), (target, "input")):
+            component, variable = split_name(end)
+            if component not in components:
+                raise UserError(f"connection {source} -> {target}: no component named {component!r}")
+            v = components[component].variable(variable)
+            if v.causality != causality or v.type not in CONNECTED_TYPES:
+                raise UserError(f"connection {source} -> {target}: {end} is not a Real or Integer {causality}")
+            ends.append((component, variable, v.type))
+        (start, start_var, start_type), (end, end_var, end_type) = ends
+        if start_type != end_type:
+            raise UserError(f"connection {source} -> {target}: {start_type} output to {end_type} input")
+        if end_var in components[end].connected_inputs:
+            raise UserError(f"connection {source} -> {target}: {target} is already connected")
+        components[end].connected_inputs.add(end_var)
+        checked.append((start, start_var, end, end_var))
+    return checked
+
+
+def _resource_names(components: dict[str, _Component]) -> dict[Path, str]:
+    """FMU file -> its path in the archive, resources/<file name>; one copy per file."""
+    resources = {}
+    for component in components.values():
+        fmu = component.fmu.resolve()
+        resource = f"resources/{fmu.name}"
+        if resource in resources.values() and resources.get(fmu) != resource:
+            raise UserError(f"FMU {component.fmu}: another FMU of the same file name is in the system")
+        resources[fmu] = resource
+    return resources
+
+
+def _ssd(components, connections, resources, step, stop_time) -> ET.Element:
+    root = ET.Element(_tag("ssd:SystemStructureDescription"), version="1.0", name="twolink")
+    system = ET.SubElement(root, _tag("ssd:System"), name="twolink")
+    elements = ET.SubElement(system, _tag("ssd:Elements"))
+    for component in components.values():
+        elements.append(_component_element(component, resources[component.fmu.resolve()]))
+    if connections:
+        wires = ET.SubElement(system, _tag("ssd:Connections"))
+        for start, start_var, end, end_var in connections:
+            ET.SubElement(wires, _tag("ssd:Connection"), startElement=start, startConnector=start_var,
+                          endElement=end, endConnector=end_var)
+    root.append(_default_experiment(step, stop_time))
+    return root
+
+
+def _component_element(component: _Component, source: str) -> ET.Element:
+    element = ET.Element(_tag("ssd:Component"), name=component.name, type="application/x-fmu-sharedlibrary",
+                         source=source)
+    connectors = ET.SubElement(element, _tag("ssd:Connectors"))
+    for v in component.description.modelVariables:
+        if component.has_connector(v):
+            connector = ET.SubElement(connectors, _tag("ssd:Connector"), name=v.name, kind=v.causality)
+            ET.SubElement(connector, _tag(f"ssc:{v.type}"))
+    if component.parameters:
+        element.append(_parameter_binding(component))
+    return element
+
+
+def _parameter_binding(component: _Component) -> ET.Element:
+    bindings = ET.Element(_tag("ssd:ParameterBindings"))
+    values = ET.SubElement(ET.SubElement(bindings, _tag("ssd:ParameterBinding")), _tag("ssd:ParameterValues"))
+    parameter_set = ET.SubElement(values, _tag("ssv:ParameterSet"), version="1.0", name="default")
+    parameters = ET.SubElement(parameter_set, _tag("ssv:Parameters"))
+    for name, text in component.parameters.items():
+        parameter = ET.SubElement(parameters, _tag("ssv:Parameter"), name=name)
+        ET.SubElement(parameter, _tag(f"ssv:{component.variable(name).type}"), value=text)
+    return bindings
+
+
+def _default_experiment(step: float, stop_time: float | None) -> ET.Element:
+    experiment = ET.Element(_tag("ssd:DefaultExperiment"), startTime="0.0")
+    if stop_time is not None:
+        experiment.set("stopTime", repr(float(stop_time)))
+    annotation = ET.SubElement(ET.SubElement(experiment, _tag("ssd:Annotations")), _tag("ssc:Annotation"),
+                               type="com.opensimulationplatform")
+    algorithm = ET.SubElement(annotation, _tag("osp:Algorithm"))
+    ET.SubElement(algorithm, _tag("osp:FixedStepAlgorithm"), baseStepSize=repr(step))
+    return experiment
+
+
+def run_ssp_fmpy(path: Path, stop_time: float, step: float) -> pd.DataFrame:
+    """The archive run in FMPy's SSP runner: "time" and every output connector at t = step, 2 step, .., stop_time.
+
+    FMPy 0.3.32 starts every connector at 0.0, so in the first step a connected input
+    sees 0.0 where libcosim and our master pass the output's value at t = 0.
+    """
+    from fmpy.ssp import simulation
+    from fmpy.ssp.ssd import find_components
+
+    steps = _steps(stop_time, step)
+    outputs = _output_connectors(path)
+    components = find_components(_fmpy_ssd(path).system)
+    parameters = _fmpy_parameter_set(components)
+    with _fmpy_sets_strings(simulation):
+        # it steps while t < stop_time with t summed up: half a step short gives exactly `steps` steps
+        result = simulation.simulate_ssp(str(path), stop_time=(steps - 0.5) * step, step_size=step,
+                                         parameter_set=parameters)
+    # its rows are stamped with the time a step started, not the time of the values
+    frame = pd.DataFrame({column: result[column] for column, *_ in outputs})
+    frame.insert(0, "time", step * np.arange(1, steps + 1))
+    return frame
+
+
+def run_ssp_libcosim(path: Path, stop_time: float, step: float) -> pd.DataFrame:
+    """The archive run in libcosim: "time" and every output connector at t = step, 2 step, .., stop_time."""
+    try:
+        import libcosimpy  # noqa: F401  (an optional dependency)
+    except ModuleNotFoundError:
+        raise UserError("libcosim: libcosimpy is not installed (pip install libcosimpy==0.0.6)") from None
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy._internal import get_last_error_message
+
+    steps = _steps(stop_time, step)
+    outputs = _output_connectors(path)
+    log_output_level(CosimLogLevel.WARNING)
+    try:
+        execution = CosimExecution.from_ssp_file(str(path), step_size=round(step * 1e9))  # time in ns
+    except AssertionError:
+        raise UserError(f"SSP {path}: libcosim cannot load it ({get_last_error_message()})") from None
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer)
+    groups = _libcosim_groups(execution, outputs)
+    read = {"Real": observer.last_real_values, "Integer": observer.last_integer_values}
+    rows = []
+    for k in range(1, steps + 1):
+        if not execution.step():
+            raise RuntimeError(f"libcosim: step {k} of {path} failed ({get_last_error_message()})")
+        rows.append([k * step] + [value for index, kind, refs, _ in groups for value in read[kind](index, refs)])
+    return pd.DataFrame(rows, columns=["time"] + [column for *_, columns in groups for column in columns])
+
+
+def _steps(stop_time: float, step: float) -> int:
+    steps = int(round(stop_time / step))
+    if steps < 1 or abs(steps * step - stop_time) > 1e-9 * max(1.0, stop_time):
+        raise UserError(f"stop time {stop_time!r}: must be a positive multiple of the step {step}")
+    return steps
+
+
+def _output_connectors(path: Path) -> list[tuple[str, str, str, str]]:
+    """(column, component, variable, type) of every Real and Integer output connector of the archive's
+    SSD, per component Real before Integer, as the master orders its columns."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            root = ET.fromstring(archive.read(SSD_NAME))
+    except (OSError, KeyError, zipfile.BadZipFile, ET.ParseError) as error:
+        raise UserError(f"SSP {path}: no readable {SSD_NAME} ({error})") from None
+    outputs = []
+    for component in root.iterfind("ssd:System/ssd:Elements/ssd:Component", NS):
+        connectors = []
+        for connector in component.iterfind("ssd:Connectors/ssd:Connector[@kind='output']", NS):
+            kind = connector[0].tag.rpartition("}")[2]
+            name = (component.get("name"), connector.get("name"))
+            if kind in CONNECTED_TYPES:
+                connectors.append((".".join(name), *name, kind))
+        outputs += sorted(connectors, key=lambda c: CONNECTED_TYPES.index(c[3]))
+    return outputs
+
+
+def _fmpy_ssd(path: Path):
+    from fmpy.ssp.ssd import read_ssd
+
+    try:
+        return read_ssd(str(path))  # validates against the SSP 1.0 schema
+    except Exception as error:
+        raise UserError(f"SSP {path}: FMPy cannot read it ({str(error).splitlines()[0]})") from None
+
+
+def _fmpy_parameter_set(components):
+    """FMPy's runner ignores the SSD's parameter bindings; it applies one set of "component.variable"
+    values, matched by name prefix, and sets a Boolean to `value != 0.0`: give it typed values."""
+    from fmpy.ssp.ssd import Parameter, ParameterSet
+
+    names = [c.name for c in components]
+    for name in names:
+        clash = [other for other in names if other != name and other.startswith(name)]
+        if clash:
+            raise UserError(f"component names {name!r} and {clash[0]!r}: FMPy's SSP runner would mix up "
+                            f"their parameters (it matches them by name prefix); rename one")
+    parameters = ParameterSet(name="default")
+    for component in components:
+        for binding in component.parameterBindings:
+            for values in binding.parameterValues:
+                for p in values.parameters:
+                    parameters.parameters.append(Parameter(name=f"{component.name}.{p.name}", type=p.type,
+                                                           value=_python_value(p.type, p.value)))
+    return parameters
+
+
+def _python_value(kind: str, text: str):
+    if kind == "Real":
+        return float(text)
+    if kind == "Integer":
+        return int(text)
+    if kind == "Boolean":
+        return text in ("true", "1")
+    return text
+
+
+@contextmanager
+def _fmpy_sets_strings(simulation):
+    """FMPy 0.3.32's SSP runner raises on String variables; while it runs, let it set String parameters."""
+    original = simulation.set_value
+
+    def set_value(component, name, value):
+        variable = component.variables[name]
+        if variable.type == "String":
+            component.fmu.setString([variable.valueReference], [value])
+        else:
+            original(component, name, value)
+
+    simulation.set_value = set_value
+    try:
+        yield
+    finally:
+        simulation.set_value = original
+
+
+def _libcosim_groups(execution, outputs) -> list[tuple[int, str, list[int], list[str]]]:
+    """(slave index, type, value references, columns) per component and type of the output connectors."""
+    slaves = {info.name.decode(): info.index for info in execution.slave_infos()}
+    references = {name: {v.name.decode(): v.reference for v in execution.slave_variables(index)}
+                  for name, index in slaves.items()}
+    groups = {}
+    for column, component, variable, kind in outputs:
+        refs, columns = groups.setdefault((slaves[component], kind), ([], []))
+        refs.append(references[component][variable])
+        columns.append(column)
+    return [(index, kind, refs, columns) for (index, kind), (refs, columns) in groups.items()]
