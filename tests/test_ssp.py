@@ -1,7 +1,6 @@
 """SSP export: the archive, its SSD against the SSP 1.0 schema, FMPy's SSP runner and libcosim against our master."""
 import copy
 import zipfile
-from pathlib import Path
 from xml.etree import ElementTree as ET
 
 import numpy as np
