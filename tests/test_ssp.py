@@ -19,9 +19,11 @@ def plant(fmu_dir, **parameters):
 
 
 def single(fmu_dir):
-    """One plant under constant torque (inputs set as parameters), with typed parameters of every kind."""
+    """One plant under constant torque (inputs set as parameters), with parameters of every type, each of
+    which changes q by far more than 1e-9 rad: rk4 and 4 substeps instead of rk8 and 10 by about 3e-6 rad,
+    saturate=False lets tau[1] exceed tau_max[1] = 200 N.m."""
     return {"step": STEP, "master": "jacobi", "components": {"plant": plant(
-        fmu_dir, **{"tau[1]": 40.0, "tau[2]": -15.0, "q_start[1]": 0.3, "substeps": 4, "integrator": "rk4",
+        fmu_dir, **{"tau[1]": 300.0, "tau[2]": -15.0, "q_start[1]": 0.3, "substeps": 4, "integrator": "rk4",
                     "saturate": False})}}
 
 
@@ -96,7 +98,7 @@ def test_ssd_types_connectors_and_parameters_and_gives_the_step(fmu_dir, tmp_pat
     values = {p.get("name"): (p[0].tag.rpartition("}")[2], p[0].get("value")) for p in component.iterfind(
         "ssd:ParameterBindings/ssd:ParameterBinding/ssd:ParameterValues/ssv:ParameterSet/ssv:Parameters/"
         "ssv:Parameter", NS)}
-    assert values == {"tau[1]": ("Real", "40.0"), "tau[2]": ("Real", "-15.0"), "q_start[1]": ("Real", "0.3"),
+    assert values == {"tau[1]": ("Real", "300.0"), "tau[2]": ("Real", "-15.0"), "q_start[1]": ("Real", "0.3"),
                       "substeps": ("Integer", "4"), "integrator": ("String", "rk4"),
                       "saturate": ("Boolean", "false")}
     experiment = root.find("ssd:DefaultExperiment", NS)
@@ -112,6 +114,12 @@ def test_runners_give_the_q_of_the_jacobi_master(fmu_dir, tmp_path, system, runn
     frame = runner(write_ssp(description, tmp_path / "s.ssp"), STOP, STEP)
     assert len(frame) == round(STOP / STEP)
     assert max_dq(frame, master_run(description)) <= 1e-9
+
+
+@pytest.mark.parametrize("runner", [run_ssp_fmpy, run_ssp_libcosim])
+def test_runners_apply_a_boolean_parameter(fmu_dir, tmp_path, runner):
+    frame = runner(write_ssp(single(fmu_dir), tmp_path / "s.ssp"), 0.1, STEP)
+    assert (frame["plant.tau_applied[1]"] == 300.0).all()  # saturate=False, not FMPy's "false" != 0.0
 
 
 def test_libcosim_passes_outputs_of_t0_in_the_first_step(fmu_dir, tmp_path):
