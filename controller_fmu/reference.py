@@ -10,11 +10,13 @@ tracking still works (tests/test_closed_loop.py checks both):
   asks for a 1 rad (joint 1) and 2 rad (joint 2) jump within the MPC's
   0.2 s horizon: both torques saturate at every edge (about 26 % and 8 % of
   the time), and 2 s per level lets the arm settle.
-- sine: amplitude (0.2, 1.5) rad, period 1.1 s. Joint 1 must take link 2's
-  reaction (H12 cos(q1 - q2) qdd2) and the Coriolis torque of its swing, so
-  both joints saturate near every extreme (a few % of the time each).
-  Equal amplitudes do not do it: joint 1 saturates long before joint 2, and
-  beyond that the sine cannot be followed at all.
+- sine: amplitude (0.4, 1.25) rad, period 1.1 s. Joint 1 also takes link
+  2's reaction (H12 cos(q1 - q2) qdd2) and the Coriolis torque of its swing:
+  both torques saturate near every extreme (about 22 % of the time each
+  after the first period) while the error stays about 0.05 / 0.1 rad RMS.
+  It sits near the edge of what the arm can follow: 1.5 rad on joint 2 or a
+  1.0 s period and joint 1 saturates most of the time and loses the sine;
+  equal amplitudes saturate joint 1 long before joint 2.
 
 kind "step": offset + amplitude from t = 0 on (period unused).
 kind "square": offset + amplitude for the first half of each period, offset - amplitude for the second.
@@ -29,7 +31,7 @@ import numpy as np
 REFERENCE_KINDS = ("step", "square", "sine")
 DEFAULTS = {"step": {"amplitude": (0.5, 1.0)},
             "square": {"amplitude": (0.5, 1.0), "period": 4.0},
-            "sine": {"amplitude": (0.2, 1.5), "period": 1.1}}
+            "sine": {"amplitude": (0.4, 1.25), "period": 1.1}}
 
 
 class ReferenceGenerator:

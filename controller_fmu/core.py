@@ -1,0 +1,280 @@
+"""The FL-CMBPC controller of Son, Choi, Ryu, Kwon: feedback linearization plus constrained MPC.
+
+Each step (paper sections II-III):
+
+1. FL (19)-(21): z = Ts(x), and beta(x), alpha(x) of tau = beta v + alpha,
+   from the controller's own arm model (settings.arm, which may differ from
+   the plant's). The arm's equations live in plant_fmu.model only.
+2. Prediction (6): b = [r - F z; 0] with r = r(k+N1..k+N2); Gamma = [H; sqrt(lam) I]
+   is fixed and factorized once by the QP solver (controller_fmu.qp).
+3. Constraints on the moves from the torque limits, by a technique
+   (TECHNIQUES) and a mapping (MAPPINGS, controller_fmu.mappings):
+   - unconstrained: none; the final saturation clips the torque.
+   - tech1 (13): the constraints of the first move, at x(k), on every move.
+   - tech2 (14): the constraints of the first move only.
+   - variable (15)-(16): move j constrained at the state x(k+j|k-1) predicted
+     with the previous step's optimal sequence, shifted (zeros at the first
+     step and after a safe-torque step).
+4. QP (6): min ||Gamma V - b||^2 s.t. S V >= h. If infeasible, drop the
+   constraints of the last move, then of the last two, ... until feasible
+   (any constrained technique; with the mappings here each move's set is
+   non-empty and the moves' constraints are separate, so this is rare).
+5. tau_mpc = beta v(k) + alpha; tau = tau_mpc clipped to the limits: the
+   torque handed out is always within them, the violation reported beside.
+
+Safe torque (Status FALLBACK, BAD_INPUT): with a finite state, the FL torque
+of v = 0, alpha(x) (gravity, Coriolis and centripetal compensation: the arm
+coasts at its current velocity), clipped to the limits; with a non-finite
+state, the last torque sent (zero before the first step).
+
+Delay compensation (settings.delay_compensation): when the torque computed
+from x(k) only acts from k+1 on (Jacobi masters), the controller predicts
+x(k+1) with its own arm model (plant_fmu.plant.Plant) under the torque sent
+at the previous step, and controls that state; the preview r(k+1..k+N2) is
+then read one row later (r(k+1+N1..k+N2), the last row held).
+
+Defaults: see ControllerSettings; lam and tail are chosen by
+benchmarks/lambda_study.py (results in LAMBDA_STUDY below).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import IntEnum
+
+import numpy as np
+
+from controller_fmu.mappings import MAPPING_FUNCTIONS, MAPPINGS, torque, torque_excess
+from controller_fmu.prediction import TAILS, inverse_state_transform, predicted_states, prediction_matrices, \
+    state_transform
+from controller_fmu.qp import QP_SOLVERS, make_qp_solver
+from plant_fmu.model import ArmParameters, linearizing_terms
+from plant_fmu.plant import Plant
+
+TECHNIQUES = ("unconstrained", "tech1", "tech2", "variable")
+__all__ = ["TECHNIQUES", "MAPPINGS", "TAILS", "QP_SOLVERS", "ControllerSettings", "Status", "ControlOutput",
+           "FlMpcController"]
+
+LAMBDA_STUDY = """To be filled by benchmarks/lambda_study.py."""
+
+
+def _one_of(name, value, allowed):
+    if value not in allowed:
+        raise ValueError(f"{name} {value!r}: must be one of {', '.join(allowed)}")
+
+
+def _integer_at_least(name, value, lowest):
+    if isinstance(value, bool) or not isinstance(value, int) or value < lowest:
+        raise ValueError(f"{name} {value!r}: must be an integer >= {lowest}")
+
+
+def _finite(name, value):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f"{name} {value!r}: must be a finite number")
+
+
+@dataclass(frozen=True)
+class ControllerSettings:
+    Ts: float = 0.01
+    N1: int = 2
+    N2: int = 20
+    Nu: int = 2
+    lam: float = 1e-4
+    tau_min: tuple = (-200.0, -100.0)
+    tau_max: tuple = (200.0, 100.0)
+    technique: str = "variable"
+    mapping: str = "exact"
+    solver: str = "ldp"
+    backend: str | None = None
+    tail: str = "zero"
+    arm: ArmParameters = ArmParameters()
+    delay_compensation: bool = False
+
+    def __post_init__(self):
+        _finite("Ts", self.Ts)
+        if self.Ts <= 0:
+            raise ValueError(f"Ts {self.Ts!r}: must be > 0")
+        _integer_at_least("N1", self.N1, 1)
+        _integer_at_least("N2", self.N2, self.N1)
+        _integer_at_least("Nu", self.Nu, 1)
+        if self.Nu > self.N2:
+            raise ValueError(f"Nu {self.Nu!r}: must be <= N2 = {self.N2}")
+        _finite("lam", self.lam)
+        if self.lam < 0:
+            raise ValueError(f"lam {self.lam!r}: must be >= 0")
+        for name in ("tau_min", "tau_max"):
+            pair = getattr(self, name)
+            if not isinstance(pair, (tuple, list)) or len(pair) != 2:
+                raise ValueError(f"{name} {pair!r}: must be two numbers (joint 1, joint 2)")
+            for i, value in enumerate(pair, start=1):
+                _finite(f"{name}[{i}]", value)
+        for i, (lo, hi) in enumerate(zip(self.tau_min, self.tau_max), start=1):
+            if lo >= hi:
+                raise ValueError(f"tau_min[{i}] {lo!r}: must be < tau_max[{i}] = {hi!r}")
+        _one_of("technique", self.technique, TECHNIQUES)
+        _one_of("mapping", self.mapping, MAPPINGS)
+        _one_of("solver", self.solver, QP_SOLVERS)
+        _one_of("tail", self.tail, TAILS)
+        if self.backend is not None and not isinstance(self.backend, str):
+            raise ValueError(f"backend {self.backend!r}: must be a solver name or None")
+        if not isinstance(self.arm, ArmParameters):
+            raise ValueError(f"arm {self.arm!r}: must be an ArmParameters")
+        if not isinstance(self.delay_compensation, bool):
+            raise ValueError(f"delay_compensation {self.delay_compensation!r}: must be True or False")
+        if self.lam == 0 and self.N2 - self.N1 + 1 < self.Nu:
+            raise ValueError(f"lam 0: needs N2 - N1 + 1 >= Nu, or Gamma = [H; 0] is rank deficient")
+
+
+class Status(IntEnum):
+    """The controller's status codes, also the FMU's Integer output `status`."""
+
+    OK = 0         # the QP solved with every constraint
+    RELAXED = 1    # infeasible: the constraints of the last n_dropped > 0 moves were dropped
+    FALLBACK = 2   # the QP failed or gave a non-finite move: safe torque
+    BAD_INPUT = 3  # NaN or infinite state or reference: safe torque
+
+
+UNBOUNDED = ((-math.inf, -math.inf), (math.inf, math.inf))
+
+
+@dataclass(frozen=True)
+class ControlOutput:
+    tau: tuple            # sent: always within [tau_min, tau_max]
+    tau_mpc: tuple        # asked for by the MPC, before the final saturation
+    v: tuple              # first move
+    v_lb: tuple           # bounds in force on the first move (exact: the polytope's bounding box)
+    v_ub: tuple
+    status: int
+    n_dropped: int        # moves whose constraints were dropped
+    violation: float      # max over joints of how far tau_mpc lies beyond the limits (>= 0)
+
+
+class FlMpcController:
+    def __init__(self, settings: ControllerSettings = ControllerSettings()):
+        self.settings = s = settings
+        self._coefficients = s.arm.coefficients()
+        self._tau_lb, self._tau_ub = tuple(map(float, s.tau_min)), tuple(map(float, s.tau_max))
+        self._map = MAPPING_FUNCTIONS[s.mapping]
+        self._free_response, H = prediction_matrices(s.Ts, s.N1, s.N2, s.Nu, s.tail)  # f = F z
+        Gamma = np.vstack([H, math.sqrt(s.lam) * np.eye(2 * s.Nu)])  # eq. (6)
+        self._solver = make_qp_solver(s.solver, Gamma, max_constraints=4 * s.Nu, backend=s.backend)
+        self._held_reference = np.tile(np.eye(2), (s.N2 - s.N1 + 1, 1))  # r(k) -> [r(k); ...; r(k)]
+        # Rows of a preview r(k+1..k+N2) for r(k+N1..k+N2), or with delay compensation r(k+1+N1..k+1+N2),
+        # the last one held.
+        shift = 1 if s.delay_compensation else 0
+        self._preview_rows = [min(j - 1 + shift, s.N2 - 1) for j in range(s.N1, s.N2 + 1)]
+        self._b_tail = np.zeros(2 * s.Nu)
+        self._predictor = Plant(s.arm, saturate=False) if s.delay_compensation else None
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the previous moves and the last torque sent."""
+        self._previous_moves = [(0.0, 0.0)] * self.settings.Nu
+        self._last_tau = (0.0, 0.0)
+
+    # -- the step -----------------------------------------------------------------------------
+
+    def step(self, x, reference) -> ControlOutput:
+        """The torque for x = [q1, q1dot, q2, q2dot] and r(k) held (shape (2,)) or r(k+1..k+N2) (shape (N2, 2))."""
+        x = tuple(float(value) for value in x)
+        r = self._stacked_reference(reference)
+        if r is None or not all(math.isfinite(value) for value in x):
+            return self._safe_output(x, Status.BAD_INPUT)
+        if self._predictor is not None:
+            predicted = self._predict_one_step(x)
+            if predicted is None:
+                return self._safe_output(x, Status.FALLBACK)
+            x = predicted
+        beta, alpha = linearizing_terms(self._coefficients, x)  # eq. (21)
+        z = state_transform(x)  # eq. (19)
+        b = np.concatenate((r - self._free_response @ z, self._b_tail))  # eq. (6)
+        constraints = self._move_constraints(x, z, beta, alpha)
+        S, h = self._stack(constraints)
+        if not (np.isfinite(b).all() and np.isfinite(h).all()):
+            return self._safe_output(x, Status.FALLBACK)
+        result, n_dropped = self._solve(b, S, h, len(constraints))
+        if result is None or not np.isfinite(result.v).all():
+            return self._safe_output(x, Status.FALLBACK)
+        moves = result.v.tolist()
+        self._previous_moves = [(moves[2 * j], moves[2 * j + 1]) for j in range(self.settings.Nu)]
+        v = self._previous_moves[0]
+        tau_mpc = torque(beta, alpha, v)
+        bounds = (constraints[0].v_lb, constraints[0].v_ub) if len(constraints) > n_dropped else UNBOUNDED
+        return self._output(tau_mpc, v, bounds, Status.RELAXED if n_dropped else Status.OK, n_dropped)
+
+    def _stacked_reference(self, reference):
+        """r(k+N1..k+N2) stacked as [r1, r2, r1, r2, ...]; None if not finite."""
+        r = np.asarray(reference, dtype=float)
+        if r.shape not in ((2,), (self.settings.N2, 2)):
+            raise ValueError(f"reference of shape {r.shape}: must be (2,) (held) or (N2, 2) = ({self.settings.N2}, 2)")
+        if not np.isfinite(r).all():
+            return None
+        if r.shape == (2,):
+            return self._held_reference @ r
+        return r[self._preview_rows].ravel()
+
+    def _predict_one_step(self, x):
+        """x(k+1) from the controller's arm model under the torque already sent, or None if it blows up."""
+        self._predictor.x = x
+        try:
+            return self._predictor.step(*self._last_tau, self.settings.Ts)
+        except ArithmeticError:
+            return None
+
+    def _move_constraints(self, x, z, beta, alpha) -> list:
+        """The mapped constraints of each constrained move, first move first."""
+        technique, Nu = self.settings.technique, self.settings.Nu
+        if technique == "unconstrained":
+            return []
+        first = self._map(beta, alpha, self._tau_lb, self._tau_ub)
+        if technique == "tech2":  # eq. (14)
+            return [first]
+        if technique == "tech1":  # eq. (13)
+            return [first] * Nu
+        # variable, eq. (15)-(16): z(k+j|k) from v(k+j-1|k-1), j = 1..Nu-1
+        later = predicted_states(z, self._previous_moves[1:], self.settings.Ts)[1:]
+        return [first] + [self._map(*linearizing_terms(self._coefficients, inverse_state_transform(zj)),
+                                    self._tau_lb, self._tau_ub) for zj in later]
+
+    def _stack(self, constraints):
+        """(S, h) of eq. (6): move j's four rows act on the columns of v(k+j)."""
+        width = 2 * self.settings.Nu
+        S, h = [], []
+        for j, move in enumerate(constraints):
+            before, after = [0.0] * (2 * j), [0.0] * (width - 2 * j - 2)
+            S.extend(before + list(row) + after for row in move.rows)
+            h.extend(move.rhs)
+        return np.array(S).reshape(len(S), width), np.array(h)
+
+    def _solve(self, b, S, h, n_constrained):
+        """The QP (6), dropping the last moves' constraints while infeasible: (result or None, n_dropped)."""
+        for n_dropped in range(n_constrained + 1):
+            rows = 4 * (n_constrained - n_dropped)
+            result = self._solver.solve(b, S[:rows], h[:rows])
+            if result.status == "optimal":
+                return result, n_dropped
+            if result.status != "infeasible":
+                return None, n_dropped
+        return None, n_constrained
+
+    # -- outputs ------------------------------------------------------------------------------
+
+    def _output(self, tau_mpc, v, bounds, status, n_dropped) -> ControlOutput:
+        tau = self._clip(tau_mpc)
+        self._last_tau = tau
+        return ControlOutput(tau, tau_mpc, v, bounds[0], bounds[1], int(status), n_dropped,
+                             torque_excess(tau_mpc, self._tau_lb, self._tau_ub))
+
+    def _clip(self, tau):
+        lb, ub = self._tau_lb, self._tau_ub
+        return min(max(tau[0], lb[0]), ub[0]), min(max(tau[1], lb[1]), ub[1])
+
+    def _safe_output(self, x, status) -> ControlOutput:
+        """The safe torque (module docstring): clip(alpha(x)) for a finite x, else the last torque sent."""
+        self._previous_moves = [(0.0, 0.0)] * self.settings.Nu
+        tau = self._last_tau
+        if all(math.isfinite(value) for value in x):
+            alpha = linearizing_terms(self._coefficients, x)[1]
+            if all(math.isfinite(a) for a in alpha):
+                tau = self._clip(alpha)
+        return self._output(tau, (0.0, 0.0), UNBOUNDED, status, 0)
