@@ -48,6 +48,76 @@ def cmd_simulate_plant(args) -> int:
     return 0
 
 
+def scenario_from(args, fmu_dir: Path) -> dict:
+    from orchestrator.scenario import closed_loop
+
+    controller = {"technique": args.technique, "mapping": args.mapping, "solver": args.solver}
+    for name, value in (("tail", args.tail), ("lambda", args.lam), ("Ts", args.Ts)):
+        if value is not None:
+            controller[name] = value
+    delay = {"auto": None, "on": True, "off": False}[args.delay_compensation]
+    return closed_loop(fmu_dir, reference=args.reference, master=args.master, step=args.step,
+                       delay_compensation=delay, controller=controller)
+
+
+def cmd_simulate(args) -> int:
+    from orchestrator.closed_loop import run_closed_loop
+    from orchestrator.csv_output import write_results
+    from orchestrator.metrics import format_summary, summary
+
+    frame = run_closed_loop(scenario_from(args, Path(args.fmu_dir)), args.stop_time, progress=True)
+    write_results(frame, Path(args.out))
+    print(f"wrote {args.out}: {len(frame)} rows")
+    print(format_summary(summary(frame)))
+    return 0
+
+
+def cmd_compare(args) -> int:
+    from orchestrator.compare import write_comparison
+
+    for path in write_comparison(Path(args.fmu_dir), Path(args.out), args.stop_time, args.master):
+        print(f"wrote {path}")
+    return 0
+
+
+def cmd_export_ssp(args) -> int:
+    from orchestrator.closed_loop import check_sampling
+    from orchestrator.ssp import write_ssp
+
+    description = scenario_from(args, Path(args.fmu_dir))
+    check_sampling(description)
+    print(f"wrote {write_ssp(description, Path(args.out), stop_time=args.stop_time)}")
+    return 0
+
+
+def cmd_host_env(args) -> int:
+    from orchestrator.host_env import format_host_environment, host_environment
+
+    print(format_host_environment(host_environment()))
+    return 0
+
+
+def add_scenario_options(p):
+    from controller_fmu.core import MAPPINGS, TAILS, TECHNIQUES
+    from controller_fmu.qp import QP_SOLVERS
+    from controller_fmu.reference import REFERENCE_KINDS
+    from orchestrator.master import MASTERS
+
+    p.add_argument("--fmu-dir", default=str(DEFAULT_FMU_DIR), help="folder of the built FMUs (default: fmus)")
+    p.add_argument("--reference", choices=REFERENCE_KINDS, default="square")
+    p.add_argument("--technique", choices=TECHNIQUES, default="variable")
+    p.add_argument("--mapping", choices=MAPPINGS, default="exact")
+    p.add_argument("--solver", choices=QP_SOLVERS, default="ldp")
+    p.add_argument("--tail", choices=TAILS, default=None, help="prediction tail (default: the controller's)")
+    p.add_argument("--lambda", dest="lam", type=float, default=None, help="move weight (default: the controller's)")
+    p.add_argument("--Ts", type=float, default=None, help="controller sampling time, s (default 0.01)")
+    p.add_argument("--master", choices=MASTERS, default="gauss-seidel")
+    p.add_argument("--delay-compensation", choices=("auto", "on", "off"), default="auto",
+                   help="auto: on for the jacobi master (default)")
+    p.add_argument("--step", type=float, default=0.01, help="communication step, s (default 0.01)")
+    p.add_argument("--stop-time", type=float, default=10.0, help="s (default 10)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="twolink", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -71,6 +141,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--integrator", default="rk8", help="rk8 (default), rk4 or dop853")
     p.add_argument("--out", default="plant.csv", help="result CSV (default plant.csv)")
     p.set_defaults(run=cmd_simulate_plant)
+
+    p = sub.add_parser("simulate", help="run one closed loop through the FMUs, write the results, print metrics")
+    add_scenario_options(p)
+    p.add_argument("--out", default="closed_loop.csv", help="result file, .csv or .parquet")
+    p.set_defaults(run=cmd_simulate)
+
+    p = sub.add_parser("compare", help="the paper's comparison (Fig. 6, 7): metrics.csv and figures")
+    p.add_argument("--fmu-dir", default=str(DEFAULT_FMU_DIR))
+    p.add_argument("--out", default="results", help="folder for metrics.csv and the figures")
+    p.add_argument("--stop-time", type=float, default=10.0)
+    p.add_argument("--master", choices=("gauss-seidel", "jacobi"), default="gauss-seidel")
+    p.set_defaults(run=cmd_compare)
+
+    p = sub.add_parser("export-ssp", help="write the closed loop as an SSP 1.0 archive for other tools")
+    add_scenario_options(p)
+    p.add_argument("--out", required=True, help="the .ssp file")
+    p.set_defaults(run=cmd_export_ssp)
+
+    p = sub.add_parser("host-env", help="print the environment a non-Python host needs to load the FMUs")
+    p.set_defaults(run=cmd_host_env)
     return parser
 
 

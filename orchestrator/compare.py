@@ -1,0 +1,112 @@
+"""The paper's comparison (Fig. 6 and 7): techniques and mappings on a square and a sine reference."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from orchestrator.closed_loop import run_closed_loop  # noqa: E402
+from orchestrator.csv_output import atomic_output  # noqa: E402
+from orchestrator.metrics import TAU_LIMITS, summary  # noqa: E402
+from orchestrator.scenario import closed_loop  # noqa: E402
+
+REFERENCES = ("square", "sine")
+# (technique, mapping): the unconstrained case, the paper's three techniques with its mapping
+# (eq. 12, which the paper used in its simulations), the same with eq. (10), and ours.
+CASES = (("unconstrained", "exact"),
+         ("tech1", "decoupled"), ("tech2", "decoupled"), ("variable", "decoupled"),
+         ("tech1", "box"), ("tech2", "box"), ("variable", "box"),
+         ("variable", "exact"))
+PLOTTED = (("unconstrained", "exact"), ("tech1", "decoupled"), ("tech2", "decoupled"),
+           ("variable", "decoupled"), ("variable", "exact"))
+COLUMNS = ["reference", "technique", "mapping", "iae_q1", "iae_q2", "max_abs_tau1", "max_abs_tau2",
+           "max_violation", "overshoot_q1", "overshoot_q2"]
+
+
+def case_label(technique: str, mapping: str) -> str:
+    return "unconstrained" if technique == "unconstrained" else f"{technique} + {mapping}"
+
+
+def run_cases(fmu_dir: Path, tail: str, stop_time: float, master: str, controller: dict | None = None):
+    """{(reference, technique, mapping): result frame} for every reference and case."""
+    runs = {}
+    for reference in REFERENCES:
+        for technique, mapping in CASES:
+            parameters = {"technique": technique, "mapping": mapping, "tail": tail, **(controller or {})}
+            description = closed_loop(fmu_dir, reference=reference, master=master, controller=parameters)
+            runs[(reference, technique, mapping)] = run_closed_loop(description, stop_time)
+    return runs
+
+
+def metrics_table(runs: dict) -> pd.DataFrame:
+    rows = []
+    for (reference, technique, mapping), frame in runs.items():
+        m = summary(frame)
+        rows.append({"reference": reference, "technique": technique,
+                     "mapping": "-" if technique == "unconstrained" else mapping,
+                     **{k: m[k if not k.startswith("max_abs_tau") else k.replace("tau", "tau_mpc")]
+                        for k in COLUMNS[3:]}})
+    return pd.DataFrame(rows, columns=COLUMNS)
+
+
+def figure(runs: dict, reference: str, title: str):
+    """Laid out like the paper's Fig. 6/7: (a), (b) the angles with the reference, (c), (d) the torques."""
+    fig, axes = plt.subplots(4, 1, figsize=(8, 11), sharex=True)
+    for technique, mapping in PLOTTED:
+        frame = runs[(reference, technique, mapping)]
+        for j, ax in zip((1, 2), axes[:2]):
+            ax.plot(frame["time"], frame[f"plant.q[{j}]"], label=case_label(technique, mapping))
+        for j, ax in zip((1, 2), axes[2:]):
+            ax.step(frame["time"], frame[f"controller.tau_mpc[{j}]"], where="post", linewidth=0.9)
+    frame = runs[(reference, *PLOTTED[0])]
+    for j, ax in zip((1, 2), axes[:2]):
+        ax.plot(frame["time"], frame[f"controller.r_used[{j}]"], "k--", linewidth=1, label="reference")
+        ax.set_ylabel(f"q{j} [rad]")
+        ax.set_title(f"({'ab'[j - 1]}) The angle of link{j}", fontsize=10)
+    for j, (ax, limit) in enumerate(zip(axes[2:], TAU_LIMITS), start=1):
+        ax.axhline(limit, color="k", linestyle=":", linewidth=1)
+        ax.axhline(-limit, color="k", linestyle=":", linewidth=1, label="limit (the actuator clips)")
+        ax.set_ylim(-2.5 * limit, 2.5 * limit)
+        ax.set_ylabel(f"tau{j} asked [N.m]")
+        ax.set_title(f"({'cd'[j - 1]}) The torque of input{j}, as the MPC asked it", fontsize=10)
+    axes[0].legend(fontsize=8, ncol=2)
+    axes[3].legend(fontsize=8, loc="lower right")
+    axes[3].set_xlabel("time [s]")
+    fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def save_figure(fig, path: Path):
+    with atomic_output(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=110)
+    plt.close(fig)
+
+
+def write_comparison(fmu_dir: Path, out_dir: Path, stop_time: float = 10.0, master: str = "gauss-seidel",
+                     controller: dict | None = None) -> list[Path]:
+    """Runs every case with both prediction tails; the default tail gives metrics.csv and the figures."""
+    from controller_fmu.core import TAILS, ControllerSettings
+
+    default_tail = ControllerSettings().tail
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = []
+    for tail in sorted(TAILS, key=lambda t: t != default_tail):
+        suffix = "" if tail == default_tail else f"_tail-{tail}"
+        runs = run_cases(fmu_dir, tail, stop_time, master, controller)
+        table = metrics_table(runs)
+        path = out_dir / f"metrics{suffix}.csv"
+        with atomic_output(path) as tmp:
+            table.to_csv(tmp, index=False, float_format="%.6g")
+        written.append(path)
+        for number, reference in zip((6, 7), REFERENCES):
+            path = out_dir / f"fig{number}_{reference}{suffix}.png"
+            title = (f"Fig. {number} reproduced: {reference} reference, tail = {tail}"
+                     f"{' (default)' if tail == default_tail else ''}, master = {master}")
+            save_figure(figure(runs, reference, title), path)
+            written.append(path)
+    return written
