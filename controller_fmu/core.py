@@ -44,7 +44,7 @@ from enum import IntEnum
 
 import numpy as np
 
-from controller_fmu.mappings import MAPPING_FUNCTIONS, MAPPINGS, torque, torque_excess
+from controller_fmu.mappings import MAPPING_FUNCTIONS, MAPPINGS, reported_box, torque
 from controller_fmu.prediction import TAILS, inverse_state_transform, predicted_states, prediction_matrices, \
     state_transform
 from controller_fmu.qp import QP_SOLVERS, make_qp_solver
@@ -155,15 +155,19 @@ class FlMpcController:
         self._coefficients = s.arm.coefficients()
         self._tau_lb, self._tau_ub = tuple(map(float, s.tau_min)), tuple(map(float, s.tau_max))
         self._map = MAPPING_FUNCTIONS[s.mapping]
-        self._free_response, H = prediction_matrices(s.Ts, s.N1, s.N2, s.Nu, s.tail)  # f = F z
+        F, H = prediction_matrices(s.Ts, s.N1, s.N2, s.Nu, s.tail)
         Gamma = np.vstack([H, math.sqrt(s.lam) * np.eye(2 * s.Nu)])  # eq. (6)
         self._solver = make_qp_solver(s.solver, Gamma, max_constraints=4 * s.Nu, backend=s.backend)
-        self._held_reference = np.tile(np.eye(2), (s.N2 - s.N1 + 1, 1))  # r(k) -> [r(k); ...; r(k)]
-        # Rows of a preview r(k+1..k+N2) for r(k+N1..k+N2), or with delay compensation r(k+1+N1..k+1+N2),
+        n_outputs = s.N2 - s.N1 + 1
+        self._free_response = F.reshape(n_outputs, 2, 4)  # f = F z, one (2, 4) block per y(k+j)
+        # b of eq. (6) lives in this buffer: b[:2 n_outputs] = r - f, written through an (n_outputs, 2) view.
+        self._b = np.zeros(2 * n_outputs + 2 * s.Nu)
+        self._b_head = self._b[:2 * n_outputs].reshape(n_outputs, 2)
+        # The rows of a preview r(k+1..k+N2) that are r(k+N1..k+N2); with delay compensation one row later,
         # the last one held.
-        shift = 1 if s.delay_compensation else 0
-        self._preview_rows = [min(j - 1 + shift, s.N2 - 1) for j in range(s.N1, s.N2 + 1)]
-        self._b_tail = np.zeros(2 * s.Nu)
+        self._preview_rows = (slice(s.N1 - 1, None) if not s.delay_compensation else
+                              [min(j, s.N2 - 1) for j in range(s.N1, s.N2 + 1)])
+        self._no_constraints = np.zeros((0, 2 * s.Nu)), np.zeros(0)
         self._predictor = Plant(s.arm, saturate=False) if s.delay_compensation else None
         self.reset()
 
@@ -176,9 +180,9 @@ class FlMpcController:
 
     def step(self, x, reference) -> ControlOutput:
         """The torque for x = [q1, q1dot, q2, q2dot] and r(k) held (shape (2,)) or r(k+1..k+N2) (shape (N2, 2))."""
-        x = tuple(float(value) for value in x)
-        r = self._stacked_reference(reference)
-        if r is None or not all(math.isfinite(value) for value in x):
+        x = tuple(map(float, x))
+        r = self._reference_rows(reference)
+        if not all(map(math.isfinite, x)):
             return self._safe_output(x, Status.BAD_INPUT)
         if self._predictor is not None:
             predicted = self._predict_one_step(x)
@@ -187,31 +191,35 @@ class FlMpcController:
             x = predicted
         beta, alpha = linearizing_terms(self._coefficients, x)  # eq. (21)
         z = state_transform(x)  # eq. (19)
-        b = np.concatenate((r - self._free_response @ z, self._b_tail))  # eq. (6)
-        constraints = self._move_constraints(x, z, beta, alpha)
+        b = self._b
+        np.subtract(r, self._free_response.dot(z), out=self._b_head)  # eq. (6)
+        if not math.isfinite(b.dot(b)):
+            return self._safe_output(x, Status.BAD_INPUT if not np.isfinite(r).all() else Status.FALLBACK)
+        constraints = self._move_constraints(z, beta, alpha)
         S, h = self._stack(constraints)
-        if not (np.isfinite(b).all() and np.isfinite(h).all()):
+        if S is None:
             return self._safe_output(x, Status.FALLBACK)
         result, n_dropped = self._solve(b, S, h, len(constraints))
-        if result is None or not np.isfinite(result.v).all():
+        moves = result.v.tolist() if result is not None else [math.nan]
+        if not all(map(math.isfinite, moves)):
             return self._safe_output(x, Status.FALLBACK)
-        moves = result.v.tolist()
-        self._previous_moves = [(moves[2 * j], moves[2 * j + 1]) for j in range(self.settings.Nu)]
+        self._previous_moves = [(moves[i], moves[i + 1]) for i in range(0, len(moves), 2)]
         v = self._previous_moves[0]
-        tau_mpc = torque(beta, alpha, v)
-        bounds = (constraints[0].v_lb, constraints[0].v_ub) if len(constraints) > n_dropped else UNBOUNDED
-        return self._output(tau_mpc, v, bounds, Status.RELAXED if n_dropped else Status.OK, n_dropped)
+        if len(constraints) > n_dropped:
+            bounds = reported_box(constraints[0], beta, alpha, self._tau_lb, self._tau_ub)
+        else:
+            bounds = UNBOUNDED
+        return self._output(torque(beta, alpha, v), v, bounds, Status.RELAXED if n_dropped else Status.OK,
+                            n_dropped)
 
-    def _stacked_reference(self, reference):
-        """r(k+N1..k+N2) stacked as [r1, r2, r1, r2, ...]; None if not finite."""
+    def _reference_rows(self, reference):
+        """r(k+N1..k+N2) as an (N2 - N1 + 1, 2) array, or r(k) (2,) held."""
         r = np.asarray(reference, dtype=float)
-        if r.shape not in ((2,), (self.settings.N2, 2)):
-            raise ValueError(f"reference of shape {r.shape}: must be (2,) (held) or (N2, 2) = ({self.settings.N2}, 2)")
-        if not np.isfinite(r).all():
-            return None
         if r.shape == (2,):
-            return self._held_reference @ r
-        return r[self._preview_rows].ravel()
+            return r
+        if r.shape != (self.settings.N2, 2):
+            raise ValueError(f"reference of shape {r.shape}: must be (2,) (held) or (N2, 2) = ({self.settings.N2}, 2)")
+        return r[self._preview_rows]
 
     def _predict_one_step(self, x):
         """x(k+1) from the controller's arm model under the torque already sent, or None if it blows up."""
@@ -221,30 +229,38 @@ class FlMpcController:
         except ArithmeticError:
             return None
 
-    def _move_constraints(self, x, z, beta, alpha) -> list:
+    def _move_constraints(self, z, beta, alpha) -> list:
         """The mapped constraints of each constrained move, first move first."""
-        technique, Nu = self.settings.technique, self.settings.Nu
+        technique = self.settings.technique
         if technique == "unconstrained":
             return []
         first = self._map(beta, alpha, self._tau_lb, self._tau_ub)
         if technique == "tech2":  # eq. (14)
             return [first]
         if technique == "tech1":  # eq. (13)
-            return [first] * Nu
+            return [first] * self.settings.Nu
         # variable, eq. (15)-(16): z(k+j|k) from v(k+j-1|k-1), j = 1..Nu-1
         later = predicted_states(z, self._previous_moves[1:], self.settings.Ts)[1:]
         return [first] + [self._map(*linearizing_terms(self._coefficients, inverse_state_transform(zj)),
                                     self._tau_lb, self._tau_ub) for zj in later]
 
     def _stack(self, constraints):
-        """(S, h) of eq. (6): move j's four rows act on the columns of v(k+j)."""
+        """(S, h) of eq. (6): lower <= M v(k+j) <= upper as the rows [M; -M] v(k+j) >= [lower; -upper].
+
+        (None, None) if not finite.
+        """
+        if not constraints:
+            return self._no_constraints
         width = 2 * self.settings.Nu
-        S, h = [], []
-        for j, move in enumerate(constraints):
-            before, after = [0.0] * (2 * j), [0.0] * (width - 2 * j - 2)
-            S.extend(before + list(row) + after for row in move.rows)
-            h.extend(move.rhs)
-        return np.array(S).reshape(len(S), width), np.array(h)
+        S, h = [0.0] * (4 * width * len(constraints)), []
+        for j, (((m11, m12), (m21, m22)), lower, upper) in enumerate(constraints):
+            i = (4 * width + 2) * j  # S[4 j, 2 j] in the flattened S
+            S[i], S[i + 1], S[i + width], S[i + width + 1] = m11, m12, m21, m22
+            S[i + 2 * width], S[i + 2 * width + 1], S[i + 3 * width], S[i + 3 * width + 1] = -m11, -m12, -m21, -m22
+            h += (lower[0], lower[1], -upper[0], -upper[1])
+        if not math.isfinite(sum(h)):  # overflow in the mapping: numerical trouble (M is finite)
+            return None, None
+        return np.array(S).reshape(len(h), width), np.array(h)
 
     def _solve(self, b, S, h, n_constrained):
         """The QP (6), dropping the last moves' constraints while infeasible: (result or None, n_dropped)."""
@@ -260,10 +276,9 @@ class FlMpcController:
     # -- outputs ------------------------------------------------------------------------------
 
     def _output(self, tau_mpc, v, bounds, status, n_dropped) -> ControlOutput:
-        tau = self._clip(tau_mpc)
-        self._last_tau = tau
-        return ControlOutput(tau, tau_mpc, v, bounds[0], bounds[1], int(status), n_dropped,
-                             torque_excess(tau_mpc, self._tau_lb, self._tau_ub))
+        tau = self._last_tau = self._clip(tau_mpc)
+        violation = max(abs(tau_mpc[0] - tau[0]), abs(tau_mpc[1] - tau[1]))  # = torque_excess(tau_mpc, ...)
+        return ControlOutput(tau, tau_mpc, v, bounds[0], bounds[1], status, n_dropped, violation)
 
     def _clip(self, tau):
         lb, ub = self._tau_lb, self._tau_ub

@@ -3,8 +3,8 @@
 With tau = beta(x) v + alpha(x) (21), i.e. v = alpha_bar + beta_bar tau with
 beta_bar = beta^-1, alpha_bar = -beta^-1 alpha (9), the torque box is the
 parallelogram {v : tau_lb <= beta v + alpha <= tau_ub} in v, which depends
-on the state. Each mapping turns it, at one state, into linear inequalities
-on one move v (rows . v >= rhs) and reports a box (v_lb, v_ub) beside:
+on the state. Each mapping turns it, at one state, into two-sided bounds
+lower <= M v <= upper on one move v (MoveConstraints; M = I for a box):
 
 - "box", eq. (10): the per-component min and max of v over the torque box,
   i.e. the bounding box of the parallelogram. An OUTER approximation: a v at
@@ -20,9 +20,9 @@ on one move v (rows . v >= rhs) and reports a box (v_lb, v_ub) beside:
   eigenvalues are real, positive and distinct (Assumption 1 is not needed).
   At cos(q1 - q2) = 0 it equals "box" and "exact"; elsewhere it is neither
   inside nor outside the exact set.
-- "exact" (ours): the parallelogram itself, four inequalities per move,
-  tau_lb - alpha <= beta v <= tau_ub - alpha. Its reported box is the
-  bounding box of (10).
+- "exact" (ours): the parallelogram itself, M = beta:
+  tau_lb - alpha <= beta v <= tau_ub - alpha. The box reported for it
+  (reported_box) is the bounding box of (10).
 
 Plain floats: these run once per move and control step.
 """
@@ -31,16 +31,15 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-UNIT_ROWS = ((1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0))
+IDENTITY = ((1.0, 0.0), (0.0, 1.0))
 
 
 class MoveConstraints(NamedTuple):
-    """rows[r][0] v1 + rows[r][1] v2 >= rhs[r] for r = 0..3, and the box reported for them."""
+    """lower <= M v <= upper for one move v; M a 2x2 nested tuple."""
 
-    rows: tuple
-    rhs: tuple
-    v_lb: tuple
-    v_ub: tuple
+    M: tuple
+    lower: tuple
+    upper: tuple
 
 
 def inverse_input_map(beta, alpha):
@@ -53,29 +52,20 @@ def inverse_input_map(beta, alpha):
     return beta_bar, alpha_bar
 
 
-def _interval(scale: float, lo: float, hi: float):
-    """The range of scale * u for u in [lo, hi]."""
-    return (scale * lo, scale * hi) if scale >= 0 else (scale * hi, scale * lo)
-
-
-def _box_constraints(v_lb, v_ub) -> MoveConstraints:
-    return MoveConstraints(UNIT_ROWS, (v_lb[0], v_lb[1], -v_ub[0], -v_ub[1]), v_lb, v_ub)
-
-
 def bounding_box(beta, alpha, tau_lb, tau_ub):
     """(v_lb, v_ub) of eq. (10): componentwise min and max of alpha_bar + beta_bar tau over the box."""
-    beta_bar, alpha_bar = inverse_input_map(beta, alpha)
-    lower, upper = [], []
-    for row, offset in zip(beta_bar, alpha_bar):
-        ranges = [_interval(row[j], tau_lb[j], tau_ub[j]) for j in (0, 1)]
-        lower.append(offset + ranges[0][0] + ranges[1][0])
-        upper.append(offset + ranges[0][1] + ranges[1][1])
-    return tuple(lower), tuple(upper)
+    ((b11, b12), (b21, b22)), (a1, a2) = inverse_input_map(beta, alpha)
+    (l1, l2), (u1, u2) = tau_lb, tau_ub
+    lo11, hi11 = (b11 * l1, b11 * u1) if b11 >= 0 else (b11 * u1, b11 * l1)
+    lo12, hi12 = (b12 * l2, b12 * u2) if b12 >= 0 else (b12 * u2, b12 * l2)
+    lo21, hi21 = (b21 * l1, b21 * u1) if b21 >= 0 else (b21 * u1, b21 * l1)
+    lo22, hi22 = (b22 * l2, b22 * u2) if b22 >= 0 else (b22 * u2, b22 * l2)
+    return (a1 + lo11 + lo12, a2 + lo21 + lo22), (a1 + hi11 + hi12, a2 + hi21 + hi22)
 
 
 def box(beta, alpha, tau_lb, tau_ub) -> MoveConstraints:
     """Eq. (10): the bounding box of the admissible parallelogram."""
-    return _box_constraints(*bounding_box(beta, alpha, tau_lb, tau_ub))
+    return MoveConstraints(IDENTITY, *bounding_box(beta, alpha, tau_lb, tau_ub))
 
 
 def decoupling_eigenvalues(beta_bar):
@@ -89,17 +79,29 @@ def decoupling_eigenvalues(beta_bar):
 def decoupled(beta, alpha, tau_lb, tau_ub) -> MoveConstraints:
     """Eq. (12), read as v_i in alpha_bar_i + d_i [tau_lb_i, tau_ub_i] (see the module docstring)."""
     beta_bar, alpha_bar = inverse_input_map(beta, alpha)
-    ranges = [_interval(d, tau_lb[i], tau_ub[i]) for i, d in enumerate(decoupling_eigenvalues(beta_bar))]
-    return _box_constraints((alpha_bar[0] + ranges[0][0], alpha_bar[1] + ranges[1][0]),
-                            (alpha_bar[0] + ranges[0][1], alpha_bar[1] + ranges[1][1]))
+    ends = [sorted((d * tau_lb[i], d * tau_ub[i])) for i, d in enumerate(decoupling_eigenvalues(beta_bar))]
+    return MoveConstraints(IDENTITY, (alpha_bar[0] + ends[0][0], alpha_bar[1] + ends[1][0]),
+                           (alpha_bar[0] + ends[0][1], alpha_bar[1] + ends[1][1]))
 
 
 def exact(beta, alpha, tau_lb, tau_ub) -> MoveConstraints:
-    """The admissible parallelogram: beta v >= tau_lb - alpha and -beta v >= alpha - tau_ub."""
-    (b11, b12), (b21, b22) = beta
-    rows = ((b11, b12), (b21, b22), (-b11, -b12), (-b21, -b22))
-    rhs = (tau_lb[0] - alpha[0], tau_lb[1] - alpha[1], alpha[0] - tau_ub[0], alpha[1] - tau_ub[1])
-    return MoveConstraints(rows, rhs, *bounding_box(beta, alpha, tau_lb, tau_ub))
+    """The admissible parallelogram: tau_lb - alpha <= beta v <= tau_ub - alpha."""
+    return MoveConstraints(beta, (tau_lb[0] - alpha[0], tau_lb[1] - alpha[1]),
+                           (tau_ub[0] - alpha[0], tau_ub[1] - alpha[1]))
+
+
+def reported_box(constraints: MoveConstraints, beta, alpha, tau_lb, tau_ub):
+    """(v_lb, v_ub) shown for a move: the box itself for "box" and "decoupled", the bounding box (10) for "exact"."""
+    if constraints.M is IDENTITY:
+        return constraints.lower, constraints.upper
+    return bounding_box(beta, alpha, tau_lb, tau_ub)
+
+
+def admits(constraints: MoveConstraints, v, tol: float = 0.0) -> bool:
+    """Whether v satisfies the constraints, each side to tol (1 + |bound|)."""
+    Mv = torque(constraints.M, (0.0, 0.0), v)
+    return all(lo - tol * (1 + abs(lo)) <= m <= hi + tol * (1 + abs(hi))
+               for m, lo, hi in zip(Mv, constraints.lower, constraints.upper))
 
 
 MAPPING_FUNCTIONS = {"box": box, "decoupled": decoupled, "exact": exact}

@@ -41,9 +41,9 @@ def recording(settings=ControllerSettings(), **options):
 
 
 def expected_rows(x, mapping="exact"):
-    """The four inequalities of one move at state x, as (S block 4x2, h block)."""
-    m = MAPPING_FUNCTIONS[mapping](*linearizing_terms(C, x), LB, UB)
-    return np.array(m.rows), np.array(m.rhs)
+    """The four inequalities of one move at state x, as (S block 4x2, h block): [M; -M] v >= [lower; -upper]."""
+    M, lower, upper = MAPPING_FUNCTIONS[mapping](*linearizing_terms(C, x), LB, UB)
+    return np.vstack([M, -np.array(M)]), np.concatenate([lower, -np.array(upper)])
 
 
 # -- settings --------------------------------------------------------------------------------------
@@ -203,6 +203,7 @@ def test_bad_input_before_any_step_sends_zero_torque():
     assert FlMpcController().step((math.nan,) * 4, FAR).tau == (0.0, 0.0)
 
 
+@pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")
 def test_huge_state_is_numerical_trouble_not_an_exception():
     out = FlMpcController().step((0.1, 1e200, 0.2, 1e200), FAR)
     assert out.status in (Status.FALLBACK, Status.BAD_INPUT)

@@ -5,8 +5,8 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from controller_fmu.mappings import (MAPPINGS, bounding_box, box, decoupled, decoupling_eigenvalues, exact,
-                                     inverse_input_map, torque, torque_excess)
+from controller_fmu.mappings import (MAPPINGS, admits, bounding_box, box, decoupled, decoupling_eigenvalues, exact,
+                                     inverse_input_map, reported_box, torque, torque_excess)
 from plant_fmu.model import ArmParameters, linearizing_terms
 
 C = ArmParameters().coefficients()
@@ -17,10 +17,6 @@ angles = st.floats(-2 * math.pi, 2 * math.pi)
 rates = st.floats(-10.0, 10.0)
 states = st.tuples(angles, rates, angles, rates)
 fractions = st.tuples(st.floats(0.0, 1.0), st.floats(0.0, 1.0))
-
-
-def admits(constraints, v, tol=TOL):
-    return all(a * v[0] + b * v[1] >= r - tol * (1 + abs(r)) for (a, b), r in zip(constraints.rows, constraints.rhs))
 
 
 def within_limits(tau, tol=TOL):
@@ -39,7 +35,7 @@ def v_of(beta, alpha, tau):
 @given(states, fractions)
 def test_every_torque_within_the_limits_maps_into_the_exact_set(x, u):
     beta, alpha = linearizing_terms(C, x)
-    assert admits(exact(beta, alpha, TAU_LB, TAU_UB), v_of(beta, alpha, torque_in_box(u)))
+    assert admits(exact(beta, alpha, TAU_LB, TAU_UB), v_of(beta, alpha, torque_in_box(u)), TOL)
 
 
 @settings(max_examples=300)
@@ -48,7 +44,7 @@ def test_every_v_of_the_exact_set_needs_torques_within_the_limits(x, u):
     beta, alpha = linearizing_terms(C, x)
     v = v_of(beta, alpha, torque_in_box(u))  # torques up to 25 % of the range beyond the limits
     excess = torque_excess(torque(beta, alpha, v), TAU_LB, TAU_UB)
-    if admits(exact(beta, alpha, TAU_LB, TAU_UB), v):
+    if admits(exact(beta, alpha, TAU_LB, TAU_UB), v, TOL):
         assert excess <= 1e-6
     else:
         assert excess > 0.0
@@ -58,7 +54,7 @@ def test_every_v_of_the_exact_set_needs_torques_within_the_limits(x, u):
 def test_box_contains_the_exact_set(x, u):
     beta, alpha = linearizing_terms(C, x)
     v = v_of(beta, alpha, torque_in_box(u))
-    assert admits(box(beta, alpha, TAU_LB, TAU_UB), v)
+    assert admits(box(beta, alpha, TAU_LB, TAU_UB), v, TOL)
 
 
 @given(states)
@@ -68,7 +64,8 @@ def test_box_is_the_tight_bounding_box_of_eq_10(x):
     v_lb, v_ub = bounding_box(beta, alpha, TAU_LB, TAU_UB)
     assert np.allclose(v_lb, corners.min(axis=0), rtol=1e-12, atol=1e-9)
     assert np.allclose(v_ub, corners.max(axis=0), rtol=1e-12, atol=1e-9)
-    assert exact(beta, alpha, TAU_LB, TAU_UB)[2:] == (v_lb, v_ub)  # exact reports the same box
+    constraints = exact(beta, alpha, TAU_LB, TAU_UB)
+    assert reported_box(constraints, beta, alpha, TAU_LB, TAU_UB) == (v_lb, v_ub)  # exact shows it
 
 
 def test_box_admits_torques_far_beyond_the_limits():
@@ -91,13 +88,17 @@ def test_decoupling_eigenvalues_are_those_of_beta_bar_paired_by_eigenvector(x):
         assert math.isclose(d[joint], value, rel_tol=1e-12)
 
 
+def box_of(name, beta, alpha):
+    constraints = {"box": box, "decoupled": decoupled, "exact": exact}[name](beta, alpha, TAU_LB, TAU_UB)
+    return constraints, reported_box(constraints, beta, alpha, TAU_LB, TAU_UB)
+
+
 @given(angles, rates, rates)
 def test_decoupled_box_and_exact_agree_without_coupling(q1, qd1, qd2):
     x = (q1, qd1, q1 + math.pi / 2, qd2)  # cos(q1 - q2) = 0: beta is diagonal
     beta, alpha = linearizing_terms(C, x)
-    b, d = box(beta, alpha, TAU_LB, TAU_UB), decoupled(beta, alpha, TAU_LB, TAU_UB)
-    assert np.allclose(b.v_lb, d.v_lb, atol=1e-9) and np.allclose(b.v_ub, d.v_ub, atol=1e-9)
-    assert np.allclose(b.v_lb, exact(beta, alpha, TAU_LB, TAU_UB).v_lb, atol=1e-9)
+    boxes = [np.array(box_of(name, beta, alpha)[1]) for name in MAPPINGS]
+    assert np.allclose(boxes[0], boxes[1], atol=1e-9) and np.allclose(boxes[0], boxes[2], atol=1e-9)
 
 
 @given(states)
@@ -105,19 +106,19 @@ def test_decoupled_reading_keeps_alpha_bar_and_the_eigenvalue_widths(x):
     beta, alpha = linearizing_terms(C, x)
     beta_bar, alpha_bar = inverse_input_map(beta, alpha)
     d = decoupling_eigenvalues(beta_bar)
-    m = decoupled(beta, alpha, TAU_LB, TAU_UB)
+    v_lb, v_ub = box_of("decoupled", beta, alpha)[1]
     for i in (0, 1):
-        assert math.isclose(m.v_lb[i], alpha_bar[i] + d[i] * TAU_LB[i], rel_tol=1e-12, abs_tol=1e-9)
-        assert math.isclose(m.v_ub[i], alpha_bar[i] + d[i] * TAU_UB[i], rel_tol=1e-12, abs_tol=1e-9)
+        assert math.isclose(v_lb[i], alpha_bar[i] + d[i] * TAU_LB[i], rel_tol=1e-12, abs_tol=1e-9)
+        assert math.isclose(v_ub[i], alpha_bar[i] + d[i] * TAU_UB[i], rel_tol=1e-12, abs_tol=1e-9)
 
 
-def test_box_mappings_state_their_box_as_rows():
+def test_box_mappings_bound_v_itself():
     beta, alpha = linearizing_terms(C, (0.3, 1.0, -0.4, 2.0))
     for name in ("box", "decoupled"):
-        m = {"box": box, "decoupled": decoupled}[name](beta, alpha, TAU_LB, TAU_UB)
-        inside = tuple(0.5 * (lo + hi) for lo, hi in zip(m.v_lb, m.v_ub))
-        assert admits(m, inside) and admits(m, m.v_lb) and admits(m, m.v_ub)
-        assert not admits(m, (m.v_ub[0] + 1e-3, inside[1])) and not admits(m, (inside[0], m.v_lb[1] - 1e-3))
+        m, (v_lb, v_ub) = box_of(name, beta, alpha)
+        inside = tuple(0.5 * (lo + hi) for lo, hi in zip(v_lb, v_ub))
+        assert admits(m, inside) and admits(m, v_lb, TOL) and admits(m, v_ub, TOL)
+        assert not admits(m, (v_ub[0] + 1e-3, inside[1])) and not admits(m, (inside[0], v_lb[1] - 1e-3))
     assert MAPPINGS == ("box", "decoupled", "exact")
 
 

@@ -1,0 +1,84 @@
+"""Controller step benchmark: one FlMpcController.step (FL, mapping, QP), in-process (no FMI).
+
+Target: median <= 40 us with the `ldp` solver on this 2-core machine, and
+cvxpy / ldp >= 25, both measured in the same run, interleaved. The steps
+replay the states and reference previews of closed loops of the default
+controller on the default square and sine, so the constraints are active
+about as often as in use (the fraction is printed).
+Run: /tmp/venv/bin/python benchmarks/bench_controller.py   (about 30 s)
+"""
+import itertools
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).parent))
+from timing import interleaved, report  # noqa: E402
+
+from controller_fmu.core import ControllerSettings, FlMpcController  # noqa: E402
+from controller_fmu.reference import ReferenceGenerator  # noqa: E402
+from orchestrator.inprocess import simulate_closed_loop  # noqa: E402
+
+STATE = ["plant.q[1]", "plant.qd[1]", "plant.q[2]", "plant.qd[2]"]
+
+
+def recorded_inputs(settings):
+    """(x, preview) of every row of the default square and sine closed loops."""
+    inputs = []
+    for kind in ("square", "sine"):
+        reference = ReferenceGenerator.default(kind)
+        frame = simulate_closed_loop(settings, reference, 2 * reference.period)
+        inputs += [(tuple(x), reference.preview(t, settings.N2, settings.Ts))
+                   for t, x in zip(frame["time"], frame[STATE].to_numpy())]
+    return inputs
+
+
+def stepper(settings, inputs):
+    controller = FlMpcController(settings)
+    cycle = itertools.cycle(inputs)
+
+    def call():
+        x, reference = next(cycle)
+        controller.step(x, reference)
+    return call
+
+
+def active_fraction(settings, inputs):
+    """How often the unconstrained minimum violates the constraints (the QP's active-set path runs)."""
+    controller = FlMpcController(settings)
+    solver, active = controller._solver, []
+    original = solver.solve
+
+    def counting(b, S, h):
+        result = original(b, S, h)
+        active.append(result.iterations > 0)
+        return result
+    solver.solve = counting
+    for x, reference in inputs:
+        controller.step(x, reference)
+    return np.mean(active)
+
+
+def main():
+    ldp = ControllerSettings()
+    inputs = recorded_inputs(ldp)
+    calls = {"ldp (default: variable, exact)": stepper(ldp, inputs),
+             "cvxpy (CLARABEL, DPP)": stepper(ControllerSettings(solver="cvxpy"), inputs)}
+    samples = interleaved(calls, repeats=2000, rounds=5)
+    samples.update(interleaved({"ldp, tech1 exact": stepper(ControllerSettings(technique="tech1"), inputs),
+                                "ldp, tech2 box": stepper(ControllerSettings(technique="tech2", mapping="box"), inputs),
+                                "ldp, unconstrained": stepper(ControllerSettings(technique="unconstrained"), inputs)},
+                               repeats=10000))
+    print(f"controller step, {len(inputs)} recorded inputs replayed; QP active set needed in "
+          f"{100 * active_fraction(ldp, inputs):.0f} % of the default's steps:")
+    report(samples)
+    ldp_median = np.median(samples["ldp (default: variable, exact)"])
+    ratio = np.median(samples["cvxpy (CLARABEL, DPP)"]) / ldp_median
+    print(f"  ratio cvxpy / ldp (medians): {ratio:.1f}")
+    print(f"target median <= 40 us: {'met' if ldp_median <= 40 else 'NOT met'} ({ldp_median:.1f} us); "
+          f"target ratio >= 25: {'met' if ratio >= 25 else 'NOT met'} ({ratio:.1f})")
+
+
+if __name__ == "__main__":
+    main()
