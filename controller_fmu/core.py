@@ -33,8 +33,38 @@ x(k+1) with its own arm model (plant_fmu.plant.Plant) under the torque sent
 at the previous step, and controls that state; the preview r(k+1..k+N2) is
 then read one row later (r(k+1+N1..k+N2), the last row held).
 
-Defaults: see ControllerSettings; lam and tail are chosen by
-benchmarks/lambda_study.py (results in LAMBDA_STUDY below).
+A non-finite state, or a non-finite value in the reference rows the cost
+uses, is Status.BAD_INPUT; a reference of another shape is a ValueError.
+
+Defaults (ControllerSettings), from benchmarks/lambda_study.py (variable +
+exact on the default square and sine of controller_fmu.reference; pole
+radius of the unconstrained linear loop, square settling to 2 % and
+overshoot, the torque the unconstrained MPC asks for, sine RMS error after
+its first period):
+
+    tail  lambda  | pole radius | settle q1 q2 s | overshoot q1 q2 % | max|tau_mpc| | sine rms q1 q2
+    zero  1e-06   |    0.873    |   0.55  0.33   |     8.6   0.8     |  4881  1827  |  0.084  0.151
+    zero  1e-05   |    0.911    |   0.62  0.36   |    10.1   0.7     |  2737  1045  |  0.058  0.174
+    zero  1e-04   |    0.906    |   0.59  0.43   |    11.8   2.5     |  1113   430  |  0.045  0.099
+    zero  3e-04   |    0.961    |   1.04  0.93   |    16.5  13.8     |   521   201  |  0.389  0.416
+    hold  1e-06   |    0.778    |   0.72  0.65   |    37.1   5.4     | 22496  8482  |  0.679  0.134
+    hold  1e-04   |    0.983    |   1.65  1.54   |    29.2  23.2     |   547   226  |  0.491  0.489
+
+- tail = "zero", the paper's printed H. With the held tail the last move
+  acts for N2 - Nu samples but is weighed once, and once the torque
+  saturates the loop falls into a bang-bang limit cycle on the sine for
+  every lambda tried (q1 RMS error 0.4-0.7 rad against 0.05), and it
+  overshoots the square 2-10 times more. The price of the zero tail: with
+  Nu = 2 its second move acts for one sample only, and tech1, tech2 and
+  variable give the same result (benchmarks/technique_study.py); with the
+  held tail they differ (variable ~ tech1, both far better than tech2).
+- lam = 1e-4: the square settles as fast as with smaller lambdas (within
+  0.1 s), the sine error is the smallest, and the unconstrained MPC asks
+  2-40 times less torque; from 3e-4 on the loop slows down (poles 0.96).
+  Caveat: the default sine was chosen after lambda, as the sine the
+  default controller just follows while both torques saturate; on an
+  earlier candidate (amplitude (0.2, 1.5) rad, period 1.1 s) 1e-4 also gave
+  the smallest error.
 """
 from __future__ import annotations
 
@@ -54,8 +84,6 @@ from plant_fmu.plant import Plant
 TECHNIQUES = ("unconstrained", "tech1", "tech2", "variable")
 __all__ = ["TECHNIQUES", "MAPPINGS", "TAILS", "QP_SOLVERS", "ControllerSettings", "Status", "ControlOutput",
            "FlMpcController"]
-
-LAMBDA_STUDY = """To be filled by benchmarks/lambda_study.py."""
 
 
 def _one_of(name, value, allowed):
