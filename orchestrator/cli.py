@@ -156,6 +156,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("export-ssp", help="write the closed loop as an SSP 1.0 archive for other tools")
     add_scenario_options(p)
+    p.set_defaults(master="jacobi")  # what SSP runners do: the archive says so
     p.add_argument("--out", required=True, help="the .ssp file")
     p.set_defaults(run=cmd_export_ssp)
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from fmpy import extract
-from fmpy.fmi2 import (FMU2Slave, fmi2Fatal, calloc, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+from fmpy.fmi2 import (FMU2Slave, fmi2Fatal, fmi2Integer, fmi2Real, fmi2ValueReference, fmi2Warning, calloc, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, free)
 
 from orchestrator.errors import UserError
@@ -14,6 +14,37 @@ from orchestrator.fmu_log import FmuLog
 
 class FmuStepRefused(RuntimeError):
     """An FMU answered a call with discard, error or fatal; the message is its last log line."""
+
+
+class ValueBlock:
+    """A fixed set of Real or Integer variables, got or set in one FMI call through preallocated buffers.
+
+    The master's hot path: FMPy's getReal/setReal build new ctypes arrays each call.
+    """
+
+    C_TYPES = {"Real": (fmi2Real, "fmi2GetReal", "fmi2SetReal"),
+               "Integer": (fmi2Integer, "fmi2GetInteger", "fmi2SetInteger")}
+
+    def __init__(self, instance: "FmuInstance", refs: list[int], kind: str = "Real"):
+        c_type, get_name, set_name = self.C_TYPES[kind]
+        self.size = len(refs)
+        self.refs = (fmi2ValueReference * self.size)(*refs)
+        self.values = (c_type * self.size)()
+        functions = instance.slave._functions
+        self._get, self._set = functions[get_name], functions[set_name]
+        self._instance, self._names = instance, (get_name, set_name)
+
+    def get(self) -> list:
+        status = self._get(self._instance.slave.component, self.refs, self.size, self.values)
+        if status > fmi2Warning:
+            self._instance.refused(self._names[0], status)
+        return self.values[:]
+
+    def set(self, values):
+        self.values[:] = values
+        status = self._set(self._instance.slave.component, self.refs, self.size, self.values)
+        if status > fmi2Warning:
+            self._instance.refused(self._names[1], status)
 
 
 class FmuInstance:
@@ -37,6 +68,7 @@ class FmuInstance:
         self._call(self.slave.instantiate, callbacks=self._callbacks, loggingOn=True)
         self._call(self.slave.setupExperiment, startTime=0.0)
         self._call(self.slave.enterInitializationMode)
+        self._do_step = self.slave._functions["fmi2DoStep"]
 
     def variable(self, name: str):
         if name not in self.vars:
@@ -61,14 +93,13 @@ class FmuInstance:
         value = self._call(getter, [v.valueReference])[0]
         return value.decode() if isinstance(value, bytes) else value
 
-    def get_reals(self, refs: list[int]) -> list[float]:
-        return list(self._call(self.slave.getReal, refs))
+    def block(self, refs: list[int], kind: str = "Real") -> ValueBlock:
+        return ValueBlock(self, refs, kind)
 
-    def get_integers(self, refs: list[int]) -> list[int]:
-        return list(self._call(self.slave.getInteger, refs))
-
-    def set_reals(self, refs: list[int], values: list[float]):
-        self._call(self.slave.setReal, refs, values)
+    def refused(self, function: str, status: int):
+        """Raise for a call that returned discard, error or fatal, with the FMU's last logged problem."""
+        self._fatal = self._fatal or status == fmi2Fatal
+        raise FmuStepRefused(self.log.last_problem() or f"{self.name}: {function} returned status {status}")
 
     def initialize(self):
         """Leave initialization mode; an error the FMU logged there (a bad parameter) is raised."""
@@ -80,7 +111,9 @@ class FmuInstance:
         return self
 
     def do_step(self, t: float, dt: float):
-        self._call(self.slave.doStep, currentCommunicationPoint=t, communicationStepSize=dt)
+        status = self._do_step(self.slave.component, t, dt, 1)
+        if status > fmi2Warning:
+            self.refused("fmi2DoStep", status)
 
     def close(self):
         """Terminate and free the instance (once); its logger callback must outlive it."""

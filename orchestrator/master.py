@@ -49,23 +49,26 @@ class Component:
         self.fmu = exit_stack.enter_context(FmuInstance(spec["fmu"], name, spec.get("model")))
         for variable, value in spec.get("parameters", {}).items():
             self.fmu.set(variable, value)
-        self.outputs = [v for v in self.fmu.description.modelVariables if v.causality == "output"]
-        self._real_outputs = [v.valueReference for v in self.outputs if v.type == "Real"]
-        self._int_outputs = [v.valueReference for v in self.outputs if v.type == "Integer"]
-        self.columns = ([f"{name}.{v.name}" for v in self.outputs if v.type == "Real"]
-                        + [f"{name}.{v.name}" for v in self.outputs if v.type == "Integer"])
+        outputs = [v for v in self.fmu.description.modelVariables if v.causality == "output"]
+        by_type = {kind: [v for v in outputs if v.type == kind] for kind in ("Real", "Integer")}
+        self._output_blocks = [self.fmu.block([v.valueReference for v in variables], kind)
+                               for kind, variables in by_type.items() if variables]
+        self.columns = [f"{name}.{v.name}" for variables in by_type.values() for v in variables]
         self.input_refs: list[int] = []
         self.input_sources: list[int] = []  # indices into the system's value vector
+        self._input_block = None
 
     def read_outputs(self) -> list:
-        values = self.fmu.get_reals(self._real_outputs) if self._real_outputs else []
-        if self._int_outputs:
-            values += self.fmu.get_integers(self._int_outputs)
+        values = []
+        for block in self._output_blocks:
+            values += block.get()
         return values
 
     def write_inputs(self, values):
         if self.input_refs:
-            self.fmu.set_reals(self.input_refs, [values[i] for i in self.input_sources])
+            if self._input_block is None:
+                self._input_block = self.fmu.block(self.input_refs)
+            self._input_block.set([values[i] for i in self.input_sources])
 
 
 class System:

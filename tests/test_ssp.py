@@ -1,5 +1,7 @@
 """SSP export: the archive, its SSD against the SSP 1.0 schema, FMPy's SSP runner and libcosim against our master."""
 import copy
+import subprocess
+import sys
 import zipfile
 from xml.etree import ElementTree as ET
 
@@ -8,6 +10,7 @@ import pytest
 
 from orchestrator.errors import UserError
 from orchestrator.master import System
+from orchestrator.scenario import closed_loop
 from orchestrator.ssp import NS, SSD_NAME, run_ssp_fmpy, run_ssp_libcosim, write_ssp
 
 STEP, STOP = 0.01, 1.5
@@ -33,15 +36,6 @@ def coupled(fmu_dir, b_q2_start=0.0):
             "components": {"a": plant(fmu_dir, **{"q_start[1]": 0.2, "tau[1]": 5.0}),
                            "b": plant(fmu_dir, **{"m2": 4.0, "q_start[2]": b_q2_start})},
             "connections": [["a.qd[1]", "b.tau[1]"], ["b.q[2]", "a.tau[2]"], ["a.q[2]", "b.tau[2]"]]}
-
-
-def closed_loop(fmu_dir):
-    return {"step": STEP, "master": "jacobi",
-            "components": {"controller": {"fmu": str(fmu_dir / CONTROLLER), "model": "FLMPCController",
-                                          "parameters": {"reference": "square", "delay_compensation": True}},
-                           "plant": plant(fmu_dir)},
-            "connections": ([[f"plant.{v}[{i}]", f"controller.{v}[{i}]"] for v in ("q", "qd") for i in (1, 2)]
-                            + [[f"controller.tau[{i}]", f"plant.tau[{i}]"] for i in (1, 2)])}
 
 
 def master_run(description, stop_time=STOP):
@@ -150,9 +144,21 @@ def test_libcosim_takes_the_step_from_the_osp_annotation(fmu_dir, tmp_path):
 def test_closed_loop_runs_like_the_jacobi_master(fmu_dir, tmp_path, runner):
     if not (fmu_dir / CONTROLLER).exists():
         pytest.skip(f"{CONTROLLER} is not among the built FMUs yet (orchestrator/build.py)")
-    description = closed_loop(fmu_dir)
+    description = closed_loop(fmu_dir, reference="sine", master="jacobi")  # what export-ssp writes
     frame = runner(write_ssp(description, tmp_path / "loop.ssp"), 1.0, STEP)
     assert max_dq(frame, master_run(description, 1.0)) <= 1e-9
+    assert frame["controller.tau[1]"].abs().max() == 200.0  # the loop is driven hard, not at rest
+
+
+def test_cli_export_ssp_writes_the_closed_loop(fmu_dir, tmp_path):
+    out = tmp_path / "loop.ssp"
+    result = subprocess.run([sys.executable, "-m", "orchestrator.cli", "export-ssp", "--fmu-dir", str(fmu_dir),
+                             "--technique", "tech1", "--out", str(out)], capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    with zipfile.ZipFile(out) as archive:
+        ssd = archive.read("SystemStructure.ssd").decode()
+        assert {"resources/FLMPCController.fmu", "resources/TwoLinkPlant.fmu"} <= set(archive.namelist())
+    assert 'name="technique"' in ssd and "tech1" in ssd and 'baseStepSize="0.01"' in ssd
 
 
 def broken(fmu_dir, change):
