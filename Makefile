@@ -15,14 +15,16 @@ $(BIN)/.installed: pyproject.toml
 demo: $(BIN)/.installed
 	$(BIN)/twolink build
 	$(BIN)/twolink validate
-	mkdir -p $(RESULTS)
-	$(BIN)/twolink simulate-plant --out $(RESULTS)/plant_free_swing.csv
+	$(BIN)/twolink compare --out $(RESULTS)
 
 test: $(BIN)/.installed
 	$(BIN)/python -m pytest -q
 
 bench: $(BIN)/.installed
 	$(BIN)/python benchmarks/bench_plant.py
+	$(BIN)/python benchmarks/bench_controller.py
+	$(BIN)/python benchmarks/bench_qp.py
+	$(BIN)/python benchmarks/bench_cosim.py
 
 clean:
 	rm -rf $(VENV) $(RESULTS) fmus/*.fmu

@@ -66,9 +66,17 @@ class ReferenceGenerator:
         """r at each of `times`, shape (len(times), 2)."""
         return self.offset + np.outer(self._shape(np.asarray(times, dtype=float)), self.amplitude)
 
-    def value(self, t: float) -> np.ndarray:
-        """r(t), shape (2,)."""
-        return self.values([t])[0]
+    def value(self, t: float) -> tuple[float, float]:
+        """r(t), in plain floats: the FMU calls it every sample, where numpy on 2-vectors costs 15x more."""
+        if self.kind == "step":
+            shape = 1.0
+        elif self.kind == "square":
+            phase = t / self.period
+            shape = 1.0 if phase - math.floor(phase) < 0.5 else -1.0
+        else:
+            shape = math.sin(2.0 * math.pi * (t / self.period))
+        (a1, a2), (o1, o2) = self.amplitude, self.offset
+        return o1 + a1 * shape, o2 + a2 * shape
 
     def preview(self, t: float, N2: int, Ts: float) -> np.ndarray:
         """r(t + Ts), ..., r(t + N2 Ts): shape (N2, 2), what FlMpcController.step takes."""

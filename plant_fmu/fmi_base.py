@@ -38,6 +38,7 @@ class DeclaredSlave(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self._units: dict[str, str] = {}
+        self._real_getters, self._real_setters = {}, {}
         self.initialization_error: str | None = "exitInitializationMode was not called"
 
     def declare(self, var: Variable, causality: str, getter, setter=None):
@@ -60,7 +61,30 @@ class DeclaredSlave(Fmi2Slave):
             if var.unit not in BASE_UNITS:
                 raise ValueError(f"variable {var.name}: unit {var.unit!r} is not in BASE_UNITS")
             self._units[var.name] = var.unit
-        self.register_variable(kind(var.name, **options))
+        variable = kind(var.name, **options)
+        self.register_variable(variable)
+        if kind is Real:
+            self._real_getters[variable.value_reference] = getter
+            if setter is not None:
+                self._real_setters[variable.value_reference] = setter
+
+    # Fast paths for the Real variables a master gets and sets every step (pythonfmu's
+    # get_real/set_real check each variable's type on every call).
+
+    def get_real(self, vrs):
+        try:
+            getters = self._real_getters
+            return [float(getters[vr]()) for vr in vrs]
+        except KeyError as missing:
+            raise TypeError(f"no Real variable with valueReference {missing}") from None
+
+    def set_real(self, vrs, values):
+        try:
+            setters = self._real_setters
+            for vr, value in zip(vrs, values):
+                setters[vr](value)
+        except KeyError as missing:
+            raise TypeError(f"no settable Real variable with valueReference {missing}") from None
 
     def log_error(self, message: str):
         self.log(message, Fmi2Status.error)
