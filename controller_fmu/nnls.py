@@ -4,14 +4,15 @@ Lawson & Hanson, "Solving Least Squares Problems", ch. 23, algorithm NNLS (ref. 
 of the paper); the controller uses it to solve the LDP of eq. (6), see qp.py.
 
 The controller's problems are tiny (E is 5 x m, m <= 8), so the algorithm works on
-the Gram matrix E^T E in plain Python floats: numpy's per-call overhead (1-2 us per
-call here) is larger than the arithmetic at these sizes. Measured on this machine
-for an LDP of the MPC with 2 active constraints (m = 8): this Gram version about
-4 us; the same algorithm with numpy arrays (np.linalg.solve on the passive set,
-E.T @ r for the dual) about 45 us. The passive-set least squares is a Cholesky
-factorization of the passive block of E^T E, grown by one column per step (a
-column numerically dependent on the passive ones is rejected, Lawson & Hanson's
-guard) and rebuilt when columns leave.
+the Gram matrix E^T E in plain Python floats: numpy's per-call overhead (2-3 us per
+call on this machine) is larger than the arithmetic at these sizes. Measured here on
+an LDP of the MPC with 3 active constraints (m = 8, timeit, best of 5): this version
+35 us; the same algorithm on numpy arrays (np.linalg.lstsq on the passive columns,
+E.T @ r for the dual) 268 us. The passive-set least squares is a Cholesky
+factorization of the passive block of E^T E, grown by one column per step (a column
+numerically dependent on the passive ones is rejected, Lawson & Hanson's guard) and
+rebuilt when columns leave. Working on E^T E squares the condition number of the
+passive columns; qp.py checks and, where it matters, recomputes the LDP solution.
 
 An iteration cap (default 3 m + 10 passive-set solves) bounds the run time: the
 result then says converged=False instead of looping.
@@ -46,22 +47,22 @@ def nnls(E, f, max_iter: int | None = None) -> NnlsResult:
     return NnlsResult(x, float(np.linalg.norm(E @ x - f)), iterations, converged)
 
 
-def nnls_gram(gram: list, etf: list, fnorm: float, max_iter: int | None = None):
+def nnls_gram(gram: list, etf: list, fnorm: float, max_iter: int | None = None, start=()):
     """NNLS given gram = E^T E (m lists of m floats), etf = E^T f and fnorm = ||f||.
 
+    start: indices to try as the initial passive set (a warm start, e.g. the previous
+    solution's); used only if their least-squares solution is positive.
     Returns (x, passive, iterations, converged): x the solution as a list, passive the
     indices with x > 0 (in the order they entered).
     """
     m = len(etf)
     max_iter = 3 * m + 10 if max_iter is None else max_iter
-    thresholds = [DUAL_TOL * fnorm * math.sqrt(gram[j][j]) for j in range(m)]
-    x = [0.0] * m
-    passive, chol = [], []
-    w = list(etf)                          # dual vector E^T (f - E x)
+    dual_tol2 = (DUAL_TOL * fnorm) ** 2
+    x, passive, chol, w = _initial(gram, etf, [j for j in start if j < m])
     rejected = set()
-    iterations = 0
+    iterations = 1 if passive else 0
     while True:
-        t = _entering(w, thresholds, passive, rejected)
+        t = _entering(w, gram, dual_tol2, passive, rejected)
         if t is None:
             return x, passive, iterations, True
         if iterations >= max_iter:
@@ -84,11 +85,29 @@ def nnls_gram(gram: list, etf: list, fnorm: float, max_iter: int | None = None):
             chol, passive = _factor(gram, [j for j in passive if x[j] > 0.0])
             iterations += 1
             s = _solve(chol, etf, passive)
-        x = [0.0] * m
-        for j, value in zip(passive, s):
-            x[j] = value
-        w = [e - sum(row[i] * x[i] for i in passive) for e, row in zip(etf, gram)]
+        x, w = _primal_dual(gram, etf, passive, s)
         rejected.clear()
+
+
+def _initial(gram, etf, start):
+    """(x, passive, chol, w) from the warm start if its least squares is positive, else from x = 0."""
+    if start:
+        chol, passive = _factor(gram, start)
+        s = _solve(chol, etf, passive)
+        if passive and min(s) > 0.0:
+            x, w = _primal_dual(gram, etf, passive, s)
+            return x, passive, chol, w
+    return [0.0] * len(etf), [], [], list(etf)
+
+
+def _primal_dual(gram, etf, passive, s):
+    """x with x[passive] = s, 0 elsewhere, and the dual w = E^T f - E^T E x."""
+    x = [0.0] * len(etf)
+    w = etf
+    for j, value in zip(passive, s):
+        x[j] = value
+        w = [wi - g * value for wi, g in zip(w, gram[j])]
+    return x, w
 
 
 def solve_subset(gram: list, rhs: list, indices: list):
@@ -99,11 +118,11 @@ def solve_subset(gram: list, rhs: list, indices: list):
     return _solve(chol, rhs, kept), kept
 
 
-def _entering(w, thresholds, passive, rejected):
-    """Index of the largest dual component above its threshold outside the passive set."""
+def _entering(w, gram, dual_tol2, passive, rejected):
+    """Index of the largest dual component w_j > DUAL_TOL ||e_j|| ||f|| outside the passive set."""
     best, best_w = None, 0.0
-    for j, (wj, thr) in enumerate(zip(w, thresholds)):
-        if wj > thr and wj > best_w and j not in passive and j not in rejected:
+    for j, wj in enumerate(w):
+        if wj > best_w and wj * wj > dual_tol2 * gram[j][j] and j not in passive and j not in rejected:
             best, best_w = j, wj
     return best
 
@@ -122,9 +141,14 @@ def _append(chol, gram, passive, t) -> bool:
     """Grows the Cholesky factor of gram[passive, passive] by column t; False if t is dependent."""
     row = gram[t]
     l = []
+    d2 = row[t]
     for i, li in enumerate(chol):
-        l.append((row[passive[i]] - sum(a * b for a, b in zip(li, l))) / li[i])
-    d2 = row[t] - sum(a * a for a in l)
+        acc = row[passive[i]]
+        for k in range(i):
+            acc -= li[k] * l[k]
+        acc /= li[i]
+        l.append(acc)
+        d2 -= acc * acc
     if d2 <= RANK_TOL * row[t]:
         return False
     l.append(math.sqrt(d2))
@@ -141,12 +165,19 @@ def _factor(gram, passive):
     return chol, kept
 
 
-def _solve(chol, etf, passive):
-    """Least squares on the passive columns: (L L^T) s = etf[passive]."""
-    y = []
-    for i, li in enumerate(chol):
-        y.append((etf[passive[i]] - sum(a * b for a, b in zip(li, y))) / li[i])
-    s = [0.0] * len(y)
-    for i in range(len(y) - 1, -1, -1):
-        s[i] = (y[i] - sum(chol[k][i] * s[k] for k in range(i + 1, len(y)))) / chol[i][i]
+def _solve(chol, rhs, indices):
+    """(L L^T) s = rhs[indices] by forward and back substitution."""
+    n = len(chol)
+    s = [0.0] * n
+    for i in range(n):
+        acc = rhs[indices[i]]
+        li = chol[i]
+        for k in range(i):
+            acc -= li[k] * s[k]
+        s[i] = acc / li[i]
+    for i in range(n - 1, -1, -1):
+        acc = s[i]
+        for k in range(i + 1, n):
+            acc -= chol[k][i] * s[k]
+        s[i] = acc / chol[i][i]
     return s

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 import scipy.optimize
 
-from controller_fmu.nnls import nnls
+from controller_fmu.nnls import nnls, nnls_gram
 
 
 def random_matrices(seed: int, count: int):
@@ -70,3 +70,15 @@ def test_iteration_cap_stops_without_converging():
     assert nnls(E, f).iterations > 1
     capped = nnls(E, f, max_iter=1)
     assert not capped.converged and capped.iterations == 1
+
+
+def test_warm_start_reaches_the_same_residual():
+    rng = np.random.default_rng(4)
+    for _ in range(200):
+        E, f = rng.normal(size=(5, 8)), rng.normal(size=5)
+        gram, etf = (E.T @ E).tolist(), (E.T @ f).tolist()
+        cold = nnls_gram(gram, etf, float(np.linalg.norm(f)))
+        start = list(rng.choice(8, rng.integers(1, 5), replace=False))
+        warm = nnls_gram(gram, etf, float(np.linalg.norm(f)), start=start)
+        assert warm[3]
+        np.testing.assert_allclose(np.linalg.norm(E @ warm[0] - f), np.linalg.norm(E @ cold[0] - f), atol=1e-12)
