@@ -32,7 +32,7 @@ Default cvxpy backend: DAQP, by measurement (benchmarks/qp_agreement.py --backen
 benchmarks/bench_qp.py for the times, MPC problems, this 2-core machine):
   DAQP      max rel. difference 1e-10, infeasibility always agreed, ~2.8 ms per solve
   CLARABEL  3e-5 (36 problems above 1e-6) even with tolerances 1e-10, ~2.7 ms
-  OSQP      4e-6, 1 error and 1 false "infeasible" at eps 1e-10, ~3.1 ms
+  OSQP      3e-8, but 1 error and 1 false "infeasible" at eps 1e-10, ~3.1 ms
   SCS       8e-9 on 400 problems, ~3.0 ms
   HIGHS     hung (no answer within 120 s) on the first agreement problem: not offered
   SCIPY     no QP support
