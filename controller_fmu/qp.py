@@ -76,13 +76,14 @@ class QpResult:
 
 
 def make_qp_solver(name: str, Gamma: np.ndarray, max_constraints: int, backend: str | None = None):
-    """The QP solver `name` (one of QP_SOLVERS) for eq. (6) with this Gamma."""
+    """The QP solver `name` (one of QP_SOLVERS) for eq. (6) with this Gamma.
+
+    backend: the cvxpy backend (default DEFAULT_CVXPY_BACKEND); the ldp solver has none and ignores it.
+    """
     if name not in QP_SOLVERS:
         raise ValueError(f"solver {name!r}: must be one of {', '.join(QP_SOLVERS)}")
     Gamma = np.array(Gamma, dtype=float)
     if name == "ldp":
-        if backend is not None:
-            raise ValueError(f"backend {backend!r}: only the cvxpy solver has a backend")
         return LdpSolver(Gamma, max_constraints)
     return CvxpySolver(Gamma, max_constraints, DEFAULT_CVXPY_BACKEND if backend is None else backend)
 

@@ -164,5 +164,5 @@ def test_unknown_names_raise_value_error_naming_the_setting():
         make_qp_solver("foo", Gamma, 8)
     with pytest.raises(ValueError, match="cvxpy backend 'GUROBI': must be one of .*DAQP"):
         make_qp_solver("cvxpy", Gamma, 8, backend="GUROBI")
-    with pytest.raises(ValueError, match="backend"):
-        make_qp_solver("ldp", Gamma, 8, backend="DAQP")
+    assert make_qp_solver("ldp", Gamma, 8, backend="DAQP").solve(np.zeros(len(Gamma)), np.eye(4), -np.ones(4)).status \
+        == "optimal"
