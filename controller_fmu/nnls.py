@@ -78,7 +78,7 @@ def nnls_gram(gram: list, etf: list, fnorm: float, max_iter: int | None = None, 
             chol.pop()
             rejected.add(t)
             continue
-        while min(s) <= 0.0:               # step back to the boundary, drop zeroed columns
+        while s and min(s) <= 0.0:         # step back to the boundary, drop zeroed columns
             if iterations >= max_iter:
                 return x, passive, iterations, False
             _step_to_boundary(x, passive, s)
