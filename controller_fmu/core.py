@@ -145,6 +145,8 @@ class ControllerSettings:
         _one_of("tail", self.tail, TAILS)
         if self.backend is not None and not isinstance(self.backend, str):
             raise ValueError(f"backend {self.backend!r}: must be a solver name or None")
+        if self.backend is not None and self.solver != "cvxpy":
+            raise ValueError(f"backend {self.backend!r}: only the cvxpy solver has a backend")
         if not isinstance(self.arm, ArmParameters):
             raise ValueError(f"arm {self.arm!r}: must be an ArmParameters")
         if not isinstance(self.delay_compensation, bool):
