@@ -120,50 +120,107 @@ class LdpSolver(_QpSolverBase):
         v0 = self._unconstrained @ b
         if m == 0:
             return QpResult(v0, OPTIMAL, 0)
-        violation = h - S @ v0                                          # h~ = h - S v0
-        violation_list = violation.tolist()
-        h_list = h.tolist()
-        if _satisfied(violation_list, h_list, FEASIBILITY_TOL):
+        violation = (h - S @ v0).tolist()                               # h~ = h - S v0
+        h = h.tolist()
+        if _satisfied(violation, h, FEASIBILITY_TOL):
             return QpResult(v0, OPTIMAL, 0)
+        v, status, iterations = self._solve_ldp(v0.tolist(), S, violation, h)
+        return QpResult(np.array(v), status, iterations)
+
+    def solve_moves(self, v0: list, moves) -> QpResult:
+        """Eq. (6) with the MPC's constraints, given its unconstrained minimum v0 (a list) instead of b.
+
+        moves[j] = (M, lower, upper): lower <= M (v[2j], v[2j+1]) <= upper, M a 2x2 nested tuple; the
+        rows of S v >= h are [M; -M] v(k+j) >= [lower; -upper], move by move. Returns v as a list.
+        The same algorithm as `solve`, in plain floats where numpy's call overhead would dominate.
+        """
+        self._check_rows(4 * len(moves))
+        violation, h = _move_violations(v0, moves)
+        if _satisfied(violation, h, FEASIBILITY_TOL):
+            return QpResult(v0, OPTIMAL, 0)
+        return QpResult(*self._solve_ldp(v0, _move_rows(moves, len(v0)), violation, h))
+
+    def _solve_ldp(self, v0, S, violation, h):
+        """(v, status, iterations) of the QP whose unconstrained minimum v0 violates S v >= h (violation = h - S v0).
+
+        The LDP in the coordinates of the module docstring: with W = (Gamma^T Gamma)^-1, G G^T = S W S^T
+        and v = v0 + W S^T mu; the residual h - S v = h~ - G G^T mu then needs no S.
+        """
+        S = np.asarray(S)
         metric_st = self._metric @ S.T
-        ggt = S @ metric_st                                             # G G^T
-        scale = _ldp_scale(violation_list, ggt.diagonal().tolist())
+        ggt = (S @ metric_st).tolist()                                  # G G^T
+        directions = metric_st.T.tolist()                               # row i of S, through W
+        scale = _ldp_scale(violation, [row[i] for i, row in enumerate(ggt)])
         if not math.isfinite(scale):
-            return QpResult(v0, ERROR, 0)
-        c = violation * (1.0 / scale)
-        gram = (ggt + np.multiply.outer(c, c)).tolist()                 # E^T E, E = [G^T; h~^T / s]
-        c = c.tolist()                                                  # E^T f
+            return v0, ERROR, 0
+        c = [d / scale for d in violation]                              # E^T f
+        gram = [[g + ci * cj for g, cj in zip(row, c)] for row, ci in zip(ggt, c)]  # E^T E, E = [G^T; h~^T / s]
         x, active, iterations, converged = nnls_gram(gram, c, 1.0, start=self._active)
         rho = 1.0 - sum(map(mul, c, x))                                 # ||E x - f||^2
         if not converged or not math.isfinite(rho):
-            return QpResult(v0, ERROR, iterations)
+            return v0, ERROR, iterations
         if rho <= INFEASIBILITY_TOL:
-            return QpResult(v0, INFEASIBLE, iterations)
+            return v0, INFEASIBLE, iterations
         if rho >= ACCURATE_RHO:
-            v = v0 + metric_st @ x * (scale / rho)                      # z = -r[:n] / r[n]
+            multipliers = [xi * (scale / rho) for xi in x]              # z = -r[:n] / r[n]
         else:
-            v = _on_active_set(v0, metric_st, ggt.tolist(), violation_list, active)
-        if v is None or not _satisfied((h - S @ v).tolist(), h_list, SOLUTION_TOL):
-            return QpResult(v0, INFEASIBLE, iterations)
+            multipliers = _active_set_multipliers(ggt, violation, active)
+        if multipliers is None or not _satisfied(_plus_combination(violation, ggt, [-mu for mu in multipliers]),
+                                                 h, SOLUTION_TOL):
+            return v0, INFEASIBLE, iterations
         self._active = active
-        return QpResult(v, OPTIMAL, iterations)
+        return _plus_combination(v0, directions, multipliers), OPTIMAL, iterations
 
 
-def _on_active_set(v0, metric_st, ggt, violation, active):
-    """v = v0 + (Gamma^T Gamma)^-1 S_A^T mu with G_A G_A^T mu = h~_A: the LDP solution on the NNLS's
-    active set A without the cancellation in rho; None if a multiplier is negative."""
+def _move_violations(v0, moves):
+    """(h - S v0, h) for the rows [M; -M] v(k+j) >= [lower; -upper] of each move j (see solve_moves)."""
+    violation, h = [], []
+    for j, (((m11, m12), (m21, m22)), (l1, l2), (u1, u2)) in enumerate(moves):
+        v1, v2 = v0[2 * j], v0[2 * j + 1]
+        a1, a2 = m11 * v1 + m12 * v2, m21 * v1 + m22 * v2
+        violation += (l1 - a1, l2 - a2, a1 - u1, a2 - u2)
+        h += (l1, l2, -u1, -u2)
+    return violation, h
+
+
+def _move_rows(moves, n: int) -> list:
+    """The rows of S (lists of n floats) for the moves' constraints (see solve_moves)."""
+    rows = []
+    for j, ((m1, m2), _, _) in enumerate(moves):
+        for sign, (a, b) in ((1.0, m1), (1.0, m2), (-1.0, m1), (-1.0, m2)):
+            row = [0.0] * n
+            row[2 * j], row[2 * j + 1] = sign * a, sign * b
+            rows.append(row)
+    return rows
+
+
+def _active_set_multipliers(ggt, violation, active):
+    """mu with G_A G_A^T mu_A = h~_A, 0 elsewhere: the LDP solution's multipliers on the NNLS's active set A,
+    without the cancellation in rho; None if one is negative."""
     mu, kept = solve_subset(ggt, violation, active)
     if min(mu) < 0.0:
         return None
     multipliers = [0.0] * len(violation)
     for i, value in zip(kept, mu):
         multipliers[i] = value
-    return v0 + metric_st @ multipliers
+    return multipliers
+
+
+def _plus_combination(base, vectors, weights) -> list:
+    """base + sum_i weights[i] vectors[i], skipping zero weights."""
+    result = list(base)
+    for vector, weight in zip(vectors, weights):
+        if weight:
+            result = [r + weight * e for r, e in zip(result, vector)]
+    return result
 
 
 def _satisfied(violation, h, tol: float) -> bool:
     """h - S v <= tol (1 + |h|), row by row."""
-    return all(d <= tol * (1.0 + abs(hi)) for d, hi in zip(violation, h))
+    for d, hi in zip(violation, h):
+        if not d <= tol * (1.0 + abs(hi)):  # not >: a NaN fails
+            return False
+    return True
 
 
 def _ldp_scale(violation, squared_norms) -> float:

@@ -166,3 +166,30 @@ def test_unknown_names_raise_value_error_naming_the_setting():
         make_qp_solver("cvxpy", Gamma, 8, backend="GUROBI")
     assert make_qp_solver("ldp", Gamma, 8, backend="DAQP").solve(np.zeros(len(Gamma)), np.eye(4), -np.ones(4)).status \
         == "optimal"
+
+
+def as_moves(S, h):
+    """(M, lower, upper) per move of rows [M; -M] v(k+j) >= [lower; -upper] (torque_rows' layout)."""
+    return [(tuple(map(tuple, S[4 * j:4 * j + 2, 2 * j:2 * j + 2])), tuple(h[4 * j:4 * j + 2]),
+             tuple(-h[4 * j + 2:4 * j + 4])) for j in range(len(h) // 4)]
+
+
+@pytest.mark.parametrize("lam", [1e-6, 1e-4, 1e-1])
+def test_solve_moves_equals_solve_given_the_unconstrained_minimum(lam):
+    Gamma = mpc_gamma(lam)
+    rng = np.random.default_rng(12)
+    general, moves_entry = make_qp_solver("ldp", Gamma, 8), make_qp_solver("ldp", Gamma, 8)
+    statuses = set()
+    for trial in range(60):
+        S, h = torque_rows(rng)
+        if trial % 10 == 0:  # upper = lower - 1: infeasible
+            h[2:4] = 1.0 - h[:2]
+        rows = 4 * (trial % 3)  # 0, 4 or 8 rows
+        S, h = S[:rows], h[:rows]
+        b = 10 ** rng.uniform(-1, 1) * mpc_b(rng, *Gamma.shape)
+        v0 = np.linalg.lstsq(Gamma, b, rcond=None)[0].tolist()
+        expected, result = general.solve(b, S, h), moves_entry.solve_moves(v0, as_moves(S, h))
+        assert result.status == expected.status and isinstance(result.v, list)
+        assert relative_difference(np.array(result.v), expected.v) <= 1e-9
+        statuses.add((result.status, result.iterations > 0))
+    assert statuses == {("optimal", False), ("optimal", True), ("infeasible", True)}
