@@ -48,13 +48,13 @@ def active_fraction(settings, inputs):
     """How often the unconstrained minimum violates the constraints (the QP's active-set path runs)."""
     controller = FlMpcController(settings)
     solver, active = controller._solver, []
-    original = solver.solve
+    original = solver.solve_moves  # the ldp solver's entry point for the controller
 
-    def counting(b, S, h):
-        result = original(b, S, h)
+    def counting(*problem):
+        result = original(*problem)
         active.append(result.iterations > 0)
         return result
-    solver.solve = counting
+    solver.solve_moves = counting
     for x, reference in inputs:
         controller.step(x, reference)
     return np.mean(active)

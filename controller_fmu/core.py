@@ -179,6 +179,14 @@ class ControlOutput:
     violation: float      # max over joints of how far tau_mpc lies beyond the limits (>= 0)
 
 
+def _finite_bounds(constraints) -> bool:
+    """False on overflow in the mapping, i.e. numerical trouble (M is finite)."""
+    total = 0.0
+    for _, (lower1, lower2), (upper1, upper2) in constraints:
+        total += lower1 + lower2 - upper1 - upper2
+    return math.isfinite(total)
+
+
 class FlMpcController:
     def __init__(self, settings: ControllerSettings = ControllerSettings()):
         self.settings = s = settings
@@ -189,6 +197,13 @@ class FlMpcController:
         Gamma = np.vstack([H, math.sqrt(s.lam) * np.eye(2 * s.Nu)])  # eq. (6)
         self._solver = make_qp_solver(s.solver, Gamma, max_constraints=4 * s.Nu, backend=s.backend)
         n_outputs = s.N2 - s.N1 + 1
+        # The unconstrained minimum of (6), v0 = Gamma^+ b = K (r - F z) = [K, -K F] [r; z], with K the columns
+        # of Gamma^+ = (Gamma^T Gamma)^-1 Gamma^T on r - f (b's tail is zero); [r; z] lives in this buffer.
+        K = np.linalg.pinv(Gamma)[:, :2 * n_outputs]
+        self._minimum_gain = np.hstack([K, -K @ F])
+        self._reference_and_state = np.zeros(2 * n_outputs + 4)
+        self._reference_part = self._reference_and_state[:2 * n_outputs].reshape(n_outputs, 2)
+        self._state_part = self._reference_and_state[2 * n_outputs:]
         self._free_response = F.reshape(n_outputs, 2, 4)  # f = F z, one (2, 4) block per y(k+j)
         # b of eq. (6) lives in this buffer: b[:2 n_outputs] = r - f, written through an (n_outputs, 2) view.
         self._b = np.zeros(2 * n_outputs + 2 * s.Nu)
@@ -221,17 +236,14 @@ class FlMpcController:
             x = predicted
         beta, alpha = linearizing_terms(self._coefficients, x)  # eq. (21)
         z = state_transform(x)  # eq. (19)
-        b = self._b
-        np.subtract(r, self._free_response.dot(z), out=self._b_head)  # eq. (6)
-        if not math.isfinite(b.dot(b)):
+        v0 = self._unconstrained_minimum(r, z)
+        if v0 is None:
             return self._safe_output(x, Status.BAD_INPUT if not np.isfinite(r).all() else Status.FALLBACK)
         constraints = self._move_constraints(z, beta, alpha)
-        S, h = self._stack(constraints)
-        if S is None:
+        if not _finite_bounds(constraints):
             return self._safe_output(x, Status.FALLBACK)
-        result, n_dropped = self._solve(b, S, h, len(constraints))
-        moves = result.v.tolist() if result is not None else [math.nan]
-        if not all(map(math.isfinite, moves)):
+        moves, n_dropped = self._solve(self._qp(r, z, v0, constraints), len(constraints))
+        if moves is None or not all(map(math.isfinite, moves)):
             return self._safe_output(x, Status.FALLBACK)
         self._previous_moves = [(moves[i], moves[i + 1]) for i in range(0, len(moves), 2)]
         v = self._previous_moves[0]
@@ -250,6 +262,18 @@ class FlMpcController:
         if r.shape != (self.settings.N2, 2):
             raise ValueError(f"reference of shape {r.shape}: must be (2,) (held) or (N2, 2) = ({self.settings.N2}, 2)")
         return r[self._preview_rows]
+
+    def _unconstrained_minimum(self, r, z) -> list:
+        """v0 = [K, -K F] [r; z] (see __init__) as a list, or None if [r; z] is not finite (or its norm overflows).
+
+        A held r(k) is broadcast over the horizon.
+        """
+        self._reference_part[...] = r
+        self._state_part[:] = z
+        reference_and_state = self._reference_and_state
+        if not math.isfinite(reference_and_state.dot(reference_and_state)):
+            return None
+        return self._minimum_gain.dot(reference_and_state).tolist()
 
     def _predict_one_step(self, x):
         """x(k+1) from the controller's arm model under the torque already sent, or None if it blows up."""
@@ -275,10 +299,7 @@ class FlMpcController:
                                     self._tau_lb, self._tau_ub) for zj in later]
 
     def _stack(self, constraints):
-        """(S, h) of eq. (6): lower <= M v(k+j) <= upper as the rows [M; -M] v(k+j) >= [lower; -upper].
-
-        (None, None) if not finite.
-        """
+        """(S, h) of eq. (6): lower <= M v(k+j) <= upper as the rows [M; -M] v(k+j) >= [lower; -upper]."""
         if not constraints:
             return self._no_constraints
         width = 2 * self.settings.Nu
@@ -288,18 +309,36 @@ class FlMpcController:
             S[i], S[i + 1], S[i + width], S[i + width + 1] = m11, m12, m21, m22
             S[i + 2 * width], S[i + 2 * width + 1], S[i + 3 * width], S[i + 3 * width + 1] = -m11, -m12, -m21, -m22
             h += (lower[0], lower[1], -upper[0], -upper[1])
-        if not math.isfinite(sum(h)):  # overflow in the mapping: numerical trouble (M is finite)
-            return None, None
         return np.array(S).reshape(len(h), width), np.array(h)
 
-    def _solve(self, b, S, h, n_constrained):
-        """The QP (6), dropping the last moves' constraints while infeasible: (result or None, n_dropped)."""
+    def _qp(self, r, z, v0, constraints):
+        """solve(k): the QP (6) with the constraints of the first k moves, as (status, moves as a list).
+
+        The ldp solver takes v0 and the moves' constraints directly (solve_moves); any other (cvxpy) gets
+        b, S and h.
+        """
+        solver = self._solver
+        if hasattr(solver, "solve_moves"):
+            def solve(k):
+                result = solver.solve_moves(v0, constraints[:k])
+                return result.status, result.v
+        else:
+            np.subtract(r, self._free_response.dot(z), out=self._b_head)  # b = [r - f; 0], eq. (6)
+            S, h = self._stack(constraints)
+
+            def solve(k):
+                result = solver.solve(self._b, S[:4 * k], h[:4 * k])
+                return result.status, result.v.tolist()
+        return solve
+
+    @staticmethod
+    def _solve(solve, n_constrained):
+        """The QP (6), dropping the last moves' constraints while infeasible: (moves or None, n_dropped)."""
         for n_dropped in range(n_constrained + 1):
-            rows = 4 * (n_constrained - n_dropped)
-            result = self._solver.solve(b, S[:rows], h[:rows])
-            if result.status == "optimal":
-                return result, n_dropped
-            if result.status != "infeasible":
+            status, moves = solve(n_constrained - n_dropped)
+            if status == "optimal":
+                return moves, n_dropped
+            if status != "infeasible":
                 return None, n_dropped
         return None, n_constrained
 

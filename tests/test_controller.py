@@ -256,3 +256,19 @@ def test_cvxpy_solver_gives_the_same_step_as_ldp():
     cvx = FlMpcController(ControllerSettings(solver="cvxpy")).step(X, FAR)
     assert cvx.status == ldp.status == Status.OK
     assert cvx.tau == pytest.approx(ldp.tau, abs=1e-4) and cvx.v == pytest.approx(ldp.v, abs=1e-5)
+
+
+@pytest.mark.parametrize("settings", [ControllerSettings(), ControllerSettings(technique="tech1", mapping="box"),
+                                      ControllerSettings(Nu=3, tail="hold"),
+                                      ControllerSettings(delay_compensation=True)])
+def test_ldp_from_the_unconstrained_minimum_equals_the_general_qp(settings):
+    """The ldp solver's solve_moves (v0 and the moves' constraints) against solve (b, S, h), over a closed loop."""
+    fast, (general, _) = FlMpcController(settings), recording(settings)
+    plant = Plant(settings.arm, x0=X)
+    for k in range(150):
+        reference = FAR if k < 100 else (-0.5, 0.3)
+        out, expected = fast.step(plant.x, reference), general.step(plant.x, reference)
+        assert (out.status, out.n_dropped) == (expected.status, expected.n_dropped)
+        for name in ("tau", "tau_mpc", "v", "v_lb", "v_ub"):
+            assert getattr(out, name) == pytest.approx(getattr(expected, name), rel=1e-9, abs=1e-9), name
+        plant.step(*out.tau, settings.Ts)
