@@ -158,7 +158,7 @@ def recorded_problems(path: Path):
     data = np.load(path)
     Gamma = data["Gamma"]
     for b, S, h, m in zip(data["b"], data["S"], data["h"], data["m"]):
-        yield "recorded", Gamma, b, S[:m], h[:m]
+        yield f"recorded ({path.stem})", Gamma, b, S[:m], h[:m]
 
 
 def reference_solve(Gamma, b, S, h):
@@ -234,12 +234,12 @@ def main(argv=None) -> int:
     parser.add_argument("--count", type=int, default=10000)
     parser.add_argument("--backend", default=DEFAULT_CVXPY_BACKEND)
     parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--recorded", type=Path)
+    parser.add_argument("--recorded", type=Path, action="append", default=[],
+                        help="a file of problems recorded from closed loops (benchmarks/record_qps.py); repeatable")
     args = parser.parse_args(argv)
     agreement = Agreement(args.backend)
     streams = [problems(np.random.default_rng(args.seed), args.count)]
-    if args.recorded:
-        streams.append(recorded_problems(args.recorded))
+    streams += [recorded_problems(path) for path in args.recorded]
     for stream in streams:
         for problem in stream:
             agreement.check(*problem)
