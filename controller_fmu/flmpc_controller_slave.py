@@ -54,6 +54,10 @@ REFERENCE = (
 )
 
 
+# ControlOutput field -> the FMU outputs of joints 1 and 2
+JOINT_OUTPUTS = tuple((name, f"{name}[1]", f"{name}[2]") for name in ("tau", "tau_mpc", "v", "v_lb", "v_ub"))
+
+
 def _joint_variables(prefix, values, unit, text):
     return [Variable(f"{prefix}[{i}]", float(values[i - 1]), unit, text.format(i=i)) for i in (1, 2)]
 
@@ -157,8 +161,8 @@ class FLMPCController(DeclaredSlave):
         out = self.controller.step(x, reference)
         elapsed = (time.perf_counter() - start) * 1e6
         o = self.outputs
-        for name in ("tau", "tau_mpc", "v", "v_lb", "v_ub"):
-            o[f"{name}[1]"], o[f"{name}[2]"] = getattr(out, name)
+        for field, first, second in JOINT_OUTPUTS:
+            o[first], o[second] = getattr(out, field)
         o["r_used[1]"], o["r_used[2]"] = r_now
         o["status"], o["n_dropped"], o["step_time_us"] = int(out.status), int(out.n_dropped), elapsed
         if out.status == Status.BAD_INPUT:

@@ -46,6 +46,7 @@ class ReferenceGenerator:
         self.kind, self.period = kind, float(period)
         self.amplitude = np.array(amplitude, dtype=float)
         self.offset = np.array(offset, dtype=float)
+        self._preview_offsets = {}
 
     @classmethod
     def default(cls, kind: str) -> "ReferenceGenerator":
@@ -64,7 +65,7 @@ class ReferenceGenerator:
 
     def values(self, times) -> np.ndarray:
         """r at each of `times`, shape (len(times), 2)."""
-        return self.offset + np.outer(self._shape(np.asarray(times, dtype=float)), self.amplitude)
+        return self.offset + self._shape(np.asarray(times, dtype=float))[:, None] * self.amplitude
 
     def value(self, t: float) -> tuple[float, float]:
         """r(t), in plain floats: the FMU calls it every sample, where numpy on 2-vectors costs 15x more."""
@@ -80,4 +81,7 @@ class ReferenceGenerator:
 
     def preview(self, t: float, N2: int, Ts: float) -> np.ndarray:
         """r(t + Ts), ..., r(t + N2 Ts): shape (N2, 2), what FlMpcController.step takes."""
-        return self.values(t + Ts * np.arange(1, N2 + 1))
+        offsets = self._preview_offsets.get((N2, Ts))
+        if offsets is None:  # once per (N2, Ts): the preview runs every sample
+            offsets = self._preview_offsets[(N2, Ts)] = Ts * np.arange(1, N2 + 1)
+        return self.offset + self._shape(t + offsets)[:, None] * self.amplitude
