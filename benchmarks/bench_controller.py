@@ -17,9 +17,11 @@ sys.path.insert(0, str(Path(__file__).parent))
 from timing import interleaved, report  # noqa: E402
 
 from controller_fmu.core import ControllerSettings, FlMpcController  # noqa: E402
+from controller_fmu.qp import DEFAULT_CVXPY_BACKEND  # noqa: E402
 from controller_fmu.reference import ReferenceGenerator  # noqa: E402
 from orchestrator.inprocess import simulate_closed_loop  # noqa: E402
 
+CVXPY_LABEL = f"cvxpy ({DEFAULT_CVXPY_BACKEND}, DPP)"
 STATE = ["plant.q[1]", "plant.qd[1]", "plant.q[2]", "plant.qd[2]"]
 
 
@@ -64,7 +66,7 @@ def main():
     ldp = ControllerSettings()
     inputs = recorded_inputs(ldp)
     calls = {"ldp (default: variable, exact)": stepper(ldp, inputs),
-             "cvxpy (CLARABEL, DPP)": stepper(ControllerSettings(solver="cvxpy"), inputs)}
+             CVXPY_LABEL: stepper(ControllerSettings(solver="cvxpy"), inputs)}
     samples = interleaved(calls, repeats=2000, rounds=5)
     samples.update(interleaved({"ldp, tech1 exact": stepper(ControllerSettings(technique="tech1"), inputs),
                                 "ldp, tech2 box": stepper(ControllerSettings(technique="tech2", mapping="box"), inputs),
@@ -74,7 +76,7 @@ def main():
           f"{100 * active_fraction(ldp, inputs):.0f} % of the default's steps:")
     report(samples)
     ldp_median = np.median(samples["ldp (default: variable, exact)"])
-    ratio = np.median(samples["cvxpy (CLARABEL, DPP)"]) / ldp_median
+    ratio = np.median(samples[CVXPY_LABEL]) / ldp_median
     print(f"  ratio cvxpy / ldp (medians): {ratio:.1f}")
     print(f"target median <= 40 us: {'met' if ldp_median <= 40 else 'NOT met'} ({ldp_median:.1f} us); "
           f"target ratio >= 25: {'met' if ratio >= 25 else 'NOT met'} ({ratio:.1f})")
