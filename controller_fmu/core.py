@@ -78,7 +78,7 @@ from controller_fmu.mappings import MAPPING_FUNCTIONS, MAPPINGS, reported_box, t
 from controller_fmu.prediction import TAILS, inverse_state_transform, predicted_states, prediction_matrices, \
     state_transform
 from controller_fmu.qp import QP_SOLVERS, make_qp_solver
-from plant_fmu.model import ArmParameters, linearizing_terms
+from plant_fmu.model import ArmParameters, linearizing_law
 from plant_fmu.plant import Plant
 
 TECHNIQUES = ("unconstrained", "tech1", "tech2", "variable")
@@ -191,6 +191,7 @@ class FlMpcController:
     def __init__(self, settings: ControllerSettings = ControllerSettings()):
         self.settings = s = settings
         self._coefficients = s.arm.coefficients()
+        self._linearize = linearizing_law(self._coefficients)  # x -> (beta, alpha), eq. (21)
         self._tau_lb, self._tau_ub = tuple(map(float, s.tau_min)), tuple(map(float, s.tau_max))
         self._map = MAPPING_FUNCTIONS[s.mapping]
         F, H = prediction_matrices(s.Ts, s.N1, s.N2, s.Nu, s.tail)
@@ -234,7 +235,7 @@ class FlMpcController:
             if predicted is None:
                 return self._safe_output(x, Status.FALLBACK)
             x = predicted
-        beta, alpha = linearizing_terms(self._coefficients, x)  # eq. (21)
+        beta, alpha = self._linearize(x)  # eq. (21)
         z = state_transform(x)  # eq. (19)
         v0 = self._unconstrained_minimum(r, z)
         if v0 is None:
@@ -295,7 +296,7 @@ class FlMpcController:
             return [first] * self.settings.Nu
         # variable, eq. (15)-(16): z(k+j|k) from v(k+j-1|k-1), j = 1..Nu-1
         later = predicted_states(z, self._previous_moves[1:], self.settings.Ts)[1:]
-        return [first] + [self._map(*linearizing_terms(self._coefficients, inverse_state_transform(zj)),
+        return [first] + [self._map(*self._linearize(inverse_state_transform(zj)),
                                     self._tau_lb, self._tau_ub) for zj in later]
 
     def _stack(self, constraints):
@@ -358,7 +359,7 @@ class FlMpcController:
         self._previous_moves = [(0.0, 0.0)] * self.settings.Nu
         tau = self._last_tau
         if all(math.isfinite(value) for value in x):
-            alpha = linearizing_terms(self._coefficients, x)[1]
+            alpha = self._linearize(x)[1]
             if all(math.isfinite(a) for a in alpha):
                 tau = self._clip(alpha)
         return self._output(tau, (0.0, 0.0), UNBOUNDED, status, 0)

@@ -77,25 +77,29 @@ class ArmCoefficients:
     g22: float
 
 
-def inertia_matrix(c: ArmCoefficients, q1: float, q2: float) -> tuple[float, float, float]:
-    """H(q) of eq. (17) as (H11, H12 cos(q1 - q2), H22); it is symmetric."""
-    return c.H11, c.H12 * math.cos(q1 - q2), c.H22
+def linearizing_law(c: ArmCoefficients):
+    """beta(x) = H(q) and alpha(x) = C(q, qd) qd + g(q) of eq. (17), the terms of the feedback linearization (21):
+    a function x = [q1, q1dot, q2, q2dot] -> (beta, alpha), beta a symmetric 2x2 nested tuple
+    ((H11, H12 cos(q1 - q2)), (H12 cos(q1 - q2), H22)), alpha the Coriolis, centripetal and gravity torques.
 
-
-def bias_torques(c: ArmCoefficients, x) -> tuple[float, float]:
-    """C(q, qd) qd + g(q) of eq. (17): Coriolis, centripetal and gravity torques.
-
-    This is alpha(x) of the feedback linearization (21).
+    The coefficients are bound as locals of a closure (as in acceleration_law): this runs once per
+    constrained move and control step.
     """
-    q1, qd1, q2, qd2 = x
-    s = c.h * math.sin(q1 - q2)
-    return s * qd2 * qd2 + c.g11 * math.sin(q1), -s * qd1 * qd1 + c.g22 * math.sin(q2)
+    H11, H22, H12, h, g11, g22 = c.H11, c.H22, c.H12, c.h, c.g11, c.g22
+    sin, cos = math.sin, math.cos
+
+    def terms(x):
+        q1, qd1, q2, qd2 = x
+        m12 = H12 * cos(q1 - q2)
+        s = h * sin(q1 - q2)
+        return ((H11, m12), (m12, H22)), (s * qd2 * qd2 + g11 * sin(q1), -s * qd1 * qd1 + g22 * sin(q2))
+
+    return terms
 
 
 def linearizing_terms(c: ArmCoefficients, x):
-    """beta(x) = H(q) (a 2x2 nested tuple) and alpha(x), eq. (21): tau = beta v + alpha."""
-    H11, H12, H22 = inertia_matrix(c, x[0], x[2])
-    return ((H11, H12), (H12, H22)), bias_torques(c, x)
+    """beta(x) = H(q) (a 2x2 nested tuple) and alpha(x), eq. (21): tau = beta v + alpha (see linearizing_law)."""
+    return linearizing_law(c)(x)
 
 
 def acceleration_law(c: ArmCoefficients):
