@@ -71,6 +71,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from enum import IntEnum
+from typing import NamedTuple
 
 import numpy as np
 
@@ -167,8 +168,7 @@ class Status(IntEnum):
 UNBOUNDED = ((-math.inf, -math.inf), (math.inf, math.inf))
 
 
-@dataclass(frozen=True)
-class ControlOutput:
+class ControlOutput(NamedTuple):  # immutable; a NamedTuple is cheaper to create than a frozen dataclass
     tau: tuple            # sent: always within [tau_min, tau_max]
     tau_mpc: tuple        # asked for by the MPC, before the final saturation
     v: tuple              # first move

@@ -44,7 +44,7 @@ from __future__ import annotations
 
 import math
 from operator import mul
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -68,8 +68,7 @@ BACKEND_SETTINGS = {
 DEFAULT_CVXPY_BACKEND = "DAQP"
 
 
-@dataclass(frozen=True)
-class QpResult:
+class QpResult(NamedTuple):  # immutable; a NamedTuple is cheaper to create than a frozen dataclass
     v: np.ndarray    # the solution (n,); for infeasible/error: the unconstrained minimum
     status: str      # "optimal" | "infeasible" | "error"
     iterations: int  # NNLS iterations (ldp) or solver iterations if known (cvxpy), 0 if none

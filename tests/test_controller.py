@@ -251,6 +251,15 @@ def test_reset_forgets_the_previous_moves_and_torque():
     assert controller.step(X, FAR) == first
 
 
+def test_outputs_are_immutable():
+    out = FlMpcController().step(X, FAR)
+    with pytest.raises(AttributeError):
+        out.tau = (0.0, 0.0)
+    result = FlMpcController()._solver.solve_moves([0.0] * 4, [])
+    with pytest.raises(AttributeError):
+        result.status = "error"
+
+
 def test_cvxpy_solver_gives_the_same_step_as_ldp():
     ldp = FlMpcController(ControllerSettings()).step(X, FAR)
     cvx = FlMpcController(ControllerSettings(solver="cvxpy")).step(X, FAR)
