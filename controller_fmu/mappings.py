@@ -44,22 +44,39 @@ class MoveConstraints(NamedTuple):
 
 def inverse_input_map(beta, alpha):
     """(beta_bar, alpha_bar) of eq. (9): v = alpha_bar + beta_bar tau."""
+    b11, b12, b21, b22, a1, a2 = _inverse_entries(beta, alpha)
+    return ((b11, b12), (b21, b22)), (a1, a2)
+
+
+def _inverse_entries(beta, alpha):
+    """inverse_input_map flat, (b11, b12, b21, b22, a1, a2): no nested tuples on the step's hot path."""
     (a, b), (c, d) = beta
     inv_det = 1.0 / (a * d - b * c)
-    beta_bar = ((d * inv_det, -b * inv_det), (-c * inv_det, a * inv_det))
-    alpha_bar = (-(beta_bar[0][0] * alpha[0] + beta_bar[0][1] * alpha[1]),
-                 -(beta_bar[1][0] * alpha[0] + beta_bar[1][1] * alpha[1]))
-    return beta_bar, alpha_bar
+    b11, b12, b21, b22 = d * inv_det, -b * inv_det, -c * inv_det, a * inv_det
+    return b11, b12, b21, b22, -(b11 * alpha[0] + b12 * alpha[1]), -(b21 * alpha[0] + b22 * alpha[1])
 
 
 def bounding_box(beta, alpha, tau_lb, tau_ub):
     """(v_lb, v_ub) of eq. (10): componentwise min and max of alpha_bar + beta_bar tau over the box."""
-    ((b11, b12), (b21, b22)), (a1, a2) = inverse_input_map(beta, alpha)
+    b11, b12, b21, b22, a1, a2 = _inverse_entries(beta, alpha)
     (l1, l2), (u1, u2) = tau_lb, tau_ub
-    lo11, hi11 = (b11 * l1, b11 * u1) if b11 >= 0 else (b11 * u1, b11 * l1)
-    lo12, hi12 = (b12 * l2, b12 * u2) if b12 >= 0 else (b12 * u2, b12 * l2)
-    lo21, hi21 = (b21 * l1, b21 * u1) if b21 >= 0 else (b21 * u1, b21 * l1)
-    lo22, hi22 = (b22 * l2, b22 * u2) if b22 >= 0 else (b22 * u2, b22 * l2)
+    # (lo_ij, hi_ij): the min and max of b_ij tau_j over [l_j, u_j]
+    if b11 >= 0:
+        lo11, hi11 = b11 * l1, b11 * u1
+    else:
+        lo11, hi11 = b11 * u1, b11 * l1
+    if b12 >= 0:
+        lo12, hi12 = b12 * l2, b12 * u2
+    else:
+        lo12, hi12 = b12 * u2, b12 * l2
+    if b21 >= 0:
+        lo21, hi21 = b21 * l1, b21 * u1
+    else:
+        lo21, hi21 = b21 * u1, b21 * l1
+    if b22 >= 0:
+        lo22, hi22 = b22 * l2, b22 * u2
+    else:
+        lo22, hi22 = b22 * u2, b22 * l2
     return (a1 + lo11 + lo12, a2 + lo21 + lo22), (a1 + hi11 + hi12, a2 + hi21 + hi22)
 
 

@@ -68,6 +68,20 @@ def test_box_is_the_tight_bounding_box_of_eq_10(x):
     assert reported_box(constraints, beta, alpha, TAU_LB, TAU_UB) == (v_lb, v_ub)  # exact shows it
 
 
+entries = st.floats(-3.0, 3.0)
+
+
+@given(st.tuples(st.tuples(entries, entries), st.tuples(entries, entries)), st.tuples(rates, rates))
+def test_bounding_box_of_any_invertible_beta_is_the_corners_min_and_max(beta, alpha):
+    """Every sign pattern of beta_bar (the arm's beta is symmetric positive definite, so not all are reached)."""
+    (a, b), (c, d) = beta
+    if abs(a * d - b * c) < 1e-3:
+        return
+    corners = np.array([v_of(beta, alpha, (t1, t2)) for t1 in (TAU_LB[0], TAU_UB[0]) for t2 in (TAU_LB[1], TAU_UB[1])])
+    v_lb, v_ub = bounding_box(beta, alpha, TAU_LB, TAU_UB)
+    assert np.allclose(v_lb, corners.min(axis=0), rtol=1e-12, atol=1e-9)
+    assert np.allclose(v_ub, corners.max(axis=0), rtol=1e-12, atol=1e-9)
+
 def test_box_admits_torques_far_beyond_the_limits():
     beta, alpha = linearizing_terms(C, (0.0, 0.0, 0.0, 0.0))  # q1 - q2 = 0: the strongest coupling
     v_lb, v_ub = bounding_box(beta, alpha, TAU_LB, TAU_UB)
