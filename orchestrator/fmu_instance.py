@@ -1,6 +1,7 @@
 """One FMI 2.0 co-simulation instance over FMPy, addressed by variable name, with its log kept."""
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 from fmpy import extract
@@ -50,22 +51,22 @@ class ValueBlock:
 class FmuInstance:
     """Instantiates the FMU at `path` and enters initialization mode; `initialize()` leaves it."""
 
-    def __init__(self, path: Path, instance_name: str, model_name: str | None = None,
-                 log: FmuLog | None = None, unzip_dir: str | None = None):
+    def __init__(self, path: Path, instance_name: str, model_name: str | None = None):
         self.path, self.name = Path(path), instance_name
         self.description = checked_fmu(self.path, model_name)
         self.vars = {v.name: v for v in self.description.modelVariables}
-        self.log = log if log is not None else FmuLog()
+        self.log = FmuLog()
         self._callbacks = fmi2CallbackFunctions()
         self._callbacks.logger = fmi2CallbackLoggerTYPE(self.log)
         self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        self._closed = self._fatal = False
-        self.unzip_dir = unzip_dir or extract(str(self.path))
+        self._closed = self._fatal = self._instantiated = False
+        self.unzip_dir = extract(str(self.path))
         self.slave = FMU2Slave(guid=self.description.guid, unzipDirectory=self.unzip_dir,
                                modelIdentifier=self.description.coSimulation.modelIdentifier,
                                instanceName=instance_name)
         self._call(self.slave.instantiate, callbacks=self._callbacks, loggingOn=True)
+        self._instantiated = True
         self._call(self.slave.setupExperiment, startTime=0.0)
         self._call(self.slave.enterInitializationMode)
         self._do_step = self.slave._functions["fmi2DoStep"]
@@ -120,13 +121,15 @@ class FmuInstance:
         if self._closed:
             return
         self._closed = True
-        if self._fatal:
-            return  # FMI 2.0: after fmi2Fatal no function may be called, freeInstance included
-        try:
-            self.slave.terminate()
-        except Exception:
-            pass  # an instance that failed may refuse terminate; it is freed all the same
-        self.slave.freeInstance()
+        # FMI 2.0: after fmi2Fatal no function may be called, freeInstance included
+        if self._instantiated and not self._fatal:
+            try:
+                self.slave.terminate()
+            except Exception:
+                pass  # an instance that failed may refuse terminate; it is freed all the same
+            self.slave.freeInstance()
+        # The library stays loaded (pythonfmu keeps its interpreter); its extracted files can go.
+        shutil.rmtree(self.unzip_dir, ignore_errors=True)
 
     def __enter__(self):
         return self

@@ -9,15 +9,12 @@ STATUS_NAMES = ("ok", "warning", "discard", "error", "fatal", "pending")
 class FmuLog:
     """An FMI 2.0 logger callback (for FMPy) that keeps every message."""
 
-    def __init__(self, echo: bool = False):
+    def __init__(self):
         self.messages: list[tuple[str, str, str]] = []  # (instance, status, message)
-        self.echo = echo
 
     def __call__(self, component_environment, instance_name, status, category, message):
         entry = (_text(instance_name), STATUS_NAMES[status] if 0 <= status < 6 else str(status), _text(message))
         self.messages.append(entry)
-        if self.echo:
-            print(f"[{entry[0]}] {entry[1]}: {entry[2]}")
 
     def last_problem(self) -> str | None:
         """The last message of status error or fatal, on one line."""
