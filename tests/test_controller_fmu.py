@@ -183,3 +183,12 @@ def test_cli_simulate_refuses_an_fmu_of_another_model(fmu_dir, tmp_path):
     (tmp_path / "TwoLinkPlant.fmu").write_bytes((fmu_dir / "TwoLinkPlant.fmu").read_bytes())
     result = twolink("simulate", "--fmu-dir", str(tmp_path), "--stop-time", "0.1", "--out", str(tmp_path / "x.csv"))
     assert result.returncode == 2 and "model 'TwoLinkPlant', expected 'FLMPCController'" in result.stderr
+
+
+def test_cli_simulate_writes_parquet_with_the_same_columns(fmu_dir, tmp_path):
+    out = tmp_path / "run.parquet"
+    result = twolink("simulate", "--fmu-dir", str(fmu_dir), "--stop-time", "0.5", "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    frame = pd.read_parquet(out)
+    assert frame.columns[0] == "time" and "plant.q[1]" in frame.columns and "controller.status" in frame.columns
+    assert len(frame) == 51 and frame["time"].iloc[-1] == pytest.approx(0.5)
