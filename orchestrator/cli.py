@@ -119,6 +119,8 @@ def add_scenario_options(p):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from orchestrator.master import MASTERS
+
     parser = argparse.ArgumentParser(prog="twolink", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
 
@@ -151,7 +153,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fmu-dir", default=str(DEFAULT_FMU_DIR))
     p.add_argument("--out", default="results", help="folder for metrics.csv and the figures")
     p.add_argument("--stop-time", type=float, default=10.0)
-    p.add_argument("--master", choices=("gauss-seidel", "jacobi"), default="gauss-seidel")
+    p.add_argument("--master", choices=MASTERS, default="gauss-seidel")
     p.set_defaults(run=cmd_compare)
 
     p = sub.add_parser("export-ssp", help="write the closed loop as an SSP 1.0 archive for other tools")

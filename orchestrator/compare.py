@@ -25,6 +25,8 @@ PLOTTED = (("unconstrained", "exact"), ("tech1", "decoupled"), ("tech2", "decoup
            ("variable", "decoupled"), ("variable", "exact"))
 COLUMNS = ["reference", "technique", "mapping", "iae_q1", "iae_q2", "max_abs_tau1", "max_abs_tau2",
            "max_violation", "overshoot_q1", "overshoot_q2"]
+# The table's max |tau| is the torque the MPC asked for: the torque sent is clipped to the limits in every case.
+METRIC_OF_COLUMN = {"max_abs_tau1": "max_abs_tau_mpc1", "max_abs_tau2": "max_abs_tau_mpc2"}
 
 
 def case_label(technique: str, mapping: str) -> str:
@@ -48,8 +50,7 @@ def metrics_table(runs: dict) -> pd.DataFrame:
         m = summary(frame)
         rows.append({"reference": reference, "technique": technique,
                      "mapping": "-" if technique == "unconstrained" else mapping,
-                     **{k: m[k if not k.startswith("max_abs_tau") else k.replace("tau", "tau_mpc")]
-                        for k in COLUMNS[3:]}})
+                     **{column: m[METRIC_OF_COLUMN.get(column, column)] for column in COLUMNS[3:]}})
     return pd.DataFrame(rows, columns=COLUMNS)
 
 

@@ -192,3 +192,18 @@ def test_cli_simulate_writes_parquet_with_the_same_columns(fmu_dir, tmp_path):
     frame = pd.read_parquet(out)
     assert frame.columns[0] == "time" and "plant.q[1]" in frame.columns and "controller.status" in frame.columns
     assert len(frame) == 51 and frame["time"].iloc[-1] == pytest.approx(0.5)
+
+
+def test_cli_compare_writes_the_metrics_table_and_the_figures(fmu_dir, tmp_path):
+    result = twolink("compare", "--fmu-dir", str(fmu_dir), "--stop-time", "1", "--out", str(tmp_path))
+    assert result.returncode == 0, result.stderr
+    for suffix in ("", "_tail-hold"):
+        table = pd.read_csv(tmp_path / f"metrics{suffix}.csv")
+        assert list(table.columns) == ["reference", "technique", "mapping", "iae_q1", "iae_q2", "max_abs_tau1",
+                                       "max_abs_tau2", "max_violation", "overshoot_q1", "overshoot_q2"]
+        assert len(table) == 16 and set(table["reference"]) == {"square", "sine"}
+        exact = table[table["mapping"] == "exact"]
+        assert (exact["max_violation"] <= 1e-9).all() and (exact["max_abs_tau1"] <= 200 + 1e-9).all()
+        assert (table[table["technique"] == "unconstrained"]["max_violation"] > 10).all()  # it saturates
+        for name in (f"fig6_square{suffix}.png", f"fig7_sine{suffix}.png"):
+            assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
