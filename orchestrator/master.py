@@ -33,6 +33,14 @@ from orchestrator.fmu_instance import FmuInstance
 MASTERS = ("gauss-seidel", "jacobi")
 
 
+def communication_steps(stop_time: float, step: float) -> int:
+    """How many steps of `step` make `stop_time`, which must be a positive multiple of it."""
+    steps = int(round(stop_time / step))
+    if steps < 1 or abs(steps * step - stop_time) > 1e-9 * max(1.0, stop_time):
+        raise UserError(f"stop time {stop_time!r}: must be a positive multiple of the step {step}")
+    return steps
+
+
 def split_name(qualified: str) -> tuple[str, str]:
     """'plant.q[1]' -> ('plant', 'q[1]')."""
     component, _, variable = qualified.partition(".")
@@ -121,9 +129,7 @@ class System:
 
     def run(self, stop_time: float, progress: bool = False) -> pd.DataFrame:
         """Every output of every component at each communication point, time first."""
-        steps = int(round(stop_time / self.step))
-        if steps < 1 or abs(steps * self.step - stop_time) > 1e-9 * max(1.0, stop_time):
-            raise UserError(f"stop time {stop_time!r}: must be a positive multiple of the step {self.step}")
+        steps = communication_steps(stop_time, self.step)
         rows = np.empty((steps + 1, len(self.columns) + 1))
         values = self._read_all()
         rows[0] = [0.0] + values

@@ -27,7 +27,7 @@ import pandas as pd
 from orchestrator.csv_output import atomic_output
 from orchestrator.errors import UserError
 from orchestrator.fmu_files import checked_fmu
-from orchestrator.master import split_name
+from orchestrator.master import communication_steps, split_name
 
 SSD_NAME = "SystemStructure.ssd"
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -228,7 +228,7 @@ def run_ssp_fmpy(path: Path, stop_time: float, step: float) -> pd.DataFrame:
     from fmpy.ssp import simulation
     from fmpy.ssp.ssd import find_components
 
-    steps = _steps(stop_time, step)
+    steps = communication_steps(stop_time, step)
     outputs = _output_connectors(path)
     components = find_components(_fmpy_ssd(path).system)
     parameters = _fmpy_parameter_set(components)
@@ -253,7 +253,7 @@ def run_ssp_libcosim(path: Path, stop_time: float, step: float) -> pd.DataFrame:
     from libcosimpy.CosimObserver import CosimObserver
     from libcosimpy._internal import get_last_error_message
 
-    steps = _steps(stop_time, step)
+    steps = communication_steps(stop_time, step)
     outputs = _output_connectors(path)
     log_output_level(CosimLogLevel.WARNING)
     try:
@@ -270,13 +270,6 @@ def run_ssp_libcosim(path: Path, stop_time: float, step: float) -> pd.DataFrame:
             raise RuntimeError(f"libcosim: step {k} of {path} failed ({get_last_error_message()})")
         rows.append([k * step] + [value for index, kind, refs, _ in groups for value in read[kind](index, refs)])
     return pd.DataFrame(rows, columns=["time"] + [column for *_, columns in groups for column in columns])
-
-
-def _steps(stop_time: float, step: float) -> int:
-    steps = int(round(stop_time / step))
-    if steps < 1 or abs(steps * step - stop_time) > 1e-9 * max(1.0, stop_time):
-        raise UserError(f"stop time {stop_time!r}: must be a positive multiple of the step {step}")
-    return steps
 
 
 def _output_connectors(path: Path) -> list[tuple[str, str, str, str]]:
