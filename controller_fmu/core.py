@@ -102,6 +102,14 @@ def _finite(name, value):
         raise ValueError(f"{name} {value!r}: must be a finite number")
 
 
+def step_divides(step: float, Ts: float) -> bool:
+    """True if a communication step of `step` s divides the sampling time Ts (to round-off)."""
+    if not step > 0:
+        return False
+    ratio = Ts / step
+    return round(ratio) >= 1 and abs(ratio - round(ratio)) < 1e-9 * ratio
+
+
 @dataclass(frozen=True)
 class ControllerSettings:
     Ts: float = 0.01

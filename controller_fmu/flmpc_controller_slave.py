@@ -11,7 +11,8 @@ import time
 from pythonfmu import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
-from controller_fmu.core import MAPPINGS, TAILS, TECHNIQUES, ControllerSettings, FlMpcController, Status
+from controller_fmu.core import (MAPPINGS, TAILS, TECHNIQUES, ControllerSettings, FlMpcController, Status,
+                                 step_divides)
 from controller_fmu.qp import QP_SOLVERS
 from controller_fmu.reference import REFERENCE_KINDS, ReferenceGenerator
 from plant_fmu.declaration import Variable
@@ -77,7 +78,6 @@ class FLMPCController(DeclaredSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.parameters = {}
         arm = [Variable(f"arm.{p.name}", p.start, p.unit, f"Controller's arm model: {p.description}")
                for p in ARM_PARAMETERS]
         limits = (_joint_variables("tau_min", DEFAULTS.tau_min, "N.m", "Lower torque limit of joint {i}")
@@ -87,7 +87,7 @@ class FLMPCController(DeclaredSlave):
                      + _joint_variables("reference_offset", REFERENCE_DEFAULTS.offset, "rad",
                                         "Offset of the built-in reference of joint {i}"))
         for var in [s for _, s in SETTINGS.values()] + arm + limits + list(REFERENCE) + reference:
-            self._declare_parameter(var)
+            self.declare_parameter(var)
         self.inputs = {}
         for name, unit, text in (("q", "rad", "Measured angle of link {i}"),
                                  ("qd", "rad/s", "Measured angular velocity of link {i}"),
@@ -114,11 +114,6 @@ class FLMPCController(DeclaredSlave):
         self.controller = self.generator = None
         self.next_sample = 0
 
-    def _declare_parameter(self, var: Variable):
-        self.parameters[var.name] = var.start
-        self.declare(var, "parameter", getter=lambda: self.parameters[var.name],
-                     setter=lambda v: self.parameters.__setitem__(var.name, v))
-
     def _declare_output(self, var: Variable):
         self.outputs[var.name] = var.start
         self.declare(var, "output", getter=lambda: self.outputs[var.name])
@@ -140,8 +135,7 @@ class FLMPCController(DeclaredSlave):
 
     def step(self, current_time: float, step_size: float) -> bool:
         Ts = self.controller.settings.Ts
-        ratio = Ts / step_size
-        if not (step_size > 0 and abs(ratio - round(ratio)) < 1e-9 * ratio):
+        if not step_divides(step_size, Ts):
             raise ValueError(f"communication step {step_size:g} s does not divide the sampling time Ts = {Ts:g} s")
         if current_time >= self.next_sample * Ts - 1e-9 * Ts:  # a sample instant: compute, else hold
             self._sample(current_time, Ts)

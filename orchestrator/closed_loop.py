@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import pandas as pd
 
+from controller_fmu.core import step_divides
 from orchestrator.errors import UserError
 from orchestrator.fmu_files import checked_fmu
 from orchestrator.master import System
@@ -20,8 +21,7 @@ def sampling_time(description: dict) -> float:
 def check_sampling(description: dict):
     """The communication step must divide the controller's sampling time Ts."""
     step, Ts = float(description["step"]), sampling_time(description)
-    ratio = Ts / step
-    if not (step > 0 and abs(ratio - round(ratio)) < 1e-9 * ratio and round(ratio) >= 1):
+    if not step_divides(step, Ts):
         raise UserError(f"communication step {step:g} s does not divide the controller's sampling time Ts = {Ts:g} s")
 
 

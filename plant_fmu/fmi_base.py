@@ -39,6 +39,7 @@ class DeclaredSlave(Fmi2Slave):
         super().__init__(**kwargs)
         self._units: dict[str, str] = {}
         self._real_getters, self._real_setters = {}, {}
+        self.parameters: dict = {}  # parameter values by FMI name, set before initialization
         self.initialization_error: str | None = "exitInitializationMode was not called"
 
     def declare(self, var: Variable, causality: str, getter, setter=None):
@@ -67,6 +68,12 @@ class DeclaredSlave(Fmi2Slave):
             self._real_getters[variable.value_reference] = getter
             if setter is not None:
                 self._real_setters[variable.value_reference] = setter
+
+    def declare_parameter(self, var: Variable):
+        """Register `var` as a fixed parameter whose value lives in self.parameters."""
+        self.parameters[var.name] = var.start
+        self.declare(var, "parameter", getter=lambda: self.parameters[var.name],
+                     setter=lambda v: self.parameters.__setitem__(var.name, v))
 
     # Fast paths for the Real variables a master gets and sets every step (pythonfmu's
     # get_real/set_real check each variable's type on every call).

@@ -36,16 +36,14 @@ class TwoLinkPlant(DeclaredSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.parameters = {p.name: p.start for p in PARAMETERS}
-        self.parameters.update({s.name: s.start for s in SETTINGS})
         self.tau = [0.0, 0.0]
         self.plant = None
         for p in PARAMETERS + SETTINGS:
-            self._declare_parameter(p)
+            self.declare_parameter(p)
         for i in (1, 2):
-            self._declare_parameter(Variable(f"q_start[{i}]", 0.0, "rad", f"Initial angle of link {i}"))
-            self._declare_parameter(Variable(f"qd_start[{i}]", 0.0, "rad/s", f"Initial angular velocity of link {i}"))
-            self._declare_parameter(Variable(f"tau_max[{i}]", TAU_MAX[i - 1], "N.m", f"Actuator limit of joint {i} (> 0)"))
+            self.declare_parameter(Variable(f"q_start[{i}]", 0.0, "rad", f"Initial angle of link {i}"))
+            self.declare_parameter(Variable(f"qd_start[{i}]", 0.0, "rad/s", f"Initial angular velocity of link {i}"))
+            self.declare_parameter(Variable(f"tau_max[{i}]", TAU_MAX[i - 1], "N.m", f"Actuator limit of joint {i} (> 0)"))
         for i in (1, 2):
             self.declare(Variable(f"tau[{i}]", 0.0, "N.m", f"Torque commanded at joint {i}"), "input",
                          getter=lambda k=i - 1: self.tau[k], setter=lambda v, k=i - 1: self.tau.__setitem__(k, v))
@@ -58,11 +56,6 @@ class TwoLinkPlant(DeclaredSlave):
                          "output", getter=lambda k=i - 1: self.plant.tau_applied[k] if self.plant else 0.0)
         self.declare(Variable("energy", 0.0, "J", "Total mechanical energy (potential zero with both links horizontal)"),
                      "output", getter=lambda: self.plant.energy if self.plant else float("nan"))
-
-    def _declare_parameter(self, var: Variable):
-        self.parameters.setdefault(var.name, var.start)
-        self.declare(var, "parameter", getter=lambda: self.parameters[var.name],
-                     setter=lambda v: self.parameters.__setitem__(var.name, v))
 
     def _make_plant(self) -> Plant:
         p = self.parameters
