@@ -15,12 +15,12 @@ from controller_fmu.core import (MAPPINGS, TAILS, TECHNIQUES, ControllerSettings
                                  step_divides)
 from controller_fmu.qp import QP_SOLVERS
 from controller_fmu.reference import REFERENCE_KINDS, ReferenceGenerator
-from plant_fmu.declaration import Variable
-from plant_fmu.fmi_base import DeclaredSlave
-from plant_fmu.model import PARAMETERS as ARM_PARAMETERS
+from fmu_support.variable import Variable, dataclass_variables
+from fmu_support.slave import DeclaredSlave
 from plant_fmu.model import ArmParameters
 
 DEFAULTS = ControllerSettings()
+ARM = dataclass_variables(ArmParameters, "arm.", lambda text: f"Controller's arm model: {text}")
 REFERENCE_DEFAULTS = ReferenceGenerator.default("square")
 REFERENCE_SOURCES = ("input",) + REFERENCE_KINDS
 
@@ -78,8 +78,7 @@ class FLMPCController(DeclaredSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        arm = [Variable(f"arm.{p.name}", p.start, p.unit, f"Controller's arm model: {p.description}")
-               for p in ARM_PARAMETERS]
+        arm = list(ARM)
         limits = (_joint_variables("tau_min", DEFAULTS.tau_min, "N.m", "Lower torque limit of joint {i}")
                   + _joint_variables("tau_max", DEFAULTS.tau_max, "N.m", "Upper torque limit of joint {i}"))
         reference = (_joint_variables("reference_amplitude", REFERENCE_DEFAULTS.amplitude, "rad",
@@ -120,7 +119,7 @@ class FLMPCController(DeclaredSlave):
 
     def initialize(self):
         p = self.parameters
-        arm = ArmParameters(**{a.name: p[f"arm.{a.name}"] for a in ARM_PARAMETERS})
+        arm = ArmParameters(**{a.name[len("arm."):]: p[a.name] for a in ARM})
         settings = {field: p[name] for name, (field, _) in SETTINGS.items()}
         settings["backend"] = settings["backend"] or None
         self.controller = FlMpcController(ControllerSettings(

@@ -16,8 +16,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, fields
 
-from plant_fmu.declaration import Variable
-
 
 def _parameter(start: float, unit: str, description: str):
     return field(default=start, metadata={"unit": unit, "description": description})
@@ -58,11 +56,6 @@ class ArmParameters:
             g11=-(self.m1 * self.lc1 + self.m2 * self.l1) * self.g,
             g22=-self.m2 * self.lc2 * self.g,
         )
-
-
-# The parameter declarations of the model, for the FMU adapters.
-PARAMETERS = tuple(Variable(f.name, f.default, f.metadata["unit"], f.metadata["description"])
-                   for f in fields(ArmParameters))
 
 
 @dataclass(frozen=True)

@@ -7,11 +7,13 @@ from __future__ import annotations
 
 from pythonfmu import DefaultExperiment
 
-from plant_fmu.declaration import Variable
-from plant_fmu.fmi_base import DeclaredSlave
+from fmu_support.variable import Variable, dataclass_variables
+from fmu_support.slave import DeclaredSlave
 from plant_fmu.integrators import INTEGRATORS
-from plant_fmu.model import PARAMETERS, ArmParameters
+from plant_fmu.model import ArmParameters
 from plant_fmu.plant import TAU_MAX, Plant
+
+ARM = dataclass_variables(ArmParameters)
 
 STATE = (  # (position, velocity) per joint, x = [q1, q1dot, q2, q2dot]
     ("q[{i}]", "rad", "Absolute angle of link {i} (0 upright, pi hanging)"),
@@ -38,7 +40,7 @@ class TwoLinkPlant(DeclaredSlave):
         super().__init__(**kwargs)
         self.tau = [0.0, 0.0]
         self.plant = None
-        for p in PARAMETERS + SETTINGS:
+        for p in ARM + SETTINGS:
             self.declare_parameter(p)
         for i in (1, 2):
             self.declare_parameter(Variable(f"q_start[{i}]", 0.0, "rad", f"Initial angle of link {i}"))
@@ -59,7 +61,7 @@ class TwoLinkPlant(DeclaredSlave):
 
     def _make_plant(self) -> Plant:
         p = self.parameters
-        return Plant(ArmParameters(**{a.name: p[a.name] for a in PARAMETERS}),
+        return Plant(ArmParameters(**{a.name: p[a.name] for a in ARM}),
                      x0=(p["q_start[1]"], p["qd_start[1]"], p["q_start[2]"], p["qd_start[2]"]),
                      tau_max=(p["tau_max[1]"], p["tau_max[2]"]), saturate=p["saturate"],
                      integrator=p["integrator"], substeps=p["substeps"], rtol=p["rtol"], atol=p["atol"])

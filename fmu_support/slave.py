@@ -1,7 +1,7 @@
 """The pythonfmu base class both FMUs use.
 
 pythonfmu 0.7 writes no units and no <InitialUnknowns>; this base registers
-declared variables (plant_fmu/declaration.py) and writes `unit` attributes,
+declared variables (fmu_support/variable.py) and writes `unit` attributes,
 <UnitDefinitions> and <ModelStructure><InitialUnknowns> into the description.
 """
 from __future__ import annotations
@@ -12,7 +12,7 @@ from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 from pythonfmu.variables import Boolean, Integer, Real, String
 
-from plant_fmu.declaration import Variable
+from fmu_support.variable import Variable
 
 # SI exponents (and factor) of every unit the project's FMUs use, for <UnitDefinitions>.
 BASE_UNITS = {
