@@ -42,7 +42,7 @@ def main():
         runs[f"FMUs, {solver}"] = lambda d=description: run_closed_loop(d, STOP_TIME)
         settings = ControllerSettings(solver=solver)
         runs[f"in-process, {solver}"] = lambda s=settings: simulate_closed_loop(
-            s, ReferenceGenerator(kind="square"), STOP_TIME)
+            s, ReferenceGenerator.default("square"), STOP_TIME)
     seconds = {name: [] for name in runs}
     for _ in range(args.rounds):
         for name, run in runs.items():

@@ -13,11 +13,11 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 from timing import interleaved, report, sample  # noqa: E402
 
-from plant_fmu.plant import Plant  # noqa: E402
+from plant_fmu.plant import Plant, PlantSettings  # noqa: E402
 
 
 def stepper(**settings):
-    plant = Plant(x0=(0.5, 0.0, -0.3, 0.0), **settings)
+    plant = Plant(settings=PlantSettings.from_state((0.5, 0.0, -0.3, 0.0), **settings))
     torques = itertools.cycle([(150.0 * math.sin(0.01 * k), -80.0 * math.cos(0.013 * k)) for k in range(1000)])
     return lambda: plant.step(*next(torques), 0.01)
 

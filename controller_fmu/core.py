@@ -79,27 +79,13 @@ from controller_fmu.mappings import MAPPING_FUNCTIONS, MAPPINGS, reported_box, t
 from controller_fmu.prediction import TAILS, inverse_state_transform, predicted_states, prediction_matrices, \
     state_transform
 from controller_fmu.qp import QP_SOLVERS, make_qp_solver
+from declarations import check, nested, setting
 from plant_fmu.model import ArmParameters, linearizing_law
-from plant_fmu.plant import Plant
+from plant_fmu.plant import PAPER_TORQUE_LIMITS, Plant, PlantSettings
 
 TECHNIQUES = ("unconstrained", "tech1", "tech2", "variable")
 __all__ = ["TECHNIQUES", "MAPPINGS", "TAILS", "QP_SOLVERS", "ControllerSettings", "Status", "ControlOutput",
            "FlMpcController"]
-
-
-def _one_of(name, value, allowed):
-    if value not in allowed:
-        raise ValueError(f"{name} {value!r}: must be one of {', '.join(allowed)}")
-
-
-def _integer_at_least(name, value, lowest):
-    if isinstance(value, bool) or not isinstance(value, int) or value < lowest:
-        raise ValueError(f"{name} {value!r}: must be an integer >= {lowest}")
-
-
-def _finite(name, value):
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ValueError(f"{name} {value!r}: must be a finite number")
 
 
 def step_divides(step: float, Ts: float) -> bool:
@@ -112,56 +98,43 @@ def step_divides(step: float, Ts: float) -> bool:
 
 @dataclass(frozen=True)
 class ControllerSettings:
-    Ts: float = 0.01
-    N1: int = 2
-    N2: int = 20
-    Nu: int = 2
-    lam: float = 1e-4
-    tau_min: tuple = (-200.0, -100.0)
-    tau_max: tuple = (200.0, 100.0)
-    technique: str = "variable"
-    mapping: str = "exact"
-    solver: str = "ldp"
-    backend: str | None = None
-    tail: str = "zero"
-    arm: ArmParameters = ArmParameters()
-    delay_compensation: bool = False
+    """Every setting of the controller, declared once (declarations): the FMU's parameters derive from it."""
+
+    Ts: float = setting(0.01, "Sampling time; the communication step must divide it", "s",
+                        minimum=0.0, exclusive_minimum=True)
+    N1: int = setting(2, "Lower cost horizon N1 of eq. (5)", minimum=1)
+    N2: int = setting(20, "Upper cost horizon N2 of eq. (5) (>= N1)", minimum=1)
+    Nu: int = setting(2, "Control horizon Nu of eq. (5) (<= N2)", minimum=1)
+    lam: float = setting(1e-4, "Weight lambda of the moves in the cost (5)", minimum=0.0, fmi_name="lambda")
+    tau_min: tuple = setting(tuple(-limit for limit in PAPER_TORQUE_LIMITS), "Lower torque limit of joint {i}",
+                             "N.m")
+    tau_max: tuple = setting(PAPER_TORQUE_LIMITS, "Upper torque limit of joint {i}", "N.m")
+    technique: str = setting("variable", "Constraint technique: unconstrained, tech1 (13), tech2 (14), "
+                             "variable (15)-(16)", choices=TECHNIQUES)
+    mapping: str = setting("exact", "Mapping of the torque box onto v: box (eq. 10), decoupled (eq. 12), "
+                           "exact (the polytope tau_min - alpha <= beta v <= tau_max - alpha)", choices=MAPPINGS)
+    solver: str = setting("ldp", "QP solver (ldp: the paper's SVD + LDP/NNLS)", choices=QP_SOLVERS)
+    backend: str = setting("", "cvxpy backend solver; empty: the project's default")
+    tail: str = setting("zero", "Prediction after the Nu moves: zero (v = 0, H as printed) or hold "
+                        "(last move held)", choices=TAILS)
+    arm: ArmParameters = nested(ArmParameters, "arm.", "Controller's arm model: ")
+    delay_compensation: bool = setting(False, "Control the state predicted one step ahead from the torque "
+                                       "already sent: for masters that step all FMUs before exchanging values "
+                                       "(Jacobi), where the torque arrives one step late")
 
     def __post_init__(self):
-        _finite("Ts", self.Ts)
-        if self.Ts <= 0:
-            raise ValueError(f"Ts {self.Ts!r}: must be > 0")
-        _integer_at_least("N1", self.N1, 1)
-        _integer_at_least("N2", self.N2, self.N1)
-        _integer_at_least("Nu", self.Nu, 1)
+        check(self)
+        if self.N2 < self.N1:
+            raise ValueError(f"N2 = {self.N2!r}: must be >= N1 = {self.N1}")
         if self.Nu > self.N2:
-            raise ValueError(f"Nu {self.Nu!r}: must be <= N2 = {self.N2}")
-        _finite("lam", self.lam)
-        if self.lam < 0:
-            raise ValueError(f"lam {self.lam!r}: must be >= 0")
-        for name in ("tau_min", "tau_max"):
-            pair = getattr(self, name)
-            if not isinstance(pair, (tuple, list)) or len(pair) != 2:
-                raise ValueError(f"{name} {pair!r}: must be two numbers (joint 1, joint 2)")
-            for i, value in enumerate(pair, start=1):
-                _finite(f"{name}[{i}]", value)
+            raise ValueError(f"Nu = {self.Nu!r}: must be <= N2 = {self.N2}")
         for i, (lo, hi) in enumerate(zip(self.tau_min, self.tau_max), start=1):
             if lo >= hi:
-                raise ValueError(f"tau_min[{i}] {lo!r}: must be < tau_max[{i}] = {hi!r}")
-        _one_of("technique", self.technique, TECHNIQUES)
-        _one_of("mapping", self.mapping, MAPPINGS)
-        _one_of("solver", self.solver, QP_SOLVERS)
-        _one_of("tail", self.tail, TAILS)
-        if self.backend is not None and not isinstance(self.backend, str):
-            raise ValueError(f"backend {self.backend!r}: must be a solver name or None")
-        if self.backend is not None and self.solver != "cvxpy":
-            raise ValueError(f"backend {self.backend!r}: only the cvxpy solver has a backend")
-        if not isinstance(self.arm, ArmParameters):
-            raise ValueError(f"arm {self.arm!r}: must be an ArmParameters")
-        if not isinstance(self.delay_compensation, bool):
-            raise ValueError(f"delay_compensation {self.delay_compensation!r}: must be True or False")
+                raise ValueError(f"tau_min[{i}] = {lo!r}: must be < tau_max[{i}] = {hi!r}")
+        if self.backend and self.solver != "cvxpy":
+            raise ValueError(f"backend = {self.backend!r}: only the cvxpy solver has a backend")
         if self.lam == 0 and self.N2 - self.N1 + 1 < self.Nu:
-            raise ValueError(f"lam 0: needs N2 - N1 + 1 >= Nu, or Gamma = [H; 0] is rank deficient")
+            raise ValueError("lambda = 0: needs N2 - N1 + 1 >= Nu, or Gamma = [H; 0] is rank deficient")
 
 
 class Status(IntEnum):
@@ -204,7 +177,7 @@ class FlMpcController:
         self._map = MAPPING_FUNCTIONS[s.mapping]
         F, H = prediction_matrices(s.Ts, s.N1, s.N2, s.Nu, s.tail)
         Gamma = np.vstack([H, math.sqrt(s.lam) * np.eye(2 * s.Nu)])  # eq. (6)
-        self._solver = make_qp_solver(s.solver, Gamma, max_constraints=4 * s.Nu, backend=s.backend)
+        self._solver = make_qp_solver(s.solver, Gamma, max_constraints=4 * s.Nu, backend=s.backend or None)
         n_outputs = s.N2 - s.N1 + 1
         # The unconstrained minimum of (6), v0 = Gamma^+ b = K (r - F z) = [K, -K F] [r; z], with K the columns
         # of Gamma^+ = (Gamma^T Gamma)^-1 Gamma^T on r - f (b's tail is zero); [r; z] lives in this buffer.
@@ -222,7 +195,7 @@ class FlMpcController:
         self._preview_rows = (slice(s.N1 - 1, None) if not s.delay_compensation else
                               [min(j, s.N2 - 1) for j in range(s.N1, s.N2 + 1)])
         self._no_constraints = np.zeros((0, 2 * s.Nu)), np.zeros(0)
-        self._predictor = Plant(s.arm, saturate=False) if s.delay_compensation else None
+        self._predictor = Plant(s.arm, PlantSettings(saturate=False)) if s.delay_compensation else None
         self.reset()
 
     def reset(self) -> None:

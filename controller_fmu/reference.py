@@ -25,50 +25,61 @@ kind "sine": offset + amplitude sin(2 pi t / period).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, replace
 
-import numpy as np
+from declarations import check, setting
 
 REFERENCE_KINDS = ("step", "square", "sine")
+REFERENCE_SOURCES = ("input",) + REFERENCE_KINDS  # input: r held from the controller FMU's inputs
 DEFAULTS = {"step": {"amplitude": (0.5, 1.0)},
             "square": {"amplitude": (0.5, 1.0), "period": 4.0},
             "sine": {"amplitude": (0.4, 1.25), "period": 1.1}}
 
 
+@dataclass(frozen=True)
+class ReferenceSettings:
+    """Where the controller's reference comes from and, for a built-in one, its shape."""
+
+    kind: str = setting("input", "Reference source: input (r[1], r[2] held over the horizon) or a built-in "
+                        "generator that gives the MPC exact preview", choices=REFERENCE_SOURCES,
+                        fmi_name="reference")
+    amplitude: tuple = setting(DEFAULTS["square"]["amplitude"], "Amplitude of the built-in reference of joint {i}",
+                               "rad", fmi_name="reference_amplitude")
+    period: float = setting(DEFAULTS["square"]["period"], "Period of the square and sine references", "s",
+                            minimum=0.0, exclusive_minimum=True, fmi_name="reference_period")
+    offset: tuple = setting((0.0, 0.0), "Offset of the built-in reference of joint {i}", "rad",
+                            fmi_name="reference_offset")
+
+    def __post_init__(self):
+        check(self)
+
+    @classmethod
+    def default(cls, kind: str) -> "ReferenceSettings":
+        """The documented default of a built-in `kind` (module docstring)."""
+        if kind not in DEFAULTS:
+            raise ValueError(f"reference = {kind!r}: must be one of {', '.join(REFERENCE_KINDS)}")
+        return replace(cls(), kind=kind, **DEFAULTS[kind])
+
+
 class ReferenceGenerator:
-    def __init__(self, kind: str = "square", amplitude=(0.5, 1.0), period: float = 4.0, offset=(0.0, 0.0)):
-        if kind not in REFERENCE_KINDS:
-            raise ValueError(f"reference kind {kind!r}: must be one of {', '.join(REFERENCE_KINDS)}")
-        if not (math.isfinite(period) and period > 0):
-            raise ValueError(f"reference period {period!r}: must be a finite number > 0")
-        for name, pair in (("amplitude", amplitude), ("offset", offset)):
-            if len(pair) != 2 or not all(math.isfinite(a) for a in pair):
-                raise ValueError(f"reference {name} {pair!r}: must be two finite numbers")
-        self.kind, self.period = kind, float(period)
-        self.amplitude = np.array(amplitude, dtype=float)
-        self.offset = np.array(offset, dtype=float)
+    """r(t) of a built-in reference and its preview, in plain floats (the FMU runs them every sample)."""
+
+    def __init__(self, settings: ReferenceSettings):
+        if settings.kind not in REFERENCE_KINDS:
+            raise ValueError(f"reference = {settings.kind!r}: a generator needs one of {', '.join(REFERENCE_KINDS)}")
+        self.settings = settings
+        self.kind, self.period = settings.kind, settings.period
+        (self._a1, self._a2), (self._o1, self._o2) = settings.amplitude, settings.offset
         self._preview_offsets = {}
 
     @classmethod
     def default(cls, kind: str) -> "ReferenceGenerator":
-        """The documented default of `kind` (module docstring)."""
-        if kind not in DEFAULTS:
-            raise ValueError(f"reference kind {kind!r}: must be one of {', '.join(REFERENCE_KINDS)}")
-        return cls(kind, **DEFAULTS[kind])
-
-    def _shape(self, t: np.ndarray) -> np.ndarray:
-        if self.kind == "step":
-            return np.ones_like(t)
-        phase = t / self.period
-        if self.kind == "square":
-            return np.where(phase - np.floor(phase) < 0.5, 1.0, -1.0)
-        return np.sin(2.0 * np.pi * phase)
-
-    def values(self, times) -> np.ndarray:
-        """r at each of `times`, shape (len(times), 2)."""
-        return self.offset + self._shape(np.asarray(times, dtype=float))[:, None] * self.amplitude
+        """The generator of the documented default of `kind`."""
+        return cls(ReferenceSettings.default(kind))
 
     def value(self, t: float) -> tuple[float, float]:
-        """r(t), in plain floats: the FMU calls it every sample, where numpy on 2-vectors costs 15x more."""
+        """r(t) = offset + amplitude shape(t), shape 1 (step), +-1 (square: + in the first half period) or
+        sin(2 pi t / period)."""
         if self.kind == "step":
             shape = 1.0
         elif self.kind == "square":
@@ -76,12 +87,12 @@ class ReferenceGenerator:
             shape = 1.0 if phase - math.floor(phase) < 0.5 else -1.0
         else:
             shape = math.sin(2.0 * math.pi * (t / self.period))
-        (a1, a2), (o1, o2) = self.amplitude, self.offset
-        return o1 + a1 * shape, o2 + a2 * shape
+        return self._o1 + self._a1 * shape, self._o2 + self._a2 * shape
 
-    def preview(self, t: float, N2: int, Ts: float) -> np.ndarray:
-        """r(t + Ts), ..., r(t + N2 Ts): shape (N2, 2), what FlMpcController.step takes."""
+    def preview(self, t: float, N2: int, Ts: float) -> list[tuple[float, float]]:
+        """r(t + Ts), ..., r(t + N2 Ts): the N2 rows FlMpcController.step takes."""
         offsets = self._preview_offsets.get((N2, Ts))
         if offsets is None:  # once per (N2, Ts): the preview runs every sample
-            offsets = self._preview_offsets[(N2, Ts)] = Ts * np.arange(1, N2 + 1)
-        return self.offset + self._shape(t + offsets)[:, None] * self.amplitude
+            offsets = self._preview_offsets[(N2, Ts)] = [Ts * j for j in range(1, N2 + 1)]
+        value = self.value
+        return [value(t + offset) for offset in offsets]

@@ -12,7 +12,8 @@ from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 from pythonfmu.variables import Boolean, Integer, Real, String
 
-from fmu_support.variable import Variable
+from declarations import build, parameters
+from fmu_support.variable import Variable, declared_variables
 
 # SI exponents (and factor) of every unit the project's FMUs use, for <UnitDefinitions>.
 BASE_UNITS = {
@@ -38,6 +39,7 @@ class DeclaredSlave(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self._units: dict[str, str] = {}
+        self._ranges: dict[str, tuple] = {}  # name -> (min, max) for the min/max attributes
         self._real_getters, self._real_setters = {}, {}
         self.parameters: dict = {}  # parameter values by FMI name, set before initialization
         self.initialization_error: str | None = "exitInitializationMode was not called"
@@ -62,6 +64,8 @@ class DeclaredSlave(Fmi2Slave):
             if var.unit not in BASE_UNITS:
                 raise ValueError(f"variable {var.name}: unit {var.unit!r} is not in BASE_UNITS")
             self._units[var.name] = var.unit
+        if kind in (Real, Integer) and (var.minimum is not None or var.maximum is not None):
+            self._ranges[var.name] = (var.minimum, var.maximum)
         variable = kind(var.name, **options)
         self.register_variable(variable)
         if kind is Real:
@@ -74,6 +78,15 @@ class DeclaredSlave(Fmi2Slave):
         self.parameters[var.name] = var.start
         self.declare(var, "parameter", getter=lambda: self.parameters[var.name],
                      setter=lambda v: self.parameters.__setitem__(var.name, v))
+
+    def declare_settings(self, cls):
+        """Register every parameter of the declared settings dataclass `cls` (see declarations)."""
+        for var in declared_variables(cls):
+            self.declare_parameter(var)
+
+    def settings(self, cls):
+        """An instance of the declared `cls` from the parameter values set; ValueError naming a bad one."""
+        return build(cls, {p.name: self.parameters[p.name] for p in parameters(cls)})
 
     # Fast paths for the Real variables a master gets and sets every step (pythonfmu's
     # get_real/set_real check each variable's type on every call).
@@ -130,9 +143,12 @@ class DeclaredSlave(Fmi2Slave):
     def to_xml(self, model_options=dict()) -> Element:
         root = super().to_xml(model_options)
         for element in root.find("ModelVariables"):
-            unit = self._units.get(element.get("name"))
-            if unit is not None:
-                element.find("Real").set("unit", unit)
+            name = element.get("name")
+            if name in self._units:
+                element.find("Real").set("unit", self._units[name])
+            for attribute, bound in zip(("min", "max"), self._ranges.get(name, ())):
+                if bound is not None:
+                    element[0].set(attribute, repr(float(bound)) if element[0].tag == "Real" else str(int(bound)))
         self._insert_unit_definitions(root)
         self._insert_initial_unknowns(root)
         return root

@@ -1,24 +1,35 @@
-"""A small Modelica-like declaration vocabulary, free of FMI.
+"""The variables an FMU adapter registers: name, start value, unit, description, range.
 
-A model declares each variable once (name, start, unit, description); the FMU
-adapters register these declarations with a causality (fmu_support/slave.py).
+Parameters come from the models' declarations (the `declarations` package); inputs
+and outputs are declared by the adapters themselves.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
+
+from declarations import parameters
 
 
 @dataclass(frozen=True)
 class Variable:
-    """One declared variable: its FMI name, start value, unit and description."""
+    """One variable: its FMI name, start value, unit, description and (numbers) declared range."""
 
     name: str
     start: float | int | bool | str
     unit: str | None
     description: str
+    minimum: float | None = None
+    maximum: float | None = None
 
 
-def dataclass_variables(cls, prefix: str = "", describe=lambda text: text) -> tuple[Variable, ...]:
-    """The Variables of a dataclass whose fields carry "unit" and "description" metadata (e.g. ArmParameters)."""
-    return tuple(Variable(prefix + f.name, f.default, f.metadata["unit"], describe(f.metadata["description"]))
-                 for f in fields(cls))
+def declared_variables(cls) -> tuple[Variable, ...]:
+    """The FMI parameters of a declared settings dataclass (see declarations), in declaration order.
+
+    A range the FMI attributes cannot say (a choice among strings, an open bound) goes into the description.
+    """
+    result = []
+    for p in parameters(cls):
+        allowed = p.declared.range_text()
+        description = f"{p.description} ({allowed})" if allowed else p.description
+        result.append(Variable(p.name, p.default, p.unit, description, p.declared.minimum, p.declared.maximum))
+    return tuple(result)

@@ -11,9 +11,9 @@ CONTROLLER_FMU = "FLMPCController.fmu"
 
 # FMU file name -> (slave script, packages bundled into the FMU's resources)
 FMU_SOURCES = {
-    PLANT_FMU: ("plant_fmu/twolink_plant_slave.py", ("plant_fmu", "fmu_support")),
+    PLANT_FMU: ("plant_fmu/twolink_plant_slave.py", ("plant_fmu", "fmu_support", "declarations")),
     # The controller's FL uses the arm's equations: it bundles plant_fmu too.
-    CONTROLLER_FMU: ("controller_fmu/flmpc_controller_slave.py", ("controller_fmu", "plant_fmu", "fmu_support")),
+    CONTROLLER_FMU: ("controller_fmu/flmpc_controller_slave.py", ("controller_fmu", "plant_fmu", "fmu_support", "declarations")),
 }
 
 

@@ -13,7 +13,8 @@ import pandas as pd
 
 from controller_fmu.core import ControllerSettings, FlMpcController
 from controller_fmu.reference import ReferenceGenerator
-from plant_fmu.plant import Plant
+from plant_fmu.model import ArmParameters
+from plant_fmu.plant import Plant, PlantSettings
 
 COLUMNS = ("time", "plant.q[1]", "plant.qd[1]", "plant.q[2]", "plant.qd[2]",
            "plant.tau_applied[1]", "plant.tau_applied[2]", "controller.tau[1]", "controller.tau[2]",
@@ -22,14 +23,17 @@ COLUMNS = ("time", "plant.q[1]", "plant.qd[1]", "plant.q[2]", "plant.qd[2]",
 
 
 def simulate_closed_loop(settings: ControllerSettings, reference: ReferenceGenerator, stop_time: float,
-                         x0=(0.0, 0.0, 0.0, 0.0), plant_kwargs=None, delay_steps: int = 0,
-                         preview: bool = True) -> pd.DataFrame:
-    """Rows at t = 0, Ts, ..., stop_time; preview=False hands the controller r(t) held instead of r(t+Ts..t+N2 Ts)."""
+                         plant: PlantSettings = PlantSettings(), arm: ArmParameters = ArmParameters(),
+                         delay_steps: int = 0, preview: bool = True) -> pd.DataFrame:
+    """Rows at t = 0, Ts, ..., stop_time; preview=False hands the controller r(t) held instead of r(t+Ts..t+N2 Ts).
+
+    `plant` and `arm` are the plant's settings and physics (the controller's model is settings.arm).
+    """
     if delay_steps not in (0, 1):
         raise ValueError(f"delay_steps {delay_steps!r}: must be 0 or 1")
     Ts = settings.Ts
     controller = FlMpcController(settings)
-    plant = Plant(x0=x0, **(plant_kwargs or {}))
+    plant = Plant(arm, plant)
     steps = int(round(stop_time / Ts))
     rows = np.empty((steps + 1, len(COLUMNS)))
     late_tau = (0.0, 0.0)

@@ -3,7 +3,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from controller_fmu.reference import ReferenceGenerator
+from controller_fmu.reference import ReferenceSettings
+from declarations import values
 from orchestrator.build import CONTROLLER_FMU, PLANT_FMU
 
 # Signals exchanged every communication step: the measured state to the controller, the torque to the plant.
@@ -25,11 +26,8 @@ def closed_loop(fmu_dir: Path, reference: str = "square", master: str = "gauss-s
     """
     if delay_compensation is None:
         delay_compensation = master == "jacobi"
-    generator = ReferenceGenerator.default(reference)
-    controller_parameters = {
-        "reference": reference, "delay_compensation": delay_compensation, "reference_period": generator.period,
-        **{f"reference_{name}[{i}]": float(getattr(generator, name)[i - 1])
-           for name in ("amplitude", "offset") for i in (1, 2)}}
+    controller_parameters = {"delay_compensation": delay_compensation,
+                             **values(ReferenceSettings.default(reference))}
     controller_parameters.update(controller or {})
     return {
         "step": step,

@@ -14,37 +14,34 @@ cost more than the arithmetic.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass
+
+from declarations import check, setting
 
 
-def _parameter(start: float, unit: str, description: str):
-    return field(default=start, metadata={"unit": unit, "description": description})
+def _positive(default: float, unit: str, description: str):
+    return setting(default, description, unit, minimum=0.0, exclusive_minimum=True)
 
 
 @dataclass(frozen=True)
 class ArmParameters:
     """Physical parameters of the arm, Table 1 defaults; validated on construction."""
 
-    m1: float = _parameter(10.0, "kg", "Mass of link 1")
-    m2: float = _parameter(5.0, "kg", "Mass of link 2")
-    l1: float = _parameter(1.0, "m", "Length of link 1")
-    l2: float = _parameter(1.0, "m", "Length of link 2")
-    lc1: float = _parameter(0.5, "m", "Distance from joint 1 to the centre of mass of link 1")
-    lc2: float = _parameter(0.5, "m", "Distance from joint 2 to the centre of mass of link 2")
-    I1: float = _parameter(0.833, "kg.m2", "Moment of inertia of link 1 about its centre of mass")
-    I2: float = _parameter(0.417, "kg.m2", "Moment of inertia of link 2 about its centre of mass")
-    g: float = _parameter(9.8, "m/s2", "Gravitational acceleration")
+    m1: float = _positive(10.0, "kg", "Mass of link 1")
+    m2: float = _positive(5.0, "kg", "Mass of link 2")
+    l1: float = _positive(1.0, "m", "Length of link 1")
+    l2: float = _positive(1.0, "m", "Length of link 2")
+    lc1: float = _positive(0.5, "m", "Distance from joint 1 to the centre of mass of link 1 (<= l1)")
+    lc2: float = _positive(0.5, "m", "Distance from joint 2 to the centre of mass of link 2 (<= l2)")
+    I1: float = _positive(0.833, "kg.m2", "Moment of inertia of link 1 about its centre of mass")
+    I2: float = _positive(0.417, "kg.m2", "Moment of inertia of link 2 about its centre of mass")
+    g: float = _positive(9.8, "m/s2", "Gravitational acceleration")
 
     def __post_init__(self):
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError(f"parameter {f.name} = {value!r}: must be a finite number > 0")
+        check(self)
         for lc, l in (("lc1", "l1"), ("lc2", "l2")):
             if getattr(self, lc) > getattr(self, l):
-                raise ValueError(
-                    f"parameter {lc} = {getattr(self, lc)!r}: must be in (0, {l}] = (0, {getattr(self, l)!r}]"
-                )
+                raise ValueError(f"{lc} = {getattr(self, lc)!r}: must be <= {l} = {getattr(self, l)!r}")
 
     def coefficients(self) -> "ArmCoefficients":
         """The lumped coefficients of eq. (18)."""

@@ -2,11 +2,43 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
-from plant_fmu.integrators import make_integrator
+from declarations import check, setting
+from plant_fmu.integrators import INTEGRATORS, make_integrator
 from plant_fmu.model import ArmParameters, acceleration_law, total_energy
 
-TAU_MAX = (200.0, 100.0)  # N.m, the paper's actuator limits
+PAPER_TORQUE_LIMITS = (200.0, 100.0)  # N.m, |tau1| <= 200, |tau2| <= 100: the paper's actuators
+
+
+@dataclass(frozen=True)
+class PlantSettings:
+    """The plant's settings beside the arm's physics: start state, actuators, integrator."""
+
+    q_start: tuple = setting((0.0, 0.0), "Initial angle of link {i}", "rad")
+    qd_start: tuple = setting((0.0, 0.0), "Initial angular velocity of link {i}", "rad/s")
+    tau_max: tuple = setting(PAPER_TORQUE_LIMITS, "Actuator limit of joint {i}", "N.m",
+                             minimum=0.0, exclusive_minimum=True)
+    saturate: bool = setting(True, "If true the actuators clip tau to +-tau_max; tau_applied shows what was applied")
+    integrator: str = setting("rk8", "Integrator over each communication step (rk8: fixed-step 8th order, "
+                              "default; rk4: fixed-step; dop853: tolerance-controlled)", choices=INTEGRATORS)
+    substeps: int = setting(1, "Fixed-step integrators: equal substeps per communication step", minimum=1)
+    rtol: float = setting(1e-10, "dop853: relative tolerance", minimum=0.0, exclusive_minimum=True)
+    atol: float = setting(1e-12, "dop853: absolute tolerance", minimum=0.0, exclusive_minimum=True)
+
+    def __post_init__(self):
+        check(self)
+
+    @classmethod
+    def from_state(cls, x0, **others) -> "PlantSettings":
+        """The settings starting at x0 = [q1, q1dot, q2, q2dot], the others as given."""
+        return cls(q_start=(x0[0], x0[2]), qd_start=(x0[1], x0[3]), **others)
+
+    @property
+    def x0(self) -> tuple[float, float, float, float]:
+        """The start state [q1, q1dot, q2, q2dot]."""
+        (q1, q2), (qd1, qd2) = self.q_start, self.qd_start
+        return q1, qd1, q2, qd2
 
 
 class NonFiniteInput(ValueError):
@@ -16,21 +48,14 @@ class NonFiniteInput(ValueError):
 class Plant:
     """The two-link arm, its torque limits and an integrator; x = [q1, q1dot, q2, q2dot]."""
 
-    def __init__(self, params: ArmParameters = ArmParameters(), x0=(0.0, 0.0, 0.0, 0.0),
-                 tau_max=TAU_MAX, saturate: bool = True, integrator: str = "rk8",
-                 substeps: int = 1, rtol: float = 1e-10, atol: float = 1e-12):
-        for i, limit in enumerate(tau_max, start=1):
-            if not (math.isfinite(limit) and limit > 0):
-                raise ValueError(f"parameter tau_max[{i}] = {limit!r}: must be a finite number > 0")
-        for name, value in zip(("q_start[1]", "qd_start[1]", "q_start[2]", "qd_start[2]"), x0):
-            if not math.isfinite(value):
-                raise ValueError(f"parameter {name} = {value!r}: must be finite")
+    def __init__(self, params: ArmParameters = ArmParameters(), settings: PlantSettings = PlantSettings()):
+        self.params, self.settings = params, settings
         self.coefficients = params.coefficients()
-        self.tau_max = tuple(float(t) for t in tau_max)
-        self.saturate = bool(saturate)
-        self.integrator = make_integrator(acceleration_law(self.coefficients), integrator,
-                                          substeps, rtol, atol)
-        self.x = tuple(float(v) for v in x0)
+        self.tau_max = settings.tau_max
+        self.saturate = settings.saturate
+        self.integrator = make_integrator(acceleration_law(self.coefficients), settings.integrator,
+                                          settings.substeps, settings.rtol, settings.atol)
+        self.x = settings.x0
         self.tau_applied = (0.0, 0.0)
 
     @property

@@ -7,25 +7,14 @@ from __future__ import annotations
 
 from pythonfmu import DefaultExperiment
 
-from fmu_support.variable import Variable, dataclass_variables
 from fmu_support.slave import DeclaredSlave
-from plant_fmu.integrators import INTEGRATORS
+from fmu_support.variable import Variable
 from plant_fmu.model import ArmParameters
-from plant_fmu.plant import TAU_MAX, Plant
-
-ARM = dataclass_variables(ArmParameters)
+from plant_fmu.plant import Plant, PlantSettings
 
 STATE = (  # (position, velocity) per joint, x = [q1, q1dot, q2, q2dot]
     ("q[{i}]", "rad", "Absolute angle of link {i} (0 upright, pi hanging)"),
     ("qd[{i}]", "rad/s", "Angular velocity of link {i}"),
-)
-SETTINGS = (
-    Variable("saturate", True, None, "If true the actuators clip tau to +-tau_max; tau_applied shows what was applied"),
-    Variable("integrator", "rk8", None, f"Integrator over each communication step: {', '.join(INTEGRATORS)} "
-             "(rk8: fixed-step 8th order, default; rk4: fixed-step; dop853: tolerance-controlled)"),
-    Variable("substeps", 1, None, "Fixed-step integrators: equal substeps per communication step (>= 1)"),
-    Variable("rtol", 1e-10, None, "dop853: relative tolerance (> 0)"),
-    Variable("atol", 1e-12, None, "dop853: absolute tolerance (> 0)"),
 )
 
 
@@ -40,12 +29,8 @@ class TwoLinkPlant(DeclaredSlave):
         super().__init__(**kwargs)
         self.tau = [0.0, 0.0]
         self.plant = None
-        for p in ARM + SETTINGS:
-            self.declare_parameter(p)
-        for i in (1, 2):
-            self.declare_parameter(Variable(f"q_start[{i}]", 0.0, "rad", f"Initial angle of link {i}"))
-            self.declare_parameter(Variable(f"qd_start[{i}]", 0.0, "rad/s", f"Initial angular velocity of link {i}"))
-            self.declare_parameter(Variable(f"tau_max[{i}]", TAU_MAX[i - 1], "N.m", f"Actuator limit of joint {i} (> 0)"))
+        self.declare_settings(ArmParameters)
+        self.declare_settings(PlantSettings)
         for i in (1, 2):
             self.declare(Variable(f"tau[{i}]", 0.0, "N.m", f"Torque commanded at joint {i}"), "input",
                          getter=lambda k=i - 1: self.tau[k], setter=lambda v, k=i - 1: self.tau.__setitem__(k, v))
@@ -59,13 +44,6 @@ class TwoLinkPlant(DeclaredSlave):
         self.declare(Variable("energy", 0.0, "J", "Total mechanical energy (potential zero with both links horizontal)"),
                      "output", getter=lambda: self.plant.energy if self.plant else float("nan"))
 
-    def _make_plant(self) -> Plant:
-        p = self.parameters
-        return Plant(ArmParameters(**{a.name: p[a.name] for a in ARM}),
-                     x0=(p["q_start[1]"], p["qd_start[1]"], p["q_start[2]"], p["qd_start[2]"]),
-                     tau_max=(p["tau_max[1]"], p["tau_max[2]"]), saturate=p["saturate"],
-                     integrator=p["integrator"], substeps=p["substeps"], rtol=p["rtol"], atol=p["atol"])
-
     def _state(self):
         if self.plant is not None:
             return self.plant.x
@@ -73,7 +51,7 @@ class TwoLinkPlant(DeclaredSlave):
         return p["q_start[1]"], p["qd_start[1]"], p["q_start[2]"], p["qd_start[2]"]
 
     def initialize(self):
-        self.plant = self._make_plant()
+        self.plant = Plant(self.settings(ArmParameters), self.settings(PlantSettings))
 
     def step(self, current_time: float, step_size: float) -> bool:
         self.plant.step(self.tau[0], self.tau[1], step_size)

@@ -22,7 +22,7 @@ from fmpy import read_model_description
 
 from orchestrator.build import PLANT_FMU
 from orchestrator.host_env import format_host_environment, host_environment
-from plant_fmu.plant import Plant
+from plant_fmu.plant import Plant, PlantSettings
 
 HOST_SOURCE = Path(__file__).parent / "c_host" / "fmi2_host.c"
 CONTROLLER_FMU = "FLMPCController.fmu"
@@ -102,7 +102,7 @@ def test_plant_in_c_host_equals_in_process_plant(plant):
         "q_start[1]": x0[0], "q_start[2]": x0[2], "tau[1]": tau[0], "tau[2]": tau[1], **settings})
     assert result.returncode == 0, result.stderr
     assert len(rows) == 101
-    reference = Plant(x0=x0, **settings)
+    reference = Plant(settings=PlantSettings.from_state(x0, **settings))
     assert [rows[0][n] for n in STATE] == list(x0)
     for row in rows[1:]:
         expected = reference.step(*tau, STEP)

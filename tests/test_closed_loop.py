@@ -7,7 +7,7 @@ from controller_fmu.mappings import MAPPINGS
 from controller_fmu.reference import ReferenceGenerator
 from orchestrator.inprocess import COLUMNS, simulate_closed_loop
 from orchestrator.metrics import overshoot
-from plant_fmu.plant import Plant
+from plant_fmu.plant import Plant, PlantSettings
 
 LIMITS = (200.0, 100.0)
 SQUARE, SINE = ReferenceGenerator.default("square"), ReferenceGenerator.default("sine")
@@ -52,14 +52,14 @@ def test_square_tracking_settles_after_every_edge(runs):
     half = SQUARE.period / 2
     for edge in np.arange(half, 2 * SQUARE.period, half):  # 2, 4, 6 s
         settled = (t >= edge + 1.0) & (t < edge + half - 0.2)  # 1 s after the edge until the MPC sees the next
-        for j, amplitude in zip((1, 2), SQUARE.amplitude):
+        for j, amplitude in zip((1, 2), SQUARE.settings.amplitude):
             assert np.max(np.abs(error(frame, j)[settled])) < 0.02 * 2 * amplitude  # 2 % of the jump
 
 
 def test_sine_tracking_error_settles_to_a_small_periodic_error(runs):
     frame = runs["sine"]
     t, T = frame["time"].to_numpy(), SINE.period
-    for j, amplitude in zip((1, 2), SINE.amplitude):
+    for j, amplitude in zip((1, 2), SINE.settings.amplitude):
         e = error(frame, j)
         worst = [np.max(np.abs(e[(t >= k * T) & (t < (k + 1) * T)])) for k in (2, 3)]
         assert worst[1] == pytest.approx(worst[0], rel=0.05)  # periodic: settled
@@ -82,13 +82,13 @@ def test_the_paper_mappings_ask_for_torques_far_beyond_the_limits(mapping):
 
 def test_rows_hold_the_state_and_the_output_computed_from_it():
     settings = ControllerSettings()
-    frame = simulate_closed_loop(settings, SQUARE, 0.5, x0=(0.1, 0.0, -0.2, 0.0))
+    frame = simulate_closed_loop(settings, SQUARE, 0.5, plant=PlantSettings.from_state((0.1, 0.0, -0.2, 0.0)))
     assert tuple(frame.columns) == COLUMNS and len(frame) == 51
     assert np.allclose(frame["time"], 0.01 * np.arange(51))
     assert tuple(frame.loc[0, ["plant.q[1]", "plant.qd[1]", "plant.q[2]", "plant.qd[2]"]]) == (0.1, 0.0, -0.2, 0.0)
-    assert np.allclose(frame["reference.r[1]"], SQUARE.values(frame["time"])[:, 0])
+    assert np.allclose(frame["reference.r[1]"], [SQUARE.value(t)[0] for t in frame["time"]])
     assert np.array_equal(frame["plant.tau_applied[1]"], frame["controller.tau[1]"])  # no delay
-    plant = Plant(x0=tuple(frame.loc[10, ["plant.q[1]", "plant.qd[1]", "plant.q[2]", "plant.qd[2]"]]))
+    plant = Plant(settings=PlantSettings.from_state(tuple(frame.loc[10, ["plant.q[1]", "plant.qd[1]", "plant.q[2]", "plant.qd[2]"]])))
     plant.step(*frame.loc[10, ["controller.tau[1]", "controller.tau[2]"]], settings.Ts)
     assert np.allclose(plant.x, frame.loc[11, ["plant.q[1]", "plant.qd[1]", "plant.q[2]", "plant.qd[2]"]],
                        rtol=0, atol=1e-12)
@@ -120,5 +120,5 @@ def test_held_reference_without_preview_lags_the_square():
     held = simulate_closed_loop(ControllerSettings(), SQUARE, 2.5, preview=False)
     t = held["time"].to_numpy()
     before_edge = (t > 1.85) & (t < 2.0)
-    assert np.allclose(held["plant.q[1]"].to_numpy()[before_edge], SQUARE.amplitude[0], atol=1e-3)
-    assert not np.allclose(previewed["plant.q[1]"].to_numpy()[before_edge], SQUARE.amplitude[0], atol=1e-3)
+    assert np.allclose(held["plant.q[1]"].to_numpy()[before_edge], SQUARE.settings.amplitude[0], atol=1e-3)
+    assert not np.allclose(previewed["plant.q[1]"].to_numpy()[before_edge], SQUARE.settings.amplitude[0], atol=1e-3)

@@ -10,7 +10,7 @@ from controller_fmu.mappings import MAPPING_FUNCTIONS, torque
 from controller_fmu.prediction import discrete_double_integrator
 from controller_fmu.qp import QpResult
 from plant_fmu.model import ArmParameters, linearizing_terms
-from plant_fmu.plant import Plant
+from plant_fmu.plant import Plant, PlantSettings
 
 X = (0.3, 1.5, -0.6, -2.0)
 FAR = (2.0, 1.0)  # a reference far away: the MPC wants more than the limits give
@@ -49,27 +49,27 @@ def expected_rows(x, mapping="exact"):
 # -- settings --------------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("changes, message", [
-    ({"N1": 0}, "N1 0: must be an integer >= 1"),
-    ({"N1": 5, "N2": 4}, "N2 4: must be an integer >= 5"),
-    ({"Nu": 0}, "Nu 0: must be an integer >= 1"),
-    ({"Nu": 21}, "Nu 21: must be <= N2 = 20"),
-    ({"N2": 2.5}, "N2 2.5: must be an integer"),
-    ({"lam": -1e-3}, "lam -0.001: must be >= 0"),
-    ({"lam": math.nan}, "lam nan: must be a finite number"),
-    ({"Ts": 0.0}, "Ts 0.0: must be > 0"),
-    ({"Ts": -0.01}, "Ts -0.01: must be > 0"),
-    ({"Ts": math.inf}, "Ts inf: must be a finite number"),
-    ({"tau_min": (-200.0, 100.0)}, r"tau_min\[2\] 100.0: must be < tau_max\[2\] = 100.0"),
-    ({"tau_max": (-300.0, 100.0)}, r"tau_min\[1\] -200.0: must be < tau_max\[1\] = -300.0"),
-    ({"tau_max": (200.0, math.inf)}, r"tau_max\[2\] inf: must be a finite number"),
-    ({"tau_min": (-200.0,)}, "tau_min .*: must be two numbers"),
-    ({"technique": "foo"}, "technique 'foo': must be one of unconstrained, tech1, tech2, variable"),
-    ({"mapping": "foo"}, "mapping 'foo': must be one of box, decoupled, exact"),
-    ({"solver": "foo"}, "solver 'foo': must be one of ldp, cvxpy"),
-    ({"tail": "foo"}, "tail 'foo': must be one of zero, hold"),
-    ({"arm": "Table 1"}, "arm 'Table 1': must be an ArmParameters"),
-    ({"delay_compensation": 1}, "delay_compensation 1: must be True or False"),
-    ({"lam": 0.0, "N1": 20, "N2": 20}, "lam 0: needs N2 - N1 \\+ 1 >= Nu"),
+    ({"N1": 0}, "N1 = 0: must be >= 1"),
+    ({"N1": 5, "N2": 4}, "N2 = 4: must be >= N1 = 5"),
+    ({"Nu": 0}, "Nu = 0: must be >= 1"),
+    ({"Nu": 21}, "Nu = 21: must be <= N2 = 20"),
+    ({"N2": 2.5}, "N2 = 2.5: must be an integer"),
+    ({"lam": -1e-3}, "lambda = -0.001: must be >= 0"),
+    ({"lam": math.nan}, "lambda = nan: must be a finite number"),
+    ({"Ts": 0.0}, "Ts = 0.0: must be > 0"),
+    ({"Ts": -0.01}, "Ts = -0.01: must be > 0"),
+    ({"Ts": math.inf}, "Ts = inf: must be a finite number"),
+    ({"tau_min": (-200.0, 100.0)}, r"tau_min\[2\] = 100.0: must be < tau_max\[2\] = 100.0"),
+    ({"tau_max": (-300.0, 100.0)}, r"tau_min\[1\] = -200.0: must be < tau_max\[1\] = -300.0"),
+    ({"tau_max": (200.0, math.inf)}, r"tau_max\[2\] = inf: must be a finite number"),
+    ({"tau_min": (-200.0,)}, "tau_min = .*: must be two values"),
+    ({"technique": "foo"}, "technique = 'foo': must be one of unconstrained, tech1, tech2, variable"),
+    ({"mapping": "foo"}, "mapping = 'foo': must be one of box, decoupled, exact"),
+    ({"solver": "foo"}, "solver = 'foo': must be one of ldp, cvxpy"),
+    ({"tail": "foo"}, "tail = 'foo': must be one of zero, hold"),
+    ({"arm": "Table 1"}, "arm = 'Table 1': must be an ArmParameters"),
+    ({"delay_compensation": 1}, "delay_compensation = 1: must be true or false"),
+    ({"lam": 0.0, "N1": 20, "N2": 20}, "lambda = 0: needs N2 - N1 \\+ 1 >= Nu"),
 ])
 def test_invalid_settings_are_refused_naming_the_setting(changes, message):
     with pytest.raises(ValueError, match=f"^{message}"):
@@ -236,10 +236,10 @@ def test_delay_compensation_controls_the_state_predicted_from_the_torque_sent():
     first = compensated.step(X, FAR)  # predicts from tau = 0 (nothing sent yet)
     x1 = (0.31, 1.4, -0.62, -1.9)
     out = compensated.step(x1, FAR)
-    plant = Plant(s.arm, x0=x1, saturate=False)
+    plant = Plant(s.arm, PlantSettings.from_state(x1, saturate=False))
     predicted = plant.step(*first.tau, s.Ts)
     plain = FlMpcController(replace(s, delay_compensation=False))
-    plain.step(Plant(s.arm, x0=X, saturate=False).step(0.0, 0.0, s.Ts), FAR)  # the same previous moves
+    plain.step(Plant(s.arm, PlantSettings.from_state(X, saturate=False)).step(0.0, 0.0, s.Ts), FAR)  # the same previous moves
     assert out == plain.step(predicted, FAR)
 
 
@@ -273,7 +273,7 @@ def test_cvxpy_solver_gives_the_same_step_as_ldp():
 def test_ldp_from_the_unconstrained_minimum_equals_the_general_qp(settings):
     """The ldp solver's solve_moves (v0 and the moves' constraints) against solve (b, S, h), over a closed loop."""
     fast, (general, _) = FlMpcController(settings), recording(settings)
-    plant = Plant(settings.arm, x0=X)
+    plant = Plant(settings.arm, PlantSettings.from_state(X))
     for k in range(150):
         reference = FAR if k < 100 else (-0.5, 0.3)
         out, expected = fast.step(plant.x, reference), general.step(plant.x, reference)

@@ -8,7 +8,7 @@ import pytest
 from orchestrator.errors import UserError
 from orchestrator.master import System
 from orchestrator.metrics import iae, overshoot
-from plant_fmu.plant import Plant
+from plant_fmu.plant import Plant, PlantSettings
 
 COUPLING = [["a.qd[1]", "b.tau[1]"], ["b.q[2]", "a.tau[2]"]]
 
@@ -22,7 +22,7 @@ def coupled(fmu_dir, master):
 
 def hand_loop(master, steps):
     """The same coupling stepped by hand with the plant model."""
-    a, b = Plant(x0=(0.3, 0.0, 0.0, 0.0)), Plant(x0=(0.0, 0.0, 2.0, 0.0))
+    a, b = Plant(settings=PlantSettings.from_state((0.3, 0.0, 0.0, 0.0))), Plant(settings=PlantSettings.from_state((0.0, 0.0, 2.0, 0.0)))
     rows = [(a.x, b.x)]
     for _ in range(steps):
         if master == "jacobi":

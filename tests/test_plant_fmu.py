@@ -7,7 +7,7 @@ import pytest
 from fmpy.validation import validate_fmu
 
 from orchestrator.fmu_instance import FmuInstance, FmuStepRefused
-from plant_fmu.plant import Plant
+from plant_fmu.plant import Plant, PlantSettings
 
 
 @pytest.fixture
@@ -37,7 +37,7 @@ def check_against_model(fmu):
     fmu.set("q_start[1]", 0.4)
     fmu.set("qd_start[2]", -1.0)
     fmu.initialize()
-    model = Plant(x0=(0.4, 0.0, 0.0, -1.0))
+    model = Plant(settings=PlantSettings.from_state((0.4, 0.0, 0.0, -1.0)))
     for k in range(50):
         tau = (300.0 * math.sin(0.1 * k), 50.0)
         fmu.set("tau[1]", tau[0])
@@ -71,7 +71,7 @@ def check_refuses_non_finite_torque(fmu, bad):
 
 
 @pytest.mark.parametrize("name, value, expected", [
-    ("m1", 0.0, "m1"), ("I2", -0.4, "I2"), ("l2", 0.0, "l2"), ("lc1", 1.2, r"lc1.*\(0, l1\]"),
+    ("m1", 0.0, "m1"), ("I2", -0.4, "I2"), ("l2", 0.0, "l2"), ("lc1", 1.2, r"lc1 = 1.2: must be <= l1 = 1.0"),
     ("tau_max[2]", 0.0, r"tau_max\[2\].*> 0"), ("substeps", 0, "substeps.*>= 1"),
     ("integrator", "euler", "integrator.*rk8, rk4, dop853"),
 ])
@@ -112,7 +112,7 @@ def test_cli_reports_bad_files_in_one_line(plant_fmu, tmp_path):
     for args, text in [(("validate", str(tmp_path / "missing.fmu")), "missing.fmu: not found"),
                        (("validate", str(corrupt)), "corrupt.fmu: not an FMU"),
                        (("simulate-plant", "--fmu", str(plant_fmu), "--integrator", "euler",
-                         "--out", str(tmp_path / "x.csv")), "integrator 'euler'")]:
+                         "--out", str(tmp_path / "x.csv")), "integrator = 'euler'")]:
         result = twolink(*args)
         assert result.returncode == 2
         assert text in result.stderr and "Traceback" not in result.stderr

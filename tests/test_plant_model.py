@@ -7,7 +7,7 @@ from scipy.integrate import solve_ivp
 
 from plant_fmu.integrators import RK4, RK8
 from plant_fmu.model import ArmParameters, acceleration_law, linearizing_terms, total_energy
-from plant_fmu.plant import NonFiniteInput, Plant
+from plant_fmu.plant import NonFiniteInput, Plant, PlantSettings
 
 P = ArmParameters()
 C = P.coefficients()
@@ -71,7 +71,7 @@ def test_gravity_is_the_gradient_of_the_potential():
 
 
 def free_swing(x0, steps=1000, **settings):
-    plant = Plant(x0=x0, saturate=False, **settings)
+    plant = Plant(settings=PlantSettings.from_state(x0, saturate=False, **settings))
     states = [plant.x]
     for _ in range(steps):
         states.append(plant.step(0.0, 0.0, 0.01))
@@ -123,7 +123,7 @@ def test_fixed_step_methods_have_their_order():
 
 
 def test_work_done_by_the_torque_is_the_energy_gained():
-    plant = Plant(x0=(math.pi, 0.0, math.pi, 0.0), saturate=False, integrator="dop853", rtol=1e-12, atol=1e-12)
+    plant = Plant(settings=PlantSettings.from_state((math.pi, 0.0, math.pi, 0.0), saturate=False, integrator="dop853", rtol=1e-12, atol=1e-12))
     tau = (20.0, -5.0)
     work, x = 0.0, plant.x
     E0 = plant.energy
@@ -138,14 +138,14 @@ def test_actuators_saturate_and_report_what_they_applied():
     plant = Plant()
     plant.step(500.0, -250.0, 0.01)
     assert plant.tau_applied == (200.0, -100.0)
-    plant = Plant(saturate=False)
+    plant = Plant(settings=PlantSettings(saturate=False))
     plant.step(500.0, -250.0, 0.01)
     assert plant.tau_applied == (500.0, -250.0)
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
 def test_non_finite_torque_is_refused_and_the_state_kept(bad):
-    plant = Plant(x0=(0.1, 0.0, 0.2, 0.0))
+    plant = Plant(settings=PlantSettings.from_state((0.1, 0.0, 0.2, 0.0)))
     plant.step(1.0, 1.0, 0.01)
     kept = plant.x
     with pytest.raises(NonFiniteInput, match=r"tau\[2\]"):
@@ -167,4 +167,4 @@ def test_invalid_settings_are_named(kwargs, name):
             ArmParameters(**kwargs["params"])
         return
     with pytest.raises(ValueError, match=name):
-        Plant(**kwargs)
+        PlantSettings(**kwargs)
