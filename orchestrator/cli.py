@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
@@ -49,26 +50,60 @@ def cmd_simulate_plant(args) -> int:
 
 
 def scenario_from(args, fmu_dir: Path) -> dict:
+    """The closed loop the options describe, its parameters checked against the declarations."""
     from orchestrator.scenario import closed_loop
 
-    controller = {"technique": args.technique, "mapping": args.mapping, "solver": args.solver}
-    for name, value in (("tail", args.tail), ("lambda", args.lam), ("Ts", args.Ts)):
-        if value is not None:
-            controller[name] = value
+    controller = {name: getattr(args, name) for name in CONTROLLER_OPTIONS if getattr(args, name) is not None}
     delay = {"auto": None, "on": True, "off": False}[args.delay_compensation]
-    return closed_loop(fmu_dir, reference=args.reference, master=args.master, step=args.step,
-                       delay_compensation=delay, controller=controller)
+    description = closed_loop(fmu_dir, reference=args.reference, master=args.master, step=args.step,
+                              delay_compensation=delay, controller=controller)
+    apply_parameters(description, args.param)
+    return description
+
+
+def apply_parameters(description: dict, assignments: list[str]):
+    """Sets each INSTANCE.NAME=VALUE of --param, then checks every component of a known model."""
+    from orchestrator.models import MODELS, checked_settings
+
+    components = description["components"]
+    for assignment in assignments:
+        qualified, equals, value = assignment.partition("=")
+        instance, _, name = qualified.partition(".")
+        if not equals or not name:
+            raise UserError(f"--param {assignment!r}: must be INSTANCE.NAME=VALUE, e.g. controller.lambda=1e-3")
+        if instance not in components:
+            raise UserError(f"--param {assignment!r}: no component {instance!r} (components: {', '.join(components)})")
+        components[instance].setdefault("parameters", {})[name] = value
+    for instance, spec in components.items():
+        if spec.get("model") in MODELS:
+            typed = checked_settings(instance, spec["model"], spec.get("parameters", {}))
+            spec["parameters"] = _typed_values(spec["model"], spec.get("parameters", {}), typed)
+
+
+def _typed_values(model: str, given: dict, settings: tuple) -> dict:
+    """The given parameters with their values as the checked settings hold them (text parsed)."""
+    from declarations import values
+
+    checked = {name: value for instance in settings for name, value in values(instance).items()}
+    return {name: checked[name] for name in given}
 
 
 def cmd_simulate(args) -> int:
     from orchestrator.closed_loop import run_closed_loop
-    from orchestrator.csv_output import write_results
+    from orchestrator.csv_output import write_json, write_results
     from orchestrator.metrics import format_summary, summary
 
-    frame = run_closed_loop(scenario_from(args, Path(args.fmu_dir)), args.stop_time, progress=True)
+    from orchestrator.models import torque_limits
+
+    description = scenario_from(args, Path(args.fmu_dir))
+    frame = run_closed_loop(description, args.stop_time, progress=True)
     write_results(frame, Path(args.out))
     print(f"wrote {args.out}: {len(frame)} rows")
-    print(format_summary(summary(frame)))
+    metrics = summary(frame, *torque_limits(description["components"]["controller"].get("parameters", {})))
+    print(format_summary(metrics))
+    if args.metrics:
+        write_json(metrics, Path(args.metrics))
+        print(f"wrote {args.metrics}")
     return 0
 
 
@@ -90,6 +125,18 @@ def cmd_export_ssp(args) -> int:
     return 0
 
 
+def cmd_parameters(args) -> int:
+    from orchestrator.models import MODELS, declared_parameters
+
+    for model in args.models or MODELS:
+        print(f"{model}:")
+        for p in declared_parameters(model).values():
+            allowed = p.declared.range_text()
+            print(f"  {p.name} = {p.default!r}{' ' + p.unit if p.unit else ''}"
+                  f"{'  [' + allowed + ']' if allowed else ''}  {p.description}")
+    return 0
+
+
 def cmd_host_env(args) -> int:
     from orchestrator.host_env import format_host_environment, host_environment
 
@@ -97,32 +144,69 @@ def cmd_host_env(args) -> int:
     return 0
 
 
+# Controller parameters with an option of their own (--NAME; lambda as --lambda); any other by --param.
+CONTROLLER_OPTIONS = ("technique", "mapping", "solver", "backend", "tail", "lambda", "Ts", "N1", "N2", "Nu")
+
+
+def declared_option(parameter):
+    """argparse keywords for an option setting a declared parameter: parsed and checked by its declaration."""
+    def parse(text):
+        try:
+            return parameter.parse(text)
+        except ValueError as error:
+            raise argparse.ArgumentTypeError(str(error)) from None
+
+    unit = f" [{parameter.unit}]" if parameter.unit else ""
+    allowed = parameter.declared.range_text()
+    return dict(type=parse, default=None, dest=parameter.name, metavar=parameter.kind.__name__.upper(),
+                help=f"{parameter.description}{unit}; {allowed + '; ' if allowed else ''}"
+                     f"default {parameter.default!r} (the FMU's)")
+
+
+def positive_number(text: str) -> float:
+    """An argparse type: a finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"{text!r}: must be a finite number > 0")
+    return value
+
+
 def add_scenario_options(p):
-    from controller_fmu.core import MAPPINGS, TAILS, TECHNIQUES
-    from controller_fmu.qp import QP_SOLVERS
     from controller_fmu.reference import REFERENCE_KINDS
     from orchestrator.master import MASTERS
+    from orchestrator.models import declared_parameters
 
     p.add_argument("--fmu-dir", default=str(DEFAULT_FMU_DIR), help="folder of the built FMUs (default: fmus)")
-    p.add_argument("--reference", choices=REFERENCE_KINDS, default="square")
-    p.add_argument("--technique", choices=TECHNIQUES, default="variable")
-    p.add_argument("--mapping", choices=MAPPINGS, default="exact")
-    p.add_argument("--solver", choices=QP_SOLVERS, default="ldp")
-    p.add_argument("--tail", choices=TAILS, default=None, help="prediction tail (default: the controller's)")
-    p.add_argument("--lambda", dest="lam", type=float, default=None, help="move weight (default: the controller's)")
-    p.add_argument("--Ts", type=float, default=None, help="controller sampling time, s (default 0.01)")
+    p.add_argument("--reference", choices=REFERENCE_KINDS, default="square",
+                   help="built-in reference, at its documented default (default: square)")
+    declared = declared_parameters("FLMPCController")
+    for name in CONTROLLER_OPTIONS:
+        p.add_argument(f"--{name}", **declared_option(declared[name]))
     p.add_argument("--master", choices=MASTERS, default="gauss-seidel")
     p.add_argument("--delay-compensation", choices=("auto", "on", "off"), default="auto",
                    help="auto: on for the jacobi master (default)")
-    p.add_argument("--step", type=float, default=0.01, help="communication step, s (default 0.01)")
-    p.add_argument("--stop-time", type=float, default=10.0, help="s (default 10)")
+    p.add_argument("--param", action="append", default=[], metavar="INSTANCE.NAME=VALUE",
+                   help="set any FMU parameter, e.g. controller.lambda=1e-3 or plant.m2=6 (repeatable; "
+                        "'twolink parameters' lists them)")
+    p.add_argument("--step", type=positive_number, default=0.01, help="communication step, s (default 0.01)")
+    p.add_argument("--stop-time", type=positive_number, default=10.0, help="s (default 10)")
+
+
+class OneLineErrors(argparse.ArgumentParser):
+    """An option error is one line (no usage block), exit status 2."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
     from orchestrator.master import MASTERS
 
-    parser = argparse.ArgumentParser(prog="twolink", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser = OneLineErrors(prog="twolink", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=OneLineErrors)
 
     p = sub.add_parser("build", help="build every FMU of the project")
     p.add_argument("--out", default=str(DEFAULT_FMU_DIR), help="folder for the FMUs (default: fmus)")
@@ -147,6 +231,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("simulate", help="run one closed loop through the FMUs, write the results, print metrics")
     add_scenario_options(p)
     p.add_argument("--out", default="closed_loop.csv", help="result file, .csv or .parquet")
+    p.add_argument("--metrics", help="also write the metrics it prints to this JSON file")
     p.set_defaults(run=cmd_simulate)
 
     p = sub.add_parser("compare", help="the paper's comparison (Fig. 6, 7): metrics.csv and figures")
@@ -161,6 +246,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(master="jacobi")  # what SSP runners do: the archive says so
     p.add_argument("--out", required=True, help="the .ssp file")
     p.set_defaults(run=cmd_export_ssp)
+
+    p = sub.add_parser("parameters", help="list every parameter of the project's FMUs: default, unit, range")
+    p.add_argument("models", nargs="*", help="TwoLinkPlant, FLMPCController (default: both)")
+    p.set_defaults(run=cmd_parameters)
 
     p = sub.add_parser("host-env", help="print the environment a non-Python host needs to load the FMUs")
     p.set_defaults(run=cmd_host_env)

@@ -11,7 +11,8 @@ import pandas as pd  # noqa: E402
 
 from orchestrator.closed_loop import run_closed_loop  # noqa: E402
 from orchestrator.csv_output import atomic_output  # noqa: E402
-from orchestrator.metrics import TAU_LIMITS, summary  # noqa: E402
+from orchestrator.metrics import summary  # noqa: E402
+from orchestrator.models import torque_limits  # noqa: E402
 from orchestrator.scenario import closed_loop  # noqa: E402
 
 REFERENCES = ("square", "sine")
@@ -44,17 +45,17 @@ def run_cases(fmu_dir: Path, tail: str, stop_time: float, master: str, controlle
     return runs
 
 
-def metrics_table(runs: dict) -> pd.DataFrame:
+def metrics_table(runs: dict, tau_min, tau_max) -> pd.DataFrame:
     rows = []
     for (reference, technique, mapping), frame in runs.items():
-        m = summary(frame)
+        m = summary(frame, tau_min, tau_max)
         rows.append({"reference": reference, "technique": technique,
                      "mapping": "-" if technique == "unconstrained" else mapping,
                      **{column: m[METRIC_OF_COLUMN.get(column, column)] for column in COLUMNS[3:]}})
     return pd.DataFrame(rows, columns=COLUMNS)
 
 
-def figure(runs: dict, reference: str, title: str):
+def figure(runs: dict, reference: str, title: str, tau_min, tau_max):
     """Laid out like the paper's Fig. 6/7: (a), (b) the angles with the reference, (c), (d) the torques."""
     fig, axes = plt.subplots(4, 1, figsize=(8, 11), sharex=True)
     for technique, mapping in PLOTTED:
@@ -68,10 +69,10 @@ def figure(runs: dict, reference: str, title: str):
         ax.plot(frame["time"], frame[f"controller.r_used[{j}]"], "k--", linewidth=1, label="reference")
         ax.set_ylabel(f"q{j} [rad]")
         ax.set_title(f"({'ab'[j - 1]}) The angle of link{j}", fontsize=10)
-    for j, (ax, limit) in enumerate(zip(axes[2:], TAU_LIMITS), start=1):
-        ax.axhline(limit, color="k", linestyle=":", linewidth=1)
-        ax.axhline(-limit, color="k", linestyle=":", linewidth=1, label="limit (the actuator clips)")
-        ax.set_ylim(-2.5 * limit, 2.5 * limit)
+    for j, (ax, low, high) in enumerate(zip(axes[2:], tau_min, tau_max), start=1):
+        ax.axhline(high, color="k", linestyle=":", linewidth=1)
+        ax.axhline(low, color="k", linestyle=":", linewidth=1, label="limit (the actuator clips)")
+        ax.set_ylim(2.5 * low, 2.5 * high)
         ax.set_ylabel(f"tau{j} asked [N.m]")
         ax.set_title(f"({'cd'[j - 1]}) The torque of input{j}, as the MPC asked it", fontsize=10)
     axes[0].legend(fontsize=8, ncol=2)
@@ -94,12 +95,13 @@ def write_comparison(fmu_dir: Path, out_dir: Path, stop_time: float = 10.0, mast
     from controller_fmu.core import TAILS, ControllerSettings
 
     default_tail = ControllerSettings().tail
+    tau_min, tau_max = torque_limits(controller or {})
     out_dir.mkdir(parents=True, exist_ok=True)
     written = []
     for tail in sorted(TAILS, key=lambda t: t != default_tail):
         suffix = "" if tail == default_tail else f"_tail-{tail}"
         runs = run_cases(fmu_dir, tail, stop_time, master, controller)
-        table = metrics_table(runs)
+        table = metrics_table(runs, tau_min, tau_max)
         path = out_dir / f"metrics{suffix}.csv"
         with atomic_output(path) as tmp:
             table.to_csv(tmp, index=False, float_format="%.6g")
@@ -108,6 +110,6 @@ def write_comparison(fmu_dir: Path, out_dir: Path, stop_time: float = 10.0, mast
             path = out_dir / f"fig{number}_{reference}{suffix}.png"
             title = (f"Fig. {number} reproduced: {reference} reference, tail = {tail}"
                      f"{' (default)' if tail == default_tail else ''}, master = {master}")
-            save_figure(figure(runs, reference, title), path)
+            save_figure(figure(runs, reference, title, tau_min, tau_max), path)
             written.append(path)
     return written

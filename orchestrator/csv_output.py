@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import csv
+import json
 import os
 import tempfile
 from contextlib import contextmanager
@@ -38,3 +39,9 @@ def write_results(frame: pd.DataFrame, path: Path):
             with open(tmp, "w", newline="") as f:
                 csv.writer(f, quoting=csv.QUOTE_ALL).writerow(frame.columns)
                 frame.to_csv(f, header=False, index=False, float_format="%.17g")
+
+
+def write_json(data: dict, path: Path):
+    """`data` as indented JSON at `path`, written atomically."""
+    with atomic_output(path) as tmp:
+        Path(tmp).write_text(json.dumps(data, indent=2) + "\n")

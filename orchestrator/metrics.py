@@ -4,7 +4,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-TAU_LIMITS = (200.0, 100.0)
+from controller_fmu.mappings import torque_excess
+
 
 
 def iae(frame: pd.DataFrame, joint: int) -> float:
@@ -40,8 +41,8 @@ def overshoot(frame: pd.DataFrame, joint: int) -> float:
     return 100.0 * worst
 
 
-def summary(frame: pd.DataFrame) -> dict:
-    """The metrics of one closed-loop run."""
+def summary(frame: pd.DataFrame, tau_min, tau_max) -> dict:
+    """The metrics of one closed-loop run whose controller had the torque limits tau_min, tau_max (N.m)."""
     result = {}
     for j in (1, 2):
         result[f"iae_q{j}"] = iae(frame, j)
@@ -49,9 +50,8 @@ def summary(frame: pd.DataFrame) -> dict:
         result[f"max_abs_tau{j}"] = float(np.max(np.abs(frame[f"controller.tau[{j}]"])))
     for j in (1, 2):
         result[f"max_abs_tau_mpc{j}"] = float(np.max(np.abs(frame[f"controller.tau_mpc[{j}]"])))
-    result["max_violation"] = max(
-        float(np.max(np.abs(frame[f"controller.tau_mpc[{j}]"]) - limit)) for j, limit in zip((1, 2), TAU_LIMITS))
-    result["max_violation"] = max(result["max_violation"], 0.0)
+    asked = zip(frame["controller.tau_mpc[1]"], frame["controller.tau_mpc[2]"])
+    result["max_violation"] = max(torque_excess(tau, tau_min, tau_max) for tau in asked)
     for j in (1, 2):
         result[f"overshoot_q{j}"] = overshoot(frame, j)
     times = frame["controller.step_time_us"].to_numpy()[1:]

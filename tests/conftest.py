@@ -1,3 +1,6 @@
+import subprocess
+import sys
+
 import pytest
 
 from orchestrator.build import build_fmus
@@ -9,3 +12,9 @@ def fmu_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("fmus")
     build_fmus(out)
     return out
+
+
+def twolink(*args, cwd=None, timeout=600):
+    """The `twolink` command in a subprocess (a fresh interpreter, as a user runs it)."""
+    return subprocess.run([sys.executable, "-m", "orchestrator.cli", *args], capture_output=True,
+                          text=True, cwd=cwd, timeout=timeout)

@@ -1,8 +1,6 @@
 """The controller FMU: validation, agreement with the core and the in-process loop, timing, bad input."""
 import math
 import re
-import subprocess
-import sys
 
 import numpy as np
 import pandas as pd
@@ -13,9 +11,10 @@ from controller_fmu.core import ControllerSettings, FlMpcController, Status
 from controller_fmu.reference import ReferenceGenerator
 from orchestrator.closed_loop import run_closed_loop
 from orchestrator.errors import UserError
+from conftest import twolink
 from orchestrator.fmu_instance import FmuInstance, FmuStepRefused
 from orchestrator.inprocess import simulate_closed_loop
-from orchestrator.metrics import summary
+from orchestrator import metrics
 from orchestrator.scenario import closed_loop
 
 
@@ -136,7 +135,7 @@ def test_delay_compensation_recovers_the_undelayed_tracking(fmu_dir):
     for name, master, compensation in (("seidel", "gauss-seidel", False), ("jacobi", "jacobi", False),
                                        ("compensated", "jacobi", True)):
         frame = run_closed_loop(scenario(fmu_dir, master, "sine", delay_compensation=compensation), 4.0)
-        iae[name] = summary(frame)["iae_q1"]
+        iae[name] = metrics.iae(frame, 1)
     # the delay costs tracking; compensation wins back at least 90 % of it (the torque of the
     # first step is lost in any Jacobi master, so not all)
     assert iae["jacobi"] > 2.0 * iae["seidel"], iae
@@ -148,11 +147,6 @@ def test_the_orchestrator_refuses_a_step_that_does_not_divide_Ts(fmu_dir):
     description["step"] = 0.003
     with pytest.raises(UserError, match=r"communication step 0\.003 s does not divide"):
         run_closed_loop(description, 0.3)
-
-
-def twolink(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "orchestrator.cli", *args], capture_output=True,
-                          text=True, cwd=cwd, timeout=600)
 
 
 def test_cli_simulate_writes_results_and_prints_metrics(fmu_dir, tmp_path):

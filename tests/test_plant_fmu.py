@@ -1,11 +1,10 @@
 """The plant FMU through FMPy: validation, agreement with the model, bad input."""
 import math
-import subprocess
-import sys
 
 import pytest
 from fmpy.validation import validate_fmu
 
+from conftest import twolink
 from orchestrator.fmu_instance import FmuInstance, FmuStepRefused
 from plant_fmu.plant import Plant, PlantSettings
 
@@ -88,11 +87,6 @@ def test_invalid_tolerance_fails_initialization(plant_fmu):
         fmu.set("rtol", -1.0)
         with pytest.raises(FmuStepRefused, match="rtol"):
             fmu.initialize()
-
-
-def twolink(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "orchestrator.cli", *args], capture_output=True,
-                          text=True, cwd=cwd, timeout=300)
 
 
 def test_cli_validate_and_simulate_plant(plant_fmu, tmp_path):
