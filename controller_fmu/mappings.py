@@ -24,7 +24,8 @@ lower <= M v <= upper on one move v (MoveConstraints; M = I for a box):
   tau_lb - alpha <= beta v <= tau_ub - alpha. The box reported for it
   (reported_box) is the bounding box of (10).
 
-Plain floats: these run once per move and control step.
+Plain floats: these run once per move and control step (their numpy forms, which they must
+equal: tests/test_mappings.py).
 """
 from __future__ import annotations
 

@@ -4,9 +4,10 @@ import math
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
+from scipy.integrate._ivp import dop853_coefficients as _dop853
 
 from plant_fmu.integrators import RK4, RK8
-from plant_fmu.model import ArmParameters, acceleration_law, linearizing_terms, total_energy
+from plant_fmu.model import ArmParameters, acceleration_law, derivatives, linearizing_terms, total_energy
 from plant_fmu.plant import NonFiniteInput, Plant, PlantSettings
 
 P = ArmParameters()
@@ -120,6 +121,21 @@ def test_fixed_step_methods_have_their_order():
                 x = step(qdd, x, 0.0, 0.0)
             errors.append(np.max(np.abs(np.array(x) - exact)))
         assert math.log2(errors[0] / errors[1]) > order - 0.6, errors
+
+
+@pytest.mark.parametrize("tableau, A, b", [(RK8, _dop853.A[:_dop853.N_STAGES, :_dop853.N_STAGES], _dop853.B),
+                                           (RK4, [[0, 0, 0, 0], [0.5, 0, 0, 0], [0, 0.5, 0, 0], [0, 0, 1, 0]],
+                                            [1 / 6, 1 / 3, 1 / 3, 1 / 6])])
+def test_unrolled_step_equals_the_textbook_runge_kutta_loop(tableau, A, b):
+    """The generated source of compiled_step against k_i = f(x + h sum_j a_ij k_j), x + h sum_i b_i k_i."""
+    qdd, h, tau = acceleration_law(C), 0.01, (120.0, -40.0)
+    f = lambda x: np.array(derivatives(qdd, x, *tau))  # noqa: E731
+    x = np.array([0.5, 1.0, -0.3, -2.0])
+    k = []
+    for i in range(len(b)):
+        k.append(f(x + h * sum(A[i][j] * k[j] for j in range(i))))
+    textbook = x + h * sum(bi * ki for bi, ki in zip(b, k))
+    np.testing.assert_allclose(tableau.compiled_step(h)(qdd, tuple(x), *tau), textbook, rtol=1e-14, atol=1e-15)
 
 
 def test_work_done_by_the_torque_is_the_energy_gained():
