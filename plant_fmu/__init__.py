@@ -1,1 +1,7 @@
-"""The two-link arm of the paper (eq. 17-18, Table 1) and its FMU adapter."""
+"""The two-link arm of the paper (eq. 17-18, Table 1) and its FMU adapter.
+
+- model.py: the arm's parameters (ArmParameters, declared with units) and equations, the only place they live;
+- integrators.py: one communication step with the torque held (rk8, rk4, dop853);
+- plant.py: the actuators and the plant's other settings (PlantSettings), Plant;
+- twolink_plant_slave.py: the pythonfmu adapter (the only module here that knows FMI).
+"""
