@@ -1,15 +1,4 @@
-"""The co-simulation master: FMUs, parameters and connections as data, stepped through FMPy.
-
-A system description is a plain dict (JSON-able):
-
-    {"step": 0.01,
-     "master": "gauss-seidel" | "jacobi",
-     "components": {"controller": {"fmu": "fmus/FLMPCController.fmu",
-                                   "model": "FLMPCController",
-                                   "parameters": {"N2": 20, ...}},
-                    "plant": {...}},
-     "order": ["controller", "plant"],
-     "connections": [["plant.q[1]", "controller.q[1]"], ...]}
+"""The co-simulation master: a SystemDescription (orchestrator.system) stepped through FMPy.
 
 Orderings, per communication step [t, t + step]:
 - gauss-seidel: the components step in `order`; each reads its inputs just
@@ -22,15 +11,13 @@ Orderings, per communication step [t, t + step]:
 from __future__ import annotations
 
 import contextlib
-import math
 
 import numpy as np
 import pandas as pd
 
 from orchestrator.errors import UserError
 from orchestrator.fmu_instance import FmuInstance
-
-MASTERS = ("gauss-seidel", "jacobi")
+from orchestrator.system import CONNECTED_TYPES, MASTERS, Component, SystemDescription  # noqa: F401 (MASTERS, the orderings, for the CLI)
 
 
 def communication_steps(stop_time: float, step: float) -> int:
@@ -41,27 +28,19 @@ def communication_steps(stop_time: float, step: float) -> int:
     return steps
 
 
-def split_name(qualified: str) -> tuple[str, str]:
-    """'plant.q[1]' -> ('plant', 'q[1]')."""
-    component, _, variable = qualified.partition(".")
-    if not variable:
-        raise UserError(f"connection end {qualified!r}: must be 'component.variable'")
-    return component, variable
+class Instance:
+    """A component's FMU instance, its parameters set, with vectorized access to its outputs and connected inputs."""
 
-
-class Component:
-    """An FMU instance with vectorized access to its outputs and connected inputs."""
-
-    def __init__(self, name: str, spec: dict, exit_stack: contextlib.ExitStack):
-        self.name = name
-        self.fmu = exit_stack.enter_context(FmuInstance(spec["fmu"], name, spec.get("model")))
-        for variable, value in spec.get("parameters", {}).items():
+    def __init__(self, component: Component, model, exit_stack: contextlib.ExitStack):
+        self.name = component.name
+        self.fmu = exit_stack.enter_context(FmuInstance(component.fmu, component.name, component.model))
+        for variable, value in component.parameters.items():
             self.fmu.set(variable, value)
-        outputs = [v for v in self.fmu.description.modelVariables if v.causality == "output"]
-        by_type = {kind: [v for v in outputs if v.type == kind] for kind in ("Real", "Integer")}
+        outputs = [v for v in model.modelVariables if v.causality == "output"]
+        by_type = {kind: [v for v in outputs if v.type == kind] for kind in CONNECTED_TYPES}
         self._output_blocks = [self.fmu.block([v.valueReference for v in variables], kind)
                                for kind, variables in by_type.items() if variables]
-        self.columns = [f"{name}.{v.name}" for variables in by_type.values() for v in variables]
+        self.columns = [f"{self.name}.{v.name}" for variables in by_type.values() for v in variables]
         self.input_refs: list[int] = []
         self.input_sources: list[int] = []  # indices into the system's value vector
         self._input_block = None
@@ -80,46 +59,28 @@ class Component:
 
 
 class System:
-    """A loaded, connected system, ready to run; use as a context manager."""
+    """A validated system, loaded and connected, ready to run; use as a context manager."""
 
-    def __init__(self, description: dict):
-        self.step = float(description.get("step", 0.01))
-        if not (math.isfinite(self.step) and self.step > 0):
-            raise UserError(f"system step = {description.get('step')!r}: must be a number > 0")
-        self.master = description.get("master", "gauss-seidel")
-        if self.master not in MASTERS:
-            raise UserError(f"master {self.master!r}: must be one of {', '.join(MASTERS)}")
+    def __init__(self, system: SystemDescription):
+        self.step, self.master = system.step, system.master
         self._stack = contextlib.ExitStack()
         try:
-            specs = description["components"]
-            order = description.get("order", list(specs))
-            self.components = [Component(name, specs[name], self._stack) for name in order]
+            by_name = {c.name: c for c in system.components}
+            self.components = [Instance(by_name[name], system.model(name), self._stack) for name in system.order]
             self.columns = [c for comp in self.components for c in comp.columns]
-            self._connect(description.get("connections", []))
+            self._connect(system.wires)
             for comp in self.components:
                 comp.fmu.initialize()
         except BaseException:
             self._stack.close()
             raise
 
-    def _connect(self, connections):
+    def _connect(self, wires):
         index = {column: i for i, column in enumerate(self.columns)}
         by_name = {c.name: c for c in self.components}
-        for source, target in connections:
-            if source not in index:
-                component, variable = split_name(source)
-                if component not in by_name:
-                    raise UserError(f"connection {source} -> {target}: no component named {component!r}")
-                by_name[component].fmu.variable(variable)  # names a missing variable
-                raise UserError(f"connection {source} -> {target}: {source} is not a Real or Integer output")
-            component, variable = split_name(target)
-            if component not in by_name:
-                raise UserError(f"connection {source} -> {target}: no component named {component!r}")
-            v = by_name[component].fmu.variable(variable)
-            if v.causality != "input":
-                raise UserError(f"connection {source} -> {target}: {target} is not an input")
-            by_name[component].input_refs.append(v.valueReference)
-            by_name[component].input_sources.append(index[source])
+        for wire in wires:
+            by_name[wire.target].input_refs.append(wire.input.valueReference)
+            by_name[wire.target].input_sources.append(index[f"{wire.source}.{wire.output.name}"])
 
     def __enter__(self):
         return self

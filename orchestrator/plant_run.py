@@ -6,13 +6,12 @@ from pathlib import Path
 import pandas as pd
 
 from orchestrator.master import System
+from orchestrator.system import Component, SystemDescription
 
 
 def simulate_plant(fmu: Path, stop_time: float, step: float, q_start, tau, integrator: str) -> pd.DataFrame:
     """Free (or constant-torque) motion of the arm; columns 'time', 'plant.<output>'."""
     parameters = {"q_start[1]": q_start[0], "q_start[2]": q_start[1],
                   "tau[1]": tau[0], "tau[2]": tau[1], "integrator": integrator}
-    description = {"step": step, "components": {
-        "plant": {"fmu": str(fmu), "model": "TwoLinkPlant", "parameters": parameters}}}
-    with System(description) as system:
+    with System(SystemDescription((Component("plant", fmu, "TwoLinkPlant", parameters),), step=step)) as system:
         return system.run(stop_time)

@@ -1,22 +1,24 @@
-"""The closed loop of the paper as a system description (data, not code) for the master and for SSP."""
+"""The closed loop of the paper as a SystemDescription for the master and for SSP."""
 from __future__ import annotations
 
 from pathlib import Path
 
 from controller_fmu.reference import ReferenceGenerator
 from orchestrator.build import CONTROLLER_FMU, PLANT_FMU
+from orchestrator.system import Component, SystemDescription
 
+CONTROLLER_MODEL = "FLMPCController"
 # Signals exchanged every communication step: the measured state to the controller, the torque to the plant.
-CONNECTIONS = [
-    ["plant.q[1]", "controller.q[1]"], ["plant.q[2]", "controller.q[2]"],
-    ["plant.qd[1]", "controller.qd[1]"], ["plant.qd[2]", "controller.qd[2]"],
-    ["controller.tau[1]", "plant.tau[1]"], ["controller.tau[2]", "plant.tau[2]"],
-]
+CONNECTIONS = (
+    ("plant.q[1]", "controller.q[1]"), ("plant.q[2]", "controller.q[2]"),
+    ("plant.qd[1]", "controller.qd[1]"), ("plant.qd[2]", "controller.qd[2]"),
+    ("controller.tau[1]", "plant.tau[1]"), ("controller.tau[2]", "plant.tau[2]"),
+)
 
 
 def closed_loop(fmu_dir: Path, reference: str = "square", master: str = "gauss-seidel",
                 step: float = 0.01, delay_compensation: bool | None = None,
-                controller: dict | None = None, plant: dict | None = None) -> dict:
+                controller: dict | None = None, plant: dict | None = None) -> SystemDescription:
     """Controller (with its built-in reference generator, for exact preview) and plant, connected.
 
     The reference is the documented default of its kind (controller_fmu/reference.py).
@@ -31,15 +33,7 @@ def closed_loop(fmu_dir: Path, reference: str = "square", master: str = "gauss-s
         **{f"reference_{name}[{i}]": float(getattr(generator, name)[i - 1])
            for name in ("amplitude", "offset") for i in (1, 2)}}
     controller_parameters.update(controller or {})
-    return {
-        "step": step,
-        "master": master,
-        "components": {
-            "controller": {"fmu": str(Path(fmu_dir) / CONTROLLER_FMU), "model": "FLMPCController",
-                           "parameters": controller_parameters},
-            "plant": {"fmu": str(Path(fmu_dir) / PLANT_FMU), "model": "TwoLinkPlant",
-                      "parameters": dict(plant or {})},
-        },
-        "order": ["controller", "plant"],
-        "connections": CONNECTIONS,
-    }
+    return SystemDescription(
+        components=(Component("controller", Path(fmu_dir) / CONTROLLER_FMU, CONTROLLER_MODEL, controller_parameters),
+                    Component("plant", Path(fmu_dir) / PLANT_FMU, "TwoLinkPlant", plant or {})),
+        connections=CONNECTIONS, step=step, master=master, order=("controller", "plant"))

@@ -1,4 +1,4 @@
-"""A system description (see orchestrator.master) as an SSP 1.0 archive, and that archive run in FMPy and libcosim.
+"""A SystemDescription (orchestrator.system) as an SSP 1.0 archive, and that archive run in FMPy and libcosim.
 
 The archive holds SystemStructure.ssd and the FMUs under resources/. Every SSP tool
 steps the components Jacobi-fashion (all read the outputs of time t, then all step),
@@ -17,7 +17,6 @@ from __future__ import annotations
 import math
 import zipfile
 from contextlib import contextmanager
-from dataclasses import dataclass, field
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
@@ -26,8 +25,8 @@ import pandas as pd
 
 from orchestrator.csv_output import atomic_output
 from orchestrator.errors import UserError
-from orchestrator.fmu_files import checked_fmu
-from orchestrator.master import communication_steps, split_name
+from orchestrator.master import communication_steps
+from orchestrator.system import CONNECTED_TYPES, SystemDescription
 
 SSD_NAME = "SystemStructure.ssd"
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -37,7 +36,6 @@ NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
 for _prefix, _uri in NS.items():
     # libcosim matches these exact prefixes, and needs every xmlns on the root element
     ET.register_namespace(_prefix, _uri)
-CONNECTED_TYPES = ("Real", "Integer")  # what the master exchanges and records
 
 
 def _tag(qualified: str) -> str:
@@ -45,39 +43,14 @@ def _tag(qualified: str) -> str:
     return f"{{{NS[prefix]}}}{name}"
 
 
-@dataclass
-class _Component:
-    name: str
-    fmu: Path
-    description: object  # fmpy ModelDescription
-    parameters: dict = field(default_factory=dict)  # variable name -> value as SSV text
-    connected_inputs: set = field(default_factory=set)
-
-    def variable(self, name: str):
-        for v in self.description.modelVariables:
-            if v.name == name:
-                return v
-        raise UserError(f"FMU {self.fmu} ({self.name}): no variable named {name!r}")
-
-    def has_connector(self, v) -> bool:
-        """Every Real/Integer output, connected input and parameter set; not an unconnected input,
-        which FMPy's runner would set to 0.0 every step."""
-        if v.causality == "output":
-            return v.type in CONNECTED_TYPES
-        if v.causality == "input":
-            return v.name in self.connected_inputs
-        return v.causality == "parameter" and v.name in self.parameters
-
-
-def write_ssp(description: dict, path: Path, stop_time: float | None = None) -> Path:
+def write_ssp(system: SystemDescription, path: Path, stop_time: float | None = None) -> Path:
     """Writes the system as an SSP 1.0 archive at `path` (atomically); returns the path."""
-    step = _checked_step(description)
+    if system.master != "jacobi":
+        raise UserError(f"master {system.master!r}: SSP tools step Jacobi-fashion; export a system with master 'jacobi'")
     if stop_time is not None and not (math.isfinite(stop_time) and stop_time > 0):
         raise UserError(f"stop time {stop_time!r}: must be a number > 0")
-    components = _checked_components(description)
-    connections = _checked_connections(description.get("connections", []), components)
-    resources = _resource_names(components)
-    ssd = _ssd(components, connections, resources, step, stop_time)
+    resources = _resource_names(system)
+    ssd = _ssd(system, resources, stop_time)
     with atomic_output(path) as tmp:
         with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as archive:
             ET.indent(ssd)
@@ -87,80 +60,19 @@ def write_ssp(description: dict, path: Path, stop_time: float | None = None) -> 
     return Path(path)
 
 
-def _checked_step(description: dict) -> float:
-    master = description.get("master", "gauss-seidel")
-    if master != "jacobi":
-        raise UserError(f"master {master!r}: SSP tools step Jacobi-fashion; export a system with master 'jacobi'")
-    step = description.get("step", 0.01)
-    if not (isinstance(step, (int, float)) and math.isfinite(step) and step > 0):
-        raise UserError(f"system step = {step!r}: must be a number > 0")
-    return float(step)
+def _ssv_text(kind: str, value) -> str:
+    """A validated parameter value as SSV text."""
+    if kind == "Real":
+        return repr(float(value))
+    if kind == "Boolean":
+        return "true" if value else "false"
+    return str(value)
 
 
-def _checked_components(description: dict) -> dict[str, _Component]:
-    specs = description.get("components") or {}
-    if not specs:
-        raise UserError("system description: no components")
-    components = {}
-    for name, spec in specs.items():
-        if not name or "." in name:
-            raise UserError(f"component name {name!r}: must be non-empty and without '.'")
-        if not spec.get("fmu"):
-            raise UserError(f"component {name!r}: no 'fmu' file given")
-        fmu = Path(spec["fmu"])
-        component = _Component(name, fmu, checked_fmu(fmu, spec.get("model")))
-        for variable, value in spec.get("parameters", {}).items():
-            component.parameters[variable] = _ssv_value(component, variable, value)
-        components[name] = component
-    return components
-
-
-def _ssv_value(component: _Component, name: str, value) -> str:
-    """The value as SSV text for the variable's type; a one-line UserError if it does not fit."""
-    v = component.variable(name)
-    where = f"{component.name}.{name} = {value!r}"
-    if v.causality not in ("parameter", "input"):
-        raise UserError(f"{where}: {name} is not a parameter or input (causality {v.causality})")
-    try:
-        if v.type == "Real" and math.isfinite(float(value)):
-            return repr(float(value))
-        if v.type == "Integer" and not isinstance(value, bool) and int(value) == value:
-            return str(int(value))
-        if v.type == "Boolean" and value in (True, False):
-            return "true" if value else "false"
-        if v.type == "String" and isinstance(value, str):
-            return value
-    except (TypeError, ValueError):
-        pass
-    raise UserError(f"{where}: not a valid {v.type} value")
-
-
-def _checked_connections(connections, components: dict[str, _Component]) -> list[tuple[str, str, str, str]]:
-    checked = []
-    for source, target in connections:
-        ends = []
-        for end, causality in ((source, "output"), (target, "input")):
-            component, variable = split_name(end)
-            if component not in components:
-                raise UserError(f"connection {source} -> {target}: no component named {component!r}")
-            v = components[component].variable(variable)
-            if v.causality != causality or v.type not in CONNECTED_TYPES:
-                raise UserError(f"connection {source} -> {target}: {end} is not a Real or Integer {causality}")
-            ends.append((component, variable, v.type))
-        (start, start_var, start_type), (end, end_var, end_type) = ends
-        if start_type != end_type:
-            raise UserError(f"connection {source} -> {target}: {start_type} output to {end_type} input")
-        if end_var in components[end].connected_inputs:
-            raise UserError(f"connection {source} -> {target}: {target} is already connected")
-        components[end].connected_inputs.add(end_var)
-        checked.append((start, start_var, end, end_var))
-    return checked
-
-
-def _resource_names(components: dict[str, _Component]) -> dict[Path, str]:
+def _resource_names(system: SystemDescription) -> dict[Path, str]:
     """FMU file -> its path in the archive, resources/<file name>; one copy per file."""
     resources = {}
-    for component in components.values():
+    for component in system.components:
         fmu = component.fmu.resolve()
         resource = f"resources/{fmu.name}"
         if resource in resources.values() and resources.get(fmu) != resource:
@@ -169,42 +81,54 @@ def _resource_names(components: dict[str, _Component]) -> dict[Path, str]:
     return resources
 
 
-def _ssd(components, connections, resources, step, stop_time) -> ET.Element:
+def _ssd(system: SystemDescription, resources, stop_time) -> ET.Element:
     root = ET.Element(_tag("ssd:SystemStructureDescription"), version="1.0", name="twolink")
-    system = ET.SubElement(root, _tag("ssd:System"), name="twolink")
-    elements = ET.SubElement(system, _tag("ssd:Elements"))
-    for component in components.values():
-        elements.append(_component_element(component, resources[component.fmu.resolve()]))
-    if connections:
-        wires = ET.SubElement(system, _tag("ssd:Connections"))
-        for start, start_var, end, end_var in connections:
-            ET.SubElement(wires, _tag("ssd:Connection"), startElement=start, startConnector=start_var,
-                          endElement=end, endConnector=end_var)
-    root.append(_default_experiment(step, stop_time))
+    element = ET.SubElement(root, _tag("ssd:System"), name="twolink")
+    elements = ET.SubElement(element, _tag("ssd:Elements"))
+    for component in system.components:
+        connected = {w.input.name for w in system.wires if w.target == component.name}
+        elements.append(_component_element(system, component, connected, resources[component.fmu.resolve()]))
+    if system.wires:
+        connections = ET.SubElement(element, _tag("ssd:Connections"))
+        for wire in system.wires:
+            ET.SubElement(connections, _tag("ssd:Connection"), startElement=wire.source,
+                          startConnector=wire.output.name, endElement=wire.target, endConnector=wire.input.name)
+    root.append(_default_experiment(system.step, stop_time))
     return root
 
 
-def _component_element(component: _Component, source: str) -> ET.Element:
+def _has_connector(v, connected_inputs: set, parameters: dict) -> bool:
+    """Every Real/Integer output, connected input and parameter set; not an unconnected input,
+    which FMPy's runner would set to 0.0 every step."""
+    if v.causality == "output":
+        return v.type in CONNECTED_TYPES
+    if v.causality == "input":
+        return v.name in connected_inputs
+    return v.causality == "parameter" and v.name in parameters
+
+
+def _component_element(system: SystemDescription, component, connected_inputs: set, source: str) -> ET.Element:
     element = ET.Element(_tag("ssd:Component"), name=component.name, type="application/x-fmu-sharedlibrary",
                          source=source)
     connectors = ET.SubElement(element, _tag("ssd:Connectors"))
-    for v in component.description.modelVariables:
-        if component.has_connector(v):
+    for v in system.model(component.name).modelVariables:
+        if _has_connector(v, connected_inputs, component.parameters):
             connector = ET.SubElement(connectors, _tag("ssd:Connector"), name=v.name, kind=v.causality)
             ET.SubElement(connector, _tag(f"ssc:{v.type}"))
     if component.parameters:
-        element.append(_parameter_binding(component))
+        element.append(_parameter_binding(system, component))
     return element
 
 
-def _parameter_binding(component: _Component) -> ET.Element:
+def _parameter_binding(system: SystemDescription, component) -> ET.Element:
     bindings = ET.Element(_tag("ssd:ParameterBindings"))
     values = ET.SubElement(ET.SubElement(bindings, _tag("ssd:ParameterBinding")), _tag("ssd:ParameterValues"))
     parameter_set = ET.SubElement(values, _tag("ssv:ParameterSet"), version="1.0", name="default")
     parameters = ET.SubElement(parameter_set, _tag("ssv:Parameters"))
-    for name, text in component.parameters.items():
+    for name, value in component.parameters.items():
+        kind = system.variable(component.name, name).type
         parameter = ET.SubElement(parameters, _tag("ssv:Parameter"), name=name)
-        ET.SubElement(parameter, _tag(f"ssv:{component.variable(name).type}"), value=text)
+        ET.SubElement(parameter, _tag(f"ssv:{kind}"), value=_ssv_text(kind, value))
     return bindings
 
 

@@ -3,6 +3,7 @@ import math
 import re
 import subprocess
 import sys
+from dataclasses import replace
 
 import numpy as np
 import pandas as pd
@@ -144,8 +145,7 @@ def test_delay_compensation_recovers_the_undelayed_tracking(fmu_dir):
 
 
 def test_the_orchestrator_refuses_a_step_that_does_not_divide_Ts(fmu_dir):
-    description = scenario(fmu_dir, "gauss-seidel")
-    description["step"] = 0.003
+    description = replace(scenario(fmu_dir, "gauss-seidel"), step=0.003)
     with pytest.raises(UserError, match=r"communication step 0\.003 s does not divide"):
         run_closed_loop(description, 0.3)
 

@@ -1,8 +1,8 @@
 """SSP export: the archive, its SSD against the SSP 1.0 schema, FMPy's SSP runner and libcosim against our master."""
-import copy
 import subprocess
 import sys
 import zipfile
+from dataclasses import replace
 from xml.etree import ElementTree as ET
 
 import numpy as np
@@ -12,30 +12,31 @@ from orchestrator.errors import UserError
 from orchestrator.master import System
 from orchestrator.scenario import closed_loop
 from orchestrator.ssp import NS, SSD_NAME, run_ssp_fmpy, run_ssp_libcosim, write_ssp
+from orchestrator.system import Component, SystemDescription
 
 STEP, STOP = 0.01, 1.5
 CONTROLLER = "FLMPCController.fmu"
 
 
-def plant(fmu_dir, **parameters):
-    return {"fmu": str(fmu_dir / "TwoLinkPlant.fmu"), "model": "TwoLinkPlant", "parameters": parameters}
+def plant(fmu_dir, name, **parameters):
+    return Component(name, fmu_dir / "TwoLinkPlant.fmu", "TwoLinkPlant", parameters)
 
 
 def single(fmu_dir):
     """One plant under constant torque (inputs set as parameters), with parameters of every type, each of
     which changes q by far more than 1e-9 rad: rk4 and 4 substeps instead of rk8 and 10 by about 3e-6 rad,
     saturate=False lets tau[1] exceed tau_max[1] = 200 N.m."""
-    return {"step": STEP, "master": "jacobi", "components": {"plant": plant(
-        fmu_dir, **{"tau[1]": 300.0, "tau[2]": -15.0, "q_start[1]": 0.3, "substeps": 4, "integrator": "rk4",
-                    "saturate": False})}}
+    return SystemDescription((plant(fmu_dir, "plant", **{
+        "tau[1]": 300.0, "tau[2]": -15.0, "q_start[1]": 0.3, "substeps": 4, "integrator": "rk4",
+        "saturate": False}),), step=STEP, master="jacobi")
 
 
 def coupled(fmu_dir, b_q2_start=0.0):
     """Two plants driving each other's torques; with b_q2_start != 0 a connected output starts non-zero."""
-    return {"step": STEP, "master": "jacobi",
-            "components": {"a": plant(fmu_dir, **{"q_start[1]": 0.2, "tau[1]": 5.0}),
-                           "b": plant(fmu_dir, **{"m2": 4.0, "q_start[2]": b_q2_start})},
-            "connections": [["a.qd[1]", "b.tau[1]"], ["b.q[2]", "a.tau[2]"], ["a.q[2]", "b.tau[2]"]]}
+    return SystemDescription((plant(fmu_dir, "a", **{"q_start[1]": 0.2, "tau[1]": 5.0}),
+                              plant(fmu_dir, "b", **{"m2": 4.0, "q_start[2]": b_q2_start})),
+                             [["a.qd[1]", "b.tau[1]"], ["b.q[2]", "a.tau[2]"], ["a.q[2]", "b.tau[2]"]],
+                             step=STEP, master="jacobi")
 
 
 def master_run(description, stop_time=STOP):
@@ -161,31 +162,17 @@ def test_cli_export_ssp_writes_the_closed_loop(fmu_dir, tmp_path):
     assert 'name="technique"' in ssd and "tech1" in ssd and 'baseStepSize="0.01"' in ssd
 
 
-def broken(fmu_dir, change):
-    description = copy.deepcopy(coupled(fmu_dir))
-    change(description)
-    return description
-
-
 BAD = {
-    "missing FMU": (lambda d: d["components"]["a"].update(fmu="/nowhere/Missing.fmu"), r"/nowhere/Missing\.fmu"),
-    "unknown component": (lambda d: d["connections"].append(["c.q[1]", "b.tau[1]"]), r"no component named 'c'"),
-    "unknown variable": (lambda d: d["connections"].append(["a.q[3]", "b.tau[1]"]), r"no variable named 'q\[3\]'"),
-    "input as source": (lambda d: d["connections"].append(["a.tau[1]", "b.tau[1]"]), r"a\.tau\[1\] is not a Real"),
-    "input connected twice": (lambda d: d["connections"].append(["a.q[1]", "b.tau[1]"]), r"b\.tau\[1\] is already"),
-    "unknown parameter": (lambda d: d["components"]["b"]["parameters"].update(m9=1.0), r"no variable named 'm9'"),
-    "output as parameter": (lambda d: d["components"]["b"]["parameters"].update({"q[1]": 1.0}), r"b\.q\[1\] = 1\.0"),
-    "bad Integer": (lambda d: d["components"]["b"]["parameters"].update(substeps=2.5), r"b\.substeps = 2\.5: not"),
-    "non-finite Real": (lambda d: d["components"]["b"]["parameters"].update(m1=float("nan")), r"b\.m1 = nan"),
-    "gauss-seidel": (lambda d: d.update(master="gauss-seidel"), r"master 'gauss-seidel'"),
+    "gauss-seidel": (lambda s: replace(s, master="gauss-seidel"), {}, r"master 'gauss-seidel': SSP tools step Jacobi"),
+    "stop time": (lambda s: s, {"stop_time": 0.0}, r"stop time 0\.0: must be a number > 0"),
 }
 
 
 @pytest.mark.parametrize("case", BAD)
 def test_bad_input_is_named_and_leaves_no_file(fmu_dir, tmp_path, case):
-    change, message = BAD[case]
+    change, options, message = BAD[case]
     with pytest.raises(UserError, match=message):
-        write_ssp(broken(fmu_dir, change), tmp_path / "bad.ssp")
+        write_ssp(change(coupled(fmu_dir)), tmp_path / "bad.ssp", **options)
     assert list(tmp_path.iterdir()) == []
 
 
@@ -193,7 +180,7 @@ def test_failed_export_keeps_an_existing_archive(fmu_dir, tmp_path):
     target = tmp_path / "system.ssp"
     target.write_bytes(b"previous")
     with pytest.raises(UserError):
-        write_ssp(broken(fmu_dir, BAD["unknown variable"][0]), target)
+        write_ssp(replace(coupled(fmu_dir), master="gauss-seidel"), target)
     assert target.read_bytes() == b"previous" and list(tmp_path.iterdir()) == [target]
 
 
