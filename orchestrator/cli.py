@@ -48,8 +48,13 @@ def cmd_simulate_plant(args) -> int:
     return 0
 
 
-def scenario_from(args, fmu_dir: Path) -> dict:
+def scenario_from(args, fmu_dir: Path):
+    """The system of --system FILE.json, else the closed loop of the scenario options."""
     from orchestrator.scenario import closed_loop
+    from orchestrator.system import SystemDescription
+
+    if args.system:
+        return SystemDescription.from_json(Path(args.system))
 
     controller = {"technique": args.technique, "mapping": args.mapping, "solver": args.solver}
     for name, value in (("tail", args.tail), ("lambda", args.lam), ("Ts", args.Ts)):
@@ -65,10 +70,12 @@ def cmd_simulate(args) -> int:
     from orchestrator.csv_output import write_results
     from orchestrator.metrics import format_summary, summary
 
-    frame = run_closed_loop(scenario_from(args, Path(args.fmu_dir)), args.stop_time, progress=True)
+    system = scenario_from(args, Path(args.fmu_dir))
+    frame = run_closed_loop(system, args.stop_time, progress=True)
     write_results(frame, Path(args.out))
     print(f"wrote {args.out}: {len(frame)} rows")
-    print(format_summary(summary(frame)))
+    if {"controller", "plant"} <= set(system.order):  # the metrics' instance names
+        print(format_summary(summary(frame)))
     return 0
 
 
@@ -104,6 +111,8 @@ def add_scenario_options(p):
     from orchestrator.master import MASTERS
 
     p.add_argument("--fmu-dir", default=str(DEFAULT_FMU_DIR), help="folder of the built FMUs (default: fmus)")
+    p.add_argument("--system", metavar="FILE.json", help="a system description (orchestrator/system.py) "
+                   "instead of the scenario options below (--stop-time still applies)")
     p.add_argument("--reference", choices=REFERENCE_KINDS, default="square")
     p.add_argument("--technique", choices=TECHNIQUES, default="variable")
     p.add_argument("--mapping", choices=MAPPINGS, default="exact")

@@ -1,12 +1,20 @@
-"""The system description: validated once with named one-line errors, and its JSON."""
+"""The system description: validated once with named one-line errors, its JSON, and `twolink ... --system`."""
 import json
 import os
 import re
+import subprocess
+import sys
+import zipfile
+from xml.etree import ElementTree as ET
 
+import numpy as np
+import pandas as pd
 import pytest
 
+from orchestrator.closed_loop import run_closed_loop
 from orchestrator.errors import UserError
 from orchestrator.scenario import closed_loop
+from orchestrator.ssp import NS, SSD_NAME
 from orchestrator.system import SystemDescription
 
 
@@ -132,4 +140,72 @@ def test_bad_json_names_the_file_and_the_key(tmp_path, case):
     with pytest.raises(UserError, match=rf"^system file {re.escape(str(path))}{message}") as error:
         SystemDescription.from_json(path)
     assert "\n" not in str(error.value)
+
+
+def twolink(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "orchestrator.cli", *args], capture_output=True, text=True,
+                          cwd=cwd, timeout=600)
+
+
+def two_pairs(fmu_dir, folder, master="gauss-seidel"):
+    """plant1/controller1 on the square, plant2/controller2 on the sine, in one JSON file (FMU paths relative)."""
+    components, connections = [], []
+    for n, reference in ((1, "square"), (2, "sine")):
+        loop = closed_loop(fmu_dir, reference=reference)
+        components += [{"name": f"{c.name}{n}", "fmu": os.path.relpath(c.fmu, folder), "model": c.model,
+                        "parameters": c.parameters} for c in loop.components]
+        connections += [[end.replace(".", f"{n}.", 1) for end in connection] for connection in loop.connections]
+    path = folder / "two.json"
+    path.write_text(json.dumps({"components": components, "connections": connections, "master": master}))
+    return path
+
+
+def test_cli_simulate_runs_two_arms_and_two_controllers_from_json(fmu_dir, tmp_path):
+    system, out = two_pairs(fmu_dir, tmp_path), tmp_path / "two.csv"
+    (tmp_path / "elsewhere").mkdir()
+    result = twolink("simulate", "--system", str(system), "--stop-time", "1", "--out", str(out),
+                     cwd=tmp_path / "elsewhere")
+    assert result.returncode == 0, result.stderr
+    two = pd.read_csv(out)
+    for n, reference in ((1, "square"), (2, "sine")):
+        single = run_closed_loop(closed_loop(fmu_dir, reference=reference), 1.0)
+        columns = [c for c in single.columns if c not in ("time", "controller.step_time_us")]
+        pair = two[[c.replace(".", f"{n}.", 1) for c in columns]].to_numpy()
+        assert np.array_equal(pair, single[columns].to_numpy())
+    assert single["controller.tau[1]"].abs().max() > 0  # the loops move
+
+
+def test_cli_simulate_of_the_closed_loop_from_json_prints_its_metrics(fmu_dir, tmp_path):
+    path = tmp_path / "loop.json"
+    path.write_text(closed_loop(fmu_dir).to_json())
+    result = twolink("simulate", "--system", str(path), "--stop-time", "0.2", "--out", str(tmp_path / "x.csv"),
+                     cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "IAE q1, q2" in result.stdout and len(pd.read_csv(tmp_path / "x.csv")) == 21
+
+
+@pytest.mark.parametrize("text, message", [
+    ('{"components": [}', "not JSON"), ('{"components": [], "master2": "jacobi"}', "master2: unknown key"),
+    ('{"step": 0.01}', "components: missing"), ('{"components": {}}', "components = {}: must be a JSON array"),
+])
+def test_cli_bad_json_is_one_line(tmp_path, text, message):
+    path = tmp_path / "bad.json"
+    path.write_text(text)
+    result = twolink("simulate", "--system", str(path), "--out", str(tmp_path / "x.csv"), cwd=tmp_path)
+    assert result.returncode == 2 and f"system file {path}: " in result.stderr and message in result.stderr
+    assert "Traceback" not in result.stderr and len(result.stderr.strip().splitlines()) == 1
+
+
+def test_cli_export_ssp_writes_the_system_of_a_json_file(fmu_dir, tmp_path):
+    out = tmp_path / "two.ssp"
+    result = twolink("export-ssp", "--system", str(two_pairs(fmu_dir, tmp_path, "jacobi")), "--out", str(out),
+                     cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    with zipfile.ZipFile(out) as archive:
+        system = ET.fromstring(archive.read(SSD_NAME)).find("ssd:System", NS)
+    assert [c.get("name") for c in system.iterfind("ssd:Elements/ssd:Component", NS)] == [
+        "controller1", "plant1", "controller2", "plant2"]
+    assert len(system.findall("ssd:Connections/ssd:Connection", NS)) == 12
+    result = twolink("export-ssp", "--system", str(two_pairs(fmu_dir, tmp_path)), "--out", str(out), cwd=tmp_path)
+    assert result.returncode == 2 and "master 'gauss-seidel': SSP tools step Jacobi" in result.stderr
 
