@@ -49,11 +49,14 @@ class ValueBlock:
 
 
 class FmuInstance:
-    """Instantiates the FMU at `path` and enters initialization mode; `initialize()` leaves it."""
+    """Instantiates the FMU at `path` and enters initialization mode; `initialize()` leaves it.
 
-    def __init__(self, path: Path, instance_name: str, model_name: str | None = None):
+    `description`: its FMPy ModelDescription, if already read (a SystemDescription keeps it); else it is read here.
+    """
+
+    def __init__(self, path: Path, instance_name: str, description=None):
         self.path, self.name = Path(path), instance_name
-        self.description = checked_fmu(self.path, model_name)
+        self.description = description or checked_fmu(self.path)
         self.vars = {v.name: v for v in self.description.modelVariables}
         self.log = FmuLog()
         self._callbacks = fmi2CallbackFunctions()

@@ -33,7 +33,7 @@ class Instance:
 
     def __init__(self, component: Component, model, exit_stack: contextlib.ExitStack):
         self.name = component.name
-        self.fmu = exit_stack.enter_context(FmuInstance(component.fmu, component.name, component.model))
+        self.fmu = exit_stack.enter_context(FmuInstance(component.fmu, component.name, model))
         for variable, value in component.parameters.items():
             self.fmu.set(variable, value)
         outputs = [v for v in model.modelVariables if v.causality == "output"]
