@@ -49,43 +49,31 @@ def cmd_simulate_plant(args) -> int:
     return 0
 
 
-def scenario_from(args, fmu_dir: Path) -> dict:
-    """The closed loop the options describe, its parameters checked against the declarations."""
+def scenario_from(args, fmu_dir: Path):
+    """The system of --system FILE.json, else the closed loop of the scenario options; then --param."""
     from orchestrator.scenario import closed_loop
+    from orchestrator.system import SystemDescription
 
-    controller = {name: getattr(args, name) for name in CONTROLLER_OPTIONS if getattr(args, name) is not None}
-    delay = {"auto": None, "on": True, "off": False}[args.delay_compensation]
-    description = closed_loop(fmu_dir, reference=args.reference, master=args.master, step=args.step,
-                              delay_compensation=delay, controller=controller)
-    apply_parameters(description, args.param)
-    return description
+    if args.system:
+        system = SystemDescription.from_json(Path(args.system))
+    else:
+        controller = {name: getattr(args, name) for name in CONTROLLER_OPTIONS if getattr(args, name) is not None}
+        delay = {"auto": None, "on": True, "off": False}[args.delay_compensation]
+        system = closed_loop(fmu_dir, reference=args.reference, master=args.master, step=args.step,
+                             delay_compensation=delay, controller=controller)
+    return system.with_parameters(parsed_assignments(system, args.param))
 
 
-def apply_parameters(description: dict, assignments: list[str]):
-    """Sets each INSTANCE.NAME=VALUE of --param, then checks every component of a known model."""
-    from orchestrator.models import MODELS, checked_settings
-
-    components = description["components"]
+def parsed_assignments(system, assignments: list[str]) -> dict[str, dict]:
+    """{instance: {name: value}} of --param's INSTANCE.NAME=VALUE, each value parsed for its variable."""
+    parsed = {}
     for assignment in assignments:
-        qualified, equals, value = assignment.partition("=")
+        qualified, equals, text = assignment.partition("=")
         instance, _, name = qualified.partition(".")
         if not equals or not name:
             raise UserError(f"--param {assignment!r}: must be INSTANCE.NAME=VALUE, e.g. controller.lambda=1e-3")
-        if instance not in components:
-            raise UserError(f"--param {assignment!r}: no component {instance!r} (components: {', '.join(components)})")
-        components[instance].setdefault("parameters", {})[name] = value
-    for instance, spec in components.items():
-        if spec.get("model") in MODELS:
-            typed = checked_settings(instance, spec["model"], spec.get("parameters", {}))
-            spec["parameters"] = _typed_values(spec["model"], spec.get("parameters", {}), typed)
-
-
-def _typed_values(model: str, given: dict, settings: tuple) -> dict:
-    """The given parameters with their values as the checked settings hold them (text parsed)."""
-    from declarations import values
-
-    checked = {name: value for instance in settings for name, value in values(instance).items()}
-    return {name: checked[name] for name in given}
+        parsed.setdefault(instance, {})[name] = system.parse_value(instance, name, text)
+    return parsed
 
 
 def cmd_simulate(args) -> int:
@@ -95,15 +83,16 @@ def cmd_simulate(args) -> int:
 
     from orchestrator.models import torque_limits
 
-    description = scenario_from(args, Path(args.fmu_dir))
-    frame = run_closed_loop(description, args.stop_time, progress=True)
+    system = scenario_from(args, Path(args.fmu_dir))
+    frame = run_closed_loop(system, args.stop_time, progress=True)
     write_results(frame, Path(args.out))
     print(f"wrote {args.out}: {len(frame)} rows")
-    metrics = summary(frame, *torque_limits(description["components"]["controller"].get("parameters", {})))
-    print(format_summary(metrics))
-    if args.metrics:
-        write_json(metrics, Path(args.metrics))
-        print(f"wrote {args.metrics}")
+    if {"controller", "plant"} <= set(system.order):  # the metrics' instance names
+        metrics = summary(frame, *torque_limits(system.component("controller").parameters))
+        print(format_summary(metrics))
+        if args.metrics:
+            write_json(metrics, Path(args.metrics))
+            print(f"wrote {args.metrics}")
     return 0
 
 
@@ -180,6 +169,8 @@ def add_scenario_options(p):
     from orchestrator.models import declared_parameters
 
     p.add_argument("--fmu-dir", default=str(DEFAULT_FMU_DIR), help="folder of the built FMUs (default: fmus)")
+    p.add_argument("--system", metavar="FILE.json", help="a system description (orchestrator/system.py) "
+                   "instead of the scenario options below (--param and --stop-time still apply)")
     p.add_argument("--reference", choices=REFERENCE_KINDS, default="square",
                    help="built-in reference, at its documented default (default: square)")
     declared = declared_parameters("FLMPCController")

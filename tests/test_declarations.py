@@ -125,9 +125,9 @@ def test_cli_param_reaches_both_fmus_and_metrics_json_holds_the_printed_summary(
 
 @pytest.mark.parametrize("args, message", [
     (["--param", "controller.lambda=-1"], "controller.lambda = -1.0: must be >= 0"),
-    (["--param", "plant.mass=6"], "plant.mass: TwoLinkPlant has no parameter 'mass'"),
+    (["--param", "plant.mass=6"], "(plant): no variable named 'mass'"),
     (["--param", "controller.N2=1"], "controller.N2 = 1: must be >= N1 = 2"),
-    (["--param", "arm.m1=1"], "--param 'arm.m1=1': no component 'arm'"),
+    (["--param", "arm.m1=1"], "no component named 'arm' (components: controller, plant)"),
     (["--param", "controller.lambda"], "must be INSTANCE.NAME=VALUE"),
     (["--Ts", "nan"], "argument --Ts: Ts = nan: must be a finite number"),
     (["--Ts", "0"], "argument --Ts: Ts = 0.0: must be > 0"),
