@@ -9,16 +9,14 @@ arrays they must equal: tests/test_plant_model.py).
   step. The default: one 10 ms step costs 12 evaluations and keeps the
   energy of the chaotic free swing to < 1e-8 relative over 10 s.
 - `rk4`: classic Runge-Kutta, fixed step (needs > 10 substeps for the same).
-- `dop853`: scipy's tolerance-controlled DOP853 (rtol, atol), about 5x slower.
+- `dop853`: scipy's tolerance-controlled DOP853 (rtol, atol), about 50x slower; the only one that
+  imports scipy.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from scipy.integrate import solve_ivp
-# scipy keeps DOP853's coefficients in this module of its solve_ivp implementation.
-from scipy.integrate._ivp import dop853_coefficients as _dop853
-
+from plant_fmu.dop853_tableau import RK8_A, RK8_B
 from plant_fmu.model import derivatives
 
 @dataclass(frozen=True)
@@ -61,7 +59,7 @@ class ButcherTableau:
 
 RK4 = ButcherTableau.from_dense(
     [[0, 0, 0, 0], [0.5, 0, 0, 0], [0, 0.5, 0, 0], [0, 0, 1, 0]], [1 / 6, 1 / 3, 1 / 3, 1 / 6])
-RK8 = ButcherTableau.from_dense(_dop853.A[:_dop853.N_STAGES, :_dop853.N_STAGES], _dop853.B)
+RK8 = ButcherTableau(RK8_A, RK8_B)
 FIXED_STEP_METHODS = {"rk4": RK4, "rk8": RK8}
 
 
@@ -94,6 +92,8 @@ class AdaptiveIntegrator:
         self.qdd, self.rtol, self.atol = qdd, rtol, atol
 
     def step(self, x, tau1: float, tau2: float, dt: float):
+        from scipy.integrate import solve_ivp  # only here: the FMUs import no scipy by default (dop853_tableau.py)
+
         sol = solve_ivp(lambda t, y: derivatives(self.qdd, y, tau1, tau2), (0.0, dt), x,
                         method="DOP853", rtol=self.rtol, atol=self.atol)
         if not sol.success:

@@ -20,12 +20,11 @@ import pytest
 import scipy
 from fmpy import read_model_description
 
-from orchestrator.build import PLANT_FMU
+from orchestrator.build import CONTROLLER_FMU, PLANT_FMU
 from orchestrator.host_env import format_host_environment, host_environment
 from plant_fmu.plant import Plant, PlantSettings
 
 HOST_SOURCE = Path(__file__).parent / "c_host" / "fmi2_host.c"
-CONTROLLER_FMU = "FLMPCController.fmu"
 TYPE_CODES = {"Real": "r", "Integer": "i", "Boolean": "b", "String": "s"}
 STEP = 0.01
 STATE = ["q[1]", "qd[1]", "q[2]", "qd[2]"]
@@ -63,14 +62,17 @@ class HostedFmu:
             value = repr(float(value))  # round-trips exactly through strtod, nan included
         return f"{TYPE_CODES[var.type]}:{var.valueReference}={value}"
 
-    def run(self, steps: int, outputs: list[str], start_values: dict, extra_env=None, cwd=None):
-        """Runs the host; returns (CompletedProcess, rows: one {name: value} per line of CSV)."""
-        command = [str(self.host), "-m", self.description.coSimulation.modelIdentifier,
+    def command(self, steps: int, outputs: list[str], start_values: dict, finalize: bool = True) -> list[str]:
+        command = [str(self.host)] + ([] if finalize else ["-F"]) + ["-m", self.description.coSimulation.modelIdentifier,
                    "-g", self.description.guid, "-s", repr(STEP), "-n", str(steps),
                    "-o", ",".join(str(self.variables[n].valueReference) for n in outputs), str(self.folder)]
-        command += [self._assignment(name, value) for name, value in start_values.items()]
+        return command + [self._assignment(name, value) for name, value in start_values.items()]
+
+    def run(self, steps: int, outputs: list[str], start_values: dict, extra_env=None, cwd=None):
+        """Runs the host; returns (CompletedProcess, rows: one {name: value} per line of CSV)."""
         env = host_environment() | (extra_env or {})
-        result = subprocess.run(command, env=env, cwd=cwd, capture_output=True, text=True, timeout=60)
+        result = subprocess.run(self.command(steps, outputs, start_values), env=env, cwd=cwd, capture_output=True,
+                                text=True, timeout=60)
         lines = result.stdout.splitlines()
         rows = [dict(zip(["time"] + outputs, map(float, row))) for row in csv.reader(lines[1:])]
         return result, rows
@@ -118,13 +120,31 @@ def test_nan_torque_is_discarded_not_a_crash(plant):
     assert [rows[0][n] for n in STATE] == [0.5, 0.0, 0.0, 0.0] and len(rows) == 1
 
 
-def test_embedded_interpreter_imports_the_running_environment(plant):
-    """The base interpreter may hold its own numpy/scipy: check which copy the FMU imports."""
-    result, _ = plant.run(1, STATE, {}, extra_env={"PYTHONVERBOSE": "1"})
+@pytest.mark.parametrize("fmu, imported", [(PLANT_FMU, ()), (CONTROLLER_FMU, ("numpy",))])
+def test_embedded_interpreter_imports_the_running_environment(fmu_dir, host_binary, tmp_path, fmu, imported):
+    """The base interpreter may hold its own packages: check which copy the FMU imports (the plant needs
+    none), and that neither imports scipy, whose objects crash a host that does not finalize the interpreter
+    at exit."""
+    hosted = HostedFmu(fmu_dir / fmu, tmp_path / "extracted", host_binary)
+    result, _ = hosted.run(1, ["tau[1]" if fmu == CONTROLLER_FMU else "q[1]"], {}, extra_env={"PYTHONVERBOSE": "1"})
     assert result.returncode == 0, result.stderr[-2000:]
-    scipy_init = str(Path(scipy.__file__))
-    assert f"matches {scipy_init}" in result.stderr or f"code object from '{scipy_init}'" in result.stderr, \
-        f"the FMU did not import scipy from {scipy_init}"
+    for package in ("numpy", "scipy"):
+        init = str(Path(__import__(package).__file__))
+        found = f"matches {init}" in result.stderr or f"code object from '{init}'" in result.stderr
+        assert found == (package in imported), f"{fmu}: {package} {'not ' * found}imported from {init}"
+
+
+@pytest.mark.parametrize("fmu", [PLANT_FMU, CONTROLLER_FMU])
+def test_host_that_does_not_finalize_python_exits_cleanly(fmu_dir, host_binary, tmp_path, fmu):
+    """A third-party host never calls finalizePythonInterpreter(): 20 runs of each FMU, every one exits 0."""
+    hosted = HostedFmu(fmu_dir / fmu, tmp_path / "extracted", host_binary)
+    command = hosted.command(10, ["tau[1]" if fmu == CONTROLLER_FMU else "q[1]"], {}, finalize=False)
+    statuses = []
+    for _ in range(10):  # 2 x 10 runs, two at a time (2 cores)
+        pair = [subprocess.Popen(command, env=host_environment(), stdout=subprocess.DEVNULL,
+                                 stderr=subprocess.PIPE) for _ in range(2)]
+        statuses += [(p.wait(timeout=60), p.stderr.read().decode()[-500:]) for p in pair]
+    assert [code for code, _ in statuses] == [0] * 20, statuses
 
 
 def test_working_directory_does_not_choose_the_standard_library(plant, tmp_path):

@@ -6,7 +6,7 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.integrate._ivp import dop853_coefficients as _dop853
 
-from plant_fmu.integrators import RK4, RK8
+from plant_fmu.integrators import RK4, RK8, ButcherTableau
 from plant_fmu.model import ArmParameters, acceleration_law, derivatives, linearizing_terms, total_energy
 from plant_fmu.plant import NonFiniteInput, Plant, PlantSettings
 
@@ -121,6 +121,11 @@ def test_fixed_step_methods_have_their_order():
                 x = step(qdd, x, 0.0, 0.0)
             errors.append(np.max(np.abs(np.array(x) - exact)))
         assert math.log2(errors[0] / errors[1]) > order - 0.6, errors
+
+
+def test_rk8_coefficients_are_scipys_dop853():
+    """plant_fmu/dop853_tableau.py holds the literals; scipy is the reference."""
+    assert RK8 == ButcherTableau.from_dense(_dop853.A[:_dop853.N_STAGES, :_dop853.N_STAGES], _dop853.B)
 
 
 @pytest.mark.parametrize("tableau, A, b", [(RK8, _dop853.A[:_dop853.N_STAGES, :_dop853.N_STAGES], _dop853.B),

@@ -1,10 +1,11 @@
 /* A small, generic FMI 2.0 co-simulation host: proves an FMU runs outside any Python process.
  *
- * usage: fmi2_host -m MODEL_IDENTIFIER -g GUID -s STEP_SIZE -n STEPS -o VR[,VR...] FMU_DIR [T:VR=VALUE ...]
+ * usage: fmi2_host [-F] -m MODEL_IDENTIFIER -g GUID -s STEP_SIZE -n STEPS -o VR[,VR...] FMU_DIR [T:VR=VALUE ...]
  *
  *   FMU_DIR   the extracted FMU (holds modelDescription.xml, binaries/, resources/)
  *   -o        value references of the Real variables printed as CSV after initialization
  *             and after every step: time,vr<VR>,...
+ *   -F        do not call pythonfmu's finalizePythonInterpreter() before exit, as third-party hosts don't
  *   T:VR=V    a start value set before initialization; T is r (Real), i (Integer),
  *             b (Boolean, 0 or 1) or s (String), e.g. r:12=0.5 s:10=rk4
  *
@@ -153,9 +154,11 @@ static void resource_uri(const char *fmu_dir, char *uri, size_t size)
  * the static destructors of C++ extension modules (scipy's _uarray) have already run: Py_Finalize
  * then frees their objects twice (SIGSEGV after all output is written). Finalizing explicitly,
  * while every library is intact, avoids it. Call once, after the last instance is freed. */
+static int finalize = 1; /* -F clears it */
+
 static void finish(int status)
 {
-    if (api.finalize_python)
+    if (finalize && api.finalize_python)
         api.finalize_python();
     exit(status);
 }
@@ -220,8 +223,9 @@ static Options parse_options(int argc, char **argv)
 {
     Options options = {0};
     int flag;
-    while ((flag = getopt(argc, argv, "m:g:s:n:o:")) != -1) {
+    while ((flag = getopt(argc, argv, "Fm:g:s:n:o:")) != -1) {
         switch (flag) {
+        case 'F': finalize = 0; break;
         case 'm': options.model_id = optarg; break;
         case 'g': options.guid = optarg; break;
         case 's': options.step_size = parse_number(optarg, "-s"); break;
