@@ -1,8 +1,9 @@
 """Records the QPs (eq. 6) the controller forms in closed-loop runs, for benchmarks/qp_agreement.py.
 
-Closed loops of the plant model and the controller (solver cvxpy, whose QPs are
-handed over whole as (b, S, h)) on the default square and sine, for several
-techniques and mappings; one file per prediction tail, since Gamma depends on it.
+Closed loops of the plant model and the default (ldp) controller on the default
+square and sine, for several techniques and mappings, recording every QP as the
+solvers' contract has it, (v0, moves) (controller_fmu.qp); one file per prediction
+tail, since Gamma depends on it. The file format: benchmarks/qp_agreement.py.
 Run:  .venv/bin/python benchmarks/record_qps.py --out DIR
 then: .venv/bin/python benchmarks/qp_agreement.py --recorded DIR/qps_tail-zero.npz --recorded DIR/qps_tail-hold.npz
 """
@@ -21,14 +22,14 @@ CASES = (("variable", "exact"), ("variable", "decoupled"), ("tech1", "exact"), (
 
 
 class RecordingSolver:
-    """Stands in for the controller's QP solver: records every (b, S, h), then solves as the solver does."""
+    """Stands in for the controller's QP solver: records every (v0, moves), then solves as the solver does."""
 
     def __init__(self, solver, log: list):
         self.solver, self.log = solver, log
 
-    def solve(self, b, S, h):
-        self.log.append((np.array(b), np.array(S), np.array(h)))
-        return self.solver.solve(b, S, h)
+    def solve(self, v0, moves):
+        self.log.append((list(v0), list(moves)))
+        return self.solver.solve(v0, moves)
 
 
 def record(settings: ControllerSettings, reference: ReferenceGenerator, stop_time: float, log: list):
@@ -48,14 +49,14 @@ def gamma(s: ControllerSettings) -> np.ndarray:
 
 
 def save(path: Path, Gamma, log):
-    m_max = max(len(h) for _, _, h in log)
+    """The recorded (v0, moves) as an .npz file (format: benchmarks/qp_agreement.py); unused moves are zeros."""
     K, n = len(log), Gamma.shape[1]
-    S = np.zeros((K, m_max, n))
-    h = np.zeros((K, m_max))
-    for i, (_, Si, hi) in enumerate(log):
-        S[i, :len(hi)], h[i, :len(hi)] = Si, hi
-    np.savez(path, Gamma=Gamma, b=np.array([b for b, _, _ in log]), S=S, h=h,
-             m=np.array([len(hi) for _, _, hi in log]))
+    M, lower, upper = np.zeros((K, n // 2, 2, 2)), np.zeros((K, n // 2, 2)), np.zeros((K, n // 2, 2))
+    for i, (_, moves) in enumerate(log):
+        for j, move in enumerate(moves):
+            M[i, j], lower[i, j], upper[i, j] = move
+    np.savez(path, Gamma=Gamma, v0=np.array([v0 for v0, _ in log]), M=M, lower=lower, upper=upper,
+             moves=np.array([len(moves) for _, moves in log]))
 
 
 def main(argv=None) -> int:
@@ -68,7 +69,7 @@ def main(argv=None) -> int:
         log = []
         for kind in ("square", "sine"):
             for technique, mapping in CASES:
-                settings = ControllerSettings(technique=technique, mapping=mapping, tail=tail, solver="cvxpy")
+                settings = ControllerSettings(technique=technique, mapping=mapping, tail=tail)
                 record(settings, ReferenceGenerator.default(kind), args.stop_time, log)
         path = args.out / f"qps_tail-{tail}.npz"
         save(path, gamma(settings), log)

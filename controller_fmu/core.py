@@ -6,7 +6,8 @@ Each step (paper sections II-III):
    from the controller's own arm model (settings.arm, which may differ from
    the plant's). The arm's equations live in plant_fmu.model only.
 2. Prediction (6): b = [r - F z; 0] with r = r(k+N1..k+N2); Gamma = [H; sqrt(lam) I]
-   is fixed and factorized once by the QP solver (controller_fmu.qp).
+   is fixed and factorized once by the QP solver (controller_fmu.qp), which is
+   handed the unconstrained minimum v0 = Gamma^+ b and the moves' constraints.
 3. Constraints on the moves from the torque limits, by a technique
    (TECHNIQUES) and a mapping (MAPPINGS, controller_fmu.mappings):
    - unconstrained: none; the final saturation clips the torque.
@@ -204,7 +205,7 @@ class FlMpcController:
         self._map = MAPPING_FUNCTIONS[s.mapping]
         F, H = prediction_matrices(s.Ts, s.N1, s.N2, s.Nu, s.tail)
         Gamma = np.vstack([H, math.sqrt(s.lam) * np.eye(2 * s.Nu)])  # eq. (6)
-        self._solver = make_qp_solver(s.solver, Gamma, max_constraints=4 * s.Nu, backend=s.backend)
+        self._solver = make_qp_solver(s.solver, Gamma, backend=s.backend)
         n_outputs = s.N2 - s.N1 + 1
         # The unconstrained minimum of (6), v0 = Gamma^+ b = K (r - F z) = [K, -K F] [r; z], with K the columns
         # of Gamma^+ = (Gamma^T Gamma)^-1 Gamma^T on r - f (b's tail is zero); [r; z] lives in this buffer.
@@ -213,15 +214,10 @@ class FlMpcController:
         self._reference_and_state = np.zeros(2 * n_outputs + 4)
         self._reference_part = self._reference_and_state[:2 * n_outputs].reshape(n_outputs, 2)
         self._state_part = self._reference_and_state[2 * n_outputs:]
-        self._free_response = F.reshape(n_outputs, 2, 4)  # f = F z, one (2, 4) block per y(k+j)
-        # b of eq. (6) lives in this buffer: b[:2 n_outputs] = r - f, written through an (n_outputs, 2) view.
-        self._b = np.zeros(2 * n_outputs + 2 * s.Nu)
-        self._b_head = self._b[:2 * n_outputs].reshape(n_outputs, 2)
         # The rows of a preview r(k+1..k+N2) that are r(k+N1..k+N2); with delay compensation one row later,
         # the last one held.
         self._preview_rows = (slice(s.N1 - 1, None) if not s.delay_compensation else
                               [min(j, s.N2 - 1) for j in range(s.N1, s.N2 + 1)])
-        self._no_constraints = np.zeros((0, 2 * s.Nu)), np.zeros(0)
         self._predictor = Plant(s.arm, saturate=False) if s.delay_compensation else None
         self.reset()
 
@@ -251,7 +247,7 @@ class FlMpcController:
         constraints = self._move_constraints(z, beta, alpha)
         if not _finite_bounds(constraints):
             return self._safe_output(x, Status.FALLBACK)
-        moves, n_dropped = self._solve(self._qp(r, z, v0, constraints), len(constraints))
+        moves, n_dropped = self._solve(v0, constraints)
         if moves is None or not all(map(math.isfinite, moves)):
             return self._safe_output(x, Status.FALLBACK)
         self._previous_moves = [(moves[i], moves[i + 1]) for i in range(0, len(moves), 2)]
@@ -307,44 +303,12 @@ class FlMpcController:
         return [first] + [self._map(*self._linearize(inverse_state_transform(zj)),
                                     self._tau_lb, self._tau_ub) for zj in later]
 
-    def _stack(self, constraints):
-        """(S, h) of eq. (6): lower <= M v(k+j) <= upper as the rows [M; -M] v(k+j) >= [lower; -upper]."""
-        if not constraints:
-            return self._no_constraints
-        width = 2 * self.settings.Nu
-        S, h = [0.0] * (4 * width * len(constraints)), []
-        for j, (((m11, m12), (m21, m22)), lower, upper) in enumerate(constraints):
-            i = (4 * width + 2) * j  # S[4 j, 2 j] in the flattened S
-            S[i], S[i + 1], S[i + width], S[i + width + 1] = m11, m12, m21, m22
-            S[i + 2 * width], S[i + 2 * width + 1], S[i + 3 * width], S[i + 3 * width + 1] = -m11, -m12, -m21, -m22
-            h += (lower[0], lower[1], -upper[0], -upper[1])
-        return np.array(S).reshape(len(h), width), np.array(h)
-
-    def _qp(self, r, z, v0, constraints):
-        """solve(k): the QP (6) with the constraints of the first k moves, as (status, moves as a list).
-
-        The ldp solver takes v0 and the moves' constraints directly (solve_moves); any other (cvxpy) gets
-        b, S and h.
-        """
-        solver = self._solver
-        if hasattr(solver, "solve_moves"):
-            def solve(k):
-                result = solver.solve_moves(v0, constraints[:k])
-                return result.status, result.v
-        else:
-            np.subtract(r, self._free_response.dot(z), out=self._b_head)  # b = [r - f; 0], eq. (6)
-            S, h = self._stack(constraints)
-
-            def solve(k):
-                result = solver.solve(self._b, S[:4 * k], h[:4 * k])
-                return result.status, result.v.tolist()
-        return solve
-
-    @staticmethod
-    def _solve(solve, n_constrained):
-        """The QP (6), dropping the last moves' constraints while infeasible: (moves or None, n_dropped)."""
+    def _solve(self, v0, constraints):
+        """The QP (6) from its unconstrained minimum v0, dropping the last moves' constraints while infeasible:
+        (moves as a list or None, n_dropped)."""
+        n_constrained = len(constraints)
         for n_dropped in range(n_constrained + 1):
-            status, moves = solve(n_constrained - n_dropped)
+            moves, status, _ = self._solver.solve(v0, constraints[:n_constrained - n_dropped])
             if status == "optimal":
                 return moves, n_dropped
             if status != "infeasible":

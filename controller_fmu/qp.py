@@ -1,31 +1,44 @@
-"""The constrained QP of the MPC, eq. (6): min ||Gamma v - b||^2 subject to S v >= h.
+"""The constrained QP of the MPC, eq. (6), with one contract for every solver.
 
-Gamma (p x n, full column rank) is fixed per controller configuration; b, S (0 to
-max_constraints rows) and h change every step. Two independent implementations
-with one API, `make_qp_solver(name, Gamma, max_constraints, backend)`:
+min ||Gamma v - b||^2 = (v - v0)^T Gamma^T Gamma (v - v0) + const, v0 = Gamma^+ b the
+unconstrained minimum, subject to the constraints of the first moves: move j,
+v_j = (v[2j], v[2j+1]), keeps lower_j <= M_j v_j <= upper_j (M_j 2x2; the
+(M, lower, upper) of controller_fmu.mappings.MoveConstraints). Gamma (p x n, full
+column rank, n = 2 Nu) is fixed per controller; v0 and the moves change every step.
+
+The contract: `make_qp_solver(name, Gamma, backend)` builds QP_SOLVERS[name], whose
+`solve(v0, moves)` (v0 a list of n floats, 0 to n/2 moves) returns QpResult(v, status,
+iterations), v a list (v0 when not optimal). Adding a solver is one class with this
+method and one QP_SOLVERS entry. The moves' rows are built in one place, `move_rows`:
+lower <= A v <= upper (two-sided, OSQP-style); the one-sided form S v >= h of eq. (6)
+is S = [A; -A], h = [lower; -upper].
 
 - "ldp": the paper's algorithm (Lawson & Hanson ch. 23). Gamma = U Sigma V^T is
-  factored once; v0 = V Sigma^-1 U^T b is the unconstrained minimum and is
-  returned when S v0 >= h. Otherwise, with v = v0 + K z, K = V Sigma^-1, the QP
-  is the Least Distance Programming problem min ||z|| s.t. G z >= h~, G = S K,
-  h~ = h - S v0, solved by NNLS on E = [G^T; h~^T], f = [0, .., 0, 1]: a zero
-  residual r = E x - f means infeasible, else z = -r[:n] / r[n]. Only
-  G G^T = S (Gamma^T Gamma)^-1 S^T is needed, so v = v0 + (Gamma^T Gamma)^-1 S^T x s / rho
-  with rho = ||r||^2 = 1 - h~^T x / s. h~ is scaled by s = max_i h~_i / ||g_i||
-  (the distance to the farthest violated half-space) so that the NNLS sees
-  columns and f of similar size whatever the units.
-- "cvxpy": the same problem built once with cvxpy Parameters (DPP) and re-solved
-  with warm start; unused constraint rows are padded with 0 v >= -1.
-
-  The objective is written as w' A'A w - 2 (A'b)' w with v = D w, D = diag(1 / ||Gamma_j||)
-  and the rows of S normalized: with sum_squares and raw units the backends were off
-  by up to 2e-3 relative (v is ~1e3 for the MPC's tiny Gamma).
+  factored once; v0 is returned when S v0 >= h. Otherwise, with v = v0 + K z,
+  K = V Sigma^-1, ||Gamma v - b||^2 = ||z||^2 + const and the QP is the Least Distance
+  Programming problem min ||z|| s.t. G z >= h~, G = S K, h~ = h - S v0, solved by NNLS
+  on E = [G^T; h~^T], f = [0, .., 0, 1]: a zero residual r = E x - f means infeasible,
+  else z = -r[:n] / r[n]. Only G G^T = S W S^T, W = K K^T = (Gamma^T Gamma)^-1, is
+  needed (with S = [A; -A] it is [[P, -P], [-P, P]], P = A W A^T), so
+  v = v0 + W S^T x s / rho with rho = ||r||^2 = 1 - h~^T x / s. h~ is scaled by
+  s = max_i h~_i / ||g_i|| (the distance to the farthest violated half-space) so that
+  the NNLS sees columns and f of similar size whatever the units.
+- "cvxpy": the same problem built once with cvxpy Parameters (DPP: v0's linear term
+  and the rows) and re-solved with warm start; unused rows are padded with -1 <= 0 v <= 1.
+  The objective is written as w' D Gamma^T Gamma D w - 2 (D Gamma^T Gamma v0)' w with v = D w,
+  D = diag(1 / ||Gamma_j||), and the rows normalized: with
+  sum_squares and raw units the backends were off by up to 2e-3 relative (v is ~1e3
+  for the MPC's tiny Gamma).
+- "daqp": DAQP (a dual active-set method) called directly on
+  1/2 v' Gamma^T Gamma v - (Gamma^T Gamma v0)' v with the two-sided rows.
 
 ldp details: z = -r[:n] / r[n] is used when rho >= ACCURATE_RHO; below, 1 - h~^T x / s
 has lost digits and mu = s x / rho is recomputed from G_A G_A^T mu = h~_A on the
 NNLS's active set A. Every LDP solution is checked against S v >= h: a violated
 check means the NNLS's nonzero residual was roundoff, i.e. infeasible. The NNLS is
-warm-started from the previous step's active set.
+warm-started from the previous step's active set. The feasibility test of v0 runs on
+the moves in plain floats (it is all a step costs when no constraint binds); the
+LDP's small lists too, where numpy's per-call overhead would dominate.
 
 Default cvxpy backend: DAQP, by measurement (benchmarks/qp_agreement.py --backend X,
 2,000 problems each, 400 for SCS, against the daqp package called directly;
@@ -37,8 +50,8 @@ benchmarks/bench_qp.py for the times, MPC problems, this 2-core machine):
   HIGHS     hung (no answer within 120 s) on the first agreement problem: not offered
   SCIPY     no QP support
 DAQP is an active-set method, so it solves these small QPs exactly rather than to a
-tolerance. (The reference in the tests is the same DAQP library called without cvxpy;
-ldp is the independent implementation.)
+tolerance. (The tests' reference is the daqp package on the one-sided rows, built
+there; ldp is the independent implementation.)
 """
 from __future__ import annotations
 
@@ -50,7 +63,6 @@ import numpy as np
 
 from controller_fmu.nnls import nnls_gram, solve_subset
 
-QP_SOLVERS = ("ldp", "cvxpy")
 OPTIMAL, INFEASIBLE, ERROR = "optimal", "infeasible", "error"
 
 FEASIBILITY_TOL = 1e-9     # S v0 >= h - FEASIBILITY_TOL (1 + |h|) accepts the unconstrained minimum
@@ -69,22 +81,22 @@ DEFAULT_CVXPY_BACKEND = "DAQP"
 
 
 class QpResult(NamedTuple):  # immutable; a NamedTuple is cheaper to create than a frozen dataclass
-    v: np.ndarray    # the solution (n,); for infeasible/error: the unconstrained minimum
+    v: list          # the solution (n floats); for infeasible/error: the unconstrained minimum v0
     status: str      # "optimal" | "infeasible" | "error"
-    iterations: int  # NNLS iterations (ldp) or solver iterations if known (cvxpy), 0 if none
+    iterations: int  # NNLS passive-set solves (ldp) or the solver's iterations (cvxpy if known, daqp), 0 if none
 
 
-def make_qp_solver(name: str, Gamma: np.ndarray, max_constraints: int, backend: str | None = None):
-    """The QP solver `name` (one of QP_SOLVERS) for eq. (6) with this Gamma.
-
-    backend: the cvxpy backend (default DEFAULT_CVXPY_BACKEND); the ldp solver has none and ignores it.
-    """
+def make_qp_solver(name: str, Gamma, backend: str | None = None):
+    """The QP solver QP_SOLVERS[name] for eq. (6) with this Gamma; backend: only for cvxpy (None: its default)."""
     if name not in QP_SOLVERS:
         raise ValueError(f"solver {name!r}: must be one of {', '.join(QP_SOLVERS)}")
+    solver = QP_SOLVERS[name]
     Gamma = np.array(Gamma, dtype=float)
-    if name == "ldp":
-        return LdpSolver(Gamma, max_constraints)
-    return CvxpySolver(Gamma, max_constraints, DEFAULT_CVXPY_BACKEND if backend is None else backend)
+    if backend is None:
+        return solver(Gamma)
+    if not solver.has_backend:
+        raise ValueError(f"backend {backend!r}: only the cvxpy solver has a backend, not {name}")
+    return solver(Gamma, backend)
 
 
 def cvxpy_backends() -> tuple:
@@ -93,62 +105,69 @@ def cvxpy_backends() -> tuple:
     return tuple(name for name in BACKEND_SETTINGS if name in cvxpy.installed_solvers())
 
 
-class _QpSolverBase:
-    def __init__(self, Gamma: np.ndarray, max_constraints: int):
-        U, sigma, Vt = np.linalg.svd(Gamma, full_matrices=False)   # Gamma = U Sigma V^T, once
-        self._K = Vt.T / sigma
-        self._unconstrained = self._K @ U.T                           # v0 = V Sigma^-1 U^T b
-        self.max_constraints = max_constraints
+def move_rows(moves, n: int):
+    """(A, lower, upper): the moves' constraints as the rows lower <= A v <= upper, v of n entries.
 
-    def _check_rows(self, m: int) -> None:
-        if m > self.max_constraints:
-            raise ValueError(f"constraints: {m} rows, more than max_constraints = {self.max_constraints}")
+    Move j's M is A[2j:2j+2, 2j:2j+2]; lower and upper are lists.
+    """
+    A = np.zeros((2 * len(moves), n))
+    lower, upper = [], []
+    for j, (M, low, high) in enumerate(moves):
+        A[2 * j:2 * j + 2, 2 * j:2 * j + 2] = M
+        lower += low
+        upper += high
+    return A, lower, upper
 
 
-class LdpSolver(_QpSolverBase):
+class QpSolver:
+    """The contract (module docstring): solve(v0, moves) -> QpResult."""
+
+    has_backend = False
+
+    def __init__(self, Gamma: np.ndarray):
+        self.n = Gamma.shape[1]
+        if self.n % 2:
+            raise ValueError(f"Gamma: {self.n} columns, must be two per move")
+
+    def solve(self, v0: list, moves) -> QpResult:
+        """Eq. (6) from its unconstrained minimum v0 (n floats) with the first len(moves) moves constrained."""
+        raise NotImplementedError
+
+    def _check(self, v0, moves) -> None:
+        if len(v0) != self.n:
+            raise ValueError(f"v0: {len(v0)} entries, must be n = {self.n}")
+        if 2 * len(moves) > self.n:
+            raise ValueError(f"moves: {len(moves)}, more than the n / 2 = {self.n // 2} moves of v")
+
+
+class LdpSolver(QpSolver):
     """Eq. (6) by SVD + LDP + NNLS (the paper's algorithm)."""
 
-    def __init__(self, Gamma: np.ndarray, max_constraints: int):
-        super().__init__(Gamma, max_constraints)
-        self._metric = self._K @ self._K.T                            # (Gamma^T Gamma)^-1
-        self._active = ()                                             # last active set: NNLS warm start
+    def __init__(self, Gamma: np.ndarray):
+        super().__init__(Gamma)
+        _, sigma, Vt = np.linalg.svd(Gamma, full_matrices=False)    # Gamma = U Sigma V^T, once
+        K = Vt.T / sigma
+        self._metric = K @ K.T                                       # W = (Gamma^T Gamma)^-1
+        self._active = ()                                            # last active set: NNLS warm start
 
-    def solve(self, b, S, h) -> QpResult:
-        m = len(h)
-        self._check_rows(m)
-        v0 = self._unconstrained @ b
-        if m == 0:
-            return QpResult(v0, OPTIMAL, 0)
-        violation = (h - S @ v0).tolist()                               # h~ = h - S v0
-        h = h.tolist()
-        if _satisfied(violation, h, FEASIBILITY_TOL):
-            return QpResult(v0, OPTIMAL, 0)
-        v, status, iterations = self._solve_ldp(v0.tolist(), S, violation, h)
-        return QpResult(np.array(v), status, iterations)
-
-    def solve_moves(self, v0: list, moves) -> QpResult:
-        """Eq. (6) with the MPC's constraints, given its unconstrained minimum v0 (a list) instead of b.
-
-        moves[j] = (M, lower, upper): lower <= M (v[2j], v[2j+1]) <= upper, M a 2x2 nested tuple; the
-        rows of S v >= h are [M; -M] v(k+j) >= [lower; -upper], move by move. Returns v as a list.
-        The same algorithm as `solve`, in plain floats where numpy's call overhead would dominate.
-        """
-        self._check_rows(4 * len(moves))
+    def solve(self, v0: list, moves) -> QpResult:
+        self._check(v0, moves)
         violation, h = _move_violations(v0, moves)
         if _satisfied(violation, h, FEASIBILITY_TOL):
             return QpResult(v0, OPTIMAL, 0)
-        return QpResult(*self._solve_ldp(v0, _move_rows(moves, len(v0)), violation, h))
+        return QpResult(*self._solve_ldp(v0, move_rows(moves, self.n)[0], violation, h))
 
-    def _solve_ldp(self, v0, S, violation, h):
-        """(v, status, iterations) of the QP whose unconstrained minimum v0 violates S v >= h (violation = h - S v0).
+    def _solve_ldp(self, v0, A, violation, h):
+        """(v, status, iterations) of the QP whose v0 violates S v >= h, S = [A; -A] (violation = h - S v0).
 
-        The LDP in the coordinates of the module docstring: with W = (Gamma^T Gamma)^-1, G G^T = S W S^T
-        and v = v0 + W S^T mu; the residual h - S v = h~ - G G^T mu then needs no S.
+        The LDP in the coordinates of the module docstring: v = v0 + W S^T mu; the residual
+        h - S v = h~ - G G^T mu then needs no S.
         """
-        S = np.asarray(S)
-        metric_st = self._metric @ S.T
-        ggt = (S @ metric_st).tolist()                                  # G G^T
-        directions = metric_st.T.tolist()                               # row i of S, through W
+        metric_at = self._metric @ A.T
+        p = (A @ metric_at).tolist()                                    # P = A W A^T
+        ggt = [row + [-g for g in row] for row in p] + [[-g for g in row] + row for row in p]  # G G^T
+        directions = metric_at.T.tolist()                               # row i of A, through W
+        directions += [[-e for e in row] for row in directions]
         scale = _ldp_scale(violation, [row[i] for i, row in enumerate(ggt)])
         if not math.isfinite(scale):
             return v0, ERROR, 0
@@ -172,25 +191,16 @@ class LdpSolver(_QpSolverBase):
 
 
 def _move_violations(v0, moves):
-    """(h - S v0, h) for the rows [M; -M] v(k+j) >= [lower; -upper] of each move j (see solve_moves)."""
-    violation, h = [], []
+    """(h - S v0, h) of S = [A; -A], h = [lower; -upper] (move_rows), from the moves in plain floats."""
+    below, above, lower, minus_upper = [], [], [], []
     for j, (((m11, m12), (m21, m22)), (l1, l2), (u1, u2)) in enumerate(moves):
         v1, v2 = v0[2 * j], v0[2 * j + 1]
         a1, a2 = m11 * v1 + m12 * v2, m21 * v1 + m22 * v2
-        violation += (l1 - a1, l2 - a2, a1 - u1, a2 - u2)
-        h += (l1, l2, -u1, -u2)
-    return violation, h
-
-
-def _move_rows(moves, n: int) -> list:
-    """The rows of S (lists of n floats) for the moves' constraints (see solve_moves)."""
-    rows = []
-    for j, ((m1, m2), _, _) in enumerate(moves):
-        for sign, (a, b) in ((1.0, m1), (1.0, m2), (-1.0, m1), (-1.0, m2)):
-            row = [0.0] * n
-            row[2 * j], row[2 * j + 1] = sign * a, sign * b
-            rows.append(row)
-    return rows
+        below += (l1 - a1, l2 - a2)
+        above += (a1 - u1, a2 - u2)
+        lower += (l1, l2)
+        minus_upper += (-u1, -u2)
+    return below + above, lower + minus_upper
 
 
 def _active_set_multipliers(ggt, violation, active):
@@ -228,55 +238,79 @@ def _ldp_scale(violation, squared_norms) -> float:
     return max(distances, default=1.0)
 
 
-class CvxpySolver(_QpSolverBase):
+class CvxpySolver(QpSolver):
     """Eq. (6) with cvxpy: built once with Parameters (DPP), re-solved with warm start."""
 
-    def __init__(self, Gamma: np.ndarray, max_constraints: int, backend: str):
+    has_backend = True
+
+    def __init__(self, Gamma: np.ndarray, backend: str = DEFAULT_CVXPY_BACKEND):
         import cvxpy as cp
         allowed = cvxpy_backends()
         if backend not in allowed:
             raise ValueError(f"cvxpy backend {backend!r}: must be one of {', '.join(allowed)}")
-        super().__init__(Gamma, max_constraints)
-        p, n = Gamma.shape
+        super().__init__(Gamma)
+        n = self.n
         self._cp, self._backend, self._settings = cp, backend, BACKEND_SETTINGS[backend]
         column_scale = 1.0 / np.linalg.norm(Gamma, axis=0)            # v = D w, D = diag(1 / ||Gamma_j||)
+        scaled = Gamma * column_scale
+        self._gradient_map = scaled.T @ Gamma                         # v0 -> D Gamma^T Gamma v0
         self._w = cp.Variable(n)
         self._v = cp.multiply(column_scale, self._w)
-        self._b = cp.Parameter(p)
-        self._S = np.zeros((max_constraints, n))
-        self._h = np.full(max_constraints, -1.0)
-        constraints = []
-        if max_constraints:
-            self._S_param = cp.Parameter((max_constraints, n))
-            self._h_param = cp.Parameter(max_constraints)
-            constraints = [self._S_param @ self._v >= self._h_param]
-        scaled = Gamma * column_scale
-        # ||Gamma v - b||^2 = w' A'A w - 2 (A'b)' w + b'b with A = Gamma D: a positive definite Hessian
-        # (sum_squares would add the residual as variables with no quadratic cost).
-        objective = cp.quad_form(self._w, scaled.T @ scaled) - 2 * (scaled.T @ self._b) @ self._w
-        self._problem = cp.Problem(cp.Minimize(objective), constraints)
+        self._gradient = cp.Parameter(n)
+        self._A, self._lower, self._upper = np.zeros((n, n)), np.full(n, -1.0), np.ones(n)  # n rows: n/2 moves
+        self._A_param, self._lower_param, self._upper_param = cp.Parameter((n, n)), cp.Parameter(n), cp.Parameter(n)
+        Av = self._A_param @ self._v
+        # (v - v0)' Gamma'Gamma (v - v0) = w' (Gamma D)'(Gamma D) w - 2 (D Gamma'Gamma v0)' w + const: a positive
+        # definite Hessian (sum_squares would add the residual as variables with no quadratic cost).
+        objective = cp.quad_form(self._w, scaled.T @ scaled) - 2 * self._gradient @ self._w
+        self._problem = cp.Problem(cp.Minimize(objective), [Av >= self._lower_param, Av <= self._upper_param])
 
-    def solve(self, b, S, h) -> QpResult:
-        m = len(h)
-        self._check_rows(m)
+    def solve(self, v0: list, moves) -> QpResult:
+        self._check(v0, moves)
         try:
-            self._set_parameters(b, S, h, m)
+            self._set_parameters(v0, moves)
             self._problem.solve(solver=self._backend, warm_start=True, **self._settings)
         except (self._cp.error.SolverError, ArithmeticError, ValueError):
-            return QpResult(self._unconstrained @ b, ERROR, 0)
+            return QpResult(v0, ERROR, 0)
         iterations = self._problem.solver_stats.num_iters or 0
         status = self._problem.status
         if status == self._cp.OPTIMAL:
-            return QpResult(np.array(self._v.value), OPTIMAL, iterations)
+            return QpResult(self._v.value.tolist(), OPTIMAL, iterations)
         if status in (self._cp.INFEASIBLE, self._cp.INFEASIBLE_INACCURATE):
-            return QpResult(self._unconstrained @ b, INFEASIBLE, iterations)
-        return QpResult(self._unconstrained @ b, ERROR, iterations)
+            return QpResult(v0, INFEASIBLE, iterations)
+        return QpResult(v0, ERROR, iterations)
 
-    def _set_parameters(self, b, S, h, m: int) -> None:
-        self._b.value = b
-        if self.max_constraints:
-            norms = np.linalg.norm(S, axis=1)
-            row_scale = 1.0 / np.where(norms > 0.0, norms, 1.0)                 # unit rows
-            self._S[:m], self._S[m:] = S * row_scale[:, None], 0.0           # padding rows: 0 v >= -1
-            self._h[:m], self._h[m:] = h * row_scale, -1.0
-            self._S_param.value, self._h_param.value = self._S, self._h
+    def _set_parameters(self, v0, moves) -> None:
+        self._gradient.value = self._gradient_map @ np.asarray(v0, dtype=float)
+        A, lower, upper = move_rows(moves, self.n)
+        m = len(lower)
+        norms = np.linalg.norm(A, axis=1)
+        row_scale = 1.0 / np.where(norms > 0.0, norms, 1.0)                   # unit rows
+        self._A[:m], self._A[m:] = A * row_scale[:, None], 0.0              # padding rows: -1 <= 0 v <= 1
+        self._lower[:m], self._upper[:m] = np.multiply(lower, row_scale), np.multiply(upper, row_scale)
+        self._lower[m:], self._upper[m:] = -1.0, 1.0
+        self._A_param.value, self._lower_param.value, self._upper_param.value = self._A, self._lower, self._upper
+
+
+class DaqpSolver(QpSolver):
+    """Eq. (6) by DAQP called directly, on the two-sided rows."""
+
+    def __init__(self, Gamma: np.ndarray):
+        import daqp
+        super().__init__(Gamma)
+        self._daqp = daqp.solve
+        self._hessian = Gamma.T @ Gamma
+
+    def solve(self, v0: list, moves) -> QpResult:
+        self._check(v0, moves)
+        A, lower, upper = move_rows(moves, self.n)
+        bounds = np.array([upper, lower]).reshape(2, len(lower))
+        if np.isnan(bounds).any():                  # DAQP reports optimal for a NaN bound
+            return QpResult(v0, ERROR, 0)
+        v, _, exitflag, info = self._daqp(self._hessian, -self._hessian @ np.asarray(v0, dtype=float), A, *bounds)
+        if exitflag == 1 and np.isfinite(v).all():  # and for a NaN v0
+            return QpResult(v.tolist(), OPTIMAL, info["iterations"])
+        return QpResult(v0, INFEASIBLE if exitflag == -1 else ERROR, info["iterations"])
+
+
+QP_SOLVERS = {"ldp": LdpSolver, "cvxpy": CvxpySolver, "daqp": DaqpSolver}  # name -> class: the registry

@@ -7,7 +7,7 @@ import pytest
 
 from controller_fmu.core import ControllerSettings, FlMpcController, Status
 from controller_fmu.mappings import MAPPING_FUNCTIONS, torque
-from controller_fmu.prediction import discrete_double_integrator
+from controller_fmu.prediction import discrete_double_integrator, prediction_matrices
 from controller_fmu.qp import QpResult
 from plant_fmu.model import ArmParameters, linearizing_terms
 from plant_fmu.plant import Plant
@@ -19,19 +19,19 @@ LB, UB = (-200.0, -100.0), (200.0, 100.0)
 
 
 class RecordingSolver:
-    """Wraps the controller's QP solver: records (b, S, h); optionally reports some problems infeasible."""
+    """Wraps the controller's QP solver: records (v0, moves); optionally reports some problems infeasible."""
 
-    def __init__(self, solver, infeasible_above_rows=None, status=None):
+    def __init__(self, solver, infeasible_above_moves=None, status=None):
         self.solver, self.calls = solver, []
-        self.infeasible_above_rows, self.status = infeasible_above_rows, status
+        self.infeasible_above_moves, self.status = infeasible_above_moves, status
 
-    def solve(self, b, S, h):
-        self.calls.append((b.copy(), S.copy(), h.copy()))
+    def solve(self, v0, moves):
+        self.calls.append((list(v0), list(moves)))
         if self.status is not None:
-            return QpResult(np.zeros(S.shape[1]), self.status, 0)
-        if self.infeasible_above_rows is not None and len(h) > self.infeasible_above_rows:
-            return QpResult(np.zeros(S.shape[1]), "infeasible", 0)
-        return self.solver.solve(b, S, h)
+            return QpResult([0.0] * len(v0), self.status, 0)
+        if self.infeasible_above_moves is not None and len(moves) > self.infeasible_above_moves:
+            return QpResult([0.0] * len(v0), "infeasible", 0)
+        return self.solver.solve(v0, moves)
 
 
 def recording(settings=ControllerSettings(), **options):
@@ -40,10 +40,11 @@ def recording(settings=ControllerSettings(), **options):
     return controller, controller._solver
 
 
-def expected_rows(x, mapping="exact"):
-    """The four inequalities of one move at state x, as (S block 4x2, h block): [M; -M] v >= [lower; -upper]."""
-    M, lower, upper = MAPPING_FUNCTIONS[mapping](*linearizing_terms(C, x), LB, UB)
-    return np.vstack([M, -np.array(M)]), np.concatenate([lower, -np.array(upper)])
+def assert_move_at(move, x, mapping="exact"):
+    """The move's constraints are the mapping's at state x (eq. 10, 12 or the exact polytope)."""
+    expected = MAPPING_FUNCTIONS[mapping](*linearizing_terms(C, x), LB, UB)
+    for got, want in zip(move, expected):
+        assert np.allclose(got, want, rtol=1e-12)
 
 
 # -- settings --------------------------------------------------------------------------------------
@@ -65,7 +66,7 @@ def expected_rows(x, mapping="exact"):
     ({"tau_min": (-200.0,)}, "tau_min .*: must be two numbers"),
     ({"technique": "foo"}, "technique 'foo': must be one of unconstrained, tech1, tech2, variable"),
     ({"mapping": "foo"}, "mapping 'foo': must be one of box, decoupled, exact"),
-    ({"solver": "foo"}, "solver 'foo': must be one of ldp, cvxpy"),
+    ({"solver": "foo"}, "solver 'foo': must be one of ldp, cvxpy, daqp"),
     ({"tail": "foo"}, "tail 'foo': must be one of zero, hold"),
     ({"arm": "Table 1"}, "arm 'Table 1': must be an ArmParameters"),
     ({"delay_compensation": 1}, "delay_compensation 1: must be True or False"),
@@ -92,22 +93,18 @@ def test_bad_backend_is_refused_when_the_controller_is_built():
 def test_tech2_constrains_only_the_first_move():
     controller, solver = recording(ControllerSettings(technique="tech2"))
     controller.step(X, FAR)
-    _, S, h = solver.calls[0]
-    rows, rhs = expected_rows(X)
-    assert S.shape == (4, 4)
-    assert np.allclose(S[:, :2], rows) and np.all(S[:, 2:] == 0) and np.allclose(h, rhs)
+    v0, moves = solver.calls[0]
+    assert len(v0) == 4 and len(moves) == 1
+    assert_move_at(moves[0], X)
 
 
 def test_tech1_holds_the_first_moves_constraints_over_the_control_horizon():
     controller, solver = recording(ControllerSettings(technique="tech1", Nu=3))
     controller.step(X, FAR)
-    _, S, h = solver.calls[0]
-    rows, rhs = expected_rows(X)
-    assert S.shape == (12, 6)
-    for j in range(3):
-        block = S[4 * j:4 * j + 4]
-        assert np.allclose(block[:, 2 * j:2 * j + 2], rows) and np.allclose(h[4 * j:4 * j + 4], rhs)
-        assert np.count_nonzero(np.delete(block, [2 * j, 2 * j + 1], axis=1)) == 0
+    v0, moves = solver.calls[0]
+    assert len(v0) == 6 and len(moves) == 3
+    for move in moves:
+        assert_move_at(move, X)
 
 
 @pytest.mark.parametrize("mapping", ["exact", "box"])
@@ -115,25 +112,35 @@ def test_variable_constrains_move_j_at_the_state_predicted_with_the_previous_mov
     s = ControllerSettings(technique="variable", Nu=3, mapping=mapping)
     controller, solver = recording(s)
     controller.step(X, FAR)
-    previous = solver.solver.solve(*solver.calls[0]).v.reshape(3, 2)  # v(k-1|k-1), v(k|k-1), v(k+1|k-1)
+    previous = np.reshape(solver.solver.solve(*solver.calls[0]).v, (3, 2))  # v(k-1|k-1), v(k|k-1), v(k+1|k-1)
     x = (0.35, 1.2, -0.65, -1.0)
     controller.step(x, FAR)
-    _, S, h = solver.calls[1]
+    _, moves = solver.calls[1]
     Ad, Bd, _ = discrete_double_integrator(s.Ts)
     z = np.array([x[0], x[2], x[1], x[3]])  # eq. (19)
     for j in range(3):  # eq. (15): z(k+j|k) = Ad z(k+j-1|k) + Bd v(k+j-1|k-1); eq. (16): x = Ts^-1(z)
-        rows, rhs = expected_rows((z[0], z[2], z[1], z[3]), mapping)
-        assert np.allclose(S[4 * j:4 * j + 4, 2 * j:2 * j + 2], rows, rtol=1e-12)
-        assert np.allclose(h[4 * j:4 * j + 4], rhs, rtol=1e-12)
+        assert_move_at(moves[j], (z[0], z[2], z[1], z[3]), mapping)
         if j < 2:
             z = Ad @ z + Bd @ previous[j + 1]
-    assert not np.allclose(h[4:8], expected_rows(x, mapping)[1])  # not the constraints at x(k)
+    assert not np.allclose(moves[1].lower, MAPPING_FUNCTIONS[mapping](*linearizing_terms(C, x), LB, UB).lower)
+
+
+def test_the_qp_gets_the_unconstrained_minimum_of_eq_6():
+    """v0 = argmin ||Gamma v - b||, b = [r - F z; 0], computed here by least squares from the prediction matrices."""
+    s = ControllerSettings(tail="hold")
+    controller, solver = recording(s)
+    controller.step(X, FAR)
+    F, H = prediction_matrices(s.Ts, s.N1, s.N2, s.Nu, s.tail)
+    Gamma = np.vstack([H, math.sqrt(s.lam) * np.eye(4)])
+    z = np.array([X[0], X[2], X[1], X[3]])
+    b = np.concatenate([np.tile(FAR, s.N2 - s.N1 + 1) - F @ z, np.zeros(4)])
+    assert np.allclose(solver.calls[0][0], np.linalg.lstsq(Gamma, b, rcond=None)[0], rtol=1e-9)
 
 
 def test_unconstrained_has_no_constraints_and_saturates():
     controller, solver = recording(ControllerSettings(technique="unconstrained"))
     out = controller.step(X, FAR)
-    assert solver.calls[0][1].shape == (0, 4)
+    assert solver.calls[0][1] == []
     assert out.v_lb == (-math.inf, -math.inf) and out.v_ub == (math.inf, math.inf)
     assert out.violation > 0 and out.violation == max(
         max(lo - t, t - hi) for t, lo, hi in zip(out.tau_mpc, LB, UB))
@@ -154,17 +161,17 @@ def test_exact_mapping_keeps_the_asked_torque_within_the_limits(technique):
 # -- relaxation and failures -------------------------------------------------------------------------
 
 def test_infeasible_drops_the_last_moves_constraints_first():
-    controller, solver = recording(ControllerSettings(Nu=3), infeasible_above_rows=4)
+    controller, solver = recording(ControllerSettings(Nu=3), infeasible_above_moves=1)
     out = controller.step(X, FAR)
-    assert [len(h) for _, _, h in solver.calls] == [12, 8, 4]
-    assert np.array_equal(solver.calls[2][1], solver.calls[0][1][:4])  # the first move's constraints kept
+    assert [len(moves) for _, moves in solver.calls] == [3, 2, 1]
+    assert solver.calls[2][1] == solver.calls[0][1][:1]  # the first move's constraints kept
     assert out.status == Status.RELAXED and out.n_dropped == 2 and out.violation < 1e-6
 
 
 def test_infeasible_down_to_no_constraints_solves_unconstrained():
-    controller, solver = recording(ControllerSettings(), infeasible_above_rows=0)
+    controller, solver = recording(ControllerSettings(), infeasible_above_moves=0)
     out = controller.step(X, FAR)
-    assert [len(h) for _, _, h in solver.calls] == [8, 4, 0]
+    assert [len(moves) for _, moves in solver.calls] == [2, 1, 0]
     assert out.status == Status.RELAXED and out.n_dropped == 2
     assert out.v_lb == (-math.inf, -math.inf) and out.violation > 0
     assert all(lo <= t <= hi for t, lo, hi in zip(out.tau, LB, UB))
@@ -255,7 +262,7 @@ def test_outputs_are_immutable():
     out = FlMpcController().step(X, FAR)
     with pytest.raises(AttributeError):
         out.tau = (0.0, 0.0)
-    result = FlMpcController()._solver.solve_moves([0.0] * 4, [])
+    result = FlMpcController()._solver.solve([0.0] * 4, [])
     with pytest.raises(AttributeError):
         result.status = "error"
 
@@ -270,14 +277,14 @@ def test_cvxpy_solver_gives_the_same_step_as_ldp():
 @pytest.mark.parametrize("settings", [ControllerSettings(), ControllerSettings(technique="tech1", mapping="box"),
                                       ControllerSettings(Nu=3, tail="hold"),
                                       ControllerSettings(delay_compensation=True)])
-def test_ldp_from_the_unconstrained_minimum_equals_the_general_qp(settings):
-    """The ldp solver's solve_moves (v0 and the moves' constraints) against solve (b, S, h), over a closed loop."""
-    fast, (general, _) = FlMpcController(settings), recording(settings)
+def test_daqp_solver_gives_the_same_closed_loop_as_ldp(settings):
+    """The ldp solver (SVD + LDP/NNLS) against DAQP through the same contract, over a closed loop."""
+    ldp, daqp = FlMpcController(settings), FlMpcController(replace(settings, solver="daqp"))
     plant = Plant(settings.arm, x0=X)
     for k in range(150):
         reference = FAR if k < 100 else (-0.5, 0.3)
-        out, expected = fast.step(plant.x, reference), general.step(plant.x, reference)
+        out, expected = ldp.step(plant.x, reference), daqp.step(plant.x, reference)
         assert (out.status, out.n_dropped) == (expected.status, expected.n_dropped)
         for name in ("tau", "tau_mpc", "v", "v_lb", "v_ub"):
-            assert getattr(out, name) == pytest.approx(getattr(expected, name), rel=1e-9, abs=1e-9), name
+            assert getattr(out, name) == pytest.approx(getattr(expected, name), rel=1e-7, abs=1e-7), name
         plant.step(*out.tau, settings.Ts)

@@ -1,4 +1,5 @@
-"""QP solvers of eq. (6) (controller_fmu/qp.py): ldp vs cvxpy vs the daqp package, statuses, settings."""
+"""The QP contract of eq. (6) (controller_fmu/qp.py): every registered solver on the same QPs vs the daqp package."""
+import math
 import sys
 from pathlib import Path
 
@@ -6,34 +7,47 @@ import numpy as np
 import pytest
 
 from controller_fmu import qp
-from controller_fmu.qp import QP_SOLVERS, make_qp_solver
+from controller_fmu.core import ControllerSettings
+from controller_fmu.mappings import IDENTITY, MoveConstraints
+from controller_fmu.qp import QP_SOLVERS, make_qp_solver, move_rows
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "benchmarks"))
-from qp_agreement import (MAX_CONSTRAINTS, Agreement, box_rows, mpc_b, mpc_gamma, problems,  # noqa: E402
-                          reference_solve, relative_difference, torque_rows)
+from qp_agreement import (Agreement, box_moves, feasible, mpc_gamma, mpc_v0, problems,  # noqa: E402
+                          recorded_problems, reference_solve, relative_difference, solvers_for, torque_moves)
+from record_qps import gamma, record, save  # noqa: E402
+
+from controller_fmu.reference import ReferenceGenerator  # noqa: E402
 
 TOL = 1e-6
 
 
 @pytest.fixture(scope="module")
 def mpc():
-    """Gamma of the MPC (lambda = 1e-4) and both solvers for it."""
+    """Gamma of the MPC (lambda = 1e-4) and every registered solver for it."""
     Gamma = mpc_gamma(1e-4)
-    return Gamma, {name: make_qp_solver(name, Gamma, MAX_CONSTRAINTS) for name in QP_SOLVERS}
+    return Gamma, solvers_for(Gamma)
 
 
-def assert_agree(Gamma, solvers, b, S, h, status="optimal"):
-    v_ref, status_ref = reference_solve(Gamma, b, S, h)
+def assert_agree(Gamma, solvers, v0, moves, status="optimal"):
+    v_ref, status_ref = reference_solve(Gamma, v0, moves)
     assert status_ref == status
     for name, solver in solvers.items():
-        result = solver.solve(b, S, h)
-        assert result.status == status, name
+        result = solver.solve(v0, moves)
+        assert result.status == status and isinstance(result.v, list), name
         if status == "optimal":
             assert relative_difference(result.v, v_ref) <= TOL, name
-            assert (S @ result.v >= h - 1e-7 * (1 + abs(h))).all(), name
+            assert feasible(result.v, moves), name
         else:
-            np.testing.assert_allclose(result.v, np.linalg.lstsq(Gamma, b, rcond=None)[0], rtol=1e-9)
+            assert result.v == v0, name
     return v_ref
+
+
+def test_the_registry_holds_every_solver_and_the_settings_check_it():
+    assert set(QP_SOLVERS) == {"ldp", "cvxpy", "daqp"}
+    for name in QP_SOLVERS:
+        assert ControllerSettings(solver=name).solver == name
+    with pytest.raises(ValueError, match="^solver 'foo': must be one of ldp, cvxpy, daqp$"):
+        ControllerSettings(solver="foo")
 
 
 def test_few_hundred_random_and_mpc_problems_agree():
@@ -43,50 +57,72 @@ def test_few_hundred_random_and_mpc_problems_agree():
     assert not agreement.failures
     assert set(agreement.counts) == {"random", "mpc", "mpc-inactive", "mpc-degenerate", "mpc-infeasible",
                                      "random-infeasible"}
+    assert {statuses[-1] for statuses in agreement.statuses} == {"optimal", "infeasible"}
+
+
+def test_qps_recorded_from_closed_loops_agree(tmp_path):
+    log = []
+    for technique in ("variable", "tech1"):
+        record(ControllerSettings(technique=technique), ReferenceGenerator.default("square"), 0.5, log)
+    path = tmp_path / "qps.npz"
+    save(path, gamma(ControllerSettings()), log)
+    recorded = list(recorded_problems(path))
+    assert [(v0, moves) for _, _, v0, moves in recorded] == log  # the file keeps the contract's data
+    agreement = Agreement(qp.DEFAULT_CVXPY_BACKEND)
+    ldp = make_qp_solver("ldp", recorded[0][1])
+    active = 0
+    for problem in recorded:
+        agreement.check(*problem)
+        active += ldp.solve(*problem[2:]).iterations > 0
+    assert not agreement.failures and active >= 10
 
 
 @pytest.mark.parametrize("lam", [1e-6, 1e-1])
 def test_mpc_torque_and_box_constraints_active(lam):
     Gamma = mpc_gamma(lam)
-    solvers = {name: make_qp_solver(name, Gamma, 8) for name in QP_SOLVERS}
+    solvers = solvers_for(Gamma)
     rng = np.random.default_rng(11)
     active = 0
-    for rows in [torque_rows] * 10 + [box_rows] * 5:
-        S, h = rows(rng)
-        b = mpc_b(rng, *Gamma.shape)
-        v = assert_agree(Gamma, solvers, b, S, h)
-        active += np.isclose(S @ v, h, rtol=1e-7, atol=1e-9).any()
+    for constraints in [torque_moves] * 10 + [box_moves] * 5:
+        moves = constraints(rng)
+        v = assert_agree(Gamma, solvers, mpc_v0(rng, Gamma), moves)
+        A, lower, upper = move_rows(moves, 4)
+        active += np.isclose(A @ v, lower, rtol=1e-7, atol=1e-9).any() or np.isclose(A @ v, upper, rtol=1e-7).any()
     assert active >= 10
+
+
+def test_move_rows_places_each_move_on_its_own_rows_and_columns():
+    moves = [MoveConstraints(((1.0, 2.0), (3.0, 4.0)), (-1.0, -2.0), (1.0, 2.0)),
+             MoveConstraints(((5.0, 6.0), (7.0, 8.0)), (-3.0, -4.0), (3.0, 4.0))]
+    A, lower, upper = move_rows(moves, 6)
+    expected = np.zeros((4, 6))
+    expected[:2, :2], expected[2:, 2:4] = [[1, 2], [3, 4]], [[5, 6], [7, 8]]
+    assert np.array_equal(A, expected) and lower == [-1, -2, -3, -4] and upper == [1, 2, 3, 4]
 
 
 def test_unconstrained_minimum_returned_when_feasible(mpc):
     Gamma, solvers = mpc
-    b = mpc_b(np.random.default_rng(2), *Gamma.shape)
-    v0 = np.linalg.lstsq(Gamma, b, rcond=None)[0]
-    S, h = np.eye(4), v0 - 1.0
-    result = solvers["ldp"].solve(b, S, h)
-    assert result.status == "optimal" and result.iterations == 0
-    np.testing.assert_allclose(result.v, v0, rtol=1e-12)
-    assert_agree(Gamma, solvers, b, S, h)
+    v0 = mpc_v0(np.random.default_rng(2), Gamma)
+    moves = [MoveConstraints(IDENTITY, (v0[i] - 1, v0[i + 1] - 1), (v0[i] + 1, v0[i + 1] + 1)) for i in (0, 2)]
+    result = solvers["ldp"].solve(v0, moves)
+    assert result == (v0, "optimal", 0)
+    assert_agree(Gamma, solvers, v0, moves)
 
 
 def test_no_constraints(mpc):
     Gamma, solvers = mpc
-    b = mpc_b(np.random.default_rng(3), *Gamma.shape)
-    assert_agree(Gamma, solvers, b, np.zeros((0, 4)), np.zeros(0))
-    ldp = make_qp_solver("ldp", Gamma, 0)
-    cvx = make_qp_solver("cvxpy", Gamma, 0)
-    for solver in (ldp, cvx):
-        assert solver.solve(b, np.zeros((0, 4)), np.zeros(0)).status == "optimal"
+    v0 = mpc_v0(np.random.default_rng(3), Gamma)
+    for solver in solvers.values():
+        result = solver.solve(v0, [])
+        assert result.status == "optimal" and result.v == pytest.approx(v0, rel=1e-9)
 
 
 def test_active_bound_is_met_exactly(mpc):
     Gamma, solvers = mpc
-    b = mpc_b(np.random.default_rng(4), *Gamma.shape)
-    v0 = np.linalg.lstsq(Gamma, b, rcond=None)[0]
-    S, h = np.array([[1.0, 0, 0, 0]]), np.array([v0[0] + 5.0])
+    v0 = mpc_v0(np.random.default_rng(4), Gamma)
+    moves = [MoveConstraints(IDENTITY, (v0[0] + 5.0, v0[1] - 1e3), (v0[0] + 1e3, v0[1] + 1e3))]
     for solver in solvers.values():
-        assert solver.solve(b, S, h).v[0] == pytest.approx(h[0], rel=1e-8)
+        assert solver.solve(v0, moves).v[0] == pytest.approx(v0[0] + 5.0, rel=1e-8)
 
 
 @pytest.mark.parametrize("kind", ["duplicate", "parallel", "equality"])
@@ -94,102 +130,93 @@ def test_degenerate_rows(mpc, kind):
     Gamma, solvers = mpc
     rng = np.random.default_rng(6)
     for _ in range(5):
-        S, h = torque_rows(rng)
-        S, h = S[:4], h[:4]
-        b = mpc_b(rng, *Gamma.shape)
+        (M, lower, upper), second = torque_moves(rng)
         if kind == "duplicate":
-            S, h = np.vstack([S, S]), np.concatenate([h, h])
-        elif kind == "parallel":
-            S, h = np.vstack([S, 3 * S]), np.concatenate([h, 3 * h - 1.0])
-        else:                       # beta v >= h and -beta v >= -h: beta v = h
-            S, h = np.vstack([S[:2], -S[:2]]), np.concatenate([h[:2], -h[:2]])
-        assert_agree(Gamma, solvers, b, S, h)
+            first = MoveConstraints((M[0], M[0]), (lower[0],) * 2, (upper[0],) * 2)
+        elif kind == "parallel":   # 3 M[0] v with a tighter upper bound
+            first = MoveConstraints((M[0], tuple(3 * m for m in M[0])), (lower[0], 3 * lower[0]),
+                                    (upper[0], 3 * upper[0] - 10.0))
+        else:                      # M[0] v = lower[0]
+            first = MoveConstraints(M, lower, (lower[0], upper[1]))
+        assert_agree(Gamma, solvers, mpc_v0(rng, Gamma), [first, second])
 
 
-def test_infeasible_detected_by_both(mpc):
+def test_infeasible_detected_by_all(mpc):
     Gamma, solvers = mpc
     rng = np.random.default_rng(8)
-    S = np.vstack([np.eye(4)[:1], -np.eye(4)[:1]])     # v1 >= 1 and -v1 >= 0
-    assert_agree(Gamma, solvers, mpc_b(rng, *Gamma.shape), S, np.array([1.0, 0.0]), status="infeasible")
-    S_t, h_t = torque_rows(rng)
-    S, h = np.vstack([S_t[:4], S_t[0], -S_t[0]]), np.concatenate([h_t[:4], [0.0, 1.0]])
-    assert_agree(Gamma, solvers, mpc_b(rng, *Gamma.shape), S, h, status="infeasible")
+    empty = [MoveConstraints(IDENTITY, (1.0, -1.0), (0.0, 1.0))]                       # 1 <= v1 <= 0
+    assert_agree(Gamma, solvers, mpc_v0(rng, Gamma), empty, status="infeasible")
+    (M, lower, upper), second = torque_moves(rng)
+    disjoint = MoveConstraints((M[0], tuple(2 * m for m in M[0])), (lower[0], 2 * upper[0] + 2.0),
+                               (upper[0], 2 * upper[0] + 4.0))                            # M[0] v <= u and >= u + 1
+    assert_agree(Gamma, solvers, mpc_v0(rng, Gamma), [second, disjoint], status="infeasible")
 
 
 def test_bad_numbers_give_error_not_exception(mpc):
     Gamma, solvers = mpc
-    b = np.full(Gamma.shape[0], np.nan)
-    for solver in solvers.values():
-        assert solver.solve(b, np.eye(4), np.zeros(4)).status == "error"
-        assert solver.solve(np.zeros_like(b), np.eye(4), np.array([1.0, np.nan, 0, 0])).status == "error"
+    box = MoveConstraints(IDENTITY, (-1.0, -1.0), (1.0, 1.0))
+    for name, solver in solvers.items():
+        assert solver.solve([math.nan] * 4, [box]).status == "error", name
+        assert solver.solve([5.0] * 4, [box._replace(lower=(-1.0, math.nan))]).status == "error", name
 
 
 def test_nnls_iteration_cap_gives_error(monkeypatch):
     Gamma = mpc_gamma(1e-4)
     rng = np.random.default_rng(9)
-    S, h = torque_rows(rng)
-    b = 10 * mpc_b(rng, *Gamma.shape)
-    assert make_qp_solver("ldp", Gamma, 8).solve(b, S, h).iterations > 0
+    moves = torque_moves(rng)
+    v0 = (10 * np.array(mpc_v0(rng, Gamma))).tolist()
+    assert make_qp_solver("ldp", Gamma).solve(v0, moves).iterations > 0
     real = qp.nnls_gram
     monkeypatch.setattr(qp, "nnls_gram", lambda *args, **kwargs: real(*args, **kwargs, max_iter=0))
-    result = make_qp_solver("ldp", Gamma, 8).solve(b, S, h)
-    assert result.status == "error"
-    np.testing.assert_allclose(result.v, np.linalg.lstsq(Gamma, b, rcond=None)[0], rtol=1e-9)
+    assert make_qp_solver("ldp", Gamma).solve(v0, moves) == (v0, "error", 0)
 
 
 def test_warm_start_gives_the_same_solution():
     """The ldp solver starts its NNLS from the previous active set: a wrong guess must not matter."""
     Gamma = mpc_gamma(1e-4)
     rng = np.random.default_rng(10)
-    warm = make_qp_solver("ldp", Gamma, 8)
+    warm = make_qp_solver("ldp", Gamma)
     for _ in range(50):
-        S, h = torque_rows(rng)
-        b = mpc_b(rng, *Gamma.shape)
-        cold = make_qp_solver("ldp", Gamma, 8).solve(b, S, h)
-        result = warm.solve(b, S, h)
+        moves, v0 = torque_moves(rng), mpc_v0(rng, Gamma)
+        cold = make_qp_solver("ldp", Gamma).solve(v0, moves)
+        result = warm.solve(v0, moves)
         assert result.status == cold.status
         assert relative_difference(result.v, cold.v) <= 1e-9
 
 
-def test_too_many_rows_is_a_value_error(mpc):
-    Gamma, _ = mpc
-    solver = make_qp_solver("ldp", Gamma, 2)
-    with pytest.raises(ValueError, match="max_constraints"):
-        solver.solve(np.zeros(Gamma.shape[0]), np.eye(4), np.zeros(4))
+def test_resolving_an_identical_qp_takes_one_passive_set_solve():
+    """The warm start is used: the previous active set is the answer, so the NNLS solves once and stops."""
+    Gamma = mpc_gamma(1e-4)
+    rng = np.random.default_rng(13)
+    solver = make_qp_solver("ldp", Gamma)
+    first = None
+    while first is None or first.iterations < 2:
+        moves, v0 = torque_moves(rng), (10 * np.array(mpc_v0(rng, Gamma))).tolist()
+        first = make_qp_solver("ldp", Gamma).solve(v0, moves)
+    solver.solve(v0, moves)
+    again = solver.solve(v0, moves)
+    assert again.iterations == 1 and again.status == first.status == "optimal"
+    assert relative_difference(again.v, first.v) <= 1e-12
 
 
-def test_unknown_names_raise_value_error_naming_the_setting():
+def test_bad_shapes_are_value_errors_naming_the_argument(mpc):
+    _, solvers = mpc
+    box = MoveConstraints(IDENTITY, (-1.0, -1.0), (1.0, 1.0))
+    for solver in solvers.values():
+        with pytest.raises(ValueError, match="^moves: 3, more than the n / 2 = 2 moves of v$"):
+            solver.solve([0.0] * 4, [box] * 3)
+        with pytest.raises(ValueError, match="^v0: 3 entries, must be n = 4$"):
+            solver.solve([0.0] * 3, [box])
+    with pytest.raises(ValueError, match="^Gamma: 3 columns, must be two per move$"):
+        make_qp_solver("ldp", np.eye(3))
+
+
+def test_unknown_names_and_backends_raise_value_error_naming_the_setting():
     Gamma = mpc_gamma(1e-2)
-    with pytest.raises(ValueError, match="solver 'foo': must be one of ldp, cvxpy"):
-        make_qp_solver("foo", Gamma, 8)
-    with pytest.raises(ValueError, match="cvxpy backend 'GUROBI': must be one of .*DAQP"):
-        make_qp_solver("cvxpy", Gamma, 8, backend="GUROBI")
-    assert make_qp_solver("ldp", Gamma, 8, backend="DAQP").solve(np.zeros(len(Gamma)), np.eye(4), -np.ones(4)).status \
-        == "optimal"
-
-
-def as_moves(S, h):
-    """(M, lower, upper) per move of rows [M; -M] v(k+j) >= [lower; -upper] (torque_rows' layout)."""
-    return [(tuple(map(tuple, S[4 * j:4 * j + 2, 2 * j:2 * j + 2])), tuple(h[4 * j:4 * j + 2]),
-             tuple(-h[4 * j + 2:4 * j + 4])) for j in range(len(h) // 4)]
-
-
-@pytest.mark.parametrize("lam", [1e-6, 1e-4, 1e-1])
-def test_solve_moves_equals_solve_given_the_unconstrained_minimum(lam):
-    Gamma = mpc_gamma(lam)
-    rng = np.random.default_rng(12)
-    general, moves_entry = make_qp_solver("ldp", Gamma, 8), make_qp_solver("ldp", Gamma, 8)
-    statuses = set()
-    for trial in range(60):
-        S, h = torque_rows(rng)
-        if trial % 10 == 0:  # upper = lower - 1: infeasible
-            h[2:4] = 1.0 - h[:2]
-        rows = 4 * (trial % 3)  # 0, 4 or 8 rows
-        S, h = S[:rows], h[:rows]
-        b = 10 ** rng.uniform(-1, 1) * mpc_b(rng, *Gamma.shape)
-        v0 = np.linalg.lstsq(Gamma, b, rcond=None)[0].tolist()
-        expected, result = general.solve(b, S, h), moves_entry.solve_moves(v0, as_moves(S, h))
-        assert result.status == expected.status and isinstance(result.v, list)
-        assert relative_difference(np.array(result.v), expected.v) <= 1e-9
-        statuses.add((result.status, result.iterations > 0))
-    assert statuses == {("optimal", False), ("optimal", True), ("infeasible", True)}
+    with pytest.raises(ValueError, match="^solver 'foo': must be one of ldp, cvxpy, daqp$"):
+        make_qp_solver("foo", Gamma)
+    with pytest.raises(ValueError, match="^cvxpy backend 'GUROBI': must be one of .*DAQP"):
+        make_qp_solver("cvxpy", Gamma, backend="GUROBI")
+    for name in ("ldp", "daqp"):
+        with pytest.raises(ValueError, match=f"^backend 'DAQP': only the cvxpy solver has a backend, not {name}$"):
+            make_qp_solver(name, Gamma, backend="DAQP")
