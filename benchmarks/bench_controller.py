@@ -1,7 +1,8 @@
 """Controller step benchmark: one FlMpcController.step (FL, mapping, QP), in-process (no FMI).
 
 Target: median <= 40 us with the `ldp` solver on this 2-core machine, and
-cvxpy / ldp >= 25, both measured in the same run, interleaved. The steps
+cvxpy / ldp >= 25, both measured in the same run, interleaved; the `daqp`
+solver (DAQP called directly) beside them, with the ratios ldp / daqp. The steps
 replay the states and reference previews of closed loops of the default
 controller on the default square and sine, so the constraints are active
 about as often as in use (the fraction is printed).
@@ -50,13 +51,13 @@ def active_fraction(settings, inputs):
     """How often the unconstrained minimum violates the constraints (the QP's active-set path runs)."""
     controller = FlMpcController(settings)
     solver, active = controller._solver, []
-    original = solver.solve_moves  # the ldp solver's entry point for the controller
+    original = solver.solve
 
     def counting(*problem):
         result = original(*problem)
         active.append(result.iterations > 0)
         return result
-    solver.solve_moves = counting
+    solver.solve = counting
     for x, reference in inputs:
         controller.step(x, reference)
     return np.mean(active)
@@ -66,6 +67,7 @@ def main():
     ldp = ControllerSettings()
     inputs = recorded_inputs(ldp)
     calls = {"ldp (default: variable, exact)": stepper(ldp, inputs),
+             "daqp (variable, exact)": stepper(ControllerSettings(solver="daqp"), inputs),
              CVXPY_LABEL: stepper(ControllerSettings(solver="cvxpy"), inputs)}
     samples = interleaved(calls, repeats=2000, rounds=5)
     samples.update(interleaved({"ldp, tech1 exact": stepper(ControllerSettings(technique="tech1"), inputs),
@@ -78,6 +80,9 @@ def main():
     ldp_median = np.median(samples["ldp (default: variable, exact)"])
     ratio = np.median(samples[CVXPY_LABEL]) / ldp_median
     print(f"  ratio cvxpy / ldp (medians): {ratio:.1f}")
+    for name, statistic in (("medians", np.median), ("p99", lambda t: np.percentile(t, 99))):
+        print(f"  ratio ldp / daqp ({name}): {statistic(samples['ldp (default: variable, exact)']) /
+                                             statistic(samples['daqp (variable, exact)']):.2f}")
     print(f"target median <= 40 us: {'met' if ldp_median <= 40 else 'NOT met'} ({ldp_median:.1f} us); "
           f"target ratio >= 25: {'met' if ratio >= 25 else 'NOT met'} ({ratio:.1f})")
 

@@ -1,12 +1,12 @@
-"""QP solve times of eq. (6) on MPC-shaped problems: ldp vs cvxpy (each backend), side by side.
+"""QP solve times of eq. (6) on MPC-shaped problems: ldp vs daqp vs cvxpy (each backend), side by side.
 
 Problems of the MPC (N1=2, N2=20, Nu=2, lambda=1e-4, exact torque polytope, 8 rows):
 "free" where the unconstrained minimum is feasible, "active" (random, so the ldp
 warm start from the previous active set rarely helps) where constraints bind, and
 "active, drifting", a slowly varying closed-loop-like sequence. Prints medians and
-p99 (interleaved) and the ratios cvxpy / ldp.
+p99 (interleaved), the ratios ldp / daqp and cvxpy / ldp.
 Targets: ldp median <= 20 us with active constraints, <= 5 us when free.
-Run: /tmp/venv/bin/python benchmarks/bench_qp.py [--repeats 5000] [--cvxpy-repeats 300]
+Run: .venv/bin/python benchmarks/bench_qp.py [--repeats 5000] [--cvxpy-repeats 300]
 """
 from __future__ import annotations
 
@@ -18,24 +18,23 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
-from qp_agreement import make_inactive, mpc_b, mpc_gamma, torque_rows, torque_rows_at  # noqa: E402
+from qp_agreement import make_inactive, mpc_gamma, mpc_v0, torque_moves, torque_moves_at  # noqa: E402
 from timing import interleaved, report  # noqa: E402
 
 from controller_fmu.qp import cvxpy_backends, make_qp_solver  # noqa: E402
 
 
 def problem_sets(Gamma, count: int = 200, seed: int = 0) -> dict:
-    """{"free": [...], "active": [...]} lists of (b, S, h)."""
+    """{"free": [...], "active": [...], "active, drifting": [...]} lists of (v0, moves)."""
     rng = np.random.default_rng(seed)
-    ldp = make_qp_solver("ldp", Gamma, 8)
+    ldp = make_qp_solver("ldp", Gamma)
     free, active = [], []
     while len(free) < count or len(active) < count:
-        b = mpc_b(rng, *Gamma.shape)
-        S, h = torque_rows(rng)
-        if ldp.solve(b, S, h).iterations and len(active) < count:
-            active.append((b, S, h))
+        v0, moves = mpc_v0(rng, Gamma), torque_moves(rng)
+        if ldp.solve(v0, moves).iterations and len(active) < count:
+            active.append((v0, moves))
         elif len(free) < count:
-            free.append((b, *make_inactive(rng, S, h, np.linalg.lstsq(Gamma, b, rcond=None)[0])))
+            free.append((v0, make_inactive(rng, moves, v0)))
     return {"free": free, "active": active, "active, drifting": drifting(Gamma, count)}
 
 
@@ -43,13 +42,13 @@ def drifting(Gamma, count: int) -> list:
     """A closed-loop-like sequence: tracking error, q1 - q2 and alpha change a little from step to step,
     so the active set mostly repeats (what the ldp warm start is for)."""
     p, n = Gamma.shape
-    steps = np.arange(count)
+    v0_map = np.linalg.pinv(Gamma)
     problems = []
-    for k in steps:
+    for k in range(count):
         error = np.array([1.5 * np.cos(0.02 * k), -0.8 * np.sin(0.03 * k)])
-        b = np.concatenate([np.tile(error, (p - n) // 2), np.zeros(n)])
+        v0 = v0_map @ np.concatenate([np.tile(error, (p - n) // 2), np.zeros(n)])
         alphas = np.array([[120 * np.sin(0.01 * k), -60 * np.cos(0.01 * k)]] * 2)
-        problems.append((b, *torque_rows_at(0.5 + 0.01 * k, alphas)))
+        problems.append((v0.tolist(), torque_moves_at(0.5 + 0.01 * k, alphas)))
     return problems
 
 
@@ -65,16 +64,20 @@ def main(argv=None) -> None:
     args = parser.parse_args(argv)
     Gamma = mpc_gamma(1e-4)
     sets = problem_sets(Gamma)
-    ldp = make_qp_solver("ldp", Gamma, 8)
-    cvxpy_solvers = {backend: make_qp_solver("cvxpy", Gamma, 8, backend) for backend in cvxpy_backends()}
+    ldp, daqp = make_qp_solver("ldp", Gamma), make_qp_solver("daqp", Gamma)
+    cvxpy_solvers = {backend: make_qp_solver("cvxpy", Gamma, backend) for backend in cvxpy_backends()}
     medians = {}
     for kind, problems in sets.items():
-        ldp_times = interleaved({f"ldp, {kind}": caller(ldp, problems)}, args.repeats)
+        ldp_times = interleaved({f"ldp, {kind}": caller(ldp, problems), f"daqp, {kind}": caller(daqp, problems)},
+                                args.repeats)
         cvxpy_times = interleaved({f"cvxpy {backend}, {kind}": caller(solver, problems)
                                    for backend, solver in cvxpy_solvers.items()}, args.cvxpy_repeats)
         print(f"{kind} problems ({len(problems)} of them, cycled):")
         report({**ldp_times, **cvxpy_times})
         medians[kind] = np.median(ldp_times[f"ldp, {kind}"])
+        for name, statistic in (("median", np.median), ("p99", lambda t: np.percentile(t, 99))):
+            print(f"  ratio ldp / daqp ({name}): "
+                  f"{statistic(ldp_times[f'ldp, {kind}']) / statistic(ldp_times[f'daqp, {kind}']):.2f}")
         for name, times in cvxpy_times.items():
             print(f"  ratio {name} / ldp: {np.median(times) / medians[kind]:.0f}")
     for kind, target in (("free", 5.0), ("active", 20.0)):
