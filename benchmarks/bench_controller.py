@@ -81,8 +81,8 @@ def main():
     ratio = np.median(samples[CVXPY_LABEL]) / ldp_median
     print(f"  ratio cvxpy / ldp (medians): {ratio:.1f}")
     for name, statistic in (("medians", np.median), ("p99", lambda t: np.percentile(t, 99))):
-        print(f"  ratio ldp / daqp ({name}): {statistic(samples['ldp (default: variable, exact)']) /
-                                             statistic(samples['daqp (variable, exact)']):.2f}")
+        ratio_daqp = statistic(samples["ldp (default: variable, exact)"]) / statistic(samples["daqp (variable, exact)"])
+        print(f"  ratio ldp / daqp ({name}): {ratio_daqp:.2f}")
     print(f"target median <= 40 us: {'met' if ldp_median <= 40 else 'NOT met'} ({ldp_median:.1f} us); "
           f"target ratio >= 25: {'met' if ratio >= 25 else 'NOT met'} ({ratio:.1f})")
 
