@@ -70,6 +70,7 @@ its first period):
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 from enum import IntEnum
 from typing import NamedTuple
@@ -122,6 +123,8 @@ class ControllerSettings:
     delay_compensation: bool = setting(False, "Control the state predicted one step ahead from the torque "
                                        "already sent: for masters that step all FMUs before exchanging values "
                                        "(Jacobi), where the torque arrives one step late")
+    max_step_time_us: float = setting(0.0, "Time budget of one control step: a step that takes longer sends the "
+                                      "safe torque (status 4); 0: no budget", "us", minimum=0.0)
 
     def __post_init__(self):
         check(self)
@@ -143,8 +146,9 @@ class Status(IntEnum):
 
     OK = 0         # the QP solved with every constraint
     RELAXED = 1    # infeasible: the constraints of the last n_dropped > 0 moves were dropped
-    FALLBACK = 2   # the QP failed or gave a non-finite move: safe torque
+    FALLBACK = 2   # the QP failed (raised, no solution, a non-finite or infeasible move): safe torque
     BAD_INPUT = 3  # NaN or infinite state or reference: safe torque
+    OVERTIME = 4   # the step took longer than max_step_time_us: safe torque
 
 
 UNBOUNDED = ((-math.inf, -math.inf), (math.inf, math.inf))
@@ -159,6 +163,21 @@ class ControlOutput(NamedTuple):  # immutable; a NamedTuple is cheaper to create
     status: int
     n_dropped: int        # moves whose constraints were dropped
     violation: float      # max over joints of how far tau_mpc lies beyond the limits (>= 0)
+    reason: str = ""      # why the status is not OK, in one line
+
+
+SOLUTION_TOL = 1e-6  # a solver's move violating its constraints by more (relative to 1 + |bound|) is refused
+
+
+def _violated_move(moves, constraints) -> int | None:
+    """The first move j (1-based) of `moves` outside lower <= M v_j <= upper (to SOLUTION_TOL), else None."""
+    for j, (((m11, m12), (m21, m22)), (l1, l2), (u1, u2)) in enumerate(constraints):
+        v1, v2 = moves[2 * j], moves[2 * j + 1]
+        a1, a2 = m11 * v1 + m12 * v2, m21 * v1 + m22 * v2
+        for value, low, high in ((a1, l1, u1), (a2, l2, u2)):
+            if not (low - SOLUTION_TOL * (1.0 + abs(low)) <= value <= high + SOLUTION_TOL * (1.0 + abs(high))):
+                return j + 1
+    return None
 
 
 def _finite_bounds(constraints) -> bool:
@@ -199,30 +218,52 @@ class FlMpcController:
         self._previous_moves = [(0.0, 0.0)] * self.settings.Nu
         self._last_tau = (0.0, 0.0)
 
+    def state(self) -> dict:
+        """Everything that changes between steps, as plain data (JSON-able): see restore."""
+        return {"previous_moves": [list(move) for move in self._previous_moves], "last_tau": list(self._last_tau),
+                "solver": self._solver.state()}
+
+    def restore(self, state: dict) -> None:
+        """Continue from a state() of a controller with the same settings; ValueError if it does not fit."""
+        moves = [tuple(map(float, move)) for move in state["previous_moves"]]
+        if len(moves) != self.settings.Nu or any(len(move) != 2 for move in moves):
+            raise ValueError(f"state: {len(moves)} previous moves, the controller has Nu = {self.settings.Nu}")
+        last_tau = tuple(map(float, state["last_tau"]))
+        if len(last_tau) != 2:
+            raise ValueError("state: last_tau must be two torques")
+        self._solver.restore(state["solver"])
+        self._previous_moves, self._last_tau = moves, last_tau
+
     # -- the step -----------------------------------------------------------------------------
 
     def step(self, x, reference) -> ControlOutput:
         """The torque for x = [q1, q1dot, q2, q2dot] and r(k) held (shape (2,)) or r(k+1..k+N2) (shape (N2, 2))."""
+        start = time.perf_counter()
         x = tuple(map(float, x))
         r = self._reference_rows(reference)
         if not all(map(math.isfinite, x)):
-            return self._safe_output(x, Status.BAD_INPUT)
+            return self._safe_output(x, Status.BAD_INPUT, "non-finite state")
         if self._predictor is not None:
             predicted = self._predict_one_step(x)
             if predicted is None:
-                return self._safe_output(x, Status.FALLBACK)
+                return self._safe_output(x, Status.FALLBACK, "the one-step prediction diverged")
             x = predicted
         beta, alpha = self._linearize(x)  # eq. (21)
         z = state_transform(x)  # eq. (19)
         v0 = self._unconstrained_minimum(r, z)
         if v0 is None:
-            return self._safe_output(x, Status.BAD_INPUT if not np.isfinite(r).all() else Status.FALLBACK)
+            if not np.isfinite(r).all():
+                return self._safe_output(x, Status.BAD_INPUT, "non-finite reference")
+            return self._safe_output(x, Status.FALLBACK, "the unconstrained minimum overflowed")
         constraints = self._move_constraints(z, beta, alpha)
         if not _finite_bounds(constraints):
-            return self._safe_output(x, Status.FALLBACK)
-        moves, n_dropped = self._solve(v0, constraints)
-        if moves is None or not all(map(math.isfinite, moves)):
-            return self._safe_output(x, Status.FALLBACK)
+            return self._safe_output(x, Status.FALLBACK, "the mapped torque limits overflowed")
+        moves, n_dropped, failure = self._solve(v0, constraints)
+        if failure:
+            return self._safe_output(x, Status.FALLBACK, failure)
+        budget = self.settings.max_step_time_us
+        if budget and (time.perf_counter() - start) * 1e6 > budget:
+            return self._safe_output(x, Status.OVERTIME, f"the step took longer than max_step_time_us = {budget:g}")
         self._previous_moves = [(moves[i], moves[i + 1]) for i in range(0, len(moves), 2)]
         v = self._previous_moves[0]
         if len(constraints) > n_dropped:
@@ -278,15 +319,25 @@ class FlMpcController:
 
     def _solve(self, v0, constraints):
         """The QP (6) from its unconstrained minimum v0, dropping the last moves' constraints while infeasible:
-        (moves as a list or None, n_dropped)."""
+        (moves, n_dropped, "") or (None, n_dropped, why it failed). A solver's answer is checked, not trusted:
+        an exception, a non-finite move or one outside its constraints is a failure."""
         n_constrained = len(constraints)
         for n_dropped in range(n_constrained + 1):
-            moves, status, _ = self._solver.solve(v0, constraints[:n_constrained - n_dropped])
+            kept = constraints[:n_constrained - n_dropped]
+            try:
+                moves, status, _ = self._solver.solve(v0, kept)
+            except Exception as error:  # a solver's bug must not take the controller down
+                return None, n_dropped, f"the QP solver raised {type(error).__name__}: {error}"
             if status == "optimal":
-                return moves, n_dropped
+                if not all(map(math.isfinite, moves)):
+                    return None, n_dropped, "the QP solver returned a non-finite move"
+                violated = _violated_move(moves, kept)
+                if violated is not None:
+                    return None, n_dropped, f"the QP solver's move {violated} violates its constraints"
+                return moves, n_dropped, ""
             if status != "infeasible":
-                return None, n_dropped
-        return None, n_constrained
+                return None, n_dropped, f"the QP solver failed (status {status})"
+        return None, n_constrained, "the QP is infeasible even without constraints"
 
     # -- outputs ------------------------------------------------------------------------------
 
@@ -299,7 +350,7 @@ class FlMpcController:
         lb, ub = self._tau_lb, self._tau_ub
         return min(max(tau[0], lb[0]), ub[0]), min(max(tau[1], lb[1]), ub[1])
 
-    def _safe_output(self, x, status) -> ControlOutput:
+    def _safe_output(self, x, status, reason: str) -> ControlOutput:
         """The safe torque (module docstring): clip(alpha(x)) for a finite x, else the last torque sent."""
         self._previous_moves = [(0.0, 0.0)] * self.settings.Nu
         tau = self._last_tau
@@ -307,4 +358,4 @@ class FlMpcController:
             alpha = self._linearize(x)[1]
             if all(math.isfinite(a) for a in alpha):
                 tau = self._clip(alpha)
-        return self._output(tau, (0.0, 0.0), UNBOUNDED, status, 0)
+        return self._output(tau, (0.0, 0.0), UNBOUNDED, status, 0)._replace(reason=reason)

@@ -13,7 +13,7 @@ from pythonfmu.enums import Fmi2Status
 
 from controller_fmu.core import ControllerSettings, FlMpcController, Status, step_divides
 from controller_fmu.reference import ReferenceGenerator, ReferenceSettings
-from fmu_support.slave import DeclaredSlave
+from fmu_support.slave import INITIALIZATION_FAILED, DeclaredSlave
 from fmu_support.variable import Variable
 
 # ControlOutput field -> the FMU outputs of joints 1 and 2
@@ -61,21 +61,39 @@ class FLMPCController(DeclaredSlave):
                 self._declare_output(var)
         self._declare_output(Variable("status", 0, None, "0 ok, 1 infeasible: constraints of the last move(s) "
                                       "dropped, 2 fallback: the QP failed, safe torque sent, 3 bad input "
-                                      "(NaN or infinite state or reference): safe torque sent"))
+                                      "(NaN or infinite state or reference): safe torque sent, 4 the step took "
+                                      "longer than max_step_time_us: safe torque sent; -1 initialization failed "
+                                      "(invalid parameters, see the log): every step refused"),
+                             getter=lambda: INITIALIZATION_FAILED if self.initialization_error else self.outputs["status"])
         self._declare_output(Variable("n_dropped", 0, None, "Moves whose constraints were dropped to regain feasibility"))
         self._declare_output(Variable("step_time_us", 0.0, "us", "Wall time of this sample's FL, mapping and QP"))
         self.controller = self.generator = None
         self.next_sample = 0
+        self.reported = ""  # the fault last logged: a fault is logged once, and its end once
 
-    def _declare_output(self, var: Variable):
+    def _declare_output(self, var: Variable, getter=None):
         self.outputs[var.name] = var.start
-        self.declare(var, "output", getter=lambda: self.outputs[var.name])
+        self.declare(var, "output", getter=getter or (lambda: self.outputs[var.name]))
 
     def initialize(self):
         self.controller = FlMpcController(self.settings(ControllerSettings))
         reference = self.settings(ReferenceSettings)
         self.generator = None if reference.kind == "input" else ReferenceGenerator(reference)
         self.next_sample = 0
+        self.reported = ""
+
+    def save_state(self) -> dict:
+        return {"inputs": dict(self.inputs), "outputs": dict(self.outputs), "next_sample": self.next_sample,
+                "reported": self.reported, "controller": self.controller.state()}
+
+    def restore_state(self, state: dict):
+        for name in ("inputs", "outputs"):
+            if set(state[name]) != set(getattr(self, name)):
+                raise ValueError(f"the state's {name} are not this FMU's")
+        self.controller.restore(state["controller"])
+        self.inputs.update(state["inputs"])
+        self.outputs.update(state["outputs"])
+        self.next_sample, self.reported = int(state["next_sample"]), str(state["reported"])
 
     def step(self, current_time: float, step_size: float) -> bool:
         Ts = self.controller.settings.Ts
@@ -103,6 +121,16 @@ class FLMPCController(DeclaredSlave):
             o[first], o[second] = getattr(out, field)
         o["r_used[1]"], o["r_used[2]"] = r_now
         o["status"], o["n_dropped"], o["step_time_us"] = int(out.status), int(out.n_dropped), elapsed
-        if out.status == Status.BAD_INPUT:
-            self.log(f"t = {t:g} s: non-finite state or reference, safe torque sent", Fmi2Status.warning)
+        self._report(t, out)
+
+    def _report(self, t: float, out):
+        """Log a fault (status >= 2) once when it starts or changes, and once when it ends."""
+        reason = out.reason if out.status >= Status.FALLBACK else ""
+        if reason == self.reported:
+            return
+        if reason:
+            self.log(f"t = {t:g} s: safe torque sent (status {int(out.status)}): {reason}", Fmi2Status.warning)
+        else:
+            self.log(f"t = {t:g} s: recovered (status {int(out.status)}) after: {self.reported}", Fmi2Status.ok)
+        self.reported = reason
 

@@ -133,6 +133,13 @@ class QpSolver:
         """Eq. (6) from its unconstrained minimum v0 (n floats) with the first len(moves) moves constrained."""
         raise NotImplementedError
 
+    def state(self):
+        """What the solver carries from one solve to the next (a warm start), as plain data; None if nothing."""
+        return None
+
+    def restore(self, state) -> None:
+        """Continue from a state() of a solver for the same Gamma."""
+
     def _check(self, v0, moves) -> None:
         if len(v0) != self.n:
             raise ValueError(f"v0: {len(v0)} entries, must be n = {self.n}")
@@ -149,6 +156,15 @@ class LdpSolver(QpSolver):
         K = Vt.T / sigma
         self._metric = K @ K.T                                       # W = (Gamma^T Gamma)^-1
         self._active = ()                                            # last active set: NNLS warm start
+
+    def state(self) -> list:
+        return list(self._active)
+
+    def restore(self, state) -> None:
+        active = tuple(int(i) for i in state)
+        if any(i < 0 for i in active):
+            raise ValueError(f"state: active set {active} has a negative row")
+        self._active = active
 
     def solve(self, v0: list, moves) -> QpResult:
         self._check(v0, moves)

@@ -6,6 +6,8 @@ declared variables (fmu_support/variable.py) and writes `unit` attributes,
 """
 from __future__ import annotations
 
+import json
+import math
 from xml.etree.ElementTree import Element, SubElement
 
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability
@@ -31,6 +33,8 @@ BASE_UNITS = {
 }
 
 _TYPES = {float: Real, int: Integer, bool: Boolean, str: String}
+INITIALIZATION_FAILED = -1  # the `status` output of an instance whose initialization failed
+STATE_FORMAT = 1  # of the FMU state dict (and its serialized JSON): bump when save_state's contents change
 
 
 class DeclaredSlave(Fmi2Slave):
@@ -43,6 +47,8 @@ class DeclaredSlave(Fmi2Slave):
         self._real_getters, self._real_setters = {}, {}
         self.parameters: dict = {}  # parameter values by FMI name, set before initialization
         self.initialization_error: str | None = "exitInitializationMode was not called"
+        self.state_error: str | None = None  # a failed fmi2SetFMUstate: steps are refused until one succeeds
+        self.last_step_refused = False
 
     def declare(self, var: Variable, causality: str, getter, setter=None):
         """Register `var` as 'input', 'output' or 'parameter' (fixed) of the FMU."""
@@ -125,14 +131,79 @@ class DeclaredSlave(Fmi2Slave):
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         """Calls `step`; an exception is logged and the step refused (fmi2Discard), never fmi2Fatal."""
-        if self.initialization_error:
-            self.log_error(f"t = {current_time:g} s: step refused: {self.initialization_error}")
+        self.last_step_refused = True
+        refusal = self.initialization_error or self.state_error
+        if refusal:
+            self.log_error(f"t = {current_time:g} s: step refused: {refusal}")
+            return False
+        if not (math.isfinite(step_size) and step_size > 0):
+            self.log_error(f"t = {current_time:g} s: step refused: communication step size {step_size!r} "
+                           f"must be a finite number > 0")
             return False
         try:
-            return self.step(current_time, step_size)
+            self.last_step_refused = not self.step(current_time, step_size)
         except Exception as error:  # the host must never lose the instance to a Python error
             self.log_error(f"t = {current_time:g} s: step refused, state kept: {error}")
-            return False
+        return not self.last_step_refused
+
+    # FMU state (fmi2GetFMUstate, fmi2SetFMUstate, fmi2(De)SerializeFMUstate). pythonfmu calls these four and
+    # returns fmi2OK unless they raise, and raising loses the instance (above). So they never raise: a state
+    # that cannot be taken or restored is logged with fmi2Error and every following step is refused
+    # (fmi2Discard, naming the reason) until a valid state is set; the call itself still returns fmi2OK.
+
+    def save_state(self) -> dict:
+        """Everything of the slave that changes between steps, as JSON-able data (after initialization)."""
+        raise NotImplementedError
+
+    def restore_state(self, state: dict):
+        """Continue from a save_state() of an instance with the same parameters; raise ValueError if it does not fit."""
+        raise NotImplementedError
+
+    def _get_fmu_state(self):
+        try:
+            if self.initialization_error:
+                raise ValueError(self.initialization_error)
+            return {"model": type(self).__name__, "format": STATE_FORMAT, "parameters": dict(self.parameters),
+                    "last_step_refused": self.last_step_refused, "state": self.save_state()}
+        except Exception as error:
+            message = f"fmi2GetFMUstate: no state to save ({error})"
+            self.log_error(message)
+            return {"error": message}
+
+    def _set_fmu_state(self, state):
+        try:
+            self._restore(state)
+            self.state_error = None
+        except Exception as error:
+            self.state_error = f"fmi2SetFMUstate failed, no state restored: {error}"
+            self.log_error(self.state_error)
+
+    def _restore(self, state):
+        if not isinstance(state, dict) or "error" in state:
+            raise ValueError(state.get("error", "not a state") if isinstance(state, dict) else "not a state")
+        if state.get("model") != type(self).__name__ or state.get("format") != STATE_FORMAT:
+            raise ValueError(f"a state of {state.get('model')!r} (format {state.get('format')!r}), "
+                             f"not of {type(self).__name__} (format {STATE_FORMAT})")
+        if self.initialization_error or state["parameters"] != self.parameters:
+            self.parameters.update(state["parameters"])  # a fresh instance: rebuild the model first
+            self.initialize()
+            self.initialization_error = None
+        self.restore_state(state["state"])
+        self.last_step_refused = bool(state["last_step_refused"])
+
+    @staticmethod
+    def _fmu_state_to_bytes(state) -> bytes:
+        try:
+            return json.dumps(state).encode("utf-8")
+        except (TypeError, ValueError) as error:
+            return json.dumps({"error": f"fmi2SerializeFMUstate: {error}"}).encode("utf-8")
+
+    @staticmethod
+    def _fmu_state_from_bytes(data: bytes):
+        try:
+            return json.loads(bytes(data).decode("utf-8"))
+        except (UnicodeDecodeError, ValueError) as error:
+            return {"error": f"fmi2DeSerializeFMUstate: not a state of this FMU ({error})"}
 
     def initialize(self):
         """Build the model from the parameters; raise ValueError naming a bad one."""
@@ -142,6 +213,8 @@ class DeclaredSlave(Fmi2Slave):
 
     def to_xml(self, model_options=dict()) -> Element:
         root = super().to_xml(model_options)
+        for capability in ("canGetAndSetFMUstate", "canSerializeFMUstate"):
+            root.find("CoSimulation").set(capability, "true")
         for element in root.find("ModelVariables"):
             name = element.get("name")
             if name in self._units:

@@ -119,6 +119,23 @@ class FmuInstance:
         if status > fmi2Warning:
             self.refused("fmi2DoStep", status)
 
+    # FMU state: opaque handles of the FMU (fmi2GetFMUstate), serializable to bytes and back.
+
+    def get_state(self):
+        return self._call(self.slave.getFMUstate)
+
+    def set_state(self, state):
+        self._call(self.slave.setFMUstate, state)
+
+    def free_state(self, state):
+        self._call(self.slave.freeFMUstate, state)
+
+    def serialize_state(self, state) -> bytes:
+        return bytes(self._call(self.slave.serializeFMUstate, state))
+
+    def deserialize_state(self, data: bytes):
+        return self._call(self.slave.deSerializeFMUstate, data)
+
     def close(self):
         """Terminate and free the instance (once); its logger callback must outlive it."""
         if self._closed:

@@ -88,21 +88,35 @@ class System:
     def __exit__(self, *exc):
         self._stack.close()
 
-    def run(self, stop_time: float, progress: bool = False) -> pd.DataFrame:
-        """Every output of every component at each communication point, time first."""
-        steps = communication_steps(stop_time, self.step)
+    def run(self, stop_time: float, progress: bool = False, start_time: float = 0.0) -> pd.DataFrame:
+        """Every output of every component at each communication point from start_time (where the system
+        stands: 0, or where a previous run or a restored state left it) to stop_time, time first."""
+        steps = communication_steps(stop_time - start_time, self.step)
         rows = np.empty((steps + 1, len(self.columns) + 1))
         values = self._read_all()
-        rows[0] = [0.0] + values
+        rows[0] = [start_time] + values
         ticks = range(steps)
         if progress:
             from tqdm import tqdm
             ticks = tqdm(ticks, desc="co-simulation", unit="step", leave=False)
         for k in ticks:
-            t = k * self.step
+            t = start_time + k * self.step
             values = self._gauss_seidel(t, values) if self.master == "gauss-seidel" else self._jacobi(t, values)
-            rows[k + 1] = [(k + 1) * self.step] + values
+            rows[k + 1] = [t + self.step] + values
         return pd.DataFrame(rows, columns=["time"] + self.columns)
+
+    def get_state(self) -> list:
+        """The FMU state of every component (fmi2GetFMUstate), for set_state; free them with free_state."""
+        return [comp.fmu.get_state() for comp in self.components]
+
+    def set_state(self, states: list):
+        """Every component back to a get_state() of this system (or deserialized for it)."""
+        for comp, state in zip(self.components, states):
+            comp.fmu.set_state(state)
+
+    def free_state(self, states: list):
+        for comp, state in zip(self.components, states):
+            comp.fmu.free_state(state)
 
     def _read_all(self) -> list:
         return [v for comp in self.components for v in comp.read_outputs()]

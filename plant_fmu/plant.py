@@ -75,8 +75,14 @@ class Plant:
             if not math.isfinite(value):
                 raise NonFiniteInput(f"input {name} = {value!r} is not finite")
         applied = self.actuate(tau1, tau2)
-        x = self.integrator.step(self.x, applied[0], applied[1], dt)
+        try:
+            x = self.integrator.step(self.x, applied[0], applied[1], dt)
+        except (OverflowError, ValueError):  # math.sin of an infinite angle, an overflowing power
+            x = (math.nan,) * 4
         if not all(math.isfinite(v) for v in x):
-            raise ArithmeticError(f"the state became non-finite over the step: {x}")
+            raise ArithmeticError(
+                f"the arm's state diverged over the step of {dt:g} s from x = {tuple(self.x)} with the torque "
+                f"{applied} applied{'' if self.saturate else ' (saturate is false: the torque is not limited)'}; "
+                f"the state is kept")
         self.x, self.tau_applied = x, applied
         return x

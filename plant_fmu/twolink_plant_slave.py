@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from pythonfmu import DefaultExperiment
 
-from fmu_support.slave import DeclaredSlave
+from fmu_support.slave import INITIALIZATION_FAILED, DeclaredSlave
 from fmu_support.variable import Variable
 from plant_fmu.model import ArmParameters
 from plant_fmu.plant import Plant, PlantSettings
@@ -43,6 +43,10 @@ class TwoLinkPlant(DeclaredSlave):
                          "output", getter=lambda k=i - 1: self.plant.tau_applied[k] if self.plant else 0.0)
         self.declare(Variable("energy", 0.0, "J", "Total mechanical energy (potential zero with both links horizontal)"),
                      "output", getter=lambda: self.plant.energy if self.plant else float("nan"))
+        self.declare(Variable("status", 0, None, "0 ok, 1 the last step was refused (non-finite torque, a diverged "
+                              "state: see the log), state kept; -1 initialization failed (invalid parameters, "
+                              "see the log): every step refused"), "output",
+                     getter=lambda: INITIALIZATION_FAILED if self.initialization_error else int(self.last_step_refused))
 
     def _state(self):
         if self.plant is not None:
@@ -56,3 +60,12 @@ class TwoLinkPlant(DeclaredSlave):
     def step(self, current_time: float, step_size: float) -> bool:
         self.plant.step(self.tau[0], self.tau[1], step_size)
         return True
+
+    def save_state(self) -> dict:
+        return {"x": list(self.plant.x), "tau_applied": list(self.plant.tau_applied), "tau": list(self.tau)}
+
+    def restore_state(self, state: dict):
+        x, applied, tau = (tuple(map(float, state[name])) for name in ("x", "tau_applied", "tau"))
+        if (len(x), len(applied), len(tau)) != (4, 2, 2):
+            raise ValueError("the state's x, tau_applied or tau has the wrong length")
+        self.plant.x, self.plant.tau_applied, self.tau = x, applied, list(tau)
