@@ -17,9 +17,11 @@ Each step (paper sections II-III):
      with the previous step's optimal sequence, shifted (zeros at the first
      step and after a safe-torque step).
 4. QP (6): min ||Gamma V - b||^2 s.t. S V >= h. If infeasible, drop the
-   constraints of the last move, then of the last two, ... until feasible
-   (any constrained technique; with the mappings here each move's set is
-   non-empty and the moves' constraints are separate, so this is rare).
+   constraints of the last move, then of the last two, ... until feasible,
+   but never the first move's: if that alone is infeasible the safe torque
+   is sent (FALLBACK). With the mappings here each move's set is non-empty
+   and the moves' constraints are separate, so infeasibility is numerical
+   trouble (seen only at absurd speeds, ~1e150 rad/s).
 5. tau_mpc = beta v(k) + alpha; tau = tau_mpc clipped to the limits: the
    torque handed out is always within them, the violation reported beside.
 
@@ -145,7 +147,7 @@ class Status(IntEnum):
     """The controller's status codes, also the FMU's Integer output `status`."""
 
     OK = 0         # the QP solved with every constraint
-    RELAXED = 1    # infeasible: the constraints of the last n_dropped > 0 moves were dropped
+    RELAXED = 1    # infeasible: the constraints of the last n_dropped > 0 moves (never the first) were dropped
     FALLBACK = 2   # the QP failed (raised, no solution, a non-finite or infeasible move): safe torque
     BAD_INPUT = 3  # NaN or infinite state or reference: safe torque
     OVERTIME = 4   # the step took longer than max_step_time_us: safe torque
@@ -166,6 +168,7 @@ class ControlOutput(NamedTuple):  # immutable; a NamedTuple is cheaper to create
     reason: str = ""      # why the status is not OK, in one line
 
 
+LARGEST = 1e150  # a state or reference beyond it is numerical trouble: its products overflow (safe torque)
 SOLUTION_TOL = 1e-6  # a solver's move violating its constraints by more (relative to 1 + |bound|) is refused
 
 
@@ -254,7 +257,7 @@ class FlMpcController:
         if v0 is None:
             if not np.isfinite(r).all():
                 return self._safe_output(x, Status.BAD_INPUT, "non-finite reference")
-            return self._safe_output(x, Status.FALLBACK, "the unconstrained minimum overflowed")
+            return self._safe_output(x, Status.FALLBACK, f"the state or reference is beyond {LARGEST:g}")
         constraints = self._move_constraints(z, beta, alpha)
         if not _finite_bounds(constraints):
             return self._safe_output(x, Status.FALLBACK, "the mapped torque limits overflowed")
@@ -266,12 +269,16 @@ class FlMpcController:
             return self._safe_output(x, Status.OVERTIME, f"the step took longer than max_step_time_us = {budget:g}")
         self._previous_moves = [(moves[i], moves[i + 1]) for i in range(0, len(moves), 2)]
         v = self._previous_moves[0]
+        tau_mpc = torque(beta, alpha, v)
         if len(constraints) > n_dropped:
             bounds = reported_box(constraints[0], beta, alpha, self._tau_lb, self._tau_ub)
+            if self.settings.mapping == "exact":
+                # The exact set is the torque box itself: what lies beyond it is the solver's round-off, within
+                # SOLUTION_TOL (_solve checked), e.g. 1e-7 N.m at 1e6 rad/s; the torque asked is the box's.
+                tau_mpc = self._clip(tau_mpc)
         else:
             bounds = UNBOUNDED
-        return self._output(torque(beta, alpha, v), v, bounds, Status.RELAXED if n_dropped else Status.OK,
-                            n_dropped)
+        return self._output(tau_mpc, v, bounds, Status.RELAXED if n_dropped else Status.OK, n_dropped)
 
     def _reference_rows(self, reference):
         """r(k+N1..k+N2) as an (N2 - N1 + 1, 2) array, or r(k) (2,) held."""
@@ -283,16 +290,13 @@ class FlMpcController:
         return r[self._preview_rows]
 
     def _unconstrained_minimum(self, r, z) -> list:
-        """v0 = [K, -K F] [r; z] (see __init__) as a list, or None if [r; z] is not finite (or its norm overflows).
-
-        A held r(k) is broadcast over the horizon.
-        """
+        """v0 = [K, -K F] [r; z] (see __init__) as a list, or None if [r; z] is not finite or so large
+        (LARGEST) that its products would overflow. A held r(k) is broadcast over the horizon."""
+        if not (np.abs(r).max() < LARGEST and max(map(abs, z)) < LARGEST):  # not <: a NaN fails
+            return None
         self._reference_part[...] = r
         self._state_part[:] = z
-        reference_and_state = self._reference_and_state
-        if not math.isfinite(reference_and_state.dot(reference_and_state)):
-            return None
-        return self._minimum_gain.dot(reference_and_state).tolist()
+        return self._minimum_gain.dot(self._reference_and_state).tolist()
 
     def _predict_one_step(self, x):
         """x(k+1) from the controller's arm model under the torque already sent, or None if it blows up."""
@@ -318,11 +322,11 @@ class FlMpcController:
                                     self._tau_lb, self._tau_ub) for zj in later]
 
     def _solve(self, v0, constraints):
-        """The QP (6) from its unconstrained minimum v0, dropping the last moves' constraints while infeasible:
-        (moves, n_dropped, "") or (None, n_dropped, why it failed). A solver's answer is checked, not trusted:
-        an exception, a non-finite move or one outside its constraints is a failure."""
+        """The QP (6) from its unconstrained minimum v0, dropping the last moves' constraints while infeasible
+        (never the first move's): (moves, n_dropped, "") or (None, n_dropped, why it failed). A solver's answer
+        is checked, not trusted: an exception, a non-finite move or one outside its constraints is a failure."""
         n_constrained = len(constraints)
-        for n_dropped in range(n_constrained + 1):
+        for n_dropped in range(max(n_constrained, 1)):
             kept = constraints[:n_constrained - n_dropped]
             try:
                 moves, status, _ = self._solver.solve(v0, kept)
@@ -337,7 +341,7 @@ class FlMpcController:
                 return moves, n_dropped, ""
             if status != "infeasible":
                 return None, n_dropped, f"the QP solver failed (status {status})"
-        return None, n_constrained, "the QP is infeasible even without constraints"
+        return None, n_constrained - 1, "the QP is infeasible even with only the first move constrained"
 
     # -- outputs ------------------------------------------------------------------------------
 

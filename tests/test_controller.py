@@ -168,13 +168,12 @@ def test_infeasible_drops_the_last_moves_constraints_first():
     assert out.status == Status.RELAXED and out.n_dropped == 2 and out.violation < 1e-6
 
 
-def test_infeasible_down_to_no_constraints_solves_unconstrained():
+def test_the_first_moves_constraints_are_never_dropped_infeasible_alone_is_the_safe_torque():
     controller, solver = recording(ControllerSettings(), infeasible_above_moves=0)
     out = controller.step(X, FAR)
-    assert [len(moves) for _, moves in solver.calls] == [2, 1, 0]
-    assert out.status == Status.RELAXED and out.n_dropped == 2
-    assert out.v_lb == (-math.inf, -math.inf) and out.violation > 0
-    assert all(lo <= t <= hi for t, lo, hi in zip(out.tau, LB, UB))
+    assert [len(moves) for _, moves in solver.calls] == [2, 1]
+    assert out.status == Status.FALLBACK and "only the first move constrained" in out.reason
+    assert out.v_lb == (-math.inf, -math.inf) and out.tau == pytest.approx(safe_torque(X), abs=1e-12)
 
 
 def safe_torque(x):
