@@ -1,5 +1,17 @@
-"""User errors: reported by the CLI as one line, without a traceback."""
+"""User errors: reported by the CLI as one line, without a traceback; and the other ends a run can meet."""
 
 
 class UserError(Exception):
     """Bad input from the user (a file, a variable, an option): the message says which."""
+
+
+class FmuStepRefused(RuntimeError):
+    """An FMU answered a call with discard, error or fatal; the message is its last log line."""
+
+
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C (SIGINT), taken between two FMI calls: `time` is the simulated time reached (None: before the loop)."""
+
+    def __init__(self, time: float | None = None, where: str = ""):
+        super().__init__(time)
+        self.time, self.where = time, where
