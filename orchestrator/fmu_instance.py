@@ -1,20 +1,73 @@
 """One FMI 2.0 co-simulation instance over FMPy, addressed by variable name, with its log kept."""
 from __future__ import annotations
 
+import os
 import shutil
+import tempfile
+import urllib.parse
+import zipfile
+import zlib
 from pathlib import Path
 
+import fmpy
 from fmpy import extract
 from fmpy.fmi2 import (FMU2Slave, fmi2Fatal, fmi2Integer, fmi2Real, fmi2ValueReference, fmi2Warning, calloc, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, free)
 
-from orchestrator.errors import UserError
+from orchestrator.errors import FmuStepRefused, UserError  # noqa: F401 (FmuStepRefused: imported from here too)
 from orchestrator.fmu_files import checked_fmu
 from orchestrator.fmu_log import FmuLog
 
+# Where an FMU may be extracted if the temporary folder cannot be used (tried in this order).
+FALLBACK_TEMP_FOLDERS = ("/tmp", "/var/tmp", "/dev/shm")
 
-class FmuStepRefused(RuntimeError):
-    """An FMU answered a call with discard, error or fatal; the message is its last log line."""
+
+def _uri_safe(folder: str) -> bool:
+    """True if FMPy's file URI of `folder` holds it unchanged: nothing percent-encoded (pythonfmu decodes only %20)."""
+    return urllib.parse.quote(folder) == folder
+
+
+def extraction_folder() -> Path:
+    """A new, empty folder for an FMU's files, under a base whose path needs no percent-encoding.
+
+    pythonfmu's slave crashes the host inside fmi2Instantiate when the resource URI is
+    percent-encoded (a non-ASCII TMPDIR does it: /work/shared/NOTES.md section 5), so a base like
+    that is skipped for the first of FALLBACK_TEMP_FOLDERS that is plain and writable.
+    """
+    bases = [tempfile.gettempdir(), *FALLBACK_TEMP_FOLDERS]
+    for base in dict.fromkeys(os.path.abspath(b) for b in bases):
+        if _uri_safe(base) and os.path.isdir(base):
+            try:
+                return Path(tempfile.mkdtemp(prefix="twolink-fmu-", dir=base))
+            except OSError:
+                continue
+    raise UserError(f"no temporary folder with a plain ASCII path to extract FMUs to "
+                    f"(tried {', '.join(dict.fromkeys(bases))}): set TMPDIR to one")
+
+
+def extracted(path: Path) -> Path:
+    """The FMU at `path` extracted to a new extraction_folder(); the folder is removed again if that fails."""
+    folder = extraction_folder()
+    try:
+        extract(str(path), unzipdir=str(folder))
+    except BaseException as error:
+        shutil.rmtree(folder, ignore_errors=True)
+        if isinstance(error, (zipfile.BadZipFile, zlib.error, EOFError)):
+            raise UserError(f"FMU file {path}: corrupt contents ({error})") from None
+        if isinstance(error, OSError):
+            raise UserError(f"FMU file {path}: cannot extract it to {folder} ({error.strerror})") from None
+        if isinstance(error, Exception):
+            raise UserError(f"FMU file {path}: cannot be extracted ({error})") from None
+        raise
+    return folder
+
+
+def binary_path(path: Path, unzip_dir: Path, model_identifier: str) -> Path:
+    """The FMU's shared library for this platform in `unzip_dir`, which must be there."""
+    relative = f"binaries/{fmpy.platform}/{model_identifier}{fmpy.sharedLibraryExtension}"
+    if not (unzip_dir / relative).is_file():
+        raise UserError(f"FMU file {path}: no binary for this platform ({relative} is missing)")
+    return unzip_dir / relative
 
 
 class ValueBlock:
@@ -63,16 +116,34 @@ class FmuInstance:
         self._callbacks.logger = fmi2CallbackLoggerTYPE(self.log)
         self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        self._closed = self._fatal = self._instantiated = False
-        self.unzip_dir = extract(str(self.path))
-        self.slave = FMU2Slave(guid=self.description.guid, unzipDirectory=self.unzip_dir,
-                               modelIdentifier=self.description.coSimulation.modelIdentifier,
-                               instanceName=instance_name)
-        self._call(self.slave.instantiate, callbacks=self._callbacks, loggingOn=True)
-        self._instantiated = True
-        self._call(self.slave.setupExperiment, startTime=0.0)
-        self._call(self.slave.enterInitializationMode)
+        self._fatal = self._instantiated = False
+        self.unzip_dir = None
+        self._closed = False
+        try:
+            self.unzip_dir = extracted(self.path)
+            self.slave = self._loaded_slave()
+            self._call(self.slave.instantiate, callbacks=self._callbacks, loggingOn=True)
+            self._instantiated = True
+            self._call(self.slave.setupExperiment, startTime=0.0)
+            self._call(self.slave.enterInitializationMode)
+        except BaseException:
+            self.close()
+            raise
         self._do_step = self.slave._functions["fmi2DoStep"]
+
+    def _loaded_slave(self) -> FMU2Slave:
+        identifier = self.description.coSimulation.modelIdentifier
+        library = binary_path(self.path, self.unzip_dir, identifier)
+        work_dir = os.getcwd()
+        try:
+            return FMU2Slave(guid=self.description.guid, unzipDirectory=str(self.unzip_dir),
+                             modelIdentifier=identifier, instanceName=self.name)
+        except Exception as error:
+            reason = str(error).replace(f"Failed to load shared library {library}. ", "").replace(f"{library}: ", "")
+            raise UserError(f"FMU file {self.path}: {library.relative_to(self.unzip_dir)} is not a loadable "
+                            f"library ({reason})") from None
+        finally:
+            os.chdir(work_dir)  # FMPy changes into the binary's folder and stays there if loading fails
 
     def variable(self, name: str):
         if name not in self.vars:
@@ -120,19 +191,22 @@ class FmuInstance:
             self.refused("fmi2DoStep", status)
 
     def close(self):
-        """Terminate and free the instance (once); its logger callback must outlive it."""
+        """Terminate and free the instance (once); its logger callback must outlive it. Removes the extracted files."""
         if self._closed:
             return
         self._closed = True
-        # FMI 2.0: after fmi2Fatal no function may be called, freeInstance included
-        if self._instantiated and not self._fatal:
-            try:
-                self.slave.terminate()
-            except Exception:
-                pass  # an instance that failed may refuse terminate; it is freed all the same
-            self.slave.freeInstance()
-        # The library stays loaded (pythonfmu keeps its interpreter); its extracted files can go.
-        shutil.rmtree(self.unzip_dir, ignore_errors=True)
+        try:
+            # FMI 2.0: after fmi2Fatal no function may be called, freeInstance included
+            if self._instantiated and not self._fatal:
+                try:
+                    self.slave.terminate()
+                except Exception:
+                    pass  # an instance that failed may refuse terminate; it is freed all the same
+                self.slave.freeInstance()
+        finally:
+            # The library stays loaded (pythonfmu keeps its interpreter); its extracted files can go.
+            if self.unzip_dir is not None:
+                shutil.rmtree(self.unzip_dir, ignore_errors=True)
 
     def __enter__(self):
         return self
@@ -141,8 +215,12 @@ class FmuInstance:
         self.close()
 
     def __del__(self):
-        if hasattr(self, "_closed"):
+        if getattr(self, "_closed", True):
+            return  # never set up (an error before extraction) or closed already
+        try:
             self.close()
+        except Exception:
+            pass  # at interpreter exit FMPy or shutil may be gone: nothing to report from a destructor
 
     def _call(self, function, *args, **kwargs):
         try:
