@@ -11,10 +11,12 @@ Orderings, per communication step [t, t + step]:
 from __future__ import annotations
 
 import contextlib
+import sys
 
 import numpy as np
 import pandas as pd
 
+from orchestrator import interrupts
 from orchestrator.errors import UserError
 from orchestrator.fmu_instance import FmuInstance
 from orchestrator.system import CONNECTED_TYPES, MASTERS, Component, SystemDescription  # noqa: F401 (MASTERS, the orderings, for the CLI)
@@ -59,20 +61,29 @@ class Instance:
 
 
 class System:
-    """A validated system, loaded and connected, ready to run; use as a context manager."""
+    """A validated system, loaded and connected, ready to run; use as a context manager.
+
+    From loading to closing, Ctrl-C is deferred (orchestrator.interrupts): never raised inside an
+    FMI call, it ends the run between two steps as `Interrupted`, the FMUs freed as on any error.
+    """
 
     def __init__(self, system: SystemDescription):
         self.step, self.master = system.step, system.master
         self._stack = contextlib.ExitStack()
         try:
+            self._stack.enter_context(interrupts.deferred())  # entered first, left last
             by_name = {c.name: c for c in system.components}
-            self.components = [Instance(by_name[name], system.model(name), self._stack) for name in system.order]
+            self.components = []
+            for name in system.order:
+                self.components.append(Instance(by_name[name], system.model(name), self._stack))
+                interrupts.check()
             self.columns = [c for comp in self.components for c in comp.columns]
             self._connect(system.wires)
             for comp in self.components:
                 comp.fmu.initialize()
+            interrupts.check()
         except BaseException:
-            self._stack.close()
+            self._stack.__exit__(*sys.exc_info())
             raise
 
     def _connect(self, wires):
@@ -86,7 +97,7 @@ class System:
         return self
 
     def __exit__(self, *exc):
-        self._stack.close()
+        return self._stack.__exit__(*exc)
 
     def run(self, stop_time: float, progress: bool = False) -> pd.DataFrame:
         """Every output of every component at each communication point, time first."""
@@ -94,14 +105,18 @@ class System:
         rows = np.empty((steps + 1, len(self.columns) + 1))
         values = self._read_all()
         rows[0] = [0.0] + values
-        ticks = range(steps)
-        if progress:
-            from tqdm import tqdm
-            ticks = tqdm(ticks, desc="co-simulation", unit="step", leave=False)
-        for k in ticks:
-            t = k * self.step
-            values = self._gauss_seidel(t, values) if self.master == "gauss-seidel" else self._jacobi(t, values)
-            rows[k + 1] = [(k + 1) * self.step] + values
+        # A progress bar only on a terminal: elsewhere (logs, CI, pipes) its carriage-return frames are noise.
+        show = progress and sys.stderr.isatty()
+        with contextlib.ExitStack() as bar_stack:
+            ticks = range(steps)
+            if show:
+                from tqdm import tqdm
+                ticks = bar_stack.enter_context(tqdm(ticks, desc="co-simulation", unit="step", leave=False))
+            for k in ticks:
+                t = k * self.step
+                interrupts.check(t)
+                values = self._gauss_seidel(t, values) if self.master == "gauss-seidel" else self._jacobi(t, values)
+                rows[k + 1] = [(k + 1) * self.step] + values
         return pd.DataFrame(rows, columns=["time"] + self.columns)
 
     def _read_all(self) -> list:
