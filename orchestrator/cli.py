@@ -3,11 +3,11 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 from pathlib import Path
 
-from orchestrator.errors import UserError
-from orchestrator.fmu_instance import FmuStepRefused
+from orchestrator.errors import FmuStepRefused, UserError
 
 DEFAULT_FMU_DIR = Path("fmus")
 
@@ -22,13 +22,14 @@ def cmd_build(args) -> int:
 
 def cmd_validate(args) -> int:
     from orchestrator.fmu_files import validation_problems
+    from orchestrator.fmu_probe import probe_problems
 
     paths = [Path(p) for p in args.fmus] or sorted(DEFAULT_FMU_DIR.glob("*.fmu"))
     if not paths:
         raise UserError(f"no FMU given and none in {DEFAULT_FMU_DIR}/ (run 'twolink build' first?)")
     failed = 0
     for path in paths:
-        problems = validation_problems(path)
+        problems = validation_problems(path) + probe_problems(path)
         print(f"{path}: {len(problems)} problem(s)")
         for problem in problems:
             print(f"  {problem}")
@@ -38,8 +39,9 @@ def cmd_validate(args) -> int:
 
 def cmd_simulate_plant(args) -> int:
     from orchestrator.plant_run import simulate_plant
-    from orchestrator.csv_output import write_results
+    from orchestrator.csv_output import checked_output, write_results
 
+    checked_output(Path(args.out))
     frame = simulate_plant(Path(args.fmu), args.stop_time, args.step, tuple(args.q_start),
                            tuple(args.tau), args.integrator)
     write_results(frame, Path(args.out))
@@ -78,13 +80,18 @@ def parsed_assignments(system, assignments: list[str]) -> dict[str, dict]:
 
 def cmd_simulate(args) -> int:
     from orchestrator.closed_loop import run_closed_loop
-    from orchestrator.csv_output import write_json, write_results
+    from orchestrator.csv_output import checked_output, write_json, write_results
     from orchestrator.metrics import format_summary, summary
 
     from orchestrator.models import torque_limits
 
+    checked_output(Path(args.out))
+    if args.metrics:
+        checked_output(Path(args.metrics), "metrics file")
     system = scenario_from(args, Path(args.fmu_dir))
     frame = run_closed_loop(system, args.stop_time, progress=True)
+    if args.no_timing:
+        frame[[c for c in frame.columns if c.endswith(".step_time_us")]] = 0.0
     write_results(frame, Path(args.out))
     print(f"wrote {args.out}: {len(frame)} rows")
     if {"controller", "plant"} <= set(system.order):  # the metrics' instance names
@@ -97,17 +104,26 @@ def cmd_simulate(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from orchestrator.compare import write_comparison
+    from orchestrator.compare import foreign_files, write_comparison
+    from orchestrator.csv_output import checked_output_folder
 
-    for path in write_comparison(Path(args.fmu_dir), Path(args.out), args.stop_time, args.master):
+    checked_output_folder(Path(args.out))
+    output = write_comparison(Path(args.fmu_dir), Path(args.out), args.stop_time, args.master)
+    for path in output.written:
         print(f"wrote {path}")
+    for path in output.removed:
+        print(f"removed {path} (a previous comparison's, not produced by this one)")
+    for path in foreign_files(output):
+        print(f"left {path} as it was: not written by a comparison here")
     return 0
 
 
 def cmd_export_ssp(args) -> int:
     from orchestrator.closed_loop import check_sampling
+    from orchestrator.csv_output import checked_output
     from orchestrator.ssp import write_ssp
 
+    checked_output(Path(args.out))
     description = scenario_from(args, Path(args.fmu_dir))
     check_sampling(description)
     print(f"wrote {write_ssp(description, Path(args.out), stop_time=args.stop_time)}")
@@ -152,15 +168,24 @@ def declared_option(parameter):
                      f"default {parameter.default!r} (the FMU's)")
 
 
-def positive_number(text: str) -> float:
-    """An argparse type: a finite number > 0."""
+def _checked_number(text: str, fits, requirement: str) -> float:
     try:
         value = float(text)
     except ValueError:
         value = math.nan
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"{text!r}: must be a finite number > 0")
+    if not (math.isfinite(value) and fits(value)):
+        raise argparse.ArgumentTypeError(f"{text!r}: must be {requirement}")
     return value
+
+
+def positive_number(text: str) -> float:
+    """An argparse type: a finite number > 0."""
+    return _checked_number(text, lambda value: value > 0, "a finite number > 0")
+
+
+def finite_number(text: str) -> float:
+    """An argparse type: a finite number."""
+    return _checked_number(text, lambda value: True, "a finite number")
 
 
 def add_scenario_options(p):
@@ -209,11 +234,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("simulate-plant", help="run the plant FMU alone through FMPy, write a CSV")
     p.add_argument("--fmu", default=str(DEFAULT_FMU_DIR / "TwoLinkPlant.fmu"))
-    p.add_argument("--stop-time", type=float, default=10.0, help="s (default 10)")
-    p.add_argument("--step", type=float, default=0.01, help="communication step, s (default 0.01)")
-    p.add_argument("--q-start", type=float, nargs=2, default=(0.5, -0.3), metavar=("Q1", "Q2"),
+    p.add_argument("--stop-time", type=positive_number, default=10.0, help="s (default 10)")
+    p.add_argument("--step", type=positive_number, default=0.01, help="communication step, s (default 0.01)")
+    p.add_argument("--q-start", type=finite_number, nargs=2, default=(0.5, -0.3), metavar=("Q1", "Q2"),
                    help="initial angles, rad (default 0.5 -0.3: a free swing)")
-    p.add_argument("--tau", type=float, nargs=2, default=(0.0, 0.0), metavar=("TAU1", "TAU2"),
+    p.add_argument("--tau", type=finite_number, nargs=2, default=(0.0, 0.0), metavar=("TAU1", "TAU2"),
                    help="constant torque input, N.m (default 0 0)")
     p.add_argument("--integrator", default="rk8", help="rk8 (default), rk4 or dop853")
     p.add_argument("--out", default="plant.csv", help="result CSV (default plant.csv)")
@@ -223,12 +248,20 @@ def build_parser() -> argparse.ArgumentParser:
     add_scenario_options(p)
     p.add_argument("--out", default="closed_loop.csv", help="result file, .csv or .parquet")
     p.add_argument("--metrics", help="also write the metrics it prints to this JSON file")
+    p.add_argument("--no-timing", action="store_true",
+                   help="write the wall-time column controller.step_time_us as 0, so that identical runs give "
+                        "byte-identical files (the step-time metrics are then nan)")
     p.set_defaults(run=cmd_simulate)
 
-    p = sub.add_parser("compare", help="the paper's comparison (Fig. 6, 7): metrics.csv and figures")
+    p = sub.add_parser("compare", help="the paper's comparison (Fig. 6, 7): metrics.csv and figures",
+                       description="The paper's comparison. The files go into --out together once every run and "
+                                   "figure succeeded (nothing on an error or Ctrl-C); the files a previous "
+                                   "comparison wrote there (listed in OUT/.twolink-files) and this one does not "
+                                   "are removed; other files are left and named.")
     p.add_argument("--fmu-dir", default=str(DEFAULT_FMU_DIR))
-    p.add_argument("--out", default="results", help="folder for metrics.csv and the figures")
-    p.add_argument("--stop-time", type=float, default=10.0)
+    p.add_argument("--out", default="results", help="folder for metrics.csv and the figures (created if missing; "
+                                                     "its parent must exist)")
+    p.add_argument("--stop-time", type=positive_number, default=10.0)
     p.add_argument("--master", choices=MASTERS, default="gauss-seidel")
     p.set_defaults(run=cmd_compare)
 
@@ -247,13 +280,30 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def interrupted_message(interrupt: KeyboardInterrupt, written: list) -> str:
+    """'interrupted at t = ... s (where); wrote ... / nothing written'."""
+    time, where = getattr(interrupt, "time", None), getattr(interrupt, "where", "")
+    at = f"interrupted at t = {time:g} s" if time is not None else "interrupted"
+    files = f"wrote {', '.join(map(str, written))}" if written else "nothing written"
+    return f"{at}{f' ({where})' if where else ''}; {files}"
+
+
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
+    command = "twolink"
     try:
+        args = build_parser().parse_args(argv)
+        command = f"twolink {args.command}"
         return args.run(args)
     except (UserError, FmuStepRefused) as error:
-        print(f"twolink {args.command}: error: {error}", file=sys.stderr)
+        print(f"{command}: error: {error}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # stdout closed early (`twolink ... | head`): nothing more to say to anyone
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
+    except KeyboardInterrupt as interrupt:  # Ctrl-C: FMI calls defer it (orchestrator.interrupts), files are atomic
+        output = sys.modules.get("orchestrator.csv_output")  # not imported yet: nothing written
+        print(f"{command}: {interrupted_message(interrupt, output.WRITTEN if output else [])}", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

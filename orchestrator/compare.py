@@ -10,7 +10,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from orchestrator.closed_loop import run_closed_loop  # noqa: E402
-from orchestrator.csv_output import atomic_output  # noqa: E402
+from orchestrator.csv_output import OutputSet  # noqa: E402
+from orchestrator.errors import Interrupted  # noqa: E402
 from orchestrator.metrics import summary  # noqa: E402
 from orchestrator.models import torque_limits  # noqa: E402
 from orchestrator.scenario import closed_loop  # noqa: E402
@@ -41,7 +42,11 @@ def run_cases(fmu_dir: Path, tail: str, stop_time: float, master: str, controlle
         for technique, mapping in CASES:
             parameters = {"technique": technique, "mapping": mapping, "tail": tail, **(controller or {})}
             description = closed_loop(fmu_dir, reference=reference, master=master, controller=parameters)
-            runs[(reference, technique, mapping)] = run_closed_loop(description, stop_time)
+            try:
+                runs[(reference, technique, mapping)] = run_closed_loop(description, stop_time)
+            except Interrupted as interrupt:
+                interrupt.where = f"{reference}, {case_label(technique, mapping)}, tail {tail}"
+                raise
     return runs
 
 
@@ -84,32 +89,44 @@ def figure(runs: dict, reference: str, title: str, tau_min, tau_max):
 
 
 def save_figure(fig, path: Path):
-    with atomic_output(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=110)
-    plt.close(fig)
+    try:
+        fig.savefig(path, format="png", dpi=110)
+    finally:
+        plt.close(fig)
+
+
+# What a previous version or a user may have left in the folder that looks like the comparison's output.
+OUTPUT_PATTERNS = ("metrics*.csv", "fig*.png")
 
 
 def write_comparison(fmu_dir: Path, out_dir: Path, stop_time: float = 10.0, master: str = "gauss-seidel",
-                     controller: dict | None = None) -> list[Path]:
-    """Runs every case with both prediction tails; the default tail gives metrics.csv and the figures."""
+                     controller: dict | None = None) -> OutputSet:
+    """Runs every case with both prediction tails; the default tail gives metrics.csv and the figures.
+
+    The whole set goes into `out_dir` only once every run and figure succeeded (csv_output.OutputSet):
+    then the files a previous comparison wrote there and this one did not are removed.
+    Returns the set: `written`, `removed`.
+    """
     from controller_fmu.core import TAILS, ControllerSettings
 
     default_tail = ControllerSettings().tail
     tau_min, tau_max = torque_limits(controller or {})
-    out_dir.mkdir(parents=True, exist_ok=True)
-    written = []
-    for tail in sorted(TAILS, key=lambda t: t != default_tail):
-        suffix = "" if tail == default_tail else f"_tail-{tail}"
-        runs = run_cases(fmu_dir, tail, stop_time, master, controller)
-        table = metrics_table(runs, tau_min, tau_max)
-        path = out_dir / f"metrics{suffix}.csv"
-        with atomic_output(path) as tmp:
-            table.to_csv(tmp, index=False, float_format="%.6g")
-        written.append(path)
-        for number, reference in zip((6, 7), REFERENCES):
-            path = out_dir / f"fig{number}_{reference}{suffix}.png"
-            title = (f"Fig. {number} reproduced: {reference} reference, tail = {tail}"
-                     f"{' (default)' if tail == default_tail else ''}, master = {master}")
-            save_figure(figure(runs, reference, title, tau_min, tau_max), path)
-            written.append(path)
-    return written
+    with OutputSet(out_dir) as output:
+        for tail in sorted(TAILS, key=lambda t: t != default_tail):
+            suffix = "" if tail == default_tail else f"_tail-{tail}"
+            runs = run_cases(fmu_dir, tail, stop_time, master, controller)
+            table = metrics_table(runs, tau_min, tau_max)
+            table.to_csv(output.path(f"metrics{suffix}.csv"), index=False, float_format="%.6g")
+            for number, reference in zip((6, 7), REFERENCES):
+                title = (f"Fig. {number} reproduced: {reference} reference, tail = {tail}"
+                         f"{' (default)' if tail == default_tail else ''}, master = {master}")
+                save_figure(figure(runs, reference, title, tau_min, tau_max),
+                            output.path(f"fig{number}_{reference}{suffix}.png"))
+        output.commit()
+    return output
+
+
+def foreign_files(output: OutputSet) -> list[Path]:
+    """Files in the output folder that look like the comparison's but no comparison there wrote (left as they are)."""
+    ours = set(output.written) | set(output.removed)
+    return sorted(p for pattern in OUTPUT_PATTERNS for p in output.folder.glob(pattern) if p not in ours)
