@@ -244,6 +244,34 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("host-env", help="print the environment a non-Python host needs to load the FMUs")
     p.set_defaults(run=cmd_host_env)
+
+    # Parameter studies (orchestrator/sweep.py, sweep_spec.py, plot_sweep.py)
+    from orchestrator.plot_sweep import cmd_plot_sweep
+    from orchestrator.sweep import cmd_sweep
+
+    p = sub.add_parser("sweep", help="run the points of a SPEC (TOML) locally or on a Dask cluster; resumable")
+    p.add_argument("spec", help="the SPEC file (orchestrator/sweep_spec.py; examples/sweep-small.toml)")
+    p.add_argument("--out", required=True, help="folder for results.csv, results.parquet and spec.toml")
+    p.add_argument("--fmu-dir", default=str(DEFAULT_FMU_DIR), help="folder of the built FMUs (default: fmus)")
+    p.add_argument("--workers", type=int, default=None, help="local runner processes (default: the CPU count)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="run on the Dask cluster at ADDRESS (tcp://host:8786)")
+    p.set_defaults(run=cmd_sweep)
+
+    p = sub.add_parser("plot-sweep", help="heat maps of a sweep's results (failures marked)")
+    p.add_argument("dir", help="the sweep's --out folder")
+    p.add_argument("--x", required=True, metavar="PARAM", help="settings column on the x axis")
+    p.add_argument("--y", required=True, metavar="PARAM", help="settings column on the y axis")
+    p.add_argument("--metric", required=True, help="a result column, or iae (iae_q1 + iae_q2)")
+    p.add_argument("--facet", action="append", default=[], metavar="PARAM",
+                   help="one panel per value (first: columns, second: rows)")
+    p.add_argument("--where", action="append", default=[], metavar="PARAM=VALUE", help="keep only these points")
+    p.add_argument("--baseline", metavar="PARAM=VALUE",
+                   help="plot metric / metric of the same point with PARAM=VALUE (e.g. controller.technique=tech1)")
+    p.add_argument("--aggregate", choices=("median", "mean", "gmean", "max", "min"), default=None,
+                   help="over the other settings in a cell (default: gmean with --baseline, else median)")
+    p.add_argument("--out", help="the PNG (default DIR/plot-METRIC.png)")
+    p.add_argument("--table", help="also write the cells as CSV")
+    p.set_defaults(run=cmd_plot_sweep)
     return parser
 
 

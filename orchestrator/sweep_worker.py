@@ -1,0 +1,102 @@
+"""A sweep runner: one process that loads the FMUs and runs many points, one at a time.
+
+`python -m orchestrator.sweep_worker FMU_DIR` reads one JSON request a line on stdin (Point.request())
+and answers each with one JSON line: the point's metrics, timings and `status` ("ok" or the one-line
+reason it failed). Its first line is {"ready": seconds it took to start}. It exits at the end of stdin.
+
+Why a process of its own: pythonfmu FMUs share one Python interpreter per process and must not be
+rebuilt in a live process, an FMU can hang or crash its process (a C-level fault, a Python exception
+turned fmi2Fatal), and a point must be stoppable at its time-out: the driver (orchestrator.sweep, in
+the `twolink sweep` process or in a Dask worker) kills a runner that overruns and starts another.
+
+What is reused between points: the interpreter with the FMUs' modules imported and the loaded FMU
+libraries (a first, one-step run at start-up loads them). Every point gets fresh FMU instances (no state leaks from
+one point into the next); the FMUs are extracted per instance into TMPDIR, which the driver points at
+a tmpfs (/dev/shm) where there is one: there extraction and removal cost about 2 ms an FMU, on this
+machine's disk 30-40 ms (rmdir).
+"""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import sys
+import time
+from pathlib import Path
+
+TIMING_COLUMNS = ("step_time_us_median", "step_time_us_p99", "setup_s", "wall_time_s", "worker")
+METRIC_COLUMNS = ("iae_q1", "iae_q2", "max_abs_tau1", "max_abs_tau2", "max_abs_tau_mpc1", "max_abs_tau_mpc2",
+                  "max_violation", "overshoot_q1", "overshoot_q2", "steps_infeasible", "steps_fallback",
+                  "step_time_us_median", "step_time_us_p99", "setup_s", "wall_time_s", "worker", "status")
+STATUS_LENGTH = 300  # a status is one line of at most this many characters
+
+
+def one_line(text: str) -> str:
+    text = " ".join(str(text).split())
+    return text if len(text) <= STATUS_LENGTH else text[:STATUS_LENGTH - 3] + "..."
+
+
+def failed_row(status: str, wall_time: float = float("nan")) -> dict:
+    """The result columns of a point that failed with `status`."""
+    row = {name: float("nan") for name in METRIC_COLUMNS}
+    row.update(worker=f"{socket.gethostname()}:{os.getpid()}", wall_time_s=wall_time, status=one_line(status))
+    return row
+
+
+class PointRunner:
+    """Runs points through the FMUs in FMU_DIR with the master of `twolink simulate`."""
+
+    def __init__(self, fmu_dir: Path):
+        self.fmu_dir = Path(fmu_dir)
+        self.run({"controller": {}, "plant": {}, "master": "gauss-seidel", "stop_time": 0.01})  # load the FMUs
+
+    def run(self, request: dict) -> dict:
+        from orchestrator.closed_loop import check_sampling
+        from orchestrator.master import System
+        from orchestrator.metrics import summary
+        from orchestrator.models import torque_limits
+
+        start = time.perf_counter()
+        try:
+            system = self.system(request)
+            check_sampling(system)
+            with System(system) as running:
+                setup = time.perf_counter() - start
+                frame = running.run(request["stop_time"])
+            metrics = summary(frame, *torque_limits(system.component("controller").parameters))
+            status = frame["controller.status"].to_numpy()[1:]
+            metrics.update(steps_infeasible=int((status == 1).sum()), steps_fallback=int((status == 2).sum()))
+            row = {name: metrics.get(name) for name in METRIC_COLUMNS}
+            row.update(setup_s=setup, wall_time_s=time.perf_counter() - start,
+                       worker=f"{socket.gethostname()}:{os.getpid()}", status="ok")
+            return row
+        except Exception as error:  # any failure of one point is that point's status
+            return failed_row(f"{type(error).__name__}: {error}", time.perf_counter() - start)
+
+    def system(self, request: dict):
+        """The closed loop of `request`: the scenario of `twolink simulate`, its parameters set."""
+        from orchestrator.scenario import closed_loop
+
+        controller = dict(request["controller"])
+        reference = controller.pop("reference", "square")
+        return closed_loop(self.fmu_dir, reference=reference, master=request["master"],
+                           controller=controller, plant=request["plant"])
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    started = time.perf_counter()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the driver stops runners; Ctrl-C goes to it
+    protocol = os.fdopen(os.dup(1), "w", buffering=1)
+    os.dup2(2, 1)  # whatever the FMUs or libraries print goes to stderr, not into the protocol
+    runner = PointRunner(Path(argv[0]))
+    protocol.write(json.dumps({"ready": time.perf_counter() - started}) + "\n")
+    for line in sys.stdin:
+        if line.strip():
+            protocol.write(json.dumps(runner.run(json.loads(line))) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
