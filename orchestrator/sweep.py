@@ -43,7 +43,7 @@ import time
 from pathlib import Path
 
 from orchestrator.errors import UserError
-from orchestrator.sweep_worker import METRIC_COLUMNS, failed_row
+from orchestrator.sweep_worker import METRIC_COLUMNS, SCRATCH_PREFIX, failed_row
 
 FMU_FILES = ("FLMPCController.fmu", "TwoLinkPlant.fmu")
 RESULTS_CSV, RESULTS_PARQUET, SPEC_COPY = "results.csv", "results.parquet", "spec.toml"
@@ -54,7 +54,7 @@ PARQUET_EVERY = 30.0   # s between rewrites of results.parquet
 def runner_tmpdir() -> str:
     """A private folder for a runner's FMU extractions: on tmpfs if there is one (fast rmdir)."""
     base = "/dev/shm" if os.path.isdir("/dev/shm") and os.access("/dev/shm", os.W_OK) else None
-    return tempfile.mkdtemp(prefix="twolink-runner-", dir=base)
+    return tempfile.mkdtemp(prefix=SCRATCH_PREFIX, dir=base)
 
 
 class Runner:
@@ -181,7 +181,7 @@ def read_results(out_dir: Path):
     path = Path(out_dir) / RESULTS_CSV
     if not path.is_file():
         raise UserError(f"{path}: not found (no sweep in {out_dir}?)")
-    return pd.read_csv(path, dtype={"point": str, "status": str, "worker": str}, float_precision="round_trip")
+    return pd.read_csv(path, dtype={"point": str, "status": str, "worker": str})
 
 
 def fmu_snapshot(fmu_dir: Path) -> tuple[Path, dict[str, bytes]]:

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import socket
 import sys
@@ -29,6 +30,7 @@ TIMING_COLUMNS = ("step_time_us_median", "step_time_us_p99", "setup_s", "wall_ti
 METRIC_COLUMNS = ("iae_q1", "iae_q2", "max_abs_tau1", "max_abs_tau2", "max_abs_tau_mpc1", "max_abs_tau_mpc2",
                   "max_violation", "overshoot_q1", "overshoot_q2", "steps_infeasible", "steps_fallback",
                   "step_time_us_median", "step_time_us_p99", "setup_s", "wall_time_s", "worker", "status")
+SCRATCH_PREFIX = "twolink-runner-"  # the runner's TMPDIR, removed when it ends
 STATUS_LENGTH = 300  # a status is one line of at most this many characters
 
 
@@ -88,13 +90,19 @@ def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     started = time.perf_counter()
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the driver stops runners; Ctrl-C goes to it
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # ... and a SIGTERM still cleans up
     protocol = os.fdopen(os.dup(1), "w", buffering=1)
     os.dup2(2, 1)  # whatever the FMUs or libraries print goes to stderr, not into the protocol
-    runner = PointRunner(Path(argv[0]))
-    protocol.write(json.dumps({"ready": time.perf_counter() - started}) + "\n")
-    for line in sys.stdin:
-        if line.strip():
-            protocol.write(json.dumps(runner.run(json.loads(line))) + "\n")
+    try:
+        runner = PointRunner(Path(argv[0]))
+        protocol.write(json.dumps({"ready": time.perf_counter() - started}) + "\n")
+        for line in sys.stdin:  # ends when the driver goes, however it went
+            if line.strip():
+                protocol.write(json.dumps(runner.run(json.loads(line))) + "\n")
+    finally:
+        scratch = os.environ.get("TMPDIR", "")
+        if Path(scratch).name.startswith(SCRATCH_PREFIX):  # the folder the driver made for this runner
+            shutil.rmtree(scratch, ignore_errors=True)
     return 0
 
 
