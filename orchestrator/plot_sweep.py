@@ -14,6 +14,7 @@
 """
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -34,10 +35,12 @@ def _assignment(text: str, option: str) -> tuple[str, str]:
 def _matches(frame, name: str, text: str):
     if name not in frame.columns:
         raise UserError(f"no column {name!r} in the results (columns: {', '.join(frame.columns)})")
+    from pandas.api.types import is_bool_dtype, is_numeric_dtype
+
     column = frame[name]
-    if column.dtype == bool:
+    if is_bool_dtype(column):
         return column == (text.strip().lower() in ("true", "1"))
-    if np.issubdtype(column.dtype, np.number):
+    if is_numeric_dtype(column):
         return np.isclose(column, float(text), rtol=1e-12, atol=0)
     return column.astype(str) == text
 
@@ -50,6 +53,7 @@ def settings_columns(frame) -> list[str]:
 
 def metric_frame(frame, metric: str, where: list[str], baseline: str | None):
     """The points kept, with columns `value` (the metric or its ratio) and `ok`."""
+    settings = settings_columns(frame)
     frame = frame.copy()
     if metric == "iae":
         frame["iae"] = frame["iae_q1"] + frame["iae_q2"]
@@ -62,7 +66,7 @@ def metric_frame(frame, metric: str, where: list[str], baseline: str | None):
         base = frame[_matches(frame, name, text)]
         if base.empty:
             raise UserError(f"--baseline {baseline}: no point has it")
-        keys = [c for c in settings_columns(frame) if c != name]
+        keys = [c for c in settings if c != name]
         base = base[keys + ["value", "ok"]].rename(columns={"value": "base_value", "ok": "base_ok"})
         frame = frame.merge(base, on=keys, how="inner")
         frame["ok"] = frame["ok"] & frame["base_ok"]
@@ -91,11 +95,17 @@ def cells(frame, x: str, y: str, facets: list[str], aggregate: str):
     return pd.DataFrame(rows)
 
 
+def _short(name: str) -> str:
+    return name.removeprefix("controller.")
+
+
 def plot(table, x: str, y: str, facets: list[str], title: str, ratio: bool):
     import matplotlib
 
     matplotlib.use("Agg")
+    import matplotlib.patches
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
     from matplotlib import colors
 
     columns = sorted(table[facets[0]].unique()) if facets else [None]
@@ -108,8 +118,8 @@ def plot(table, x: str, y: str, facets: list[str], title: str, ratio: bool):
         norm, cmap = colors.LogNorm(vmin=np.exp(-spread), vmax=np.exp(spread)), "RdBu_r"
     else:
         norm, cmap = colors.Normalize(vmin=finite.min(), vmax=finite.max()), "viridis"
-    fig, axes = plt.subplots(len(rows), len(columns), figsize=(1.0 + 0.7 * len(xs) * len(columns),
-                                                              0.8 + 0.55 * len(ys) * len(rows)),
+    fig, axes = plt.subplots(len(rows), len(columns), figsize=(1.5 + max(2.6, 0.75 * len(xs)) * len(columns),
+                                                              1.0 + max(2.0, 0.5 * len(ys)) * len(rows)),
                              squeeze=False, constrained_layout=True)
     image = None
     for i, row_value in enumerate(rows):
@@ -127,7 +137,7 @@ def plot(table, x: str, y: str, facets: list[str], title: str, ratio: bool):
                 if cell["failed"]:
                     ax.add_patch(matplotlib.patches.Rectangle((xi - 0.5, yi - 0.5), 1, 1, fill=False,
                                                               hatch="xx", edgecolor="k", linewidth=0))
-                label = "fail" if np.isnan(cell["value"]) else f"{cell['value']:.2g}"
+                label = "fail" if np.isnan(cell["value"]) else f"{cell['value']:.3g}"
                 if cell["failed"] and not np.isnan(cell["value"]):
                     label += f"\n{cell['failed']} failed"
                 ax.text(xi, yi, label, ha="center", va="center", fontsize=7)
@@ -135,12 +145,15 @@ def plot(table, x: str, y: str, facets: list[str], title: str, ratio: bool):
             image = ax.imshow(np.ma.masked_invalid(grid), origin="lower", aspect="auto", cmap=cmap, norm=norm)
             ax.set_xticks(range(len(xs)), [f"{v:g}" if isinstance(v, float) else str(v) for v in xs], fontsize=7)
             ax.set_yticks(range(len(ys)), [f"{v:g}" if isinstance(v, float) else str(v) for v in ys], fontsize=7)
-            ax.set_xlabel(x, fontsize=8)
-            ax.set_ylabel(y, fontsize=8)
-            parts = [f"{f}={v}" for f, v in zip(facets, (column_value, row_value)) if v is not None]
+            ax.set_xlabel(_short(x), fontsize=8)
+            ax.set_ylabel(_short(y), fontsize=8)
+            parts = [f"{_short(f)}={v}" for f, v in zip(facets, (column_value, row_value)) if v is not None]
             ax.set_title(", ".join(parts), fontsize=8)
-    fig.colorbar(image, ax=axes, shrink=0.8)
-    fig.suptitle(title, fontsize=9)
+    bar = fig.colorbar(image, ax=axes, shrink=0.8)
+    if ratio:
+        bar.ax.yaxis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%.2f"))
+        bar.ax.yaxis.set_minor_formatter(matplotlib.ticker.FormatStrFormatter("%.2f"))
+    fig.suptitle(textwrap.fill(title, 110), fontsize=9)
     return fig
 
 

@@ -3,7 +3,8 @@ through both FMUs, run by a local process pool or on a Dask cluster, into one re
 
 Results: DIR/results.csv, a row per point: `point` (the key of its settings), the settings columns, the
 metrics of `compare` (orchestrator.metrics.summary), the controller's step-time median and p99, the
-time to load the FMUs (`setup_s`) and the point's wall time, the `worker` that ran it, and `status`
+per-point overhead `setup_s` (the point's system description, FMU extraction, instantiation,
+initialization and freeing: all but the co-simulation steps) and the point's wall time, the `worker` that ran it, and `status`
 ("ok", or the one-line reason the point failed: an FMU error, "timeout: ...", "runner died: ...").
 DIR/results.parquet holds the same table; DIR/spec.toml is the SPEC as run.
 
@@ -51,23 +52,27 @@ READY_TIMEOUT = 120.0  # s for a runner to start (import, load the FMUs)
 PARQUET_EVERY = 30.0   # s between rewrites of results.parquet
 
 
-def runner_tmpdir() -> str:
-    """A private folder for a runner's FMU extractions: on tmpfs if there is one (fast rmdir)."""
-    base = "/dev/shm" if os.path.isdir("/dev/shm") and os.access("/dev/shm", os.W_OK) else None
+def runner_tmpdir(base: str | None = None) -> str:
+    """A private folder for a runner's FMU extractions: under `base`, else on tmpfs if there is one (fast rmdir)."""
+    if base is None and os.path.isdir("/dev/shm") and os.access("/dev/shm", os.W_OK):
+        base = "/dev/shm"
     return tempfile.mkdtemp(prefix=SCRATCH_PREFIX, dir=base)
 
 
 class Runner:
-    """A runner process (orchestrator.sweep_worker) for the FMUs in `fmu_dir`; started on first use."""
+    """A runner process (orchestrator.sweep_worker) for the FMUs in `fmu_dir`; started on first use.
 
-    def __init__(self, fmu_dir: Path, stderr=None):
-        self.fmu_dir, self.stderr = Path(fmu_dir), stderr
+    `scratch_base`: where its TMPDIR goes (default: /dev/shm if there is one, else the temporary folder).
+    """
+
+    def __init__(self, fmu_dir: Path, stderr=None, scratch_base: str | None = None):
+        self.fmu_dir, self.stderr, self.scratch_base = Path(fmu_dir), stderr, scratch_base
         self.process = None
         self.tmpdir = None
         self._lock = threading.Lock()  # stop() may come from another thread (an interrupted sweep)
 
     def _start(self):
-        self.tmpdir = runner_tmpdir()
+        self.tmpdir = runner_tmpdir(self.scratch_base)
         env = {**os.environ, "TMPDIR": self.tmpdir}
         self.process = subprocess.Popen([sys.executable, "-m", "orchestrator.sweep_worker", str(self.fmu_dir)],
                                         stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self.stderr,

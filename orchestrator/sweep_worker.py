@@ -64,8 +64,10 @@ class PointRunner:
             system = self.system(request)
             check_sampling(system)
             with System(system) as running:
-                setup = time.perf_counter() - start
+                steps = time.perf_counter()
                 frame = running.run(request["stop_time"])
+                steps = time.perf_counter() - steps
+            setup = time.perf_counter() - start - steps  # describe, extract, instantiate, initialize, free
             metrics = summary(frame, *torque_limits(system.component("controller").parameters))
             status = frame["controller.status"].to_numpy()[1:]
             metrics.update(steps_infeasible=int((status == 1).sum()), steps_fallback=int((status == 2).sum()))

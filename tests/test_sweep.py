@@ -211,3 +211,19 @@ def test_dask_cluster_equals_local_run(fmu_dir, local_small, tmp_path):
     assert (frame["status"] == "ok").all()
     same = [c for c in frame.columns if c not in TIMING_COLUMNS]
     pd.testing.assert_frame_equal(frame[same], local[same])
+
+
+def test_plot_sweep_ratio_against_a_baseline(local_small, tmp_path):
+    result = twolink("plot-sweep", str(local_small), "--x", "controller.lambda", "--y", "plant.m2.scale",
+                     "--metric", "iae", "--where", "controller.technique=variable",
+                     "--baseline", "controller.technique=tech1", "--out", str(tmp_path / "ratio.png"),
+                     "--table", str(tmp_path / "cells.csv"))
+    assert result.returncode == 0, result.stderr
+    assert (tmp_path / "ratio.png").stat().st_size > 0
+    cells, frame = pd.read_csv(tmp_path / "cells.csv"), results(local_small)
+    frame["iae"] = frame["iae_q1"] + frame["iae_q2"]
+    by = frame.set_index(["controller.technique", "controller.lambda", "plant.m2.scale"])["iae"]
+    for _, cell in cells.iterrows():
+        key = (cell["controller.lambda"], cell["plant.m2.scale"])
+        assert cell["value"] == pytest.approx(by[("variable", *key)] / by[("tech1", *key)], rel=1e-5)
+    assert len(cells) == 4 and (cells["failed"] == 0).all()
