@@ -13,7 +13,7 @@ single write(2) (O_APPEND), so a crash or Ctrl-C never loses a finished point no
 (a line torn by a power cut, the only way to get one, is cut off on the next run). A rerun with the
 same SPEC and --out skips every point already in results.csv (by its key), failed ones included
 (delete their rows to run them again). results.parquet is rewritten from the CSV (to a temporary file,
-then renamed) every 30 s, at the end and on Ctrl-C.
+then renamed) every 30 s, at the end and on Ctrl-C or SIGTERM.
 
 Where points run: runner processes (orchestrator.sweep_worker), each loading the FMUs once and running
 many points; a runner that overruns the SPEC's per-point `timeout` is killed and replaced.
@@ -338,7 +338,14 @@ def run_sweep(spec_path: Path, out_dir: Path, fmu_dir: Path, workers: int | None
     return counts
 
 
+def _terminated(signum, frame):
+    raise KeyboardInterrupt  # SIGTERM stops a sweep as Ctrl-C does: runners killed, Parquet written
+
+
 def cmd_sweep(args) -> int:
+    import signal
+
+    signal.signal(signal.SIGTERM, _terminated)
     try:
         counts = run_sweep(Path(args.spec), Path(args.out), Path(args.fmu_dir), args.workers, args.scheduler)
     except KeyboardInterrupt:
