@@ -1,9 +1,15 @@
-"""Builds the project's FMUs with pythonfmu."""
+"""Builds the project's FMUs with pythonfmu, with the plant's compiled step when a C compiler is there."""
 from __future__ import annotations
 
+import os
+import shutil
+import subprocess
+import tempfile
 from pathlib import Path
 
 from pythonfmu import FmuBuilder
+
+from plant_fmu import native
 
 ROOT = Path(__file__).resolve().parent.parent
 PLANT_FMU = "TwoLinkPlant.fmu"
@@ -15,15 +21,36 @@ FMU_SOURCES = {
     # The controller's FL uses the arm's equations: it bundles plant_fmu too.
     CONTROLLER_FMU: ("controller_fmu/flmpc_controller_slave.py", ("controller_fmu", "plant_fmu", "fmu_support", "declarations")),
 }
+# No -ffast-math, no fused multiply-add: the compiled step must give the Python step's bits.
+C_FLAGS = ("-O2", "-shared", "-fPIC", "-ffp-contract=off", "-fno-fast-math")
 
 
-def build_fmus(out_dir: Path) -> list[Path]:
-    """Build every FMU of the project into out_dir; returns their paths."""
+def compile_native_step(out_dir: Path) -> Path | None:
+    """plant_fmu/rk_native.c compiled into out_dir (the system's cc, or $CC); None without a compiler or if it fails.
+
+    The FMUs then run the pure-Python step (plant_fmu/native.py)."""
+    compiler = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    if compiler is None or os.name == "nt":
+        return None
+    target = out_dir / native.LIBRARY_NAME
+    result = subprocess.run([compiler, *C_FLAGS, "-o", str(target), str(native.SOURCE), "-lm"],
+                            capture_output=True, text=True)
+    if result.returncode != 0 or native.load(target) is None:
+        return None
+    return target
+
+
+def build_fmus(out_dir: Path, compiled: bool = True) -> list[Path]:
+    """Build every FMU of the project into out_dir; returns their paths.
+
+    compiled: bundle the plant's compiled Runge-Kutta step (bit-identical to the Python one) if it compiles."""
     out_dir.mkdir(parents=True, exist_ok=True)
     built = []
-    for name, (script, packages) in FMU_SOURCES.items():
-        target = out_dir / name
-        FmuBuilder.build_FMU(ROOT / script, dest=target,
-                             project_files=[ROOT / package for package in packages])
-        built.append(target)
+    with tempfile.TemporaryDirectory(prefix="twolink_native_") as scratch:
+        library = compile_native_step(Path(scratch)) if compiled else None
+        for name, (script, packages) in FMU_SOURCES.items():
+            target = out_dir / name
+            files = [ROOT / package for package in packages] + ([library] if library else [])
+            FmuBuilder.build_FMU(ROOT / script, dest=target, project_files=files)
+            built.append(target)
     return built

@@ -9,6 +9,8 @@ arrays they must equal: tests/test_plant_model.py).
   step. The default: one 10 ms step costs 12 evaluations and keeps the
   energy of the chaotic free swing to < 1e-8 relative over 10 s.
 - `rk4`: classic Runge-Kutta, fixed step (needs > 10 substeps for the same).
+  Both fixed-step methods run in C when the plant FMU bundles the compiled step
+  (plant_fmu/native.py, rk_native.c): the same bits at a fraction of the cost.
 - `dop853`: scipy's tolerance-controlled DOP853 (rtol, atol), about 50x slower; the only one that
   imports scipy.
 """
@@ -16,6 +18,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from plant_fmu import native
 from plant_fmu.dop853_tableau import RK8_A, RK8_B
 from plant_fmu.model import derivatives
 
@@ -64,23 +67,37 @@ FIXED_STEP_METHODS = {"rk4": RK4, "rk8": RK8}
 
 
 class FixedStepIntegrator:
-    """Advances the arm over dt in `substeps` equal steps of a fixed-step method."""
+    """Advances the arm over dt in `substeps` equal steps of a fixed-step method.
 
-    def __init__(self, qdd, method: str, substeps: int):
+    With the arm's `coefficients` and the compiled library (plant_fmu/native.py; `lib`, default the
+    bundled one) the steps run in C, bit-identical to the Python step; else in Python. `native`
+    says which. A non-finite state raises ArithmeticError in the C path.
+    """
+
+    def __init__(self, qdd, method: str, substeps: int, coefficients=None, lib=None):
         if method not in FIXED_STEP_METHODS:
             raise ValueError(f"integrator {method!r}: must be one of {sorted(FIXED_STEP_METHODS)}")
         if substeps < 1:
             raise ValueError(f"substeps = {substeps!r}: must be an integer >= 1")
         self.qdd, self.tableau, self.substeps = qdd, FIXED_STEP_METHODS[method], substeps
-        self._h, self._step = None, None
+        self._lib = (lib or native.library()) if coefficients is not None else None
+        self.coefficients, self.native = coefficients, self._lib is not None
+        self._h, self._step, self._native_step = None, None, None
 
     def step(self, x, tau1: float, tau2: float, dt: float):
-        h = dt / self.substeps
-        if h != self._h:
-            self._h, self._step = h, self.tableau.compiled_step(h)
+        if dt != self._h:
+            self._prepare(dt)
+        if self._native_step is not None:
+            return self._native_step(x, tau1, tau2)
         for _ in range(self.substeps):
             x = self._step(self.qdd, x, tau1, tau2)
         return x
+
+    def _prepare(self, dt: float):
+        h = dt / self.substeps
+        self._h, self._step = dt, self.tableau.compiled_step(h)
+        self._native_step = native.NativeStep.make(self._lib, self.coefficients, self.tableau, h, self.substeps)
+        self.native = self._native_step is not None
 
 
 class AdaptiveIntegrator:
@@ -104,10 +121,12 @@ class AdaptiveIntegrator:
 INTEGRATORS = ("rk8", "rk4", "dop853")
 
 
-def make_integrator(qdd, method: str, substeps: int = 1, rtol: float = 1e-10, atol: float = 1e-12):
-    """The integrator called `method`, one of INTEGRATORS."""
+def make_integrator(qdd, method: str, substeps: int = 1, rtol: float = 1e-10, atol: float = 1e-12,
+                    coefficients=None):
+    """The integrator called `method`, one of INTEGRATORS; with the arm's `coefficients` the fixed-step
+    ones run compiled when the library is there (FixedStepIntegrator)."""
     if method not in INTEGRATORS:
         raise ValueError(f"integrator {method!r}: must be one of {', '.join(INTEGRATORS)}")
     if method == "dop853":
         return AdaptiveIntegrator(qdd, rtol, atol)
-    return FixedStepIntegrator(qdd, method, substeps)
+    return FixedStepIntegrator(qdd, method, substeps, coefficients)

@@ -54,7 +54,7 @@ class Plant:
         self.tau_max = settings.tau_max
         self.saturate = settings.saturate
         self.integrator = make_integrator(acceleration_law(self.coefficients), settings.integrator,
-                                          settings.substeps, settings.rtol, settings.atol)
+                                          settings.substeps, settings.rtol, settings.atol, self.coefficients)
         self.x = settings.x0
         self.tau_applied = (0.0, 0.0)
 
