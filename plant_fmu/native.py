@@ -1,7 +1,7 @@
 """The compiled fixed-step Runge-Kutta step (plant_fmu/rk_native.c), called through ctypes.
 
 `twolink build` compiles rk_native.c with the system compiler (orchestrator/build.py) and
-bundles the library into the plant FMU's resources, beside the plant_fmu package. The
+bundles the library into the FMUs' resources, beside the plant_fmu package (`candidates`). The
 library is optional: without it (no compiler at build time, another platform, a checkout
 that was never built, or TWOLINK_NATIVE=0) `library()` is None and the pure-Python step of
 plant_fmu/integrators.py runs, which stays the reference: the compiled step gives the same
@@ -47,16 +47,36 @@ def load(path) -> ctypes.CDLL | None:
     return lib
 
 
-_default = None
+_loaded: dict = {}  # path -> library, once per process
+
+
+def candidates():
+    """Where the library may be: beside this plant_fmu package, then in every FMU resources folder on sys.path.
+
+    pythonfmu puts an FMU's resources folder on sys.path, but a process that imported plant_fmu
+    before (the twolink command, or two FMUs in one process) keeps that plant_fmu: the library
+    is then found in the plant FMU's resources there (a folder holding a plant_fmu package too).
+    """
+    yield DEFAULT_LOCATION
+    for entry in sys.path:
+        folder = Path(entry)
+        if folder.is_absolute() and (folder / "plant_fmu" / "native.py").is_file():
+            yield folder / LIBRARY_NAME
 
 
 def library() -> ctypes.CDLL | None:
-    """The bundled library (loaded once), or None: then the pure-Python step runs."""
-    global _default
-    if _default is None:
-        usable = os.environ.get("TWOLINK_NATIVE", "1") != "0" and DEFAULT_LOCATION.is_file()
-        _default = (usable and load(DEFAULT_LOCATION)) or False
-    return _default or None
+    """The bundled library, or None (then the pure-Python step runs): looked up at each plant's creation."""
+    if os.environ.get("TWOLINK_NATIVE", "1") == "0":
+        return None
+    for path in candidates():
+        if path in _loaded:
+            return _loaded[path]
+        if path.is_file():
+            lib = load(path)
+            if lib is not None:
+                _loaded[path] = lib
+                return lib
+    return None
 
 
 class NativeStep:

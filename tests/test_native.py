@@ -71,3 +71,14 @@ def test_switched_off_by_the_environment(tmp_path, lib):
         out = subprocess.run([sys.executable, "-c", code], env={"TWOLINK_NATIVE": value, "PATH": ""},
                              capture_output=True, text=True, cwd=tmp_path)
         assert out.stdout.strip() == expected, out.stderr
+
+
+def test_the_fmu_runs_the_compiled_step_even_where_plant_fmu_came_from_the_checkout(fmu_dir, lib):
+    """In the twolink process plant_fmu is the checkout's (no library beside it): the FMU's resources are searched."""
+    code = ("import plant_fmu.native as n, sys\n"
+            "from orchestrator.fmu_instance import FmuInstance\n"
+            "assert n.library() is None\n"
+            f"fmu = FmuInstance({str(fmu_dir / 'TwoLinkPlant.fmu')!r}, 'plant').initialize()\n"
+            "print(n.library() is not None)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.stdout.strip() == "True", out.stderr
