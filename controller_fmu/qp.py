@@ -24,7 +24,9 @@ is S = [A; -A], h = [lower; -upper].
   s = max_i h~_i / ||g_i|| (the distance to the farthest violated half-space) so that
   the NNLS sees columns and f of similar size whatever the units.
 - "cvxpy": the same problem built once with cvxpy Parameters (DPP: v0's linear term
-  and the rows) and re-solved with warm start; unused rows are padded with -1 <= 0 v <= 1.
+  and the rows), canonicalized once to cvxpy's parametric program; each step applies the
+  parameter values to it and calls the backend on the data (CvxpySolver: the fast path,
+  else problem.solve()); unused rows are padded with -1 <= 0 v <= 1.
   The objective is written as w' D Gamma^T Gamma D w - 2 (D Gamma^T Gamma v0)' w with v = D w,
   D = diag(1 / ||Gamma_j||), and the rows normalized: with
   sum_squares and raw units the backends were off by up to 2e-3 relative (v is ~1e3
@@ -239,11 +241,21 @@ def _ldp_scale(violation, squared_norms) -> float:
 
 
 class CvxpySolver(QpSolver):
-    """Eq. (6) with cvxpy: built once with Parameters (DPP), re-solved with warm start."""
+    """Eq. (6) with cvxpy: built once with Parameters (DPP); solved through its parametric program (fast path).
+
+    Fast path: the problem is canonicalized once (`get_problem_data`) to cvxpy's parametric program,
+    whose data (q, A, b) is affine in the parameters' values; its map is read once from the program
+    (`apply_parameters` at each parameter's unit values, as cvxpylayers applies parameters) and
+    evaluated each step as one matrix product. The backend is called on the data (DAQP directly;
+    another QP backend through its cvxpy interface, `solve_via_data` and `invert`) and the solution
+    mapped back to the variable (`split_solution`). Where that is not available (a conic backend,
+    a cvxpy without the interface) `fast_path` is False, `fallback_reason` says why, once, through
+    `logger` (a callable of one string) or the logging module, and every step runs `problem.solve()`.
+    """
 
     has_backend = True
 
-    def __init__(self, Gamma: np.ndarray, backend: str = DEFAULT_CVXPY_BACKEND):
+    def __init__(self, Gamma: np.ndarray, backend: str = DEFAULT_CVXPY_BACKEND, fast_path: bool = True, logger=None):
         import cvxpy as cp
         allowed = cvxpy_backends()
         if backend not in allowed:
@@ -251,7 +263,7 @@ class CvxpySolver(QpSolver):
         super().__init__(Gamma)
         n = self.n
         self._cp, self._backend, self._settings = cp, backend, BACKEND_SETTINGS[backend]
-        column_scale = 1.0 / np.linalg.norm(Gamma, axis=0)            # v = D w, D = diag(1 / ||Gamma_j||)
+        self._column_scale = column_scale = 1.0 / np.linalg.norm(Gamma, axis=0)  # v = D w, D = diag(1 / ||Gamma_j||)
         scaled = Gamma * column_scale
         self._gradient_map = scaled.T @ Gamma                         # v0 -> D Gamma^T Gamma v0
         self._w = cp.Variable(n)
@@ -264,24 +276,47 @@ class CvxpySolver(QpSolver):
         # definite Hessian (sum_squares would add the residual as variables with no quadratic cost).
         objective = cp.quad_form(self._w, scaled.T @ scaled) - 2 * self._gradient @ self._w
         self._problem = cp.Problem(cp.Minimize(objective), [Av >= self._lower_param, Av <= self._upper_param])
+        self.logger, self.fast_path, self.fallback_reason = logger, False, "fast path not asked for"
+        if fast_path:
+            try:
+                self._program = _ParametricQp(self._problem, backend, self._settings, self._w,
+                                              (self._gradient, self._A_param, self._lower_param, self._upper_param))
+                self.fast_path, self.fallback_reason = True, None
+            except _NoFastPath as reason:
+                self.fallback_reason = f"cvxpy solver: fast path unavailable ({reason}); every step runs problem.solve()"
+                self._warn_once()
+
+    def _warn_once(self):
+        if self.logger is not None:
+            self.logger(self.fallback_reason)
+        else:
+            import logging
+            logging.getLogger(__name__).warning(self.fallback_reason)
 
     def solve(self, v0: list, moves) -> QpResult:
         self._check(v0, moves)
         try:
             self._set_parameters(v0, moves)
-            self._problem.solve(solver=self._backend, warm_start=True, **self._settings)
+            if self.fast_path:
+                w, status, iterations = self._program.solve(self._gradient_value, self._A, self._lower, self._upper)
+            else:
+                w, status, iterations = self._solve_problem()
         except (self._cp.error.SolverError, ArithmeticError, ValueError):
             return QpResult(v0, ERROR, 0)
-        iterations = self._problem.solver_stats.num_iters or 0
-        status = self._problem.status
-        if status == self._cp.OPTIMAL:
-            return QpResult(self._v.value.tolist(), OPTIMAL, iterations)
-        if status in (self._cp.INFEASIBLE, self._cp.INFEASIBLE_INACCURATE):
-            return QpResult(v0, INFEASIBLE, iterations)
-        return QpResult(v0, ERROR, iterations)
+        if status == OPTIMAL and np.isfinite(w).all():
+            return QpResult((self._column_scale * w).tolist(), OPTIMAL, iterations)
+        return QpResult(v0, INFEASIBLE if status == INFEASIBLE else ERROR, iterations)
+
+    def _solve_problem(self):
+        """(w, status, iterations) by problem.solve(): the path without the parametric program."""
+        cp = self._cp
+        self._gradient.value = self._gradient_value
+        self._A_param.value, self._lower_param.value, self._upper_param.value = self._A, self._lower, self._upper
+        self._problem.solve(solver=self._backend, warm_start=True, **self._settings)
+        return self._w.value, _cvxpy_status(cp, self._problem.status), self._problem.solver_stats.num_iters or 0
 
     def _set_parameters(self, v0, moves) -> None:
-        self._gradient.value = self._gradient_map @ np.asarray(v0, dtype=float)
+        self._gradient_value = self._gradient_map @ np.asarray(v0, dtype=float)
         A, lower, upper = move_rows(moves, self.n)
         m = len(lower)
         norms = np.linalg.norm(A, axis=1)
@@ -289,7 +324,108 @@ class CvxpySolver(QpSolver):
         self._A[:m], self._A[m:] = A * row_scale[:, None], 0.0              # padding rows: -1 <= 0 v <= 1
         self._lower[:m], self._upper[:m] = np.multiply(lower, row_scale), np.multiply(upper, row_scale)
         self._lower[m:], self._upper[m:] = -1.0, 1.0
-        self._A_param.value, self._lower_param.value, self._upper_param.value = self._A, self._lower, self._upper
+        if not (np.isfinite(self._gradient_value).all() and np.isfinite(self._A).all()
+                and not np.isnan(self._lower).any() and not np.isnan(self._upper).any()):
+            raise ValueError("non-finite QP data")
+
+
+def _cvxpy_status(cp, status) -> str:
+    if status == cp.OPTIMAL:
+        return OPTIMAL
+    if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
+        return INFEASIBLE
+    return ERROR
+
+
+class _NoFastPath(Exception):
+    """The parametric program or the backend's QP interface is not available."""
+
+
+class _ParametricQp:
+    """A DPP problem's parametric program (cvxpy's canonicalization, once) with its data as an affine map.
+
+    min 1/2 x' P x + q' x s.t. F x <= g, x the variable (one), P constant; q, F, g affine in the
+    parameters' values p: [q; F.ravel(); g] = base + slopes @ p, read from the program's
+    apply_parameters at p = 0 and at each unit vector (exact: the program's tensor is linear).
+    """
+
+    def __init__(self, problem, backend: str, settings: dict, variable, parameters):
+        try:
+            import cvxpy.settings as s
+            from cvxpy.reductions.solvers.qp_solvers.qp_solver import QpSolver as CvxpyQpSolver
+
+            for parameter in parameters:            # canonicalization needs values; any will do
+                parameter.value = np.zeros(parameter.shape)
+            data, chain, _ = problem.get_problem_data(solver=backend)
+            program, backend_solver = data[s.PARAM_PROB], chain.solver
+            if not isinstance(backend_solver, CvxpyQpSolver):
+                raise _NoFastPath(f"{backend} is not a QP backend of cvxpy")
+            if program.cone_dims.zero or len(program.variables) != 1 or program.lower_bounds is not None \
+                    or program.upper_bounds is not None:
+                raise _NoFastPath("the canonical program is not min 1/2 x'Px + q'x s.t. F x <= g")
+            sizes = [parameter.size for parameter in parameters]
+            columns = []
+            for k in range(-1, sum(sizes)):           # p = 0, then each unit vector
+                flat = np.zeros(sum(sizes))
+                if k >= 0:
+                    flat[k] = 1.0
+                values, start = {}, 0
+                for parameter, size in zip(parameters, sizes):
+                    values[parameter.id] = flat[start:start + size].reshape(parameter.shape)
+                    start += size
+                P, q, _, AF, bg = program.apply_parameters(values, quad_obj=True, keep_zeros=True)
+                columns.append(np.concatenate([q, -np.asarray(AF.todense()).ravel(), bg]))
+                if k < 0:
+                    P0, rows = np.asarray(P.todense()), AF.shape[0]
+                elif not np.array_equal(np.asarray(P.todense()), P0):
+                    raise _NoFastPath("the Hessian depends on the parameters")
+        except _NoFastPath:
+            raise
+        except Exception as error:  # an interface that differs in this cvxpy version
+            raise _NoFastPath(f"{type(error).__name__}: {error}") from None
+        base = columns[0]
+        self._base, self._slopes = base, np.column_stack([c - base for c in columns[1:]])
+        self._n, self._rows = variable.size, rows
+        self._hessian = P0
+        self._split = lambda x: program.split_solution(x, [variable.id])[variable.id]
+        self._backend, self._backend_solver, self._settings, self._s = backend, backend_solver, dict(settings), s
+        self._program = program
+        if backend == "DAQP":
+            import daqp
+            self._daqp, self._status_map = daqp.solve, backend_solver.STATUS_MAP
+            self._lower_rows = np.full(rows, -np.inf)
+            self._sense = np.zeros(rows, dtype=np.intc)
+
+    def solve(self, *values):
+        """(x, status, iterations) for the parameters' values, in their order."""
+        p = np.concatenate([np.ravel(v) for v in values])
+        data = self._base + self._slopes @ p
+        n, rows = self._n, self._rows
+        q, F, g = data[:n], data[n:n + rows * n].reshape(rows, n), data[n + rows * n:]
+        if self._backend == "DAQP":
+            x, _, exitflag, info = self._daqp(self._hessian, q, F, g, self._lower_rows, self._sense)
+            status = self._status_map.get(exitflag)
+            x, iterations = np.asarray(x), info["iterations"]
+        else:
+            x, status, iterations = self._solve_via_interface(q, F, g)
+        if status == self._s.OPTIMAL:
+            return self._split(x), OPTIMAL, iterations
+        return None, INFEASIBLE if status == self._s.INFEASIBLE else ERROR, iterations
+
+    def _solve_via_interface(self, q, F, g):
+        import scipy.sparse as sp
+        s, n = self._s, self._n
+        data = {s.P: sp.csc_array(self._hessian), s.Q: q, s.A: sp.csc_array((0, n)), s.B: np.zeros(0),
+                s.F: sp.csc_array(F), s.G: g, s.BOOL_IDX: [], s.INT_IDX: [], s.LOWER_BOUNDS: None,
+                s.UPPER_BOUNDS: None, "n_var": n, "n_eq": 0, "n_ineq": len(g), s.PARAM_PROB: self._program,
+                self._backend_solver.DIMS: self._program.cone_dims}
+        inverse = {self._backend_solver.VAR_ID: self._program.x.id, s.OFFSET: 0.0,
+                   self._backend_solver.DIMS: self._program.cone_dims, self._backend_solver.IS_MIP: False,
+                   self._backend_solver.EQ_CONSTR: [], self._backend_solver.NEQ_CONSTR: []}
+        raw = self._backend_solver.solve_via_data(data, False, False, dict(self._settings))
+        solution = self._backend_solver.invert(raw, inverse)
+        x = solution.primal_vars.get(self._backend_solver.VAR_ID) if solution.primal_vars else None
+        return x, solution.status, solution.attr.get(s.NUM_ITERS) or 0
 
 
 class DaqpSolver(QpSolver):

@@ -220,3 +220,36 @@ def test_unknown_names_and_backends_raise_value_error_naming_the_setting():
     for name in ("ldp", "daqp"):
         with pytest.raises(ValueError, match=f"^backend = 'DAQP': only the cvxpy solver has a backend, not {name}$"):
             make_qp_solver(name, Gamma, backend="DAQP")
+
+
+@pytest.mark.parametrize("backend", ["DAQP", "OSQP"])
+def test_cvxpy_fast_path_equals_plain_solve_and_ldp(backend):
+    """The parametric-program path (DAQP called directly; OSQP through its cvxpy interface) against
+    problem.solve() and ldp, on MPC problems with active, inactive and infeasible constraints."""
+    Gamma = mpc_gamma(1e-4)
+    fast = qp.CvxpySolver(Gamma, backend)
+    slow = qp.CvxpySolver(Gamma, backend, fast_path=False)
+    ldp = make_qp_solver("ldp", Gamma)
+    assert fast.fast_path and fast.fallback_reason is None and not slow.fast_path
+    seen = set()
+    for category, G, v0, moves in problems(np.random.default_rng(7), 200, per_gamma=200, lambdas=(1e-4,)):
+        if not category.startswith("mpc"):
+            continue
+        a, b, c = fast.solve(v0, moves), slow.solve(v0, moves), ldp.solve(v0, moves)
+        assert a.status == b.status == c.status, category
+        seen.add(a.status)
+        if a.status == "optimal":
+            assert relative_difference(a.v, c.v) <= TOL and relative_difference(a.v, b.v) <= TOL
+        else:
+            assert a.v == v0
+    assert seen == {"optimal", "infeasible"}
+
+
+def test_cvxpy_without_a_fast_path_says_so_once_and_solves(mpc):
+    Gamma, _ = mpc
+    messages = []
+    solver = qp.CvxpySolver(Gamma, "CLARABEL", logger=messages.append)  # a conic backend: no QP data
+    assert not solver.fast_path and len(messages) == 1 and "fast path unavailable" in messages[0]
+    v0 = mpc_v0(np.random.default_rng(3), Gamma)
+    assert_agree(Gamma, {"cvxpy": solver}, v0, torque_moves(np.random.default_rng(4)))
+    assert len(messages) == 1
