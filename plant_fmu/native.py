@@ -111,4 +111,4 @@ class NativeStep:
         state[:] = x
         if not self._call(self._method_address, tau1, tau2, self._state_address):
             raise ArithmeticError(f"the state became non-finite over the step from {tuple(x)}")
-        return tuple(state)
+        return state[0], state[1], state[2], state[3]

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from math import isfinite
 
 from declarations import check, setting
 from plant_fmu.integrators import INTEGRATORS, make_integrator
@@ -71,12 +72,16 @@ class Plant:
 
     def step(self, tau1: float, tau2: float, dt: float):
         """Advance the arm over dt with the torque held; returns the new state."""
-        for name, value in (("tau[1]", tau1), ("tau[2]", tau2)):
-            if not math.isfinite(value):
-                raise NonFiniteInput(f"input {name} = {value!r} is not finite")
-        applied = self.actuate(tau1, tau2)
-        x = self.integrator.step(self.x, applied[0], applied[1], dt)
-        if not all(math.isfinite(v) for v in x):
-            raise ArithmeticError(f"the state became non-finite over the step: {x}")
-        self.x, self.tau_applied = x, applied
+        if not (isfinite(tau1) and isfinite(tau2)):
+            name, value = ("tau[1]", tau1) if not isfinite(tau1) else ("tau[2]", tau2)
+            raise NonFiniteInput(f"input {name} = {value!r} is not finite")
+        if self.saturate:  # actuate(), inlined: the hot path
+            m1, m2 = self.tau_max
+            tau1, tau2 = min(max(tau1, -m1), m1), min(max(tau2, -m2), m2)
+        integrator = self.integrator
+        x = integrator.step(self.x, tau1, tau2, dt)
+        if not getattr(integrator, "native", False) and not (
+                isfinite(x[0]) and isfinite(x[1]) and isfinite(x[2]) and isfinite(x[3])):
+            raise ArithmeticError(f"the state became non-finite over the step: {x}")  # (the C step checks itself)
+        self.x, self.tau_applied = x, (tau1, tau2)
         return x
