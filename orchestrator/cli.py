@@ -244,6 +244,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("host-env", help="print the environment a non-Python host needs to load the FMUs")
     p.set_defaults(run=cmd_host_env)
+
+    from orchestrator.bench import add_parser as add_bench_parser  # twolink bench: orchestrator/bench.py
+    add_bench_parser(sub)
     return parser
 
 
