@@ -21,6 +21,8 @@ test: $(BIN)/.installed
 	$(BIN)/python -m pytest -q
 
 bench: $(BIN)/.installed
+	mkdir -p $(RESULTS)
+	$(BIN)/twolink bench --json $(RESULTS)/bench.json
 	$(BIN)/python benchmarks/bench_plant.py
 	$(BIN)/python benchmarks/bench_controller.py
 	$(BIN)/python benchmarks/bench_qp.py

@@ -10,6 +10,8 @@ In one run, interleaved in rounds so that machine noise hits a figure and its fl
   pythonfmu FMUs with the same inputs and outputs, exchanged by a bare FMPy loop with the same
   seven FMI calls a step; both as the loop's marginal cost per step (instantiation excluded);
 - start-up: `twolink simulate --stop-time 0.1` in a fresh process, beside `python -c pass`.
+Times are the thread's CPU time (CLOCK), medians and p99 over every sample of every round;
+start-up is wall time and the child's CPU time.
 Other benchmarks (e.g. sweep throughput) register in EXTRA_BENCHMARKS: name -> function(context)
 returning {"figures": {...}, "rows": [table rows]}; they run after these and land in the JSON.
 """
@@ -51,11 +53,16 @@ def stats(times_us) -> dict:
     return {"median_us": float(np.median(times)), "p99_us": float(np.percentile(times, 99)), "samples": len(times)}
 
 
+# Per-call and per-loop times are the thread's CPU time: on a shared machine, time spent descheduled
+# (a 4 ms quantum under load) would otherwise make every p99. Everything timed runs in this thread.
+CLOCK = time.thread_time
+
+
 def sample(call, repeats: int, warmup: int = 20) -> list:
-    """Wall times of `repeats` calls of `call()`, us."""
+    """CPU times of `repeats` calls of `call()`, us."""
     for _ in range(warmup):
         call()
-    clock, times = time.perf_counter, []
+    clock, times = CLOCK, []
     for _ in range(repeats):
         start = clock()
         call()
@@ -206,7 +213,7 @@ def build_floor_fmus(fmu_dir: Path, out_dir: Path) -> Path:
 
 
 def floor_loop(floor_dir: Path, steps: int) -> float:
-    """Seconds of `steps` exchanges of the floor FMUs: the master's seven FMI calls a step, nothing else."""
+    """CPU seconds of `steps` exchanges of the floor FMUs: the master's seven FMI calls a step, nothing else."""
     from orchestrator.build import CONTROLLER_FMU, PLANT_FMU
     from orchestrator.fmu_instance import FmuInstance
     from orchestrator.scenario import CONNECTIONS
@@ -227,7 +234,7 @@ def floor_loop(floor_dir: Path, steps: int) -> float:
                   for name, fmu in fmus.items()}
         controller, plant = fmus["controller"], fmus["plant"]
         state, tau = [0.0] * 4, [0.0, 0.0]
-        start = time.perf_counter()
+        start = CLOCK()
         for k in range(steps):
             t = k * step
             inputs["controller"].set(state)
@@ -237,11 +244,11 @@ def floor_loop(floor_dir: Path, steps: int) -> float:
             inputs["plant"].set(tau)
             plant.do_step(t, step)
             state = blocks["plant"][0].get()[:4]
-        return time.perf_counter() - start
+        return CLOCK() - start
 
 
 def timed_cosim(fmu_dir: Path, controller: dict, stop_time: float, native: bool = True, time_plant: bool = False) -> dict:
-    """The paper scenario through both FMUs: seconds of setup and of the loop (run), the FMU's step_time_us."""
+    """The paper scenario through both FMUs: CPU seconds of setup and of the loop (run), the FMU's step_time_us (wall)."""
     from orchestrator.closed_loop import check_sampling
     from orchestrator.master import System
     from orchestrator.scenario import closed_loop
@@ -253,12 +260,12 @@ def timed_cosim(fmu_dir: Path, controller: dict, stop_time: float, native: bool 
     previous = os.environ.get("TWOLINK_NATIVE")
     os.environ["TWOLINK_NATIVE"] = "1" if native else "0"
     try:
-        start = time.perf_counter()
+        start = CLOCK()
         with System(system) as running:
-            setup = time.perf_counter() - start
+            setup = CLOCK() - start
             plant_times, compiled = [], set()
             if time_plant:  # Plant.step of the plant FMU, which runs this process's plant_fmu (no delay compensation)
-                clock = time.perf_counter
+                clock = CLOCK
 
                 def timed_step(self, *args):
                     compiled.add(getattr(self.integrator, "native", False))
@@ -267,9 +274,9 @@ def timed_cosim(fmu_dir: Path, controller: dict, stop_time: float, native: bool 
                     plant_times.append((clock() - begin) * 1e6)
                     return result
                 Plant.step = timed_step
-            start = time.perf_counter()
+            start = CLOCK()
             frame = running.run(stop_time)
-            loop = time.perf_counter() - start
+            loop = CLOCK() - start
     finally:
         Plant.step = plant_step
         if previous is None:
@@ -318,13 +325,19 @@ def bench_startup(ctx: BenchContext) -> dict:
                 "twolink simulate --stop-time 0.1": [sys.executable, "-m", "orchestrator.cli", "simulate",
                                                      "--fmu-dir", str(ctx.fmu_dir), "--stop-time", "0.1",
                                                      "--out", str(out)]}
+    import resource
+
     seconds = {name: [] for name in commands}
+    cpu = {name: [] for name in commands}
     for _ in range(ctx.rounds):
         for name, command in commands.items():
-            start = time.perf_counter()
+            before, start = resource.getrusage(resource.RUSAGE_CHILDREN), time.perf_counter()
             subprocess.run(command, capture_output=True, check=True, cwd=ctx.scratch)
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
             seconds[name].append(time.perf_counter() - start)
-    return {name: {"median_s": float(np.median(v)), "rounds": v} for name, v in seconds.items()}
+            cpu[name].append(after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime)
+    return {name: {"median_s": float(np.median(v)), "cpu_s": float(np.median(cpu[name])), "rounds": v}
+            for name, v in seconds.items()}
 
 
 # ---------------------------------------------------------------- report
@@ -366,7 +379,8 @@ def table(figures: dict, targets: dict, extra_rows=()) -> str:
         ("same, `cvxpy`, per step / pythonfmu floor",
          f"{s['cvxpy']['per_step_us']:.0f} us ({s['ratio_cvxpy_floor']:.1f}x the floor)", "-"),
         ("start-up: `twolink simulate --stop-time 0.1` / `python -c pass`",
-         f"{u['twolink simulate --stop-time 0.1']['median_s']:.2f} / {u['python -c pass']['median_s']:.2f} s", "-"),
+         f"{u['twolink simulate --stop-time 0.1']['median_s']:.2f} / {u['python -c pass']['median_s']:.2f} s wall "
+         f"({u['twolink simulate --stop-time 0.1']['cpu_s']:.2f} / {u['python -c pass']['cpu_s']:.2f} s CPU)", "-"),
     ] + list(extra_rows)
     lines = ["| what | figure | target (ratio in the same run) |", "| --- | --- | --- |"]
     lines += [f"| {a} | {b} | {t} |" for a, b, t in rows]
