@@ -305,6 +305,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="the PNG (default DIR/plot-METRIC.png)")
     p.add_argument("--table", help="also write the cells as CSV")
     p.set_defaults(run=cmd_plot_sweep)
+
+    from orchestrator.bench import add_parser as add_bench_parser  # twolink bench: orchestrator/bench.py
+    add_bench_parser(sub)
     return parser
 
 

@@ -117,7 +117,7 @@ class System:
                 t = start_time + k * self.step
                 interrupts.check(t)
                 values = self._gauss_seidel(t, values) if self.master == "gauss-seidel" else self._jacobi(t, values)
-                rows[k + 1] = [t + self.step] + values
+                rows[k + 1] = [start_time + (k + 1) * self.step] + values
         return pd.DataFrame(rows, columns=["time"] + self.columns)
 
     def get_state(self) -> list:

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from math import isfinite
 
 from declarations import check, setting
 from plant_fmu.integrators import INTEGRATORS, make_integrator
@@ -54,7 +55,7 @@ class Plant:
         self.tau_max = settings.tau_max
         self.saturate = settings.saturate
         self.integrator = make_integrator(acceleration_law(self.coefficients), settings.integrator,
-                                          settings.substeps, settings.rtol, settings.atol)
+                                          settings.substeps, settings.rtol, settings.atol, self.coefficients)
         self.x = settings.x0
         self.tau_applied = (0.0, 0.0)
 
@@ -71,18 +72,20 @@ class Plant:
 
     def step(self, tau1: float, tau2: float, dt: float):
         """Advance the arm over dt with the torque held; returns the new state."""
-        for name, value in (("tau[1]", tau1), ("tau[2]", tau2)):
-            if not math.isfinite(value):
-                raise NonFiniteInput(f"input {name} = {value!r} is not finite")
-        applied = self.actuate(tau1, tau2)
+        if not (isfinite(tau1) and isfinite(tau2)):
+            name, value = ("tau[1]", tau1) if not isfinite(tau1) else ("tau[2]", tau2)
+            raise NonFiniteInput(f"input {name} = {value!r} is not finite")
+        if self.saturate:  # actuate(), inlined: the hot path
+            m1, m2 = self.tau_max
+            tau1, tau2 = min(max(tau1, -m1), m1), min(max(tau2, -m2), m2)
         try:
-            x = self.integrator.step(self.x, applied[0], applied[1], dt)
-        except (OverflowError, ValueError):  # math.sin of an infinite angle, an overflowing power
+            x = self.integrator.step(self.x, tau1, tau2, dt)  # the C step checks finiteness itself
+        except (ArithmeticError, ValueError):  # math.sin of an infinite angle, an overflow, the C step's check
             x = (math.nan,) * 4
-        if not all(math.isfinite(v) for v in x):
+        if not (isfinite(x[0]) and isfinite(x[1]) and isfinite(x[2]) and isfinite(x[3])):
             raise ArithmeticError(
                 f"the arm's state diverged over the step of {dt:g} s from x = {tuple(self.x)} with the torque "
-                f"{applied} applied{'' if self.saturate else ' (saturate is false: the torque is not limited)'}; "
-                f"the state is kept")
-        self.x, self.tau_applied = x, applied
+                f"{(tau1, tau2)} applied{'' if self.saturate else ' (saturate is false: the torque is not limited)'}"
+                f"; the state is kept")
+        self.x, self.tau_applied = x, (tau1, tau2)
         return x

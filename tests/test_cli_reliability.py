@@ -125,7 +125,7 @@ def broken_copy(source: Path, target: Path, damage: str) -> Path:
             zout.writestr(info, data)
     if damage == "bad-crc":
         content = bytearray(target.read_bytes())
-        at = content.find(b"\x7fELF")
+        at = content.find(b"\x7fELF", content.find(binary.encode()))  # the binary's own data
         content[at + 200] ^= 0xFF
         target.write_bytes(bytes(content))
     return target
