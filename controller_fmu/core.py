@@ -102,7 +102,21 @@ def step_divides(step: float, Ts: float) -> bool:
 
 @dataclass(frozen=True)
 class ControllerSettings:
-    """Every setting of the controller, declared once (declarations): the FMU's parameters derive from it."""
+    """Every setting of the controller, declared once (declarations): the FMU's parameters derive from it.
+
+    Fields are named as in Python (``lam``); ``declarations.build(ControllerSettings, {"lambda": 1e-3})``
+    takes the FMU's names. Invalid values raise ValueError naming the FMU parameter.
+
+    Examples
+    --------
+    >>> from controller_fmu import ControllerSettings
+    >>> ControllerSettings(lam=1e-3, technique="tech1").N2
+    20
+    >>> ControllerSettings(N1=3, N2=2)
+    Traceback (most recent call last):
+    ...
+    ValueError: N2 = 2: must be >= N1 = 3
+    """
 
     Ts: float = setting(0.01, "Sampling time; the communication step must divide it", "s",
                         minimum=0.0, exclusive_minimum=True)
@@ -157,6 +171,29 @@ UNBOUNDED = ((-math.inf, -math.inf), (math.inf, math.inf))
 
 
 class ControlOutput(NamedTuple):  # immutable; a NamedTuple is cheaper to create than a frozen dataclass
+    """What one :meth:`FlMpcController.step` returns; the controller FMU's outputs of the same names.
+
+    Attributes
+    ----------
+    tau : tuple of 2 floats
+        The torque sent, N.m: always within [tau_min, tau_max].
+    tau_mpc : tuple of 2 floats
+        The torque the MPC asked for, beta v + alpha, N.m, before the final saturation.
+    v : tuple of 2 floats
+        The first move of the linearized system (rad/s2).
+    v_lb, v_ub : tuple of 2 floats
+        The bounds in force on the first move (exact mapping: the polytope's bounding box;
+        +-inf when unconstrained).
+    status : int
+        A :class:`Status` code.
+    n_dropped : int
+        Moves whose constraints were dropped (status RELAXED).
+    violation : float
+        How far tau_mpc lies beyond the limits, N.m (max over joints, >= 0).
+    reason : str
+        Why the status is not OK, in one line ("" when OK).
+    """
+
     tau: tuple            # sent: always within [tau_min, tau_max]
     tau_mpc: tuple        # asked for by the MPC, before the final saturation
     v: tuple              # first move
@@ -192,6 +229,35 @@ def _finite_bounds(constraints) -> bool:
 
 
 class FlMpcController:
+    """The FL-CMBPC controller in plain Python: the pure-Python entry point, no FMI.
+
+    Call :meth:`step` once per sample, every ``settings.Ts`` seconds, with the measured
+    state and the reference; it returns the torque to apply until the next sample. The
+    controller FMU runs exactly this object.
+
+    Parameters
+    ----------
+    settings : ControllerSettings, optional
+        Horizons, lambda, torque limits, technique, mapping, solver, tail and the
+        controller's own arm model (``settings.arm``); the defaults are the FMU's.
+
+    Examples
+    --------
+    The closed loop around the arm, in ten lines (``examples/in_process_loop.py`` plots it):
+
+    >>> from controller_fmu import ControllerSettings, FlMpcController, ReferenceGenerator
+    >>> from plant_fmu import Plant
+    >>> settings = ControllerSettings(technique="variable", mapping="exact")
+    >>> controller, plant = FlMpcController(settings), Plant()
+    >>> reference = ReferenceGenerator.default("square")
+    >>> for k in range(100):                                     # 1 s at Ts = 10 ms
+    ...     t = k * settings.Ts
+    ...     out = controller.step(plant.x, reference.preview(t, settings.N2, settings.Ts))
+    ...     x = plant.step(*out.tau, settings.Ts)
+    >>> round(x[0], 2), round(x[2], 2)                           # q1, q2 (rad) near r = (0.5, 1.0)
+    (0.5, 1.0)
+    """
+
     def __init__(self, settings: ControllerSettings = ControllerSettings()):
         self.settings = s = settings
         self._coefficients = s.arm.coefficients()
@@ -240,7 +306,28 @@ class FlMpcController:
     # -- the step -----------------------------------------------------------------------------
 
     def step(self, x, reference) -> ControlOutput:
-        """The torque for x = [q1, q1dot, q2, q2dot] and r(k) held (shape (2,)) or r(k+1..k+N2) (shape (N2, 2))."""
+        """The torque for one sample: FL, prediction, mapped constraints, QP, saturation.
+
+        Parameters
+        ----------
+        x : sequence of 4 floats
+            The measured state [q1, q1dot, q2, q2dot] (rad, rad/s); q = 0 upright.
+        reference : array_like, shape (2,) or (N2, 2)
+            r(k) = [q1_ref, q2_ref] (rad), held over the horizon; or the preview
+            r(k+1), ..., r(k+N2), one row a sample (:meth:`ReferenceGenerator.preview`).
+
+        Returns
+        -------
+        ControlOutput
+            ``tau`` (N.m) to apply until the next sample, always within the limits; the
+            torque asked (``tau_mpc``), the move ``v``, the status and why.
+
+        Raises
+        ------
+        ValueError
+            A reference of another shape. A non-finite state or reference is no error:
+            the safe torque comes back with ``status`` BAD_INPUT.
+        """
         start = time.perf_counter()
         x = tuple(map(float, x))
         r = self._reference_rows(reference)

@@ -38,7 +38,14 @@ DEFAULTS = {"step": {"amplitude": (0.5, 1.0)},
 
 @dataclass(frozen=True)
 class ReferenceSettings:
-    """Where the controller's reference comes from and, for a built-in one, its shape."""
+    """Where the controller's reference comes from and, for a built-in one, its shape.
+
+    Examples
+    --------
+    >>> from controller_fmu import ReferenceSettings
+    >>> ReferenceSettings.default("sine").amplitude
+    (0.4, 1.25)
+    """
 
     kind: str = setting("input", "Reference source: input (r[1], r[2] held over the horizon) or a built-in "
                         "generator that gives the MPC exact preview", choices=REFERENCE_SOURCES,
@@ -62,7 +69,27 @@ class ReferenceSettings:
 
 
 class ReferenceGenerator:
-    """r(t) of a built-in reference and its preview, in plain floats (the FMU runs them every sample)."""
+    """r(t) of a built-in reference and its preview, in plain floats (the FMU runs them every sample).
+
+    Parameters
+    ----------
+    settings : ReferenceSettings
+        A built-in kind (``step``, ``square``, ``sine``) and its shape.
+
+    Raises
+    ------
+    ValueError
+        The kind ``input`` (no generator: the FMU's inputs).
+
+    Examples
+    --------
+    >>> from controller_fmu import ReferenceGenerator
+    >>> square = ReferenceGenerator.default("square")
+    >>> square.value(0.0), square.value(3.0)
+    ((0.5, 1.0), (-0.5, -1.0))
+    >>> len(square.preview(0.0, 20, 0.01))
+    20
+    """
 
     def __init__(self, settings: ReferenceSettings):
         if settings.kind not in REFERENCE_KINDS:

@@ -1,6 +1,39 @@
-"""Builds, validates and co-simulates the project's FMUs with FMPy: the `twolink` command.
+"""Builds, validates and co-simulates the project's FMUs with FMPy: the `twolink` command, and its Python API.
 
 models.py knows the project's FMU models and checks parameter values against their declarations;
 master.py runs a system description; ssp.py writes and runs it as SSP; compare.py and metrics.py
 reproduce the paper's comparison.
+
+The public API (api.py, re-exported here; imported on first use, so that `twolink` starts fast):
+build_fmus, simulate, simulate_in_process, compare, export_ssp and their Result; the system
+description (SystemDescription, Component) and the master that runs one (System); UserError.
 """
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from orchestrator.api import Result, build_fmus, compare, export_ssp, simulate, simulate_in_process
+    from orchestrator.errors import UserError
+    from orchestrator.master import System
+    from orchestrator.system import Component, SystemDescription
+
+__all__ = ["build_fmus", "simulate", "simulate_in_process", "compare", "export_ssp", "Result",
+           "SystemDescription", "Component", "System", "UserError"]
+
+_HOME = {"build_fmus": "api", "simulate": "api", "simulate_in_process": "api", "compare": "api",
+         "export_ssp": "api", "Result": "api", "SystemDescription": "system", "Component": "system",
+         "System": "master", "UserError": "errors"}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _HOME:
+        value = getattr(importlib.import_module(f"orchestrator.{_HOME[name]}"), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'orchestrator' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -59,7 +59,27 @@ class Instance:
 
 
 class System:
-    """A validated system, loaded and connected, ready to run; use as a context manager."""
+    """A validated system, loaded and connected, ready to run; use as a context manager.
+
+    Parameters
+    ----------
+    system : SystemDescription
+        The components, connections, step and master to run.
+
+    Raises
+    ------
+    orchestrator.errors.UserError
+        An FMU fails to load or to initialize (its log says why).
+
+    Examples
+    --------
+    >>> from orchestrator import System
+    >>> from orchestrator.scenario import closed_loop
+    >>> with System(closed_loop("fmus", reference="sine")) as running:  # doctest: +SKIP
+    ...     frame = running.run(1.0)       # 0 to 1 s
+    ...     saved = running.get_state()
+    ...     later = running.run(2.0, start_time=1.0)
+    """
 
     def __init__(self, system: SystemDescription):
         self.step, self.master = system.step, system.master
@@ -115,6 +135,7 @@ class System:
             comp.fmu.set_state(state)
 
     def free_state(self, states: list):
+        """Release the FMU states of a get_state()."""
         for comp, state in zip(self.components, states):
             comp.fmu.free_state(state)
 

@@ -4,4 +4,10 @@
 - integrators.py: one communication step with the torque held (rk8, rk4, dop853);
 - plant.py: the actuators and the plant's other settings (PlantSettings), Plant;
 - twolink_plant_slave.py: the pythonfmu adapter (the only module here that knows FMI).
+
+The public API: ArmParameters, PlantSettings and Plant (no FMI).
 """
+from plant_fmu.model import ArmParameters
+from plant_fmu.plant import Plant, PlantSettings
+
+__all__ = ["ArmParameters", "PlantSettings", "Plant"]

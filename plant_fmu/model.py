@@ -26,7 +26,18 @@ def _positive(default: float, unit: str, description: str):
 
 @dataclass(frozen=True)
 class ArmParameters:
-    """Physical parameters of the arm, Table 1 defaults; validated on construction."""
+    """Physical parameters of the arm, Table 1 defaults; validated on construction.
+
+    Examples
+    --------
+    >>> from plant_fmu import ArmParameters
+    >>> ArmParameters(m2=6.0).m2
+    6.0
+    >>> ArmParameters(lc1=2.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: lc1 = 2.0: must be <= l1 = 1.0
+    """
 
     m1: float = _positive(10.0, "kg", "Mass of link 1")
     m2: float = _positive(5.0, "kg", "Mass of link 2")

@@ -13,7 +13,14 @@ PAPER_TORQUE_LIMITS = (200.0, 100.0)  # N.m, |tau1| <= 200, |tau2| <= 100: the p
 
 @dataclass(frozen=True)
 class PlantSettings:
-    """The plant's settings beside the arm's physics: start state, actuators, integrator."""
+    """The plant's settings beside the arm's physics: start state, actuators, integrator.
+
+    Examples
+    --------
+    >>> from plant_fmu import PlantSettings
+    >>> PlantSettings.from_state((0.1, 0.0, -0.2, 0.0), integrator="rk4").q_start
+    (0.1, -0.2)
+    """
 
     q_start: tuple = setting((0.0, 0.0), "Initial angle of link {i}", "rad")
     qd_start: tuple = setting((0.0, 0.0), "Initial angular velocity of link {i}", "rad/s")
@@ -46,7 +53,26 @@ class NonFiniteInput(ValueError):
 
 
 class Plant:
-    """The two-link arm, its torque limits and an integrator; x = [q1, q1dot, q2, q2dot]."""
+    """The two-link arm, its torque limits and an integrator; x = [q1, q1dot, q2, q2dot].
+
+    The plant FMU runs exactly this object. ``x`` (rad, rad/s) is the current state,
+    ``tau_applied`` (N.m) what the actuators applied over the last step.
+
+    Parameters
+    ----------
+    params : ArmParameters, optional
+        The arm's physics (Table 1 by default).
+    settings : PlantSettings, optional
+        Start state, actuator limits, integrator.
+
+    Examples
+    --------
+    >>> from plant_fmu import ArmParameters, Plant, PlantSettings
+    >>> plant = Plant(ArmParameters(m2=6.0), PlantSettings(q_start=(0.5, -0.3)))
+    >>> x = plant.step(0.0, 0.0, 0.01)   # a free swing over 10 ms
+    >>> len(x), plant.actuate(500.0, -50.0)
+    (4, (200.0, -50.0))
+    """
 
     def __init__(self, params: ArmParameters = ArmParameters(), settings: PlantSettings = PlantSettings()):
         self.params, self.settings = params, settings
@@ -60,6 +86,7 @@ class Plant:
 
     @property
     def energy(self) -> float:
+        """Kinetic plus potential energy, J (potential zero with both links horizontal)."""
         return total_energy(self.coefficients, self.x)
 
     def actuate(self, tau1: float, tau2: float) -> tuple[float, float]:
@@ -69,8 +96,28 @@ class Plant:
         m1, m2 = self.tau_max
         return min(max(tau1, -m1), m1), min(max(tau2, -m2), m2)
 
-    def step(self, tau1: float, tau2: float, dt: float):
-        """Advance the arm over dt with the torque held; returns the new state."""
+    def step(self, tau1: float, tau2: float, dt: float) -> tuple[float, float, float, float]:
+        """Advance the arm over dt with the torque held; returns the new state.
+
+        Parameters
+        ----------
+        tau1, tau2 : float
+            The torque asked of the actuators, N.m (clipped to +-tau_max when saturating).
+        dt : float
+            The step, s.
+
+        Returns
+        -------
+        tuple of 4 floats
+            The new state [q1, q1dot, q2, q2dot] (rad, rad/s), also in ``x``.
+
+        Raises
+        ------
+        NonFiniteInput
+            A NaN or infinite torque (a ValueError); the state is kept.
+        ArithmeticError
+            The state diverged over the step; the state is kept.
+        """
         for name, value in (("tau[1]", tau1), ("tau[2]", tau2)):
             if not math.isfinite(value):
                 raise NonFiniteInput(f"input {name} = {value!r} is not finite")

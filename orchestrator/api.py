@@ -1,0 +1,297 @@
+"""The project from Python: build the FMUs, run the closed loop, compare, export SSP.
+
+A thin layer over the modules behind the `twolink` command, with the same names: the
+keyword arguments are the command's options (``reference``, ``master``, ``step``,
+``stop_time``, ``delay_compensation``) and the parameter dicts take the FMUs' parameter
+names (``{"lambda": 1e-3, "technique": "tech1"}`` for the controller, ``{"m2": 6.0}`` for the
+plant; ``twolink parameters`` lists them). Values are checked against the declarations before
+anything runs; a bad one raises :class:`~orchestrator.errors.UserError` naming
+``component.parameter``.
+
+Results are :class:`Result` pairs ``(frame, metrics)``: a pandas DataFrame with one row per
+communication point, columns ``time``, ``plant.q[1]``, ``controller.tau[1]``, ... (as the
+command writes them), and the metrics of ``twolink simulate`` as a dict.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Mapping, NamedTuple
+
+import pandas as pd
+
+from orchestrator.build import build_fmus as _build_fmus
+from orchestrator.closed_loop import check_sampling, run_closed_loop
+from orchestrator.inprocess import simulate_closed_loop
+from orchestrator.metrics import summary
+from orchestrator.models import checked_settings, torque_limits
+from orchestrator.scenario import closed_loop
+from orchestrator.system import SystemDescription
+
+__all__ = ["Result", "build_fmus", "simulate", "simulate_in_process", "compare", "export_ssp"]
+
+PathLike = str | Path
+Parameters = Mapping[str, Any]
+
+# A `sweep(...)` over parameter grids belongs beside `simulate` here, delegating to orchestrator/sweep.py
+# (the `twolink sweep` command) once that exists.
+
+
+class Result(NamedTuple):
+    """One closed-loop run: the recorded signals and their metrics; unpacks as ``frame, metrics``.
+
+    Attributes
+    ----------
+    frame : pandas.DataFrame
+        One row per communication point (s), time first; the columns are
+        ``instance.variable`` (``plant.q[1]`` in rad, ``controller.tau[1]`` in N.m, ...).
+    metrics : dict of str to float
+        ``iae_q1``, ``iae_q2`` (rad.s), ``max_abs_tau1``, ``max_abs_tau2`` (sent, N.m),
+        ``max_abs_tau_mpc1``, ``max_abs_tau_mpc2`` (asked, N.m), ``max_violation`` (N.m
+        beyond the limits), ``overshoot_q1``, ``overshoot_q2`` (%), ``step_time_us_median``,
+        ``step_time_us_p99`` (us; NaN in process). Empty for a system that is not the loop.
+    """
+
+    frame: pd.DataFrame
+    metrics: dict[str, float]
+
+
+def build_fmus(out_dir: PathLike = "fmus") -> list[Path]:
+    """Build both FMUs, ``TwoLinkPlant.fmu`` and ``FLMPCController.fmu``, as ``twolink build`` does.
+
+    Parameters
+    ----------
+    out_dir : str or pathlib.Path, optional
+        The folder for the FMUs (created if missing); default ``fmus``.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The FMU files written.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from orchestrator import build_fmus
+    >>> sorted(path.name for path in build_fmus(tempfile.mkdtemp()))  # doctest: +SKIP
+    ['FLMPCController.fmu', 'TwoLinkPlant.fmu']
+    """
+    return _build_fmus(Path(out_dir))
+
+
+def _description(system: SystemDescription | PathLike | None, fmu_dir: PathLike, reference: str, master: str,
+                 step: float, delay_compensation: bool | None, controller: Parameters | None,
+                 plant: Parameters | None) -> SystemDescription:
+    """The system given (or the one in its JSON file), else the closed loop of the other arguments."""
+    if isinstance(system, SystemDescription):
+        return system
+    if system is not None:
+        return SystemDescription.from_json(Path(system))
+    return closed_loop(Path(fmu_dir), reference=reference, master=master, step=step,
+                       delay_compensation=delay_compensation, controller=dict(controller or {}),
+                       plant=dict(plant or {}))
+
+
+def simulate(fmu_dir: PathLike = "fmus", *, reference: str = "square", master: str = "gauss-seidel",
+             stop_time: float = 10.0, step: float = 0.01, delay_compensation: bool | None = None,
+             controller: Parameters | None = None, plant: Parameters | None = None,
+             system: SystemDescription | PathLike | None = None, progress: bool = False) -> Result:
+    """Run the closed loop (or any system) through the FMUs, as ``twolink simulate`` does.
+
+    Parameters
+    ----------
+    fmu_dir : str or pathlib.Path, optional
+        The folder of the built FMUs (:func:`build_fmus`); default ``fmus``.
+    reference : {"square", "sine", "step"}, optional
+        The controller's built-in reference at its documented default; its shape can be changed
+        through ``controller`` (``reference_amplitude[1]`` rad, ``reference_period`` s, ...).
+    master : {"gauss-seidel", "jacobi"}, optional
+        The co-simulation ordering; Jacobi delays the torque one step.
+    stop_time : float, optional
+        Simulated time, s; a positive multiple of ``step``. Default 10.
+    step : float, optional
+        Communication step, s; it must divide the controller's ``Ts``. Default 0.01.
+    delay_compensation : bool or None, optional
+        The controller's ``delay_compensation``; None: on for the Jacobi master only.
+    controller, plant : mapping of str to value, optional
+        FMU parameter values by name, e.g. ``{"lambda": 1e-3}`` and ``{"m2": 6.0}`` (kg).
+    system : SystemDescription, str or pathlib.Path, optional
+        Run this system (or the JSON file of one, as ``--system``) instead of the loop built
+        from the arguments above; ``stop_time`` and ``progress`` still apply.
+    progress : bool, optional
+        Show a progress bar.
+
+    Returns
+    -------
+    Result
+        The recorded outputs and, when the system has instances ``controller`` and ``plant``,
+        their metrics.
+
+    Raises
+    ------
+    orchestrator.errors.UserError
+        A missing FMU, an unknown parameter or a value out of its range, a step that does
+        not divide ``Ts``, a bad system file: the message names it.
+    orchestrator.fmu_instance.FmuStepRefused
+        An FMU refused a step during the run.
+
+    Examples
+    --------
+    >>> from orchestrator import simulate
+    >>> frame, metrics = simulate("fmus", reference="sine", master="jacobi", stop_time=1.0,
+    ...                           controller={"lambda": 1e-3}, plant={"m2": 6.0})  # doctest: +SKIP
+    >>> round(metrics["max_violation"], 6)  # doctest: +SKIP
+    0.0
+    """
+    description = _description(system, fmu_dir, reference, master, step, delay_compensation, controller, plant)
+    frame = run_closed_loop(description, stop_time, progress=progress)
+    metrics: dict[str, float] = {}
+    if {"controller", "plant"} <= set(description.order):  # the metrics' instance names
+        metrics = summary(frame, *torque_limits(description.component("controller").parameters))
+    return Result(frame, metrics)
+
+
+def simulate_in_process(*, reference: str = "square", master: str = "gauss-seidel", stop_time: float = 10.0,
+                        delay_compensation: bool | None = None, controller: Parameters | None = None,
+                        plant: Parameters | None = None, preview: bool = True) -> Result:
+    """Run the same closed loop in plain Python, without FMI: the plant model and the controller core.
+
+    Takes the arguments of :func:`simulate` (less the FMUs and the step: the loop steps at the
+    controller's ``Ts``). Row k holds the state at t = k Ts and the controller's output computed
+    from it; the reference is in ``reference.r[1]``, ``reference.r[2]``.
+
+    Parameters
+    ----------
+    reference : {"square", "sine", "step"}, optional
+        The built-in reference at its documented default (shape through ``controller``).
+    master : {"gauss-seidel", "jacobi"}, optional
+        ``jacobi`` applies each torque one sample late, as a Jacobi master does.
+    stop_time : float, optional
+        Simulated time, s. Default 10.
+    delay_compensation : bool or None, optional
+        The controller's ``delay_compensation``; None: on for ``jacobi`` only.
+    controller, plant : mapping of str to value, optional
+        Parameter values by FMU parameter name, as for :func:`simulate`.
+    preview : bool, optional
+        Hand the controller the reference over its horizon (True, as the FMU's built-in
+        reference does) or r(t) held.
+
+    Returns
+    -------
+    Result
+        The rows and the metrics (the step times are NaN: not measured here).
+
+    Raises
+    ------
+    orchestrator.errors.UserError
+        An unknown parameter or a value out of its range, naming it.
+
+    Examples
+    --------
+    >>> from orchestrator import simulate_in_process
+    >>> frame, metrics = simulate_in_process(reference="sine", stop_time=0.5, controller={"lambda": 1e-3})
+    >>> len(frame), metrics["max_violation"] <= 1e-9
+    (51, True)
+    """
+    if delay_compensation is None:
+        delay_compensation = master == "jacobi"
+    settings, generator, plant_settings, arm = _loop_settings(reference, delay_compensation, controller, plant)
+    frame = simulate_closed_loop(settings, generator, stop_time, plant=plant_settings, arm=arm,
+                                 delay_steps=int(master == "jacobi"), preview=preview)
+    as_recorded = frame.rename(columns={"reference.r[1]": "controller.r_used[1]",
+                                        "reference.r[2]": "controller.r_used[2]"})
+    as_recorded["controller.step_time_us"] = float("nan")
+    return Result(frame, summary(as_recorded, settings.tau_min, settings.tau_max))
+
+
+def _loop_settings(reference: str, delay_compensation: bool, controller: Parameters | None,
+                   plant: Parameters | None) -> tuple:
+    """(ControllerSettings, ReferenceGenerator, PlantSettings, ArmParameters) from FMU parameter names."""
+    from controller_fmu.reference import ReferenceGenerator, ReferenceSettings
+    from declarations import values
+
+    given = {"delay_compensation": delay_compensation, **values(ReferenceSettings.default(reference)),
+             **(controller or {})}
+    settings, reference_settings = checked_settings("controller", "FLMPCController", given)
+    arm, plant_settings = checked_settings("plant", "TwoLinkPlant", dict(plant or {}))
+    return settings, ReferenceGenerator(reference_settings), plant_settings, arm
+
+
+def compare(fmu_dir: PathLike = "fmus", out_dir: PathLike = "results", *, stop_time: float = 10.0,
+            master: str = "gauss-seidel", controller: Parameters | None = None) -> list[Path]:
+    """The paper's comparison (Fig. 6 and 7), as ``twolink compare`` writes it.
+
+    Every technique and mapping on the square and the sine reference, with both prediction
+    tails, through the FMUs.
+
+    Parameters
+    ----------
+    fmu_dir : str or pathlib.Path, optional
+        The folder of the built FMUs; default ``fmus``.
+    out_dir : str or pathlib.Path, optional
+        The folder for the tables and figures (created if missing); default ``results``.
+    stop_time : float, optional
+        Simulated time of each run, s. Default 10 (the paper's).
+    master : {"gauss-seidel", "jacobi"}, optional
+        The co-simulation ordering.
+    controller : mapping of str to value, optional
+        Controller parameters common to every run (e.g. ``{"lambda": 1e-3}``).
+
+    Returns
+    -------
+    list of pathlib.Path
+        ``metrics.csv``, ``fig6_square.png``, ``fig7_sine.png`` and their ``_tail-hold`` twins.
+
+    Raises
+    ------
+    orchestrator.errors.UserError
+        A missing FMU or a bad parameter value.
+
+    Examples
+    --------
+    >>> from orchestrator import compare
+    >>> [p.name for p in compare("fmus", "results", stop_time=1.0)][:2]  # doctest: +SKIP
+    ['metrics.csv', 'fig6_square.png']
+    """
+    from orchestrator.compare import write_comparison
+
+    return write_comparison(Path(fmu_dir), Path(out_dir), stop_time, master, dict(controller or {}) or None)
+
+
+def export_ssp(out: PathLike, fmu_dir: PathLike = "fmus", *, reference: str = "square", master: str = "jacobi",
+               step: float = 0.01, delay_compensation: bool | None = None, controller: Parameters | None = None,
+               plant: Parameters | None = None, system: SystemDescription | PathLike | None = None,
+               stop_time: float | None = None) -> Path:
+    """Write the closed loop (or any system) as an SSP 1.0 archive, as ``twolink export-ssp`` does.
+
+    Parameters
+    ----------
+    out : str or pathlib.Path
+        The ``.ssp`` file to write (atomically).
+    fmu_dir, reference, step, delay_compensation, controller, plant, system
+        As for :func:`simulate`.
+    master : {"jacobi"}, optional
+        SSP tools step Jacobi-fashion: the system's master must be ``jacobi``.
+    stop_time : float or None, optional
+        The archive's default stop time, s; None: none.
+
+    Returns
+    -------
+    pathlib.Path
+        The archive written.
+
+    Raises
+    ------
+    orchestrator.errors.UserError
+        A Gauss-Seidel system, a step that does not divide ``Ts``, a bad parameter value.
+
+    Examples
+    --------
+    >>> from orchestrator import export_ssp
+    >>> export_ssp("loop.ssp", "fmus", reference="sine").name  # doctest: +SKIP
+    'loop.ssp'
+    """
+    from orchestrator.ssp import write_ssp
+
+    description = _description(system, fmu_dir, reference, master, step, delay_compensation, controller, plant)
+    check_sampling(description)
+    return write_ssp(description, Path(out), stop_time=stop_time)
