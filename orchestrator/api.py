@@ -54,6 +54,24 @@ class Result(NamedTuple):
     frame: pd.DataFrame
     metrics: dict[str, float]
 
+    def save(self, path: PathLike) -> Path:
+        """Write the frame as ``twolink simulate --out`` does: CSV with a quoted header, or Parquet by suffix.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            The file (``.csv`` or ``.parquet``), written atomically; ``pandas.read_csv`` reads it back.
+
+        Returns
+        -------
+        pathlib.Path
+            The file written.
+        """
+        from orchestrator.csv_output import write_results
+
+        write_results(self.frame, Path(path))
+        return Path(path)
+
 
 def build_fmus(out_dir: PathLike = "fmus") -> list[Path]:
     """Build both FMUs, ``TwoLinkPlant.fmu`` and ``FLMPCController.fmu``, as ``twolink build`` does.
