@@ -4,12 +4,16 @@ VENV := .venv
 BIN := $(VENV)/bin
 RESULTS ?= results
 
-.PHONY: demo test bench clean
+# The public API's modules whose docstring examples make doctest runs.
+PUBLIC_MODULES := orchestrator/api.py orchestrator/master.py controller_fmu/core.py controller_fmu/reference.py \
+                  plant_fmu/plant.py plant_fmu/model.py
+
+.PHONY: demo test bench clean docs doctest typecheck
 
 $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,parquet,cluster]'
+	$(BIN)/python -m pip install --quiet -e '.[test,parquet,cluster,docs]'
 	touch $@
 
 demo: $(BIN)/.installed
@@ -17,8 +21,19 @@ demo: $(BIN)/.installed
 	$(BIN)/twolink validate
 	$(BIN)/twolink compare --out $(RESULTS)
 
-test: $(BIN)/.installed
+test: $(BIN)/.installed doctest typecheck docs
 	$(BIN)/python -m pytest -q
+
+# The API reference from the docstrings into build/docs/; any warning (a broken reference, a public name
+# without a docstring or with parameters it does not document) fails it.
+docs: $(BIN)/.installed
+	$(BIN)/python -m sphinx -W --keep-going -q -b html docs/reference build/docs
+
+doctest: $(BIN)/.installed
+	$(BIN)/python -m pytest -q -p no:cacheprovider --doctest-modules $(PUBLIC_MODULES)
+
+typecheck: $(BIN)/.installed
+	$(BIN)/python -m mypy
 
 bench: $(BIN)/.installed
 	$(BIN)/python benchmarks/bench_plant.py

@@ -173,7 +173,7 @@ UNBOUNDED = ((-math.inf, -math.inf), (math.inf, math.inf))
 class ControlOutput(NamedTuple):  # immutable; a NamedTuple is cheaper to create than a frozen dataclass
     """What one :meth:`FlMpcController.step` returns; the controller FMU's outputs of the same names.
 
-    Attributes
+    Parameters
     ----------
     tau : tuple of 2 floats
         The torque sent, N.m: always within [tau_min, tau_max].
@@ -194,11 +194,11 @@ class ControlOutput(NamedTuple):  # immutable; a NamedTuple is cheaper to create
         Why the status is not OK, in one line ("" when OK).
     """
 
-    tau: tuple            # sent: always within [tau_min, tau_max]
-    tau_mpc: tuple        # asked for by the MPC, before the final saturation
-    v: tuple              # first move
-    v_lb: tuple           # bounds in force on the first move (exact: the polytope's bounding box)
-    v_ub: tuple
+    tau: tuple[float, float]      # sent: always within [tau_min, tau_max]
+    tau_mpc: tuple[float, float]  # asked for by the MPC, before the final saturation
+    v: tuple[float, float]        # first move
+    v_lb: tuple[float, float]     # bounds in force on the first move (exact: the polytope's bounding box)
+    v_ub: tuple[float, float]
     status: int
     n_dropped: int        # moves whose constraints were dropped
     violation: float      # max over joints of how far tau_mpc lies beyond the limits (>= 0)
@@ -293,7 +293,13 @@ class FlMpcController:
                 "solver": self._solver.state()}
 
     def restore(self, state: dict) -> None:
-        """Continue from a state() of a controller with the same settings; ValueError if it does not fit."""
+        """Continue from a state() of a controller with the same settings; ValueError if it does not fit.
+
+        Parameters
+        ----------
+        state : dict
+            What :meth:`state` returned (JSON-able: it may have been through ``json``).
+        """
         moves = [tuple(map(float, move)) for move in state["previous_moves"]]
         if len(moves) != self.settings.Nu or any(len(move) != 2 for move in moves):
             raise ValueError(f"state: {len(moves)} previous moves, the controller has Nu = {self.settings.Nu}")

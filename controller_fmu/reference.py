@@ -62,7 +62,13 @@ class ReferenceSettings:
 
     @classmethod
     def default(cls, kind: str) -> "ReferenceSettings":
-        """The documented default of a built-in `kind` (module docstring)."""
+        """The documented default of a built-in `kind` (module docstring).
+
+        Parameters
+        ----------
+        kind : {"step", "square", "sine"}
+            The built-in reference.
+        """
         if kind not in DEFAULTS:
             raise ValueError(f"reference = {kind!r}: must be one of {', '.join(REFERENCE_KINDS)}")
         return replace(cls(), kind=kind, **DEFAULTS[kind])
@@ -101,12 +107,24 @@ class ReferenceGenerator:
 
     @classmethod
     def default(cls, kind: str) -> "ReferenceGenerator":
-        """The generator of the documented default of `kind`."""
+        """The generator of the documented default of `kind`.
+
+        Parameters
+        ----------
+        kind : {"step", "square", "sine"}
+            The built-in reference.
+        """
         return cls(ReferenceSettings.default(kind))
 
     def value(self, t: float) -> tuple[float, float]:
         """r(t) = offset + amplitude shape(t), shape 1 (step), +-1 (square: + in the first half period) or
-        sin(2 pi t / period)."""
+        sin(2 pi t / period).
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        """
         if self.kind == "step":
             shape = 1.0
         elif self.kind == "square":
@@ -117,7 +135,17 @@ class ReferenceGenerator:
         return self._o1 + self._a1 * shape, self._o2 + self._a2 * shape
 
     def preview(self, t: float, N2: int, Ts: float) -> list[tuple[float, float]]:
-        """r(t + Ts), ..., r(t + N2 Ts): the N2 rows FlMpcController.step takes."""
+        """r(t + Ts), ..., r(t + N2 Ts): the N2 rows FlMpcController.step takes.
+
+        Parameters
+        ----------
+        t : float
+            The sample's time, s.
+        N2 : int
+            The controller's upper cost horizon (rows).
+        Ts : float
+            The sampling time, s.
+        """
         offsets = self._preview_offsets.get((N2, Ts))
         if offsets is None:  # once per (N2, Ts): the preview runs every sample
             offsets = self._preview_offsets[(N2, Ts)] = [Ts * j for j in range(1, N2 + 1)]

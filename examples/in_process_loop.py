@@ -21,12 +21,13 @@ stop_time = float(sys.argv[1] if len(sys.argv) > 1 else os.environ.get("TWOLINK_
 settings = ControllerSettings(technique="variable", mapping="exact")
 controller, plant = FlMpcController(settings), Plant()
 reference = ReferenceGenerator.default("square")  # +-0.5 rad and +-1.0 rad, period 4 s
-times, states, torques, targets = [], [], [], []
+rows = []
 for k in range(round(stop_time / settings.Ts)):
     t = k * settings.Ts
     out = controller.step(plant.x, reference.preview(t, settings.N2, settings.Ts))  # exact preview
-    times.append(t), states.append(plant.x), torques.append(out.tau), targets.append(reference.value(t))
+    rows.append((t, plant.x, out.tau, reference.value(t)))
     plant.step(*out.tau, settings.Ts)
+times, states, torques, targets = zip(*rows)
 
 fig, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 5))
 for j, name in ((0, "q1"), (1, "q2")):

@@ -39,7 +39,7 @@ Parameters = Mapping[str, Any]
 class Result(NamedTuple):
     """One closed-loop run: the recorded signals and their metrics; unpacks as ``frame, metrics``.
 
-    Attributes
+    Parameters
     ----------
     frame : pandas.DataFrame
         One row per communication point (s), time first; the columns are
@@ -163,7 +163,7 @@ def simulate(fmu_dir: PathLike = "fmus", *, reference: str = "square", master: s
     description = _description(system, fmu_dir, reference, master, step, delay_compensation, controller, plant)
     frame = run_closed_loop(description, stop_time, progress=progress)
     metrics: dict[str, float] = {}
-    if {"controller", "plant"} <= set(description.order):  # the metrics' instance names
+    if {"controller", "plant"} <= set(description.order or ()):  # the metrics' instance names
         metrics = summary(frame, *torque_limits(description.component("controller").parameters))
     return Result(frame, metrics)
 

@@ -38,7 +38,15 @@ class PlantSettings:
 
     @classmethod
     def from_state(cls, x0, **others) -> "PlantSettings":
-        """The settings starting at x0 = [q1, q1dot, q2, q2dot], the others as given."""
+        """The settings starting at x0 = [q1, q1dot, q2, q2dot], the others as given.
+
+        Parameters
+        ----------
+        x0 : sequence of 4 floats
+            The start state, rad and rad/s.
+        **others
+            The other settings by field name (``integrator="rk4"``, ...).
+        """
         return cls(q_start=(x0[0], x0[2]), qd_start=(x0[1], x0[3]), **others)
 
     @property
@@ -90,7 +98,13 @@ class Plant:
         return total_energy(self.coefficients, self.x)
 
     def actuate(self, tau1: float, tau2: float) -> tuple[float, float]:
-        """The torque the actuators apply: clipped to +-tau_max when saturating."""
+        """The torque the actuators apply: clipped to +-tau_max when saturating.
+
+        Parameters
+        ----------
+        tau1, tau2 : float
+            The torque asked, N.m.
+        """
         if not self.saturate:
             return tau1, tau2
         m1, m2 = self.tau_max
