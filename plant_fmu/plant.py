@@ -14,7 +14,14 @@ PAPER_TORQUE_LIMITS = (200.0, 100.0)  # N.m, |tau1| <= 200, |tau2| <= 100: the p
 
 @dataclass(frozen=True)
 class PlantSettings:
-    """The plant's settings beside the arm's physics: start state, actuators, integrator."""
+    """The plant's settings beside the arm's physics: start state, actuators, integrator.
+
+    Examples
+    --------
+    >>> from plant_fmu import PlantSettings
+    >>> PlantSettings.from_state((0.1, 0.0, -0.2, 0.0), integrator="rk4").q_start
+    (0.1, -0.2)
+    """
 
     q_start: tuple = setting((0.0, 0.0), "Initial angle of link {i}", "rad")
     qd_start: tuple = setting((0.0, 0.0), "Initial angular velocity of link {i}", "rad/s")
@@ -24,7 +31,8 @@ class PlantSettings:
     integrator: str = setting("rk8", "Integrator over each communication step (rk8: fixed-step 8th order, "
                               "default; rk4: fixed-step; dop853: tolerance-controlled)", choices=INTEGRATORS)
     substeps: int = setting(1, "Fixed-step integrators: equal substeps per communication step", minimum=1)
-    rtol: float = setting(1e-10, "dop853: relative tolerance", minimum=0.0, exclusive_minimum=True)
+    rtol: float = setting(1e-10, "dop853: relative tolerance (scipy's floor is 100 machine epsilons)",
+                          minimum=1e-13)
     atol: float = setting(1e-12, "dop853: absolute tolerance", minimum=0.0, exclusive_minimum=True)
 
     def __post_init__(self):
@@ -32,7 +40,15 @@ class PlantSettings:
 
     @classmethod
     def from_state(cls, x0, **others) -> "PlantSettings":
-        """The settings starting at x0 = [q1, q1dot, q2, q2dot], the others as given."""
+        """The settings starting at x0 = [q1, q1dot, q2, q2dot], the others as given.
+
+        Parameters
+        ----------
+        x0 : sequence of 4 floats
+            The start state, rad and rad/s.
+        **others
+            The other settings by field name (``integrator="rk4"``, ...).
+        """
         return cls(q_start=(x0[0], x0[2]), qd_start=(x0[1], x0[3]), **others)
 
     @property
@@ -47,7 +63,26 @@ class NonFiniteInput(ValueError):
 
 
 class Plant:
-    """The two-link arm, its torque limits and an integrator; x = [q1, q1dot, q2, q2dot]."""
+    """The two-link arm, its torque limits and an integrator; x = [q1, q1dot, q2, q2dot].
+
+    The plant FMU runs exactly this object. ``x`` (rad, rad/s) is the current state,
+    ``tau_applied`` (N.m) what the actuators applied over the last step.
+
+    Parameters
+    ----------
+    params : ArmParameters, optional
+        The arm's physics (Table 1 by default).
+    settings : PlantSettings, optional
+        Start state, actuator limits, integrator.
+
+    Examples
+    --------
+    >>> from plant_fmu import ArmParameters, Plant, PlantSettings
+    >>> plant = Plant(ArmParameters(m2=6.0), PlantSettings(q_start=(0.5, -0.3)))
+    >>> x = plant.step(0.0, 0.0, 0.01)   # a free swing over 10 ms
+    >>> len(x), plant.actuate(500.0, -50.0)
+    (4, (200.0, -50.0))
+    """
 
     def __init__(self, params: ArmParameters = ArmParameters(), settings: PlantSettings = PlantSettings()):
         self.params, self.settings = params, settings
@@ -61,17 +96,44 @@ class Plant:
 
     @property
     def energy(self) -> float:
+        """Kinetic plus potential energy, J (potential zero with both links horizontal)."""
         return total_energy(self.coefficients, self.x)
 
     def actuate(self, tau1: float, tau2: float) -> tuple[float, float]:
-        """The torque the actuators apply: clipped to +-tau_max when saturating."""
+        """The torque the actuators apply: clipped to +-tau_max when saturating.
+
+        Parameters
+        ----------
+        tau1, tau2 : float
+            The torque asked, N.m.
+        """
         if not self.saturate:
             return tau1, tau2
         m1, m2 = self.tau_max
         return min(max(tau1, -m1), m1), min(max(tau2, -m2), m2)
 
-    def step(self, tau1: float, tau2: float, dt: float):
-        """Advance the arm over dt with the torque held; returns the new state."""
+    def step(self, tau1: float, tau2: float, dt: float) -> tuple[float, float, float, float]:
+        """Advance the arm over dt with the torque held; returns the new state.
+
+        Parameters
+        ----------
+        tau1, tau2 : float
+            The torque asked of the actuators, N.m (clipped to +-tau_max when saturating).
+        dt : float
+            The step, s.
+
+        Returns
+        -------
+        tuple of 4 floats
+            The new state [q1, q1dot, q2, q2dot] (rad, rad/s), also in ``x``.
+
+        Raises
+        ------
+        NonFiniteInput
+            A NaN or infinite torque (a ValueError); the state is kept.
+        ArithmeticError
+            The state diverged over the step; the state is kept.
+        """
         if not (isfinite(tau1) and isfinite(tau2)):
             name, value = ("tau[1]", tau1) if not isfinite(tau1) else ("tau[2]", tau2)
             raise NonFiniteInput(f"input {name} = {value!r} is not finite")

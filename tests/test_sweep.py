@@ -148,19 +148,20 @@ def test_killed_sweep_resumes_without_loss_or_duplicates(fmu_dir, local_small, t
 
 
 def test_failing_points_are_recorded_not_fatal(fmu_dir, tmp_path):
-    # Ts = 0.015 is a valid setting the 10 ms master cannot run; cvxpy (about 3 ms a step) overruns the time-out
-    spec = write_spec(tmp_path, 'stop_time = 3.0\ntimeout = 1.5\n[grid]\n"controller.solver" = ["cvxpy", "ldp"]\n'
-                                '"controller.Ts" = [0.01, 0.015]\n')
+    # Ts = 0.015 is a valid setting the 10 ms master cannot run; scipy's DOP853 at rtol 1e-13 (about 0.5 ms a
+    # step, 50x rk8) overruns the time-out over 30 s, rk8 takes about 0.3 s
+    spec = write_spec(tmp_path, 'stop_time = 30.0\ntimeout = 1.0\n[grid]\n"plant.integrator" = ["dop853", "rk8"]\n'
+                                '"plant.rtol" = [1e-13]\n"plant.atol" = [1e-16]\n"controller.Ts" = [0.01, 0.015]\n')
     out = tmp_path / "out"
     done = subprocess.run(sweep_args(spec, out, fmu_dir, "--workers", "1"), capture_output=True, text=True,
                           timeout=120, cwd=ROOT)
     assert done.returncode == 0, done.stderr
     frame = pd.read_csv(out / "results.csv")
-    status = {(row["controller.solver"], row["controller.Ts"]): row["status"] for _, row in frame.iterrows()}
-    assert status[("cvxpy", 0.01)] == "timeout: no result after 1.5 s"
-    assert "does not divide the sampling time Ts = 0.015" in status[("ldp", 0.015)]
-    assert "does not divide" in status[("cvxpy", 0.015)]
-    assert status[("ldp", 0.01)] == "ok"  # after a runner was killed for its time-out, the next one ran it
+    status = {(row["plant.integrator"], row["controller.Ts"]): row["status"] for _, row in frame.iterrows()}
+    assert status[("dop853", 0.01)] == "timeout: no result after 1 s"
+    assert "does not divide the sampling time Ts = 0.015" in status[("rk8", 0.015)]
+    assert "does not divide" in status[("dop853", 0.015)]
+    assert status[("rk8", 0.01)] == "ok"  # after a runner was killed for its time-out, the next one ran it
     assert "4 points, 0 already done, 1 ok, 3 failed" in done.stdout
 
 
