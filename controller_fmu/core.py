@@ -334,7 +334,8 @@ class FlMpcController:
             A reference of another shape. A non-finite state or reference is no error:
             the safe torque comes back with ``status`` BAD_INPUT.
         """
-        start = time.perf_counter()
+        budget = self.settings.max_step_time_us
+        start = time.perf_counter() if budget else 0.0
         x = tuple(map(float, x))
         r = self._reference_rows(reference)
         if not all(map(math.isfinite, x)):
@@ -357,7 +358,6 @@ class FlMpcController:
         moves, n_dropped, failure = self._solve(v0, constraints)
         if failure:
             return self._safe_output(x, Status.FALLBACK, failure)
-        budget = self.settings.max_step_time_us
         if budget and (time.perf_counter() - start) * 1e6 > budget:
             return self._safe_output(x, Status.OVERTIME, f"the step took longer than max_step_time_us = {budget:g}")
         self._previous_moves = [(moves[i], moves[i + 1]) for i in range(0, len(moves), 2)]
@@ -385,11 +385,12 @@ class FlMpcController:
     def _unconstrained_minimum(self, r, z) -> list:
         """v0 = [K, -K F] [r; z] (see __init__) as a list, or None if [r; z] is not finite or so large
         (LARGEST) that its products would overflow. A held r(k) is broadcast over the horizon."""
-        if not (np.abs(r).max() < LARGEST and max(map(abs, z)) < LARGEST):  # not <: a NaN fails
-            return None
         self._reference_part[...] = r
         self._state_part[:] = z
-        return self._minimum_gain.dot(self._reference_and_state).tolist()
+        reference_and_state = self._reference_and_state
+        if not np.abs(reference_and_state).max() < LARGEST:  # not >=: a NaN fails
+            return None
+        return self._minimum_gain.dot(reference_and_state).tolist()
 
     def _predict_one_step(self, x):
         """x(k+1) from the controller's arm model under the torque already sent, or None if it blows up."""
@@ -428,7 +429,8 @@ class FlMpcController:
             if status == "optimal":
                 if not all(map(math.isfinite, moves)):
                     return None, n_dropped, "the QP solver returned a non-finite move"
-                violated = _violated_move(moves, kept)
+                checked = getattr(self._solver, "checks_its_solution", False)  # else check each move here
+                violated = None if checked else _violated_move(moves, kept)
                 if violated is not None:
                     return None, n_dropped, f"the QP solver's move {violated} violates its constraints"
                 return moves, n_dropped, ""

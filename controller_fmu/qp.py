@@ -125,6 +125,7 @@ class QpSolver:
     """The contract (module docstring): solve(v0, moves) -> QpResult."""
 
     has_backend = False
+    checks_its_solution = False  # True: an "optimal" v satisfies the moves' constraints, checked by solve itself
 
     def __init__(self, Gamma: np.ndarray):
         self.n = Gamma.shape[1]
@@ -151,6 +152,8 @@ class QpSolver:
 
 class LdpSolver(QpSolver):
     """Eq. (6) by SVD + LDP + NNLS (the paper's algorithm)."""
+
+    checks_its_solution = True  # v0 by _satisfied, an LDP solution against S v >= h (SOLUTION_TOL)
 
     def __init__(self, Gamma: np.ndarray):
         super().__init__(Gamma)
