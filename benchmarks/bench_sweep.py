@@ -16,17 +16,9 @@ import time
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
-from orchestrator.sweep import Runner, run_sweep
-
-SPEC = """stop_time = {stop_time}
-timeout = 300
-[grid]
-"controller.lambda" = {lambdas}
-"controller.technique" = ["tech1", "variable"]
-reference = [{{kind = "square"}}, {{kind = "sine"}}]
-"""
+from orchestrator.bench import sweep_throughput
+from orchestrator.sweep import Runner
 
 
 def main():
@@ -35,22 +27,14 @@ def main():
     parser.add_argument("--stop-time", type=float, default=4.0)
     parser.add_argument("--fmu-dir", default="fmus")
     args = parser.parse_args()
-    lambdas = [float(v) for v in np.geomspace(1e-6, 1e-2, args.points // 4)]
     with tempfile.TemporaryDirectory() as tmp:
-        spec = Path(tmp) / "bench.toml"
-        spec.write_text(SPEC.format(stop_time=args.stop_time, lambdas=lambdas))
         rates = {}
         for workers in (1, 2):
-            out = Path(tmp) / f"w{workers}"
-            start = time.perf_counter()
-            run_sweep(spec, out, Path(args.fmu_dir), workers=workers, progress=False)
-            total = time.perf_counter() - start
-            frame = pd.read_csv(out / "results.csv")
-            assert (frame["status"] == "ok").all(), frame["status"].unique()
-            rates[workers] = len(frame) / total
-            print(f"{workers} worker(s): {len(frame)} points of {args.stop_time:g} s in {total:.1f} s: "
-                  f"{rates[workers]:.2f} points/s; per point: set-up median {frame['setup_s'].median() * 1e3:.1f} ms, "
-                  f"wall median {frame['wall_time_s'].median() * 1e3:.0f} ms")
+            run = sweep_throughput(Path(args.fmu_dir), Path(tmp), workers, args.points, args.stop_time)
+            rates[workers] = run["points_per_s"]
+            print(f"{workers} worker(s): {run['points']} points of {args.stop_time:g} s in {run['wall_s']:.1f} s: "
+                  f"{rates[workers]:.2f} points/s; per point: set-up median {run['setup_median_ms']:.1f} ms, "
+                  f"wall median {run['point_wall_median_ms']:.0f} ms")
         print(f"2 workers / 1 worker: {rates[2] / rates[1]:.2f}x (target >= 1.7x)")
 
         request = {"controller": {}, "plant": {}, "master": "gauss-seidel", "stop_time": 0.01}

@@ -43,7 +43,16 @@ TARGETS = {
     "cosim": ("cosim.ratio_ldp_floor", 2.5, "co-simulation / pythonfmu floor, per step <= 2.5"),
 }
 
-EXTRA_BENCHMARKS: dict = {}  # name -> function(BenchContext) -> {"figures": dict, "rows": list}: the sweep's hook
+EXTRA_BENCHMARKS: dict = {}  # name -> function(BenchContext) -> {"figures": dict, "rows": list}
+SWEEP_TARGET = 1.7  # issue 9: 2 local workers >= 1.7x the throughput of 1 on this 2-core machine
+
+SWEEP_SPEC = """stop_time = {stop_time}
+timeout = 300
+[grid]
+"controller.lambda" = {lambdas}
+"controller.technique" = ["tech1", "variable"]
+reference = [{{kind = "square"}}, {{kind = "sine"}}]
+"""
 
 
 def stats(times_us) -> dict:
@@ -341,6 +350,46 @@ def bench_startup(ctx: BenchContext) -> dict:
 
 
 # ---------------------------------------------------------------- report
+
+# ---------------------------------------------------------------- sweep
+
+def sweep_throughput(fmu_dir: Path, scratch: Path, workers: int, points: int = 24, stop_time: float = 4.0) -> dict:
+    """One sweep of `points` closed loops (`stop_time` s each) with `workers` local runners: points/s over
+    the whole run (runner start-up included) and the median per-point set-up and wall time."""
+    import numpy as np
+    import pandas as pd
+
+    from orchestrator.sweep import run_sweep
+
+    spec = scratch / f"sweep-{workers}.toml"
+    lambdas = [float(v) for v in np.geomspace(1e-6, 1e-2, points // 4)]
+    spec.write_text(SWEEP_SPEC.format(stop_time=stop_time, lambdas=lambdas))
+    out = scratch / f"sweep-{workers}"
+    start = time.perf_counter()
+    run_sweep(spec, out, fmu_dir, workers=workers, progress=False)
+    total = time.perf_counter() - start
+    frame = pd.read_csv(out / "results.csv")
+    if not (frame["status"] == "ok").all():
+        raise RuntimeError(f"sweep benchmark: points failed: {sorted(set(frame['status']))}")
+    return {"points": len(frame), "stop_time_s": stop_time, "wall_s": total, "points_per_s": len(frame) / total,
+            "setup_median_ms": float(frame["setup_s"].median() * 1e3),
+            "point_wall_median_ms": float(frame["wall_time_s"].median() * 1e3)}
+
+
+def bench_sweep(ctx: BenchContext) -> dict:
+    points, stop_time = (8, 2.0) if ctx.quick else (24, 4.0)
+    runs = {workers: sweep_throughput(ctx.fmu_dir, ctx.scratch, workers, points, stop_time) for workers in (1, 2)}
+    ratio = runs[2]["points_per_s"] / runs[1]["points_per_s"]
+    figures = {"workers_1": runs[1], "workers_2": runs[2], "ratio_2_1": ratio}
+    row = ("sweep throughput, 2 / 1 local workers (points of {:g} s, runner start-up included)".format(stop_time),
+           f"{runs[2]['points_per_s']:.2f} / {runs[1]['points_per_s']:.2f} points/s; set-up per point "
+           f"{runs[1]['setup_median_ms']:.0f} ms",
+           f">= {SWEEP_TARGET}: {ratio:.2f}: {'met' if ratio >= SWEEP_TARGET else '**not met**'}")
+    return {"figures": figures, "rows": [row]}
+
+
+EXTRA_BENCHMARKS["sweep"] = bench_sweep
+
 
 def figure(figures: dict, key: str):
     value = figures
