@@ -55,6 +55,37 @@ def test_overshoot_of_a_square_is_the_worst_edge_each_relative_to_its_own_jump()
     assert overshoot(step_response(r, q), 1) == pytest.approx(15.0)
 
 
+def test_overshoot_of_a_step_ignores_the_dip_before_the_rise():
+    """Measured past the new value only: an initial swing the wrong way (which a band measure would count) is not."""
+    r = [0.0] * 2 + [0.5] * 18
+    q = [0.0, 0.0, -0.3, 0.2, 0.55] + [0.5] * 15
+    assert overshoot(step_response(r, q), 1) == pytest.approx(100 * 0.05 / 0.5)
+
+
+def test_each_jump_is_measured_from_the_level_just_before_it_even_one_sample_long():
+    r = [0.0] * 3 + [1.0] + [2.0] * 16
+    q = [0.0] * 3 + [1.0, 2.3] + [2.0] * 15  # 0.3 past 2 after a jump of 1: 30 %
+    assert overshoot(step_response(r, q), 1) == pytest.approx(30.0)
+
+
+@pytest.mark.parametrize("n_jumps, expected", [(5, 10.0), (6, 30.0)])
+def test_up_to_a_quarter_of_the_samples_jumping_is_still_piecewise_constant(n_jumps, expected):
+    """22 samples: 5 jumps (<= 22 // 4) are steps, each measured on its own; 6 make it a varying reference.
+
+    Levels alternate 1 / 0 from sample 2 on (jumps at 2, 5, 8, ...); q dips to -0.3 at each rise, then passes
+    1 by 0.1. As steps: 0.1 past a jump of 1 (10 %), the dip is no overshoot. As a band of width 1: 0.3 below it.
+    """
+    r = [0.0] * 22
+    for k in range(n_jumps):
+        for i in range(2 + 3 * k, 22):
+            r[i] = float((k + 1) % 2)
+    q = [value + 0.1 if value == 1.0 else value for value in r]
+    for i in range(1, 22):
+        if r[i] > r[i - 1]:
+            q[i] = -0.3
+    assert overshoot(step_response(r, q), 1) == pytest.approx(expected)
+
+
 def test_overshoot_of_a_varying_reference_is_relative_to_the_band_it_spans():
     t = np.arange(200) * 0.01
     r = np.sin(2 * np.pi * t)  # spans [-1, 1]: a band 2 wide
@@ -62,6 +93,8 @@ def test_overshoot_of_a_varying_reference_is_relative_to_the_band_it_spans():
     assert overshoot(high, 1) == pytest.approx(100 * 0.1 / 2.0, rel=1e-3)
     low = table(t, r, r - 0.3)  # 0.3 below the band's lower edge, never above
     assert overshoot(low, 1) == pytest.approx(100 * 0.3 / 2.0, rel=1e-3)
+    above = table(t, r, r + 0.2)  # 0.2 above the band, and 0.2 inside its lower edge
+    assert overshoot(above, 1) == pytest.approx(100 * 0.2 / 2.0, rel=1e-3)
     inside = table(t, r, 0.5 * r)
     assert overshoot(inside, 1) == 0.0
 
@@ -77,23 +110,26 @@ def test_summary_of_a_small_run():
                   r2=[0.0] * 6, q2=[0.1, 0.0, 0.0, 0.0, 0.0, 0.0],
                   **{"controller.tau[1]": [0.0, 150.0, -200.0, 10.0, 0.0, 0.0],
                      "controller.tau[2]": [0.0, -100.0, 40.0, 0.0, 0.0, 0.0],
-                     "controller.tau_mpc[1]": [0.0, 150.0, -230.0, 10.0, 0.0, 0.0],
+                     "controller.tau_mpc[1]": [0.0, 150.0, -280.0, 10.0, 0.0, 0.0],
                      "controller.tau_mpc[2]": [0.0, -145.0, 40.0, 0.0, 0.0, 0.0],
-                     "controller.step_time_us": [1000.0, 5.0, 0.0, 7.0, 9.0, 0.0]})
+                     "controller.step_time_us": [1000.0, 5.0, 0.0, 7.0, 9.0, 0.5]})
     m = summary(frame)
     assert m["iae_q1"] == pytest.approx(1.0 * 0.01 + 0.5 * 0.01)
     assert m["iae_q2"] == pytest.approx(0.1 * 0.01)
     assert (m["max_abs_tau1"], m["max_abs_tau2"]) == (200.0, 100.0)
-    assert (m["max_abs_tau_mpc1"], m["max_abs_tau_mpc2"]) == (230.0, 145.0)
-    assert m["max_violation"] == pytest.approx(max(230.0 - limits[0], 145.0 - limits[1]))
+    assert (m["max_abs_tau_mpc1"], m["max_abs_tau_mpc2"]) == (280.0, 145.0)
+    assert m["max_violation"] == pytest.approx(max(280.0 - limits[0], 145.0 - limits[1]))
     assert m["overshoot_q1"] == 0.0 and m["overshoot_q2"] == 0.0
-    # The first row (1000 us) and the rows between samples (0) are left out: 5, 7, 9 us.
-    assert m["step_time_us_median"] == 7.0
-    assert m["step_time_us_p99"] == pytest.approx(7.0 + 0.98 * (9.0 - 7.0))  # linear, rank 0.99 * (3 - 1)
+    # The first row (1000 us) and the rows between samples (0) are left out: 0.5, 5, 7, 9 us.
+    assert m["step_time_us_median"] == 6.0
+    assert m["step_time_us_p99"] == pytest.approx(7.0 + 0.97 * (9.0 - 7.0))  # linear, rank 0.99 * (4 - 1)
     text = format_summary(m)
-    for expected in ("0.0150, 0.0010 rad.s", "200.0, 100.0 N.m", "230.0, 145.0 N.m", "45.00 N.m",
-                     "0.0, 0.0 %", "median 7.0 us", "p99 9.0 us"):
+    for expected in ("0.0150, 0.0010 rad.s", "200.0, 100.0 N.m", "280.0, 145.0 N.m", "80.00 N.m",
+                     "0.0, 0.0 %", "median 6.0 us", "p99 8.9 us"):
         assert expected in text
+    assert [line.split(":")[0] for line in text.split("\n")] == [
+        "IAE q1, q2", "max |tau| sent 1, 2", "max |tau| asked 1, 2", "max torque beyond the limits", "overshoot q1, q2",
+        "controller step time"]
 
 
 def test_summary_has_no_violation_within_the_limits_and_no_step_time_without_samples():

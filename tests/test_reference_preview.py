@@ -4,6 +4,7 @@ preview(t, N2, Ts) must be r(t + Ts), ..., r(t + N2 Ts): the rows just before an
 tell a preview one sample early (r(t), ..., r(t + (N2 - 1) Ts)) from the right one.
 """
 import math
+import re
 
 import numpy as np
 import pytest
@@ -93,21 +94,24 @@ def test_defaults_are_the_documented_ones():
     assert (sine_default.kind, sine_default.period, tuple(sine_default.amplitude)) == ("sine", 1.1, (0.4, 1.25))
     step_default = ReferenceGenerator.default("step")
     assert step_default.value(0.0) == (0.5, 1.0)
+    plain = ReferenceGenerator()  # the constructor's defaults are the default square
+    assert (plain.kind, plain.period, tuple(plain.amplitude), tuple(plain.offset)) == ("square", 4.0, (0.5, 1.0),
+                                                                                      (0.0, 0.0))
 
 
 @pytest.mark.parametrize("args, message", [
-    (("ramp",), "reference kind 'ramp'"),
-    (("sine", (0.5, 1.0), 0.0), "period 0.0: must be a finite number > 0"),
-    (("sine", (0.5, 1.0), math.inf), "period inf"),
-    (("sine", (0.5,)), "amplitude"),
-    (("sine", (0.5, math.nan)), "amplitude"),
-    (("sine", (0.5, 1.0), 1.0, (0.0, math.inf)), "offset"),
+    (("ramp",), "reference kind 'ramp': must be one of step, square, sine"),
+    (("sine", (0.5, 1.0), 0.0), "reference period 0.0: must be a finite number > 0"),
+    (("sine", (0.5, 1.0), math.inf), "reference period inf"),
+    (("sine", (0.5,)), "reference amplitude (0.5,): must be two finite numbers"),
+    (("sine", (0.5, math.nan)), "reference amplitude (0.5, nan)"),
+    (("sine", (0.5, 1.0), 1.0, (0.0, math.inf)), "reference offset (0.0, inf): must be two finite numbers"),
 ])
 def test_invalid_references_are_refused_naming_the_setting(args, message):
-    with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
+    with pytest.raises(ValueError, match="^" + re.escape(message)):
         ReferenceGenerator(*args)
 
 
 def test_unknown_default_is_refused():
-    with pytest.raises(ValueError, match="reference kind 'ramp'"):
+    with pytest.raises(ValueError, match="^reference kind 'ramp': must be one of step, square, sine$"):
         ReferenceGenerator.default("ramp")
