@@ -50,7 +50,10 @@ class Plant:
             if not math.isfinite(value):
                 raise NonFiniteInput(f"input {name} = {value!r} is not finite")
         applied = self.actuate(tau1, tau2)
-        x = self.integrator.step(self.x, applied[0], applied[1], dt)
+        try:
+            x = self.integrator.step(self.x, applied[0], applied[1], dt)
+        except ValueError as error:  # math.sin of an angle that overflowed to inf within the step
+            raise ArithmeticError(f"the state became non-finite over the step: {error}") from error
         if not all(math.isfinite(v) for v in x):
             raise ArithmeticError(f"the state became non-finite over the step: {x}")
         self.x, self.tau_applied = x, applied

@@ -9,7 +9,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from controller_fmu.core import ControllerSettings, FlMpcController
+from controller_fmu.core import ControllerSettings, FlMpcController, Status
 from plant_fmu.plant import Plant
 
 X0 = (0.3, 1.5, -0.6, -2.0)
@@ -78,3 +78,10 @@ def test_a_held_reference_is_the_same_with_and_without_the_shift():
     settings = ControllerSettings(delay_compensation=True)
     constant = np.tile(FAR, (settings.N2, 1))
     assert FlMpcController(settings).step(X0, FAR) == FlMpcController(settings).step(X0, constant)
+
+
+def test_a_huge_state_is_a_fallback_not_an_exception():
+    """The prediction overflows (sin of an infinite angle inside the step): safe torque, Status.FALLBACK."""
+    out = FlMpcController(ControllerSettings(delay_compensation=True)).step((0.3, 1e100, 0.0, 0.0), (0.0, 0.0))
+    assert out.status == Status.FALLBACK
+    assert all(lo <= t <= hi for t, lo, hi in zip(out.tau, (-200.0, -100.0), (200.0, 100.0)))
