@@ -75,3 +75,14 @@ def test_unknown_integrators_are_refused_listing_the_choices():
         make_integrator(QDD, "euler")
     with pytest.raises(ValueError, match=r"^integrator 'dop853': must be one of \['rk4', 'rk8'\]$"):
         FixedStepIntegrator(QDD, "dop853", 1)
+
+
+def test_coefficients_of_an_arm_whose_lengths_are_not_one():
+    """Eq. (18) by hand for l1 = 2 (Table 1's l1 = 1 hides l1 against l1^2 or 1 / l1)."""
+    arm = ArmParameters(m1=10.0, m2=5.0, l1=2.0, l2=1.5, lc1=0.8, lc2=0.6, I1=1.0, I2=0.5, g=9.81)
+    c = arm.coefficients()
+    assert c.H11 == pytest.approx(10 * 0.64 + 5 * 4 + 1.0)   # m1 lc1^2 + m2 l1^2 + I1 = 27.4
+    assert c.H22 == pytest.approx(5 * 0.36 + 0.5)            # m2 lc2^2 + I2 = 2.3
+    assert c.H12 == pytest.approx(5 * 2 * 0.6) and c.h == pytest.approx(6.0)  # m2 l1 lc2
+    assert c.g11 == pytest.approx(-(10 * 0.8 + 5 * 2) * 9.81)  # -176.58
+    assert c.g22 == pytest.approx(-5 * 0.6 * 9.81)            # -29.43
