@@ -86,3 +86,12 @@ def test_coefficients_of_an_arm_whose_lengths_are_not_one():
     assert c.H12 == pytest.approx(5 * 2 * 0.6) and c.h == pytest.approx(6.0)  # m2 l1 lc2
     assert c.g11 == pytest.approx(-(10 * 0.8 + 5 * 2) * 9.81)  # -176.58
     assert c.g22 == pytest.approx(-5 * 0.6 * 9.81)            # -29.43
+
+
+@pytest.mark.parametrize("rtol, atol", [(1e-12, 1e-3), (1e-3, 1e-12)])
+def test_the_plants_tolerances_reach_its_integrator(rtol, atol):
+    """Loose on one side, tight on the other: each setting changes a 2 s step, and the plant's is the one used."""
+    plant = Plant(x0=X0, saturate=False, integrator="dop853", rtol=rtol, atol=atol)
+    x = plant.step(0.0, 0.0, 2.0)
+    assert x == make_integrator(QDD, "dop853", rtol=rtol, atol=atol).step(X0, 0.0, 0.0, 2.0)
+    assert x != make_integrator(QDD, "dop853").step(X0, 0.0, 0.0, 2.0)
