@@ -8,7 +8,7 @@ RESULTS ?= results
 PUBLIC_MODULES := orchestrator/api.py orchestrator/master.py controller_fmu/core.py controller_fmu/reference.py \
                   plant_fmu/plant.py plant_fmu/model.py
 
-.PHONY: demo test bench clean docs doctest typecheck
+.PHONY: demo test bench mutate clean docs doctest typecheck
 
 $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -43,5 +43,18 @@ bench: $(BIN)/.installed
 	$(BIN)/python benchmarks/bench_qp.py
 	$(BIN)/python benchmarks/bench_cosim.py
 
+# Mutation testing with mutmut (settings in setup.cfg, survivors in docs/mutation.md): not part of `make test`
+# or CI. MUTANTS picks some by name, e.g. make mutate MUTANTS='controller_fmu.mappings.*'; CHILDREN workers.
+MUTANTS ?=
+CHILDREN ?= 2
+
+$(BIN)/.mutmut: $(BIN)/.installed
+	$(BIN)/python -m pip install --quiet -e '.[test,parquet,cluster,mutation]'
+	touch $@
+
+mutate: $(BIN)/.mutmut
+	$(BIN)/mutmut run --max-children $(CHILDREN) $(MUTANTS) > mutants-run.log 2>&1 || (tail -c 2000 mutants-run.log; false)
+	$(BIN)/python tools/mutation_scores.py
+
 clean:
-	rm -rf $(VENV) $(RESULTS) fmus/*.fmu
+	rm -rf $(VENV) $(RESULTS) fmus/*.fmu mutants mutants-run.log
