@@ -45,15 +45,16 @@ bench: $(BIN)/.installed
 
 # Mutation testing with mutmut (settings in setup.cfg, survivors in docs/mutation.md): not part of `make test`
 # or CI. MUTANTS picks some by name, e.g. make mutate MUTANTS='controller_fmu.mappings.*'; CHILDREN workers.
+# TWOLINK_NATIVE=0: the plant's Python Runge-Kutta step runs (the one mutated), not the compiled one.
 MUTANTS ?=
 CHILDREN ?= 2
 
 $(BIN)/.mutmut: $(BIN)/.installed
-	$(BIN)/python -m pip install --quiet -e '.[test,parquet,cluster,mutation]'
+	$(BIN)/python -m pip install --quiet -e '.[test,parquet,cluster,docs,mutation]'
 	touch $@
 
 mutate: $(BIN)/.mutmut
-	$(BIN)/mutmut run --max-children $(CHILDREN) $(MUTANTS) > mutants-run.log 2>&1 || (tail -c 2000 mutants-run.log; false)
+	TWOLINK_NATIVE=0 $(BIN)/mutmut run --max-children $(CHILDREN) $(MUTANTS) > mutants-run.log 2>&1 || (tail -c 2000 mutants-run.log; false)
 	$(BIN)/python tools/mutation_scores.py
 
 clean:

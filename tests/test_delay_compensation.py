@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from controller_fmu.core import ControllerSettings, FlMpcController, Status
-from plant_fmu.plant import Plant
+from plant_fmu.plant import Plant, PlantSettings
 
 X0 = (0.3, 1.5, -0.6, -2.0)
 X1 = (0.31, 1.4, -0.62, -1.9)
@@ -31,7 +31,7 @@ def shifted(preview):
 
 def predicted(settings, x, tau):
     """x(k+1) from x(k) under tau, with the controller's arm model; the plant clips, tau is already within."""
-    return Plant(settings.arm, x0=x, saturate=False).step(*tau, settings.Ts)
+    return Plant(settings.arm, PlantSettings.from_state(x, saturate=False)).step(*tau, settings.Ts)
 
 
 def compare_two_steps(settings, references):
@@ -65,7 +65,7 @@ def test_the_prediction_uses_the_torque_sent_not_the_one_asked_for(mapping, tech
     assert np.max(np.abs(np.subtract(got[0].tau_mpc, got[0].tau))) > 100.0
     assert got == expected
     # The torque sent is the one that acts on the plant: the saturating plant under tau_mpc moves alike.
-    acting = Plant(settings.arm, x0=X1).step(*got[0].tau_mpc, settings.Ts)
+    acting = Plant(settings.arm, PlantSettings.from_state(X1)).step(*got[0].tau_mpc, settings.Ts)
     np.testing.assert_allclose(acting, predicted(settings, X1, got[0].tau), rtol=0, atol=1e-15)
     # Guard: predicted under tau_mpc the velocities are off (10 ms of ~100 N.m more: ~0.1 rad/s), and the control too.
     wrong = FlMpcController(settings)

@@ -113,7 +113,7 @@ def test_summary_of_a_small_run():
                      "controller.tau_mpc[1]": [0.0, 150.0, -280.0, 10.0, 0.0, 0.0],
                      "controller.tau_mpc[2]": [0.0, -145.0, 40.0, 0.0, 0.0, 0.0],
                      "controller.step_time_us": [1000.0, 5.0, 0.0, 7.0, 9.0, 0.5]})
-    m = summary(frame)
+    m = summary(frame, (-limits[0], -limits[1]), limits)
     assert m["iae_q1"] == pytest.approx(1.0 * 0.01 + 0.5 * 0.01)
     assert m["iae_q2"] == pytest.approx(0.1 * 0.01)
     assert (m["max_abs_tau1"], m["max_abs_tau2"]) == (200.0, 100.0)
@@ -123,6 +123,10 @@ def test_summary_of_a_small_run():
     # The first row (1000 us) and the rows between samples (0) are left out: 0.5, 5, 7, 9 us.
     assert m["step_time_us_median"] == 6.0
     assert m["step_time_us_p99"] == pytest.approx(7.0 + 0.97 * (9.0 - 7.0))  # linear, rank 0.99 * (4 - 1)
+    # The run's own limits, per joint: -280 is 30 N.m below -250 with -145 within +-150; -145 is 25 N.m below
+    # -120 with -280 within +-300.
+    assert summary(frame, (-250.0, -150.0), (250.0, 150.0))["max_violation"] == pytest.approx(30.0)
+    assert summary(frame, (-300.0, -120.0), (300.0, 120.0))["max_violation"] == pytest.approx(25.0)
     text = format_summary(m)
     for expected in ("0.0150, 0.0010 rad.s", "200.0, 100.0 N.m", "280.0, 145.0 N.m", "80.00 N.m",
                      "0.0, 0.0 %", "median 6.0 us", "p99 8.9 us"):
@@ -137,7 +141,7 @@ def test_summary_has_no_violation_within_the_limits_and_no_step_time_without_sam
                   **{"controller.tau[1]": [0.0, -150.0, 0.0], "controller.tau[2]": [0.0, 50.0, 0.0],
                      "controller.tau_mpc[1]": [0.0, -150.0, 0.0], "controller.tau_mpc[2]": [0.0, 50.0, 0.0],
                      "controller.step_time_us": [3.0, 0.0, 0.0]})
-    m = summary(frame)
+    m = summary(frame, (-200.0, -100.0), (200.0, 100.0))
     assert m["max_violation"] == 0.0
     assert m["max_abs_tau1"] == 150.0 and m["max_abs_tau2"] == 50.0
     assert math.isnan(m["step_time_us_median"]) and math.isnan(m["step_time_us_p99"])

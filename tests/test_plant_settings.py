@@ -1,6 +1,7 @@
 """Plant and make_integrator: their default settings and the messages that name a bad setting or input
 (the FMU passes these messages on to the user). Found open by mutation testing (docs/mutation.md)."""
 import math
+import re
 
 import numpy as np
 import pytest
@@ -8,7 +9,7 @@ from scipy.integrate import solve_ivp
 
 from plant_fmu.integrators import RK8, FixedStepIntegrator, make_integrator
 from plant_fmu.model import ArmParameters, acceleration_law
-from plant_fmu.plant import NonFiniteInput, Plant
+from plant_fmu.plant import NonFiniteInput, Plant, PlantSettings
 from test_plant_model import reference_rhs  # eq. (17)-(18) as printed, solved by numpy
 
 QDD = acceleration_law(ArmParameters().coefficients())
@@ -22,7 +23,7 @@ def long_step_reference():
 
 def test_dop853_defaults_are_tight_in_plant_and_make_integrator(long_step_reference):
     """rtol 1e-10, atol 1e-12 by default: one 2 s step within 1e-7 (scipy's own defaults miss by ~1e-4)."""
-    plant = Plant(x0=X0, saturate=False, integrator="dop853")
+    plant = Plant(settings=PlantSettings.from_state(X0, saturate=False, integrator="dop853"))
     assert np.max(np.abs(np.array(plant.step(0.0, 0.0, 2.0)) - long_step_reference)) < 1e-7
     x = make_integrator(QDD, "dop853").step(X0, 0.0, 0.0, 2.0)
     assert np.max(np.abs(np.array(x) - long_step_reference)) < 1e-7
@@ -38,20 +39,25 @@ def test_nothing_is_applied_before_the_first_step():
 
 
 def test_small_positive_torque_limits_are_allowed_and_others_refused_by_name():
-    plant = Plant(tau_max=(0.5, 0.25))
+    plant = Plant(settings=PlantSettings(tau_max=(0.5, 0.25)))
     plant.step(1.0, -1.0, 0.01)
     assert plant.tau_applied == (0.5, -0.25)
-    with pytest.raises(ValueError, match=r"^parameter tau_max\[2\] = 0.0: must be a finite number > 0$"):
-        Plant(tau_max=(200.0, 0.0))
+    with pytest.raises(ValueError, match=r"^tau_max\[2\] = 0.0: must be > 0$"):
+        PlantSettings(tau_max=(200.0, 0.0))
+
+
+def test_rtol_down_to_scipys_floor_is_allowed_and_below_it_refused_by_name():
+    assert PlantSettings(integrator="dop853", rtol=1e-13).rtol == 1e-13
+    with pytest.raises(ValueError, match="^rtol = 9e-14: must be >= 1e-13$"):
+        PlantSettings(integrator="dop853", rtol=9e-14)
 
 
 @pytest.mark.parametrize("index, name", [(0, "q_start[1]"), (1, "qd_start[1]"), (2, "q_start[2]"), (3, "qd_start[2]")])
 def test_a_non_finite_start_is_refused_naming_the_parameter(index, name):
     x0 = [0.0] * 4
     x0[index] = math.nan
-    with pytest.raises(ValueError, match=r"^parameter " + name.replace("[", r"\[").replace("]", r"\]")
-                       + " = nan: must be finite$"):
-        Plant(x0=x0)
+    with pytest.raises(ValueError, match=r"^" + re.escape(name) + " = nan: must be a finite number$"):
+        PlantSettings.from_state(x0)
 
 
 @pytest.mark.parametrize("tau, name", [((math.inf, 0.0), r"tau\[1\] = inf"), ((0.0, math.nan), r"tau\[2\] = nan")])
@@ -64,8 +70,10 @@ def test_a_non_finite_torque_is_refused_naming_the_input(tau, name):
 @pytest.mark.parametrize("speed", [1e100, 1e150, 1e200])
 def test_a_state_that_overflows_is_an_arithmetic_error_and_the_state_kept(integrator, speed):
     """Whether the overflow ends in nan (checked after the step) or in sin(inf) within it (a ValueError)."""
-    plant = Plant(x0=(0.3, speed, 0.0, 0.0), integrator=integrator)
-    with pytest.raises(ArithmeticError, match="^the state became non-finite over the step: "):
+    plant = Plant(settings=PlantSettings.from_state((0.3, speed, 0.0, 0.0), integrator=integrator))
+    message = f"the arm's state diverged over the step of 0.01 s from x = {(0.3, speed, 0.0, 0.0)} with the torque " \
+              "(0.0, 0.0) applied; the state is kept"
+    with pytest.raises(ArithmeticError, match="^" + re.escape(message) + "$"):
         plant.step(0.0, 0.0, 0.01)
     assert plant.x == (0.3, speed, 0.0, 0.0)
 
@@ -73,6 +81,8 @@ def test_a_state_that_overflows_is_an_arithmetic_error_and_the_state_kept(integr
 def test_unknown_integrators_are_refused_listing_the_choices():
     with pytest.raises(ValueError, match="^integrator 'euler': must be one of rk8, rk4, dop853$"):
         make_integrator(QDD, "euler")
+    with pytest.raises(ValueError, match="^integrator = 'euler': must be one of rk8, rk4, dop853$"):
+        PlantSettings(integrator="euler")
     with pytest.raises(ValueError, match=r"^integrator 'dop853': must be one of \['rk4', 'rk8'\]$"):
         FixedStepIntegrator(QDD, "dop853", 1)
 
@@ -91,7 +101,7 @@ def test_coefficients_of_an_arm_whose_lengths_are_not_one():
 @pytest.mark.parametrize("rtol, atol", [(1e-12, 1e-3), (1e-3, 1e-12)])
 def test_the_plants_tolerances_reach_its_integrator(rtol, atol):
     """Loose on one side, tight on the other: each setting changes a 2 s step, and the plant's is the one used."""
-    plant = Plant(x0=X0, saturate=False, integrator="dop853", rtol=rtol, atol=atol)
+    plant = Plant(settings=PlantSettings.from_state(X0, saturate=False, integrator="dop853", rtol=rtol, atol=atol))
     x = plant.step(0.0, 0.0, 2.0)
     assert x == make_integrator(QDD, "dop853", rtol=rtol, atol=atol).step(X0, 0.0, 0.0, 2.0)
     assert x != make_integrator(QDD, "dop853").step(X0, 0.0, 0.0, 2.0)

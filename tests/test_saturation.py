@@ -2,7 +2,7 @@
 import pytest
 
 from orchestrator.fmu_instance import FmuInstance
-from plant_fmu.plant import Plant
+from plant_fmu.plant import Plant, PlantSettings
 
 X0 = (0.4, -0.3, -0.2, 0.5)
 DT = 0.01
@@ -33,12 +33,12 @@ OWN = [
 
 def reference_step(tau):
     """The state after one step of the unsaturated arm under `tau` (the clip is what is tested, not the integrator)."""
-    return Plant(x0=X0, saturate=False).step(*tau, DT)
+    return Plant(settings=PlantSettings.from_state(X0, saturate=False)).step(*tau, DT)
 
 
 @pytest.mark.parametrize("commanded, applied", PAPER_LIMITS)
 def test_plant_clips_each_joint_at_its_own_paper_limit(commanded, applied):
-    plant = Plant(x0=X0)
+    plant = Plant(settings=PlantSettings.from_state(X0))
     assert plant.actuate(*commanded) == applied
     x = plant.step(*commanded, DT)
     assert plant.tau_applied == applied
@@ -47,14 +47,14 @@ def test_plant_clips_each_joint_at_its_own_paper_limit(commanded, applied):
 
 @pytest.mark.parametrize("commanded, applied", OWN)
 def test_plant_clips_each_joint_at_its_own_configured_limit(commanded, applied):
-    plant = Plant(x0=X0, tau_max=OWN_LIMITS)
+    plant = Plant(settings=PlantSettings.from_state(X0, tau_max=OWN_LIMITS))
     plant.step(*commanded, DT)
     assert plant.tau_applied == applied
     assert plant.x == reference_step(applied)
 
 
 def test_without_saturation_the_torque_passes_unclipped():
-    plant = Plant(x0=X0, saturate=False)
+    plant = Plant(settings=PlantSettings.from_state(X0, saturate=False))
     plant.step(1e3, -1e3, DT)
     assert plant.tau_applied == (1e3, -1e3)
 

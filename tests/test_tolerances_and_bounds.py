@@ -5,10 +5,10 @@ import math
 
 import numpy as np
 import pytest
+import scipy.integrate
 from scipy.integrate import solve_ivp
 
 from controller_fmu.mappings import IDENTITY, MoveConstraints, admits, decoupling_eigenvalues, torque_excess
-from plant_fmu import integrators
 from plant_fmu.integrators import make_integrator
 from plant_fmu.model import ArmParameters, acceleration_law
 from test_plant_model import reference_rhs  # eq. (17)-(18) as printed, solved by numpy
@@ -31,7 +31,8 @@ def test_dop853_meets_tight_tolerances_over_one_long_step(long_step_reference):
 def test_dop853_failure_is_reported_with_scipy_message(monkeypatch):
     class Failed:
         success, message = False, "step size became too small"
-    monkeypatch.setattr(integrators, "solve_ivp", lambda *args, **kwargs: Failed())
+    # dop853 imports scipy's solve_ivp within its step (the FMUs import no scipy by default): patched at scipy.
+    monkeypatch.setattr(scipy.integrate, "solve_ivp", lambda *args, **kwargs: Failed())
     with pytest.raises(RuntimeError, match="^DOP853 failed: step size became too small$"):
         make_integrator(acceleration_law(C), "dop853").step(X0, 0.0, 0.0, 0.01)
 
@@ -46,7 +47,7 @@ def test_centre_of_mass_at_the_link_end_is_allowed():
     """lc in (0, l]: a point mass at the tip is a valid arm."""
     arm = ArmParameters(lc1=1.0, lc2=1.0)
     assert (arm.lc1, arm.lc2) == (arm.l1, arm.l2)
-    with pytest.raises(ValueError, match="lc2"):
+    with pytest.raises(ValueError, match=r"^lc2 = 1\.000000001: must be <= l2 = 1\.0$"):
         ArmParameters(lc2=1.0 + 1e-9)
 
 
