@@ -12,6 +12,7 @@ import pandas as pd  # noqa: E402
 from orchestrator.closed_loop import run_closed_loop  # noqa: E402
 from orchestrator.csv_output import OutputSet  # noqa: E402
 from orchestrator.errors import Interrupted  # noqa: E402
+from orchestrator import interrupts  # noqa: E402
 from orchestrator.metrics import summary  # noqa: E402
 from orchestrator.models import torque_limits  # noqa: E402
 from orchestrator.scenario import closed_loop  # noqa: E402
@@ -120,8 +121,11 @@ def write_comparison(fmu_dir: Path, out_dir: Path, stop_time: float = 10.0, mast
             for number, reference in zip((6, 7), REFERENCES):
                 title = (f"Fig. {number} reproduced: {reference} reference, tail = {tail}"
                          f"{' (default)' if tail == default_tail else ''}, master = {master}")
-                save_figure(figure(runs, reference, title, tau_min, tau_max),
-                            output.path(f"fig{number}_{reference}{suffix}.png"))
+                # matplotlib imports parts of itself while drawing: a KeyboardInterrupt in the middle of an
+                # import leaves a half-imported module (seen: ImportError, exit 1). Ctrl-C waits for the figure.
+                with interrupts.deferred():
+                    save_figure(figure(runs, reference, title, tau_min, tau_max),
+                                output.path(f"fig{number}_{reference}{suffix}.png"))
         output.commit()
     return output
 
