@@ -75,7 +75,7 @@ SOLUTION_TOL = 1e-7        # an LDP solution violating S v >= h by more: the NNL
 # cvxpy backends able to solve this QP, with the settings that make them accurate to 1e-6.
 BACKEND_SETTINGS = {
     "CLARABEL": {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10},
-    "OSQP": {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iter": 100000, "polish": False},
+    "OSQP": {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iter": 100000, "polishing": False},
     "SCS": {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iters": 100000},
     "DAQP": {},
 }
