@@ -111,8 +111,8 @@ class FLMPCController(DeclaredSlave):
             r_now = (i["r[1]"], i["r[2]"])
             reference = r_now
         else:
-            r_now = self.generator.value(t)
-            reference = self.generator.preview(t, self.controller.settings.N2, Ts)
+            rows = self.generator.preview(t, self.controller.settings.N2, Ts, now=True)  # r(t), then the preview
+            r_now, reference = tuple(rows[0].tolist()), rows[1:]
         start = time.perf_counter()
         out = self.controller.step(x, reference)
         elapsed = (time.perf_counter() - start) * 1e6

@@ -27,6 +27,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
+import numpy as np
+
 from declarations import check, setting
 
 REFERENCE_KINDS = ("step", "square", "sine")
@@ -75,7 +77,9 @@ class ReferenceSettings:
 
 
 class ReferenceGenerator:
-    """r(t) of a built-in reference and its preview, in plain floats (the FMU runs them every sample).
+    """r(t) of a built-in reference and its preview, one vectorized formula (the FMU runs it every sample).
+
+    :meth:`value` and :meth:`preview` both evaluate :meth:`at`: one definition of the signal.
 
     Parameters
     ----------
@@ -93,8 +97,8 @@ class ReferenceGenerator:
     >>> square = ReferenceGenerator.default("square")
     >>> square.value(0.0), square.value(3.0)
     ((0.5, 1.0), (-0.5, -1.0))
-    >>> len(square.preview(0.0, 20, 0.01))
-    20
+    >>> square.preview(0.0, 20, 0.01).shape
+    (20, 2)
     """
 
     def __init__(self, settings: ReferenceSettings):
@@ -102,8 +106,8 @@ class ReferenceGenerator:
             raise ValueError(f"reference = {settings.kind!r}: a generator needs one of {', '.join(REFERENCE_KINDS)}")
         self.settings = settings
         self.kind, self.period = settings.kind, settings.period
-        (self._a1, self._a2), (self._o1, self._o2) = settings.amplitude, settings.offset
-        self._preview_offsets = {}
+        self._amplitude, self._offset = np.array(settings.amplitude, float), np.array(settings.offset, float)
+        self._offsets: dict = {}  # (N2, Ts) -> [0, Ts, ..., N2 Ts]
 
     @classmethod
     def default(cls, kind: str) -> "ReferenceGenerator":
@@ -116,26 +120,39 @@ class ReferenceGenerator:
         """
         return cls(ReferenceSettings.default(kind))
 
+    def at(self, times) -> np.ndarray:
+        """r at each of `times`, rows [q1_ref, q2_ref]: offset + amplitude shape(t), shape 1 (step), +-1
+        (square: + in the first half period) or sin(2 pi t / period). The one definition of the signal.
+
+        Parameters
+        ----------
+        times : array_like of float, shape (n,)
+            Times, s.
+        """
+        if self.kind == "step":
+            shape = np.ones(len(times))
+        else:
+            phase = np.divide(times, self.period)
+            if self.kind == "square":
+                shape = np.where(phase - np.floor(phase) < 0.5, 1.0, -1.0)
+            else:
+                shape = np.sin(2.0 * math.pi * phase)
+        return self._offset + self._amplitude * shape[:, np.newaxis]
+
     def value(self, t: float) -> tuple[float, float]:
-        """r(t) = offset + amplitude shape(t), shape 1 (step), +-1 (square: + in the first half period) or
-        sin(2 pi t / period).
+        """r(t) = [q1_ref, q2_ref] (:meth:`at`).
 
         Parameters
         ----------
         t : float
             Time, s.
         """
-        if self.kind == "step":
-            shape = 1.0
-        elif self.kind == "square":
-            phase = t / self.period
-            shape = 1.0 if phase - math.floor(phase) < 0.5 else -1.0
-        else:
-            shape = math.sin(2.0 * math.pi * (t / self.period))
-        return self._o1 + self._a1 * shape, self._o2 + self._a2 * shape
+        r1, r2 = self.at([t])[0].tolist()
+        return r1, r2
 
-    def preview(self, t: float, N2: int, Ts: float) -> list[tuple[float, float]]:
-        """r(t + Ts), ..., r(t + N2 Ts): the N2 rows FlMpcController.step takes.
+    def preview(self, t: float, N2: int, Ts: float, now: bool = False) -> np.ndarray:
+        """r(t + Ts), ..., r(t + N2 Ts): the (N2, 2) rows FlMpcController.step takes; with `now`, r(t) first
+        (N2 + 1 rows: the FMU's sample, one evaluation of :meth:`at`).
 
         Parameters
         ----------
@@ -145,9 +162,11 @@ class ReferenceGenerator:
             The controller's upper cost horizon (rows).
         Ts : float
             The sampling time, s.
+        now : bool, optional
+            Also r(t), as the first row.
         """
-        offsets = self._preview_offsets.get((N2, Ts))
+        offsets = self._offsets.get((N2, Ts))
         if offsets is None:  # once per (N2, Ts): the preview runs every sample
-            offsets = self._preview_offsets[(N2, Ts)] = [Ts * j for j in range(1, N2 + 1)]
-        value = self.value
-        return [value(t + offset) for offset in offsets]
+            offsets = self._offsets[(N2, Ts)] = np.array([Ts * j for j in range(N2 + 1)])
+        rows = self.at(t + offsets)
+        return rows if now else rows[1:]
