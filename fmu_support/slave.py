@@ -44,7 +44,12 @@ class DeclaredSlave(Fmi2Slave):
         super().__init__(**kwargs)
         self._units: dict[str, str] = {}
         self._ranges: dict[str, tuple] = {}  # name -> (min, max) for the min/max attributes
-        self._real_getters, self._real_setters = {}, {}
+        # Fast paths (get_real ... set_integer): Real or Integer -> {valueReference: getter or setter}, and
+        # Real or Integer -> {tuple of valueReferences asked for: the list of their getters or setters}.
+        self._getters: dict = {Real: {}, Integer: {}}
+        self._setters: dict = {Real: {}, Integer: {}}
+        self._getter_lists: dict = {Real: {}, Integer: {}}
+        self._setter_lists: dict = {Real: {}, Integer: {}}
         self.parameters: dict = {}  # parameter values by FMI name, set before initialization
         self.initialization_error: str | None = "exitInitializationMode was not called"
         self.state_error: str | None = None  # a failed fmi2SetFMUstate: steps are refused until one succeeds
@@ -74,10 +79,10 @@ class DeclaredSlave(Fmi2Slave):
             self._ranges[var.name] = (var.minimum, var.maximum)
         variable = kind(var.name, **options)
         self.register_variable(variable)
-        if kind is Real:
-            self._real_getters[variable.value_reference] = getter
+        if kind in self._getters:
+            self._getters[kind][variable.value_reference] = getter
             if setter is not None:
-                self._real_setters[variable.value_reference] = setter
+                self._setters[kind][variable.value_reference] = setter
 
     def declare_parameter(self, var: Variable):
         """Register `var` as a fixed parameter whose value lives in self.parameters."""
@@ -94,23 +99,40 @@ class DeclaredSlave(Fmi2Slave):
         """An instance of the declared `cls` from the parameter values set; ValueError naming a bad one."""
         return build(cls, {p.name: self.parameters[p.name] for p in parameters(cls)})
 
-    # Fast paths for the Real variables a master gets and sets every step (pythonfmu's
-    # get_real/set_real check each variable's type on every call).
+    # Fast paths for the Real and Integer variables a master gets and sets every step (pythonfmu's get_real ...
+    # check each variable's type on every call): one list of getters or setters per tuple of valueReferences.
+
+    MAX_LISTS = 256  # cached lists of accessors; beyond, the cache starts again (a host asking ever new tuples)
+
+    def _accessors(self, setters: bool, kind, vrs) -> list:
+        lists = (self._setter_lists if setters else self._getter_lists)[kind]
+        key = tuple(vrs)
+        found = lists.get(key)
+        if found is None:
+            by_reference = (self._setters if setters else self._getters)[kind]
+            try:
+                found = [by_reference[vr] for vr in key]
+            except KeyError as missing:
+                raise TypeError(f"no {'settable ' if setters else ''}{kind.__name__} variable with valueReference "
+                                f"{missing}") from None
+            if len(lists) >= self.MAX_LISTS:
+                lists.clear()
+            lists[key] = found
+        return found
 
     def get_real(self, vrs):
-        try:
-            getters = self._real_getters
-            return [float(getters[vr]()) for vr in vrs]
-        except KeyError as missing:
-            raise TypeError(f"no Real variable with valueReference {missing}") from None
+        return [float(get()) for get in self._accessors(False, Real, vrs)]
+
+    def get_integer(self, vrs):
+        return [int(get()) for get in self._accessors(False, Integer, vrs)]
 
     def set_real(self, vrs, values):
-        try:
-            setters = self._real_setters
-            for vr, value in zip(vrs, values):
-                setters[vr](value)
-        except KeyError as missing:
-            raise TypeError(f"no settable Real variable with valueReference {missing}") from None
+        for set_value, value in zip(self._accessors(True, Real, vrs), values):
+            set_value(value)
+
+    def set_integer(self, vrs, values):
+        for set_value, value in zip(self._accessors(True, Integer, vrs), values):
+            set_value(value)
 
     def log_error(self, message: str):
         self.log(message, Fmi2Status.error)
