@@ -89,7 +89,7 @@ def cmd_simulate(args) -> int:
     if args.metrics:
         checked_output(Path(args.metrics), "metrics file")
     system = scenario_from(args, Path(args.fmu_dir))
-    frame = run_closed_loop(system, args.stop_time, progress=True)
+    frame = run_closed_loop(system, args.stop_time, progress=True, record_every=args.record_every)
     if args.no_timing:
         frame[[c for c in frame.columns if c.endswith(".step_time_us")]] = 0.0
     write_results(frame, Path(args.out))
@@ -183,6 +183,17 @@ def positive_number(text: str) -> float:
     return _checked_number(text, lambda value: value > 0, "a finite number > 0")
 
 
+def whole_number(text: str) -> int:
+    """An argparse type: a whole number >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: must be a whole number >= 1") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: must be a whole number >= 1")
+    return value
+
+
 def finite_number(text: str) -> float:
     """An argparse type: a finite number."""
     return _checked_number(text, lambda value: True, "a finite number")
@@ -251,6 +262,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-timing", action="store_true",
                    help="write the wall-time column controller.step_time_us as 0, so that identical runs give "
                         "byte-identical files (the step-time metrics are then nan)")
+    p.add_argument("--record-every", type=whole_number, default=1, metavar="N",
+                   help="a row every N communication steps and at the stop time (default 1: every step); between "
+                        "rows only the connected outputs are exchanged; the metrics come from the rows written")
     p.set_defaults(run=cmd_simulate)
 
     p = sub.add_parser("compare", help="the paper's comparison (Fig. 6, 7): metrics.csv and figures",

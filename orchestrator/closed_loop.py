@@ -20,7 +20,8 @@ def check_sampling(system: SystemDescription):
                                 f"Ts = {Ts:g} s of {component.name!r}")
 
 
-def run_closed_loop(system: SystemDescription, stop_time: float, progress: bool = False) -> pd.DataFrame:
+def run_closed_loop(system: SystemDescription, stop_time: float, progress: bool = False,
+                    record_every: int = 1) -> pd.DataFrame:
     check_sampling(system)
     with System(system) as running:
-        return running.run(stop_time, progress=progress)
+        return running.run(stop_time, progress=progress, record_every=record_every)

@@ -42,7 +42,11 @@ class Instance:
         by_type = {kind: [v for v in outputs if v.type == kind] for kind in CONNECTED_TYPES}
         self._output_blocks = [self.fmu.block([v.valueReference for v in variables], kind)
                                for kind, variables in by_type.items() if variables]
+        self._refs = [v.valueReference for variables in by_type.values() for v in variables]  # of the columns
         self.columns = [f"{self.name}.{v.name}" for variables in by_type.values() for v in variables]
+        self._types = [v.type for variables in by_type.values() for v in variables]  # of the columns
+        self._connected_blocks: list = []
+        self.connected: list[int] = []  # positions in `columns` of the outputs wired to an input
         self.input_refs: list[int] = []
         self.input_sources: list[int] = []  # indices into the system's value vector
         self._input_block = None
@@ -50,6 +54,23 @@ class Instance:
     def read_outputs(self) -> list:
         values = []
         for block in self._output_blocks:
+            values += block.get()
+        return values
+
+    def connect_outputs(self, positions):
+        """Read only the outputs at these positions of `columns` in read_connected (set once, by System)."""
+        self.connected = sorted(set(positions))
+        self._connected_blocks = []
+        for kind in CONNECTED_TYPES:
+            refs = [self._refs[i] for i in self.connected if self._types[i] == kind]
+            if refs:
+                self._connected_blocks.append(self.fmu.block(refs, kind))
+        self.connected = [i for kind in CONNECTED_TYPES for i in self.connected if self._types[i] == kind]
+
+    def read_connected(self) -> list:
+        """The outputs at `connected`, in that order."""
+        values = []
+        for block in self._connected_blocks:
             values += block.get()
         return values
 
@@ -111,6 +132,11 @@ class System:
         for wire in wires:
             by_name[wire.target].input_refs.append(wire.input.valueReference)
             by_name[wire.target].input_sources.append(index[f"{wire.source}.{wire.output.name}"])
+        sources = {wire.source: [] for wire in wires}
+        for wire in wires:
+            sources[wire.source].append(by_name[wire.source].columns.index(f"{wire.source}.{wire.output.name}"))
+        for comp in self.components:
+            comp.connect_outputs(sources.get(comp.name, []))
 
     def __enter__(self):
         return self
@@ -118,11 +144,18 @@ class System:
     def __exit__(self, *exc):
         return self._stack.__exit__(*exc)
 
-    def run(self, stop_time: float, progress: bool = False, start_time: float = 0.0) -> pd.DataFrame:
+    def run(self, stop_time: float, progress: bool = False, start_time: float = 0.0,
+            record_every: int = 1) -> pd.DataFrame:
         """Every output of every component at each communication point from start_time (where the system
-        stands: 0, or where a previous run or a restored state left it) to stop_time, time first."""
+        stands: 0, or where a previous run or a restored state left it) to stop_time, time first.
+
+        record_every: a row every that many steps (and at stop_time); between rows only the outputs
+        wired to an input are read."""
+        if not (isinstance(record_every, int) and record_every >= 1):
+            raise UserError(f"record every {record_every!r} steps: must be a whole number >= 1")
         steps = communication_steps(stop_time - start_time, self.step)
-        rows = np.empty((steps + 1, len(self.columns) + 1))
+        rows = np.empty((1 + -(-steps // record_every), len(self.columns) + 1))  # start, then every N (and the end)
+        row = 1
         values = self._read_all()
         rows[0] = [start_time] + values
         # A progress bar only on a terminal: elsewhere (logs, CI, pipes) its carriage-return frames are noise.
@@ -135,8 +168,14 @@ class System:
             for k in ticks:
                 t = start_time + k * self.step
                 interrupts.check(t)
-                values = self._gauss_seidel(t, values) if self.master == "gauss-seidel" else self._jacobi(t, values)
-                rows[k + 1] = [start_time + (k + 1) * self.step] + values
+                record = (k + 1) % record_every == 0 or k + 1 == steps
+                if self.master == "gauss-seidel":
+                    values = self._gauss_seidel(t, values, record)
+                else:
+                    values = self._jacobi(t, values, record)
+                if record:
+                    rows[row] = [start_time + (k + 1) * self.step] + values
+                    row += 1
         return pd.DataFrame(rows, columns=["time"] + self.columns)
 
     def get_state(self) -> list:
@@ -156,20 +195,35 @@ class System:
     def _read_all(self) -> list:
         return [v for comp in self.components for v in comp.read_outputs()]
 
-    def _jacobi(self, t, values):
+    def _jacobi(self, t, values, record=True):
         for comp in self.components:
             comp.write_inputs(values)
         for comp in self.components:
             comp.fmu.do_step(t, self.step)
-        return self._read_all()
+        if record:
+            return self._read_all()
+        values = list(values)
+        offset = 0
+        for comp in self.components:
+            self._update_connected(comp, values, offset)
+            offset += len(comp.columns)
+        return values
 
-    def _gauss_seidel(self, t, values):
+    def _gauss_seidel(self, t, values, record=True):
         values = list(values)
         offset = 0
         for comp in self.components:
             comp.write_inputs(values)
             comp.fmu.do_step(t, self.step)
-            fresh = comp.read_outputs()
-            values[offset:offset + len(fresh)] = fresh
-            offset += len(fresh)
+            if record:
+                fresh = comp.read_outputs()
+                values[offset:offset + len(fresh)] = fresh
+            else:
+                self._update_connected(comp, values, offset)
+            offset += len(comp.columns)
         return values
+
+    @staticmethod
+    def _update_connected(comp, values, offset):
+        for position, value in zip(comp.connected, comp.read_connected()):
+            values[offset + position] = value
