@@ -377,7 +377,7 @@ def sweep_throughput(fmu_dir: Path, scratch: Path, workers: int, points: int = 2
 
 
 def bench_sweep(ctx: BenchContext) -> dict:
-    points, stop_time = (8, 2.0) if ctx.quick else (24, 4.0)
+    points, stop_time = (8, 2.0) if ctx.quick else (48, 10.0)
     runs = {workers: sweep_throughput(ctx.fmu_dir, ctx.scratch, workers, points, stop_time) for workers in (1, 2)}
     ratio = runs[2]["points_per_s"] / runs[1]["points_per_s"]
     figures = {"workers_1": runs[1], "workers_2": runs[2], "ratio_2_1": ratio}
