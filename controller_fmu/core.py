@@ -82,7 +82,7 @@ import numpy as np
 from controller_fmu.mappings import MAPPING_FUNCTIONS, MAPPINGS, reported_box, torque
 from controller_fmu.prediction import TAILS, inverse_state_transform, predicted_states, prediction_matrices, \
     state_transform
-from controller_fmu.qp import QP_SOLVERS, make_qp_solver
+from controller_fmu.qp import QP_SOLVERS, make_qp_solver, violated_move
 from declarations import check, nested, setting
 from plant_fmu.model import ArmParameters, linearizing_law
 from plant_fmu.plant import PAPER_TORQUE_LIMITS, Plant, PlantSettings
@@ -206,18 +206,7 @@ class ControlOutput(NamedTuple):  # immutable; a NamedTuple is cheaper to create
 
 
 LARGEST = 1e150  # a state or reference beyond it is numerical trouble: its products overflow (safe torque)
-SOLUTION_TOL = 1e-6  # a solver's move violating its constraints by more (relative to 1 + |bound|) is refused
-
-
-def _violated_move(moves, constraints) -> int | None:
-    """The first move j (1-based) of `moves` outside lower <= M v_j <= upper (to SOLUTION_TOL), else None."""
-    for j, (((m11, m12), (m21, m22)), (l1, l2), (u1, u2)) in enumerate(constraints):
-        v1, v2 = moves[2 * j], moves[2 * j + 1]
-        a1, a2 = m11 * v1 + m12 * v2, m21 * v1 + m22 * v2
-        for value, low, high in ((a1, l1, u1), (a2, l2, u2)):
-            if not (low - SOLUTION_TOL * (1.0 + abs(low)) <= value <= high + SOLUTION_TOL * (1.0 + abs(high))):
-                return j + 1
-    return None
+ANSWER_TOL = 1e-6  # a solver's move violating its constraints by more (relative to 1 + |bound|) is refused
 
 
 def _finite_bounds(constraints) -> bool:
@@ -367,7 +356,7 @@ class FlMpcController:
             bounds = reported_box(constraints[0], beta, alpha, self._tau_lb, self._tau_ub)
             if self.settings.mapping == "exact":
                 # The exact set is the torque box itself: what lies beyond it is the solver's round-off, within
-                # SOLUTION_TOL (_solve checked), e.g. 1e-7 N.m at 1e6 rad/s; the torque asked is the box's.
+                # ANSWER_TOL (_solve checked), e.g. 1e-7 N.m at 1e6 rad/s; the torque asked is the box's.
                 tau_mpc = self._clip(tau_mpc)
         else:
             bounds = UNBOUNDED
@@ -430,7 +419,7 @@ class FlMpcController:
                 if not all(map(math.isfinite, moves)):
                     return None, n_dropped, "the QP solver returned a non-finite move"
                 checked = getattr(self._solver, "checks_its_solution", False)  # else check each move here
-                violated = None if checked else _violated_move(moves, kept)
+                violated = None if checked else violated_move(moves, kept, ANSWER_TOL)
                 if violated is not None:
                     return None, n_dropped, f"the QP solver's move {violated} violates its constraints"
                 return moves, n_dropped, ""

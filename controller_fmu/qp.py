@@ -245,12 +245,24 @@ def _plus_combination(base, vectors, weights) -> list:
     return result
 
 
+def _first_violated_row(violation, h, tol: float) -> int | None:
+    """The first row i where h - S v <= tol (1 + |h|) fails (a NaN fails), else None."""
+    for i, (d, hi) in enumerate(zip(violation, h)):
+        if not d <= tol * (1.0 + abs(hi)):  # not >: a NaN fails
+            return i
+    return None
+
+
 def _satisfied(violation, h, tol: float) -> bool:
     """h - S v <= tol (1 + |h|), row by row."""
-    for d, hi in zip(violation, h):
-        if not d <= tol * (1.0 + abs(hi)):  # not >: a NaN fails
-            return False
-    return True
+    return _first_violated_row(violation, h, tol) is None
+
+
+def violated_move(v, moves, tol: float) -> int | None:
+    """The first move j (1-based) of v outside lower <= M v_j <= upper by more than tol (1 + |bound|), else None:
+    the check any solver's answer can be held to (the rows of move_rows)."""
+    row = _first_violated_row(*_move_violations(v, moves), tol)
+    return None if row is None else row % (2 * len(moves)) // 2 + 1
 
 
 def _ldp_scale(violation, squared_norms) -> float:

@@ -8,6 +8,8 @@ modelDescription only.
 """
 from __future__ import annotations
 
+import functools
+
 from controller_fmu.core import ControllerSettings
 from controller_fmu.reference import ReferenceSettings
 from declarations import Parameter, build, parameters
@@ -20,8 +22,9 @@ MODELS = {"TwoLinkPlant": (ArmParameters, PlantSettings),
           "FLMPCController": (ControllerSettings, ReferenceSettings)}
 
 
+@functools.cache  # the declarations are fixed: derived once per model
 def declared_parameters(model: str) -> dict[str, Parameter]:
-    """The FMI parameters of one of MODELS, by name."""
+    """The FMI parameters of one of MODELS, by name (do not modify the dict)."""
     return {p.name: p for cls in MODELS[model] for p in parameters(cls)}
 
 
@@ -42,9 +45,9 @@ def checked_settings(component: str, model: str, given: dict) -> tuple:
                 else parameter.declared.checked(name, value)
         except ValueError as error:
             raise UserError(f"{component}.{error}") from None
+    names = {cls: {p.name for p in parameters(cls)} for cls in MODELS[model]}  # once, not per value
     try:
-        return tuple(build(cls, {n: v for n, v in values.items() if n in {p.name for p in parameters(cls)}})
-                     for cls in MODELS[model])
+        return tuple(build(cls, {n: v for n, v in values.items() if n in names[cls]}) for cls in MODELS[model])
     except ValueError as error:
         raise UserError(f"{component}.{error}") from None
 
