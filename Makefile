@@ -13,7 +13,7 @@ PUBLIC_MODULES := orchestrator/api.py orchestrator/master.py controller_fmu/core
 $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,parquet,cluster,docs]'
+	$(BIN)/python -m pip install --quiet -e '.[test,cluster,docs]'
 	touch $@
 
 demo: $(BIN)/.installed
@@ -50,7 +50,7 @@ MUTANTS ?=
 CHILDREN ?= 2
 
 $(BIN)/.mutmut: $(BIN)/.installed
-	$(BIN)/python -m pip install --quiet -e '.[test,parquet,cluster,docs,mutation]'
+	$(BIN)/python -m pip install --quiet -e '.[test,cluster,docs,mutation]'
 	touch $@
 
 mutate: $(BIN)/.mutmut

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import os
 import stat
 import tempfile
@@ -120,9 +121,12 @@ def write_results(frame: pd.DataFrame, path: Path):
 
 
 def write_json(data: dict, path: Path):
-    """`data` as indented JSON at `path`, written atomically."""
+    """The flat dict `data` as indented, strict JSON at `path`, written atomically: a NaN or infinite
+    number (e.g. the step-time metrics under --no-timing) is null, which every JSON reader accepts."""
+    strict = {key: None if isinstance(value, float) and not math.isfinite(value) else value
+              for key, value in data.items()}
     with atomic_output(path) as tmp:
-        Path(tmp).write_text(json.dumps(data, indent=2) + "\n")
+        Path(tmp).write_text(json.dumps(strict, indent=2, allow_nan=False) + "\n")
 
 
 class OutputSet:

@@ -123,6 +123,16 @@ def test_cli_param_reaches_both_fmus_and_metrics_json_holds_the_printed_summary(
     assert written["max_violation"] == summary(cosim, settings.tau_min, settings.tau_max)["max_violation"]
 
 
+def test_metrics_json_is_strict_json_without_timing(fmu_dir, tmp_path):
+    """--no-timing leaves the step-time metrics undefined: null, not NaN (which strict JSON readers refuse)."""
+    metrics = tmp_path / "metrics.json"
+    result = twolink("simulate", "--fmu-dir", str(fmu_dir), "--stop-time", "0.2", "--no-timing",
+                     "--out", str(tmp_path / "run.csv"), "--metrics", str(metrics))
+    assert result.returncode == 0, result.stderr
+    written = json.loads(metrics.read_text(), parse_constant=lambda name: pytest.fail(f"{name} in the JSON"))
+    assert written["step_time_us_median"] is None and written["iae_q1"] > 0
+
+
 @pytest.mark.parametrize("args, message", [
     (["--param", "controller.lambda=-1"], "controller.lambda = -1.0: must be >= 0"),
     (["--param", "plant.mass=6"], "(plant): no variable named 'mass'"),
