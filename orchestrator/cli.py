@@ -231,6 +231,7 @@ class OneLineErrors(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     from orchestrator.master import MASTERS
+    from orchestrator.models import MODELS
 
     parser = OneLineErrors(prog="twolink", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=OneLineErrors)
@@ -286,7 +287,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=cmd_export_ssp)
 
     p = sub.add_parser("parameters", help="list every parameter of the project's FMUs: default, unit, range")
-    p.add_argument("models", nargs="*", help="TwoLinkPlant, FLMPCController (default: both)")
+    p.add_argument("models", nargs="*", choices=list(MODELS), help="TwoLinkPlant, FLMPCController (default: both)")
     p.set_defaults(run=cmd_parameters)
 
     p = sub.add_parser("host-env", help="print the environment a non-Python host needs to load the FMUs")
@@ -300,7 +301,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("spec", help="the SPEC file (orchestrator/sweep_spec.py; examples/sweep-small.toml)")
     p.add_argument("--out", required=True, help="folder for results.csv, results.parquet and spec.toml")
     p.add_argument("--fmu-dir", default=str(DEFAULT_FMU_DIR), help="folder of the built FMUs (default: fmus)")
-    p.add_argument("--workers", type=int, default=None, help="local runner processes (default: the CPU count)")
+    p.add_argument("--workers", type=whole_number, default=None,
+                   help="local runner processes, >= 1 (default: the CPU count)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="run on the Dask cluster at ADDRESS (tcp://host:8786)")
     p.set_defaults(run=cmd_sweep)
 

@@ -160,18 +160,21 @@ def plot(table, x: str, y: str, facets: list[str], title: str, ratio: bool):
 def plot_sweep(out_dir: Path, x: str, y: str, metric: str, facets=(), where=(), baseline=None,
                aggregate=None, out: Path | None = None, table_path: Path | None = None) -> Path:
     from orchestrator.compare import save_figure
-    from orchestrator.csv_output import atomic_output
+    from orchestrator.csv_output import atomic_output, checked_output
     from orchestrator.sweep import read_results
 
     if len(facets) > 2:
         raise UserError("--facet: at most two (columns, rows)")
+    out = checked_output(Path(out) if out else Path(out_dir) / f"plot-{metric}.png", "figure file")
+    if table_path:
+        checked_output(Path(table_path), "table file")
     aggregate = aggregate or ("gmean" if baseline else "median")
     frame = metric_frame(read_results(out_dir), metric, list(where), baseline)
     table = cells(frame, x, y, list(facets), aggregate)
     title = f"{metric}{' / ' + metric + ' at ' + baseline if baseline else ''}" \
             f"{' where ' + ', '.join(where) if where else ''}; {aggregate} over the other settings"
-    out = Path(out) if out else Path(out_dir) / f"plot-{metric}.png"
-    save_figure(plot(table, x, y, list(facets), title, ratio=bool(baseline)), out)
+    with atomic_output(out) as tmp:  # no half-written figure
+        save_figure(plot(table, x, y, list(facets), title, ratio=bool(baseline)), tmp)
     if table_path:
         with atomic_output(Path(table_path)) as tmp:
             table.to_csv(tmp, index=False, float_format="%.6g")

@@ -69,6 +69,11 @@ def test_cross_setting_rules_are_checked_with_the_component_named():
         checked_settings("plant", "TwoLinkPlant", {"lc2": 2.0})
 
 
+def test_parameters_of_an_unknown_model_is_one_line():
+    result = twolink("parameters", "Nope")
+    assert result.returncode == 2 and "invalid choice: 'Nope'" in result.stderr and "Traceback" not in result.stderr
+
+
 @pytest.mark.parametrize("model", MODELS)
 def test_every_declared_setting_is_in_the_model_description_and_the_cli(fmu_dir, model):
     """Same name, type, default, unit and range in the FMU's modelDescription and in `twolink parameters`;

@@ -228,3 +228,21 @@ def test_plot_sweep_ratio_against_a_baseline(local_small, tmp_path):
         key = (cell["controller.lambda"], cell["plant.m2.scale"])
         assert cell["value"] == pytest.approx(by[("variable", *key)] / by[("tech1", *key)], rel=1e-5)
     assert len(cells) == 4 and (cells["failed"] == 0).all()
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--out", "/nonexistent/p.png"], "figure file /nonexistent/p.png: folder /nonexistent does not exist"),
+    (["--table", "/nonexistent/t.csv"], "table file /nonexistent/t.csv: folder /nonexistent does not exist"),
+])
+def test_plot_sweep_checks_its_outputs_before_drawing(local_small, tmp_path, args, message):
+    result = twolink("plot-sweep", str(local_small), "--x", "controller.lambda", "--y", "plant.m2.scale",
+                     "--metric", "iae", *args)
+    assert result.returncode == 2 and message in result.stderr and "Traceback" not in result.stderr
+    assert not list(local_small.glob("plot-*.png"))
+
+
+@pytest.mark.parametrize("workers", ["0", "-1", "two"])
+def test_sweep_refuses_a_worker_count_below_one(tmp_path, workers):
+    result = twolink("sweep", str(SMALL), "--out", str(tmp_path / "out"), "--workers", workers)
+    assert result.returncode == 2 and f"argument --workers: '{workers}': must be a whole number >= 1" in result.stderr
+    assert not (tmp_path / "out").exists()
