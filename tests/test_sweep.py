@@ -121,8 +121,11 @@ def test_local_sweep_writes_table_parquet_and_spec(local_small):
 
 def test_killed_sweep_resumes_without_loss_or_duplicates(fmu_dir, local_small, tmp_path):
     out = tmp_path / "out"
+    scratch = tmp_path / "tmp"  # SIGKILL leaves the sweep's temporary FMU copies: here, not in /tmp
+    scratch.mkdir()
     process = subprocess.Popen(sweep_args(SMALL, out, fmu_dir, "--workers", "1"), cwd=ROOT,
-                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
+                               env={**os.environ, "TMPDIR": str(scratch)})
     try:
         deadline = time.monotonic() + 90
         while time.monotonic() < deadline:
