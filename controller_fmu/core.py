@@ -39,6 +39,13 @@ then read one row later (r(k+1+N1..k+N2), the last row held).
 A non-finite state, or a non-finite value in the reference rows the cost
 uses, is Status.BAD_INPUT; a reference of another shape is a ValueError.
 
+Compiled step (controller_fmu/native.py, step_native.c): with the ldp solver
+and the project's compiled library (bundled into the FMUs by `twolink build`),
+steps 1-5 and the LDP/NNLS run in C, one call a step; delay compensation, the
+time budget and the safe torque stay here. The pure-Python step is the
+reference and the fallback (`native` says which runs); the two agree to
+round-off (tests/test_controller_native.py).
+
 Defaults (ControllerSettings), from benchmarks/lambda_study.py (variable +
 exact on the default square and sine of controller_fmu.reference; pole
 radius of the unconstrained linear loop, square settling to 2 % and
@@ -79,6 +86,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from controller_fmu.native import CompiledStep
 from controller_fmu.mappings import MAPPING_FUNCTIONS, MAPPINGS, reported_box, torque
 from controller_fmu.prediction import TAILS, inverse_state_transform, predicted_states, prediction_matrices, \
     state_transform
@@ -208,6 +216,22 @@ class ControlOutput(NamedTuple):  # immutable; a NamedTuple is cheaper to create
 LARGEST = 1e150  # a state or reference beyond it is numerical trouble: its products overflow (safe torque)
 ANSWER_TOL = 1e-6  # a solver's move violating its constraints by more (relative to 1 + |bound|) is refused
 
+# Why the safe torque is sent, (status, reason), in both steps; the compiled step's failure codes (step_native.c).
+NON_FINITE_STATE = (Status.BAD_INPUT, "non-finite state")
+NON_FINITE_REFERENCE = (Status.BAD_INPUT, "non-finite reference")
+BEYOND_LARGEST = (Status.FALLBACK, f"the state or reference is beyond {LARGEST:g}")
+BOUNDS_OVERFLOW = (Status.FALLBACK, "the mapped torque limits overflowed")
+PREDICTION_DIVERGED = (Status.FALLBACK, "the one-step prediction diverged")
+NON_FINITE_MOVE = (Status.FALLBACK, "the QP solver returned a non-finite move")
+FIRST_MOVE_INFEASIBLE = (Status.FALLBACK, "the QP is infeasible even with only the first move constrained")
+COMPILED_FAILURES = {-1: NON_FINITE_STATE, -2: NON_FINITE_REFERENCE, -3: BEYOND_LARGEST, -4: BOUNDS_OVERFLOW,
+                     -5: (Status.FALLBACK, "the QP solver failed (status error)"), -6: NON_FINITE_MOVE,
+                     -7: FIRST_MOVE_INFEASIBLE}
+
+
+class _SafeTorque(Exception):
+    """Raised inside a step: send the safe torque with this (status, reason)."""
+
 
 def _finite_bounds(constraints) -> bool:
     """False on overflow in the mapping, i.e. numerical trouble (M is finite)."""
@@ -269,17 +293,28 @@ class FlMpcController:
         self._preview_rows = (slice(s.N1 - 1, None) if not s.delay_compensation else
                               [min(j, s.N2 - 1) for j in range(s.N1, s.N2 + 1)])
         self._predictor = Plant(s.arm, PlantSettings(saturate=False)) if s.delay_compensation else None
+        steps = [j + 1 for j in range(s.N2)][self._preview_rows] if not s.delay_compensation else \
+            [j + 1 for j in self._preview_rows]  # row i of the cost is r(t + steps[i] Ts)
+        self._compiled = CompiledStep.make(s, self._minimum_gain, getattr(self._solver, "metric", None),
+                                           self._reference_and_state, steps)
+        self.native = self._compiled is not None  # the compiled step runs (module docstring)
         self.reset()
 
     def reset(self) -> None:
         """Forget the previous moves and the last torque sent."""
-        self._previous_moves = [(0.0, 0.0)] * self.settings.Nu
+        self._forget_moves()
         self._last_tau = (0.0, 0.0)
+
+    def _forget_moves(self) -> None:
+        self._previous_moves = [(0.0, 0.0)] * self.settings.Nu
+        if self._compiled is not None:
+            self._compiled.set_memory(self._previous_moves, self._compiled.memory()[1])
 
     def state(self) -> dict:
         """Everything that changes between steps, as plain data (JSON-able): see restore."""
-        return {"previous_moves": [list(move) for move in self._previous_moves], "last_tau": list(self._last_tau),
-                "solver": self._solver.state()}
+        moves, solver = ((self._previous_moves, self._solver.state()) if self._compiled is None
+                         else self._compiled.memory())
+        return {"previous_moves": [list(move) for move in moves], "last_tau": list(self._last_tau), "solver": solver}
 
     def restore(self, state: dict) -> None:
         """Continue from a state() of a controller with the same settings; ValueError if it does not fit.
@@ -297,6 +332,8 @@ class FlMpcController:
             raise ValueError("state: last_tau must be two torques")
         self._solver.restore(state["solver"])
         self._previous_moves, self._last_tau = moves, last_tau
+        if self._compiled is not None:
+            self._compiled.set_memory(moves, self._solver.state())
 
     # -- the step -----------------------------------------------------------------------------
 
@@ -323,32 +360,63 @@ class FlMpcController:
             A reference of another shape. A non-finite state or reference is no error:
             the safe torque comes back with ``status`` BAD_INPUT.
         """
-        budget = self.settings.max_step_time_us
-        start = time.perf_counter() if budget else 0.0
-        x = tuple(map(float, x))
-        r = self._reference_rows(reference)
-        if not all(map(math.isfinite, x)):
-            return self._safe_output(x, Status.BAD_INPUT, "non-finite state")
-        if self._predictor is not None:
-            predicted = self._predict_one_step(x)
-            if predicted is None:
-                return self._safe_output(x, Status.FALLBACK, "the one-step prediction diverged")
-            x = predicted
+        start = time.perf_counter() if self.settings.max_step_time_us else 0.0
+        return self._step(tuple(map(float, x)), self._reference_rows(reference), start)
+
+    def step_at(self, x, t: float, generator) -> tuple[ControlOutput, tuple[float, float]]:
+        """The step with a built-in reference: ``step(x, generator.preview(t, N2, Ts))`` and r(t).
+
+        With the compiled step the preview is evaluated in C, its rows never formed in Python
+        (the FMU's sample with reference = step, square or sine).
+
+        Parameters
+        ----------
+        x : sequence of 4 floats
+            The measured state [q1, q1dot, q2, q2dot] (rad, rad/s).
+        t : float
+            The sample's time, s.
+        generator : ReferenceGenerator
+            The built-in reference.
+
+        Returns
+        -------
+        tuple of (ControlOutput, tuple of 2 floats)
+            What :meth:`step` returns, and r(t) (rad).
+        """
+        if self._compiled is None:
+            rows = generator.preview(t, self.settings.N2, self.settings.Ts, now=True)  # r(t), then the preview
+            r1, r2 = rows[0].tolist()
+            return self.step(x, rows[1:]), (r1, r2)
+        start = time.perf_counter() if self.settings.max_step_time_us else 0.0
+        now = self._compiled.reference(generator.settings, t)
+        return self._step(tuple(map(float, x)), None, start), now
+
+    def _step(self, x, r, start: float) -> ControlOutput:
+        """The step from the state x (floats) and the cost's rows r (None: in the compiled step's buffer)."""
+        try:
+            if not all(map(math.isfinite, x)):
+                raise _SafeTorque(*NON_FINITE_STATE)
+            if self._predictor is not None:
+                x = self._predict_one_step(x)
+            out = self._python_step(x, r) if self._compiled is None else self._compiled_step(x, r)
+            budget = self.settings.max_step_time_us
+            if budget and (time.perf_counter() - start) * 1e6 > budget:
+                raise _SafeTorque(Status.OVERTIME, f"the step took longer than max_step_time_us = {budget:g}")
+        except _SafeTorque as safe:
+            return self._safe_output(x, *safe.args)
+        self._last_tau = out.tau
+        return out
+
+    def _python_step(self, x, r) -> ControlOutput:
         beta, alpha = self._linearize(x)  # eq. (21)
         z = state_transform(x)  # eq. (19)
         v0 = self._unconstrained_minimum(r, z)
         if v0 is None:
-            if not np.isfinite(r).all():
-                return self._safe_output(x, Status.BAD_INPUT, "non-finite reference")
-            return self._safe_output(x, Status.FALLBACK, f"the state or reference is beyond {LARGEST:g}")
+            raise _SafeTorque(*(NON_FINITE_REFERENCE if not np.isfinite(r).all() else BEYOND_LARGEST))
         constraints = self._move_constraints(z, beta, alpha)
         if not _finite_bounds(constraints):
-            return self._safe_output(x, Status.FALLBACK, "the mapped torque limits overflowed")
-        moves, n_dropped, failure = self._solve(v0, constraints)
-        if failure:
-            return self._safe_output(x, Status.FALLBACK, failure)
-        if budget and (time.perf_counter() - start) * 1e6 > budget:
-            return self._safe_output(x, Status.OVERTIME, f"the step took longer than max_step_time_us = {budget:g}")
+            raise _SafeTorque(*BOUNDS_OVERFLOW)
+        moves, n_dropped = self._solve(v0, constraints)
         self._previous_moves = [(moves[i], moves[i + 1]) for i in range(0, len(moves), 2)]
         v = self._previous_moves[0]
         tau_mpc = torque(beta, alpha, v)
@@ -361,6 +429,16 @@ class FlMpcController:
         else:
             bounds = UNBOUNDED
         return self._output(tau_mpc, v, bounds, Status.RELAXED if n_dropped else Status.OK, n_dropped)
+
+    def _compiled_step(self, x, r) -> ControlOutput:
+        if r is not None:
+            self._reference_part[...] = r
+        n_dropped, out = self._compiled.step(x)
+        if n_dropped < 0:
+            raise _SafeTorque(*COMPILED_FAILURES[n_dropped])
+        o = out[:]
+        return ControlOutput((o[0], o[1]), (o[2], o[3]), (o[4], o[5]), (o[6], o[7]), (o[8], o[9]),
+                             Status.RELAXED if n_dropped else Status.OK, n_dropped, o[10])
 
     def _reference_rows(self, reference):
         """r(k+N1..k+N2) as an (N2 - N1 + 1, 2) array, or r(k) (2,) held."""
@@ -382,12 +460,12 @@ class FlMpcController:
         return self._minimum_gain.dot(reference_and_state).tolist()
 
     def _predict_one_step(self, x):
-        """x(k+1) from the controller's arm model under the torque already sent, or None if it blows up."""
+        """x(k+1) from the controller's arm model under the torque already sent."""
         self._predictor.x = x
         try:
             return self._predictor.step(*self._last_tau, self.settings.Ts)
         except ArithmeticError:
-            return None
+            raise _SafeTorque(*PREDICTION_DIVERGED) from None
 
     def _move_constraints(self, z, beta, alpha) -> list:
         """The mapped constraints of each constrained move, first move first."""
@@ -406,31 +484,31 @@ class FlMpcController:
 
     def _solve(self, v0, constraints):
         """The QP (6) from its unconstrained minimum v0, dropping the last moves' constraints while infeasible
-        (never the first move's): (moves, n_dropped, "") or (None, n_dropped, why it failed). A solver's answer
-        is checked, not trusted: an exception, a non-finite move or one outside its constraints is a failure."""
+        (never the first move's): (moves, n_dropped); _SafeTorque if it fails. A solver's answer is checked,
+        not trusted: an exception, a non-finite move or one outside its constraints is a failure."""
         n_constrained = len(constraints)
         for n_dropped in range(max(n_constrained, 1)):
             kept = constraints[:n_constrained - n_dropped]
             try:
                 moves, status, _ = self._solver.solve(v0, kept)
             except Exception as error:  # a solver's bug must not take the controller down
-                return None, n_dropped, f"the QP solver raised {type(error).__name__}: {error}"
+                raise _SafeTorque(Status.FALLBACK, f"the QP solver raised {type(error).__name__}: {error}") from None
             if status == "optimal":
                 if not all(map(math.isfinite, moves)):
-                    return None, n_dropped, "the QP solver returned a non-finite move"
+                    raise _SafeTorque(*NON_FINITE_MOVE)
                 checked = getattr(self._solver, "checks_its_solution", False)  # else check each move here
                 violated = None if checked else violated_move(moves, kept, ANSWER_TOL)
                 if violated is not None:
-                    return None, n_dropped, f"the QP solver's move {violated} violates its constraints"
-                return moves, n_dropped, ""
+                    raise _SafeTorque(Status.FALLBACK, f"the QP solver's move {violated} violates its constraints")
+                return moves, n_dropped
             if status != "infeasible":
-                return None, n_dropped, f"the QP solver failed (status {status})"
-        return None, n_constrained - 1, "the QP is infeasible even with only the first move constrained"
+                raise _SafeTorque(Status.FALLBACK, f"the QP solver failed (status {status})")
+        raise _SafeTorque(*FIRST_MOVE_INFEASIBLE)
 
     # -- outputs ------------------------------------------------------------------------------
 
     def _output(self, tau_mpc, v, bounds, status, n_dropped) -> ControlOutput:
-        tau = self._last_tau = self._clip(tau_mpc)
+        tau = self._clip(tau_mpc)
         violation = max(abs(tau_mpc[0] - tau[0]), abs(tau_mpc[1] - tau[1]))  # = torque_excess(tau_mpc, ...)
         return ControlOutput(tau, tau_mpc, v, bounds[0], bounds[1], status, n_dropped, violation)
 
@@ -440,10 +518,11 @@ class FlMpcController:
 
     def _safe_output(self, x, status, reason: str) -> ControlOutput:
         """The safe torque (module docstring): clip(alpha(x)) for a finite x, else the last torque sent."""
-        self._previous_moves = [(0.0, 0.0)] * self.settings.Nu
+        self._forget_moves()
         tau = self._last_tau
         if all(math.isfinite(value) for value in x):
             alpha = self._linearize(x)[1]
             if all(math.isfinite(a) for a in alpha):
                 tau = self._clip(alpha)
+        self._last_tau = tau
         return self._output(tau, (0.0, 0.0), UNBOUNDED, status, 0)._replace(reason=reason)

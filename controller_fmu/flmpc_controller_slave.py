@@ -66,7 +66,7 @@ class FLMPCController(DeclaredSlave):
                                       "(invalid parameters, see the log): every step refused"),
                              getter=lambda: INITIALIZATION_FAILED if self.initialization_error else self.outputs["status"])
         self._declare_output(Variable("n_dropped", 0, None, "Moves whose constraints were dropped to regain feasibility"))
-        self._declare_output(Variable("step_time_us", 0.0, "us", "Wall time of this sample's FL, mapping and QP"))
+        self._declare_output(Variable("step_time_us", 0.0, "us", "Wall time of this sample's reference preview, FL, mapping and QP"))
         self.controller = self.generator = None
         self.next_sample = 0
         self.reported = ""  # the fault last logged: a fault is logged once, and its end once
@@ -107,14 +107,12 @@ class FLMPCController(DeclaredSlave):
     def _sample(self, t: float, Ts: float):
         i = self.inputs
         x = (i["q[1]"], i["qd[1]"], i["q[2]"], i["qd[2]"])
+        start = time.perf_counter()
         if self.generator is None:
             r_now = (i["r[1]"], i["r[2]"])
-            reference = r_now
+            out = self.controller.step(x, r_now)
         else:
-            rows = self.generator.preview(t, self.controller.settings.N2, Ts, now=True)  # r(t), then the preview
-            r_now, reference = tuple(rows[0].tolist()), rows[1:]
-        start = time.perf_counter()
-        out = self.controller.step(x, reference)
+            out, r_now = self.controller.step_at(x, t, self.generator)
         elapsed = (time.perf_counter() - start) * 1e6
         o = self.outputs
         for field, first, second in JOINT_OUTPUTS:

@@ -159,7 +159,7 @@ class LdpSolver(QpSolver):
         super().__init__(Gamma)
         _, sigma, Vt = np.linalg.svd(Gamma, full_matrices=False)    # Gamma = U Sigma V^T, once
         K = Vt.T / sigma
-        self._metric = K @ K.T                                       # W = (Gamma^T Gamma)^-1
+        self.metric = K @ K.T                                        # W = (Gamma^T Gamma)^-1 (the compiled step's too)
         self._active = ()                                            # last active set: NNLS warm start
 
     def state(self) -> list:
@@ -167,8 +167,8 @@ class LdpSolver(QpSolver):
 
     def restore(self, state) -> None:
         active = tuple(int(i) for i in state)
-        if any(i < 0 for i in active):
-            raise ValueError(f"state: active set {active} has a negative row")
+        if any(not 0 <= i < 2 * self.n for i in active) or len(set(active)) < len(active):
+            raise ValueError(f"state: active set {active}: must be distinct rows of S, 0 to {2 * self.n - 1}")
         self._active = active
 
     def solve(self, v0: list, moves) -> QpResult:
@@ -184,7 +184,7 @@ class LdpSolver(QpSolver):
         The LDP in the coordinates of the module docstring: v = v0 + W S^T mu; the residual
         h - S v = h~ - G G^T mu then needs no S.
         """
-        metric_at = self._metric @ A.T
+        metric_at = self.metric @ A.T
         p = (A @ metric_at).tolist()                                    # P = A W A^T
         ggt = [row + [-g for g in row] for row in p] + [[-g for g in row] + row for row in p]  # G G^T
         directions = metric_at.T.tolist()                               # row i of A, through W

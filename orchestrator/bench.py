@@ -3,9 +3,9 @@
 In one run, interleaved in rounds so that machine noise hits a figure and its floor alike:
 - plant step (rk8, 10 ms): the compiled step and the Python step in-process, and inside the
   co-simulation loop (the plant FMU's fmi2DoStep timed; the Python step by TWOLINK_NATIVE=0);
-- controller step (FL, mapping, QP) with ldp, daqp and cvxpy, replaying the states of closed
-  loops on the default square and sine; the floor: the same step on DAQP called directly
-  (numpy assembly + daqp.solve: solver daqp);
+- controller step (FL, mapping, QP) with ldp (compiled, as the FMUs run it, and in Python), daqp
+  and cvxpy, replaying the states of closed loops on the default square and sine; the floor: the
+  same step on DAQP called directly (numpy assembly + daqp.solve: solver daqp);
 - the paper scenario (10 s, both FMUs, ldp and cvxpy) and the pythonfmu floor: two do-nothing
   pythonfmu FMUs with the same inputs and outputs, exchanged by a bare FMPy loop with the same
   seven FMI calls a step; both as the loop's marginal cost per step (instantiation excluded);
@@ -39,7 +39,8 @@ TARGETS = {
     "plant": ("plant.in_loop.ratio_compiled_python", 1 / 3, "compiled / Python plant step inside the loop <= 1/3"),
     "controller_median": ("controller.ratio_ldp_daqp_median", 1.5, "ldp / DAQP-direct step, median <= 1.5"),
     "controller_p99": ("controller.ratio_ldp_daqp_p99", 2.0, "ldp / DAQP-direct step, p99 <= 2"),
-    "cvxpy": ("controller.ratio_cvxpy_ldp_median", 10.0, "cvxpy / ldp step, median <= 10"),
+    # Set when ldp ran in Python; against the compiled ldp the ratio is printed beside it (no target).
+    "cvxpy": ("controller.ratio_cvxpy_ldp_python_median", 10.0, "cvxpy / ldp (Python) step, median <= 10"),
     "cosim": ("cosim.ratio_ldp_floor", 2.5, "co-simulation / pythonfmu floor, per step <= 2.5"),
 }
 
@@ -86,6 +87,20 @@ def interleaved(calls: dict, repeats: int, rounds: int) -> dict:
         for name, call in calls.items():
             samples[name] += sample(call, max(1, repeats // rounds))
     return samples
+
+
+@contextlib.contextmanager
+def native_setting(value: str):
+    """TWOLINK_NATIVE = value (plant_fmu/native.py: 0, 1 or a library's path) while the block runs."""
+    previous = os.environ.get("TWOLINK_NATIVE")
+    os.environ["TWOLINK_NATIVE"] = value
+    try:
+        yield
+    finally:
+        if previous is None:
+            os.environ.pop("TWOLINK_NATIVE", None)
+        else:
+            os.environ["TWOLINK_NATIVE"] = previous
 
 
 class BenchContext:
@@ -155,8 +170,9 @@ def bench_controller(ctx: BenchContext) -> dict:
 
     inputs = recorded_inputs()
 
-    def stepper(solver: str):
-        controller = FlMpcController(ControllerSettings(solver=solver))
+    def stepper(solver: str, compiled: bool):
+        with native_setting(str(ctx.native_library) if compiled and ctx.native_library else "0"):
+            controller = FlMpcController(ControllerSettings(solver=solver))
         cycle = itertools.cycle(inputs)
 
         def call():
@@ -164,15 +180,18 @@ def bench_controller(ctx: BenchContext) -> dict:
         return call, controller
 
     calls, controllers = {}, {}
-    for solver in ("ldp", "daqp", "cvxpy"):
-        calls[solver], controllers[solver] = stepper(solver)
+    for name, solver, compiled in (("ldp", "ldp", True), ("ldp_python", "ldp", False), ("daqp", "daqp", False),
+                                   ("cvxpy", "cvxpy", False)):
+        calls[name], controllers[name] = stepper(solver, compiled)
     samples = interleaved(calls, 3 * len(inputs) if ctx.quick else 10 * len(inputs), ctx.rounds)
     figures = {name: stats(times) for name, times in samples.items()}
+    figures["ldp"]["compiled"] = controllers["ldp"].native
     figures["cvxpy"]["fast_path"] = bool(getattr(controllers["cvxpy"]._solver, "fast_path", False))
     figures["inputs"] = len(inputs)
     figures["ratio_ldp_daqp_median"] = figures["ldp"]["median_us"] / figures["daqp"]["median_us"]
     figures["ratio_ldp_daqp_p99"] = figures["ldp"]["p99_us"] / figures["daqp"]["p99_us"]
     figures["ratio_cvxpy_ldp_median"] = figures["cvxpy"]["median_us"] / figures["ldp"]["median_us"]
+    figures["ratio_cvxpy_ldp_python_median"] = figures["cvxpy"]["median_us"] / figures["ldp_python"]["median_us"]
     return figures
 
 
@@ -266,9 +285,9 @@ def timed_cosim(fmu_dir: Path, controller: dict, stop_time: float, native: bool 
     system = closed_loop(fmu_dir, reference="square", controller=controller)
     check_sampling(system)
     plant_step = Plant.step
-    previous = os.environ.get("TWOLINK_NATIVE")
-    os.environ["TWOLINK_NATIVE"] = "1" if native else "0"
     try:
+        stack = contextlib.ExitStack()
+        stack.enter_context(native_setting("1" if native else "0"))
         start = CLOCK()
         with System(system) as running:
             setup = CLOCK() - start
@@ -288,10 +307,7 @@ def timed_cosim(fmu_dir: Path, controller: dict, stop_time: float, native: bool 
             loop = CLOCK() - start
     finally:
         Plant.step = plant_step
-        if previous is None:
-            os.environ.pop("TWOLINK_NATIVE", None)
-        else:
-            os.environ["TWOLINK_NATIVE"] = previous
+        stack.close()
     if time_plant and compiled != {native}:
         raise RuntimeError(f"the plant FMU ran {'no' if not compiled else 'another'} step than asked (native = {native})")
     return {"setup_s": setup, "loop_s": loop, "plant_step_us": plant_times,
@@ -416,12 +432,15 @@ def table(figures: dict, targets: dict, extra_rows=()) -> str:
          f"{p['in_loop']['compiled']['median_us']:.1f} / {p['in_loop']['python']['median_us']:.1f} us "
          f"(in-process: {p['in_process']['compiled']['median_us']:.1f} / {p['in_process']['python']['median_us']:.1f} us)",
          f"<= 1/3: {met('plant')}"),
-        ("controller step `ldp` / DAQP-direct floor (median)",
-         f"{c['ldp']['median_us']:.1f} / {c['daqp']['median_us']:.1f} us", f"<= 1.5: {met('controller_median')}"),
-        ("controller step `ldp` / DAQP-direct floor (p99)",
-         f"{c['ldp']['p99_us']:.0f} / {c['daqp']['p99_us']:.0f} us", f"<= 2: {met('controller_p99')}"),
-        ("controller step `cvxpy` (parametric fast path) / `ldp` (median)",
-         f"{c['cvxpy']['median_us']:.0f} us (p99 {c['cvxpy']['p99_us']:.0f})", f"<= 10: {met('cvxpy')}"),
+        ("controller step `ldp` (compiled, as in the FMU) / DAQP-direct floor (median)",
+         f"{c['ldp']['median_us']:.1f} / {c['daqp']['median_us']:.1f} us (`ldp` in Python: "
+         f"{c['ldp_python']['median_us']:.1f} us)", f"<= 1.5: {met('controller_median')}"),
+        ("controller step `ldp` (compiled) / DAQP-direct floor (p99)",
+         f"{c['ldp']['p99_us']:.0f} / {c['daqp']['p99_us']:.0f} us (Python: {c['ldp_python']['p99_us']:.0f} us)",
+         f"<= 2: {met('controller_p99')}"),
+        ("controller step `cvxpy` (parametric fast path) / `ldp` in Python (median)",
+         f"{c['cvxpy']['median_us']:.0f} us (p99 {c['cvxpy']['p99_us']:.0f}); {c['ratio_cvxpy_ldp_median']:.0f}x "
+         "the compiled `ldp`", f"<= 10: {met('cvxpy')}"),
         ("paper scenario through both FMUs, `ldp`, per step / pythonfmu floor",
          f"{s['ldp']['per_step_us']:.0f} / {s['floor']['per_step_us']:.0f} us; "
          f"{s['ldp']['real_time_factor']:.0f}x real time with set-up", f"<= 2.5: {met('cosim')}"),

@@ -21,19 +21,22 @@ FMU_SOURCES = {
     # The controller's FL uses the arm's equations: it bundles plant_fmu too.
     CONTROLLER_FMU: ("controller_fmu/flmpc_controller_slave.py", ("controller_fmu", "plant_fmu", "fmu_support", "declarations")),
 }
-# No -ffast-math, no fused multiply-add: the compiled step must give the Python step's bits.
+# The compiled steps, one library (plant_fmu/native.py, controller_fmu/native.py).
+NATIVE_SOURCES = (ROOT / "plant_fmu" / "rk_native.c", ROOT / "controller_fmu" / "step_native.c")
+# No -ffast-math, no fused multiply-add: the compiled steps must give the Python steps' bits.
 C_FLAGS = ("-O2", "-shared", "-fPIC", "-ffp-contract=off", "-fno-fast-math")
 
 
 def compile_native_step(out_dir: Path) -> Path | None:
-    """plant_fmu/rk_native.c compiled into out_dir (the system's cc, or $CC); None without a compiler or if it fails.
+    """NATIVE_SOURCES compiled into one library in out_dir (the system's cc, or $CC); None without a compiler or
+    if it fails.
 
-    The FMUs then run the pure-Python step (plant_fmu/native.py)."""
+    The FMUs then run the pure-Python steps (plant_fmu/native.py, controller_fmu/native.py)."""
     compiler = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
     if compiler is None or os.name == "nt":
         return None
     target = out_dir / native.LIBRARY_NAME
-    result = subprocess.run([compiler, *C_FLAGS, "-o", str(target), str(native.SOURCE), "-lm"],
+    result = subprocess.run([compiler, *C_FLAGS, "-o", str(target), *map(str, NATIVE_SOURCES), "-lm"],
                             capture_output=True, text=True)
     if result.returncode != 0 or native.load(target) is None:
         return None
@@ -43,7 +46,8 @@ def compile_native_step(out_dir: Path) -> Path | None:
 def build_fmus(out_dir: Path, compiled: bool = True) -> list[Path]:
     """Build every FMU of the project into out_dir; returns their paths.
 
-    compiled: bundle the plant's compiled Runge-Kutta step (bit-identical to the Python one) if it compiles."""
+    compiled: bundle the compiled steps (the plant's Runge-Kutta step, bit-identical to the Python one, and the
+    controller's) if they compile."""
     out_dir.mkdir(parents=True, exist_ok=True)
     built = []
     with tempfile.TemporaryDirectory(prefix="twolink_native_") as scratch:

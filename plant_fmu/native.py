@@ -1,11 +1,12 @@
-"""The compiled fixed-step Runge-Kutta step (plant_fmu/rk_native.c), called through ctypes.
+"""The compiled fixed-step Runge-Kutta step (plant_fmu/rk_native.c), called through ctypes, and the
+project's compiled library, which holds the controller's step too (controller_fmu/native.py).
 
-`twolink build` compiles rk_native.c with the system compiler (orchestrator/build.py) and
-bundles the library into the FMUs' resources, beside the plant_fmu package (`candidates`). The
-library is optional: without it (no compiler at build time, another platform, a checkout
-that was never built, or TWOLINK_NATIVE=0) `library()` is None and the pure-Python step of
-plant_fmu/integrators.py runs, which stays the reference: the compiled step gives the same
-bits (tests/test_native.py). Only ctypes is imported: nothing that a host which does not
+`twolink build` compiles rk_native.c and controller_fmu/step_native.c with the system compiler
+(orchestrator/build.py) into one library and bundles it into both FMUs' resources, beside the
+plant_fmu package (`candidates`). The library is optional: without it (no compiler at build
+time, another platform, a checkout that was never built, or TWOLINK_NATIVE=0) `library()` is
+None and the pure-Python step of plant_fmu/integrators.py runs, which stays the reference: the
+compiled step gives the same bits (tests/test_native.py). Only ctypes is imported: nothing that a host which does not
 finalize Python could trip over at exit (tests/test_c_host.py).
 """
 from __future__ import annotations
@@ -15,8 +16,7 @@ import os
 import sys
 from pathlib import Path
 
-SOURCE = Path(__file__).with_name("rk_native.c")
-LIBRARY_NAME = "twolink_rk_native" + {"win32": ".dll", "darwin": ".dylib"}.get(sys.platform, ".so")
+LIBRARY_NAME = "twolink_native" + {"win32": ".dll", "darwin": ".dylib"}.get(sys.platform, ".so")
 # The FMU's resources folder holds the plant_fmu package and the library side by side.
 DEFAULT_LOCATION = Path(__file__).resolve().parent.parent / LIBRARY_NAME
 MAX_STAGES, MAX_TERMS = 16, 128  # as rk_native.c
@@ -65,10 +65,13 @@ def candidates():
 
 
 def library() -> ctypes.CDLL | None:
-    """The bundled library, or None (then the pure-Python step runs): looked up at each plant's creation."""
-    if os.environ.get("TWOLINK_NATIVE", "1") == "0":
+    """The bundled library, or None (then the pure-Python steps run): looked up at each plant's and controller's
+    creation. TWOLINK_NATIVE=0 switches it off; TWOLINK_NATIVE=PATH uses the library at PATH (e.g. for in-process
+    runs of a checkout, which has none beside its packages: orchestrator.build.compile_native_step writes one)."""
+    setting = os.environ.get("TWOLINK_NATIVE", "1")
+    if setting == "0":
         return None
-    for path in candidates():
+    for path in candidates() if setting in ("", "1") else [Path(setting)]:
         if path in _loaded:
             return _loaded[path]
         if path.is_file():

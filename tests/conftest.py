@@ -3,7 +3,8 @@ import sys
 
 import pytest
 
-from orchestrator.build import build_fmus
+from orchestrator.build import build_fmus, compile_native_step
+from plant_fmu import native
 
 
 @pytest.fixture(scope="session")
@@ -12,6 +13,15 @@ def fmu_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("fmus")
     build_fmus(out)
     return out
+
+
+@pytest.fixture(scope="session")
+def lib(tmp_path_factory):
+    """The project's compiled library (the plant's and the controller's steps), built once per session."""
+    path = compile_native_step(tmp_path_factory.mktemp("native"))
+    if path is None:
+        pytest.skip("no C compiler: the compiled steps cannot be built (the FMUs then run the Python steps)")
+    return native.load(path)
 
 
 def twolink(*args, cwd=None, timeout=600):

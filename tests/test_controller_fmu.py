@@ -38,6 +38,7 @@ def test_validates_with_zero_problems(controller_fmu):
 
 
 def test_fmu_output_is_the_core_output(controller_fmu):
+    """The FMU runs the compiled step where it was built with one, the core here the Python step: equal to round-off."""
     core = FlMpcController(ControllerSettings(technique="tech1", mapping="box"))
     rng = np.random.default_rng(4)
     with FmuInstance(controller_fmu, "controller") as fmu:
@@ -50,9 +51,9 @@ def test_fmu_output_is_the_core_output(controller_fmu):
             set_inputs(fmu, x, r)
             fmu.do_step(0.01 * k, 0.01)
             expected = core.step(x, np.array(r))
-            assert outputs(fmu, "tau[1]", "tau[2]") == expected.tau
-            assert outputs(fmu, "tau_mpc[1]", "tau_mpc[2]") == expected.tau_mpc
-            assert outputs(fmu, "v_lb[1]", "v_ub[2]") == (expected.v_lb[0], expected.v_ub[1])
+            for names, values in ((("tau[1]", "tau[2]"), expected.tau), (("tau_mpc[1]", "tau_mpc[2]"), expected.tau_mpc),
+                                  (("v_lb[1]", "v_ub[2]"), (expected.v_lb[0], expected.v_ub[1]))):
+                assert outputs(fmu, *names) == pytest.approx(values, rel=1e-12)
             assert fmu.get("status") == expected.status and fmu.get("step_time_us") > 0
 
 

@@ -6,20 +6,11 @@ import zipfile
 
 import pytest
 
-from orchestrator.build import compile_native_step
 from plant_fmu import native
 from plant_fmu.integrators import FixedStepIntegrator
 from plant_fmu.model import ArmParameters, acceleration_law
 
 COEFFICIENTS = ArmParameters(m2=6.0, lc2=0.45).coefficients()
-
-
-@pytest.fixture(scope="module")
-def lib(tmp_path_factory):
-    path = compile_native_step(tmp_path_factory.mktemp("native"))
-    if path is None:
-        pytest.skip("no C compiler: the compiled step cannot be built (the FMUs then run the Python step)")
-    return native.load(path)
 
 
 def trajectories(lib, method, substeps, x0, steps=1000):
@@ -65,9 +56,9 @@ def test_the_fmus_bundle_the_library_beside_the_packages(fmu_dir, lib):
         assert f"resources/{native.LIBRARY_NAME}" in names and "resources/plant_fmu/native.py" in names
 
 
-def test_switched_off_by_the_environment(tmp_path, lib):
+def test_switched_off_or_pointed_at_a_library_by_the_environment(tmp_path, lib):
     code = "from plant_fmu import native; print(native.library() is None)"
-    for value, expected in (("0", "True"),):
+    for value, expected in (("0", "True"), (lib._name, "False"), (str(tmp_path / "missing.so"), "True")):
         out = subprocess.run([sys.executable, "-c", code], env={"TWOLINK_NATIVE": value, "PATH": ""},
                              capture_output=True, text=True, cwd=tmp_path)
         assert out.stdout.strip() == expected, out.stderr
