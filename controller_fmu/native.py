@@ -20,7 +20,7 @@ DOUBLE_POINTER, INT_POINTER = ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ct
 TECHNIQUE_CODES = {"unconstrained": 0, "tech1": 1, "tech2": 2, "variable": 3}   # as step_native.c
 MAPPING_CODES = {"box": 0, "decoupled": 1, "exact": 2}
 REFERENCE_CODES = {"step": 0, "square": 1, "sine": 2}
-MAX_MOVES = 8
+MAX_MOVES = 16
 OUTPUTS = 11  # tau, tau_mpc, v, v_lb, v_ub (2 each), violation
 
 
@@ -67,7 +67,8 @@ class CompiledStep:
     def __init__(self, functions, data: ControllerData, arrays):
         (self._step, self._reference), self._data, self._arrays = functions, data, arrays  # arrays: kept alive
         self._address = ctypes.addressof(data)
-        self._state, self._out, self._now = (ctypes.c_double * 4)(), (ctypes.c_double * OUTPUTS)(), (ctypes.c_double * 2)()
+        self._state, self._now = (ctypes.c_double * 4)(), (ctypes.c_double * 2)()
+        self._out = (ctypes.c_double * OUTPUTS)()
         self._state_address, self._out_address = ctypes.addressof(self._state), ctypes.addressof(self._out)
         self._now_address = ctypes.addressof(self._now)
         self._reference_settings = None

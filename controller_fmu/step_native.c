@@ -11,7 +11,7 @@
    The caller (native.py) owns the matrices: the controller struct points at them. */
 #include <math.h>
 
-#define MAX_MOVES 8                 /* Nu <= MAX_MOVES; beyond, the Python step runs */
+#define MAX_MOVES 16                /* Nu <= MAX_MOVES; beyond, the Python step runs */
 #define MAX_N (2 * MAX_MOVES)       /* entries of V */
 #define MAX_ROWS (2 * MAX_N)        /* rows of S = [A; -A] */
 
@@ -177,11 +177,12 @@ static int move_constraints_of(const controller *c, const double *z, double beta
 
 /* -- nnls.py: nnls_gram on a Gram matrix of m <= MAX_ROWS columns --------------------------- */
 
+/* The m x m matrices are row-major arrays sized by m on the stack (a few kB at Nu = 2). */
 typedef struct {
     int m;
-    const double (*gram)[MAX_ROWS];
-    const double *etf;
-    double chol[MAX_ROWS][MAX_ROWS];    /* row i: the Cholesky factor's row of passive[i], entries 0..i */
+    const double *gram;                 /* E^T E */
+    const double *etf;                  /* E^T f */
+    double *chol;                       /* row i: the Cholesky factor's row of passive[i], entries 0..i */
     int passive[MAX_ROWS], n_passive;
 } passive_set;
 
@@ -202,14 +203,15 @@ static double python_min(const double *s, int n)  /* min(s) as Python's: a later
 
 static int append_column(passive_set *p, int t)  /* _append: grows the factor by column t; 0 if dependent */
 {
-    const double *row = p->gram[t];
-    double *l = p->chol[p->n_passive];
+    int m = p->m;
+    const double *row = p->gram + t * m;
+    double *l = p->chol + p->n_passive * m;
     double d2 = row[t];
     for (int i = 0; i < p->n_passive; i++) {
         double acc = row[p->passive[i]];
         for (int k = 0; k < i; k++)
-            acc -= p->chol[i][k] * l[k];
-        acc /= p->chol[i][i];
+            acc -= p->chol[i * m + k] * l[k];
+        acc /= p->chol[i * m + i];
         l[i] = acc;
         d2 -= acc * acc;
     }
@@ -229,18 +231,19 @@ static void factor(passive_set *p, const int *columns, int n)  /* _factor: rebui
 
 static void solve_passive(const passive_set *p, const double *rhs, double *s)  /* _solve */
 {
-    int n = p->n_passive;
+    int n = p->n_passive, m = p->m;
+    const double *L = p->chol;
     for (int i = 0; i < n; i++) {
         double acc = rhs[p->passive[i]];
         for (int k = 0; k < i; k++)
-            acc -= p->chol[i][k] * s[k];
-        s[i] = acc / p->chol[i][i];
+            acc -= L[i * m + k] * s[k];
+        s[i] = acc / L[i * m + i];
     }
     for (int i = n - 1; i >= 0; i--) {
         double acc = s[i];
         for (int k = i + 1; k < n; k++)
-            acc -= p->chol[k][i] * s[k];
-        s[i] = acc / p->chol[i][i];
+            acc -= L[k * m + i] * s[k];
+        s[i] = acc / L[i * m + i];
     }
 }
 
@@ -254,7 +257,7 @@ static void primal_dual(const passive_set *p, const double *s, double *x, double
         int j = p->passive[k];
         x[j] = s[k];
         for (int i = 0; i < p->m; i++)
-            w[i] = w[i] - p->gram[j][i] * s[k];
+            w[i] = w[i] - p->gram[j * p->m + i] * s[k];
     }
 }
 
@@ -263,7 +266,7 @@ static int entering(const passive_set *p, const double *w, double dual_tol2, con
     int best = -1;
     double best_w = 0.0;
     for (int j = 0; j < p->m; j++)
-        if (w[j] > best_w && w[j] * w[j] > dual_tol2 * p->gram[j][j] && !contains(p->passive, p->n_passive, j)
+        if (w[j] > best_w && w[j] * w[j] > dual_tol2 * p->gram[j * p->m + j] && !contains(p->passive, p->n_passive, j)
                 && !contains(rejected, n_rejected, j)) {
             best = j;
             best_w = w[j];
@@ -377,7 +380,7 @@ static int solve_ldp(controller *c, const double *v0, const move_constraints *mo
                      const double *h, double *v)
 {
     int n = 2 * c->moves, half = 2 * k, m = 2 * half, iterations, active_count;
-    double metric_at[MAX_N][MAX_N], ggt[MAX_ROWS][MAX_ROWS], gram[MAX_ROWS][MAX_ROWS], cvec[MAX_ROWS];
+    double metric_at[n][half], ggt[m * m], gram[m * m], chol[m * m], cvec[MAX_ROWS];  /* half >= 2 here */
     double x[MAX_ROWS], multipliers[MAX_ROWS], residual[MAX_ROWS];
     for (int r = 0; r < n; r++)                                      /* W A^T, A block diagonal */
         for (int col = 0; col < half; col++) {
@@ -390,14 +393,14 @@ static int solve_ldp(controller *c, const double *v0, const move_constraints *mo
             const double *M = moves[a / 2].M[a % 2];
             int q = a / 2 * 2;
             double pv = M[0] * metric_at[q][col] + M[1] * metric_at[q + 1][col];
-            ggt[a][col] = pv; ggt[a + half][col + half] = pv;
-            ggt[a][col + half] = -pv; ggt[a + half][col] = -pv;
+            ggt[a * m + col] = pv; ggt[(a + half) * m + col + half] = pv;
+            ggt[a * m + col + half] = -pv; ggt[(a + half) * m + col] = -pv;
         }
     double scale = 0.0;                                              /* _ldp_scale */
     int scaled = 0;
     for (int i = 0; i < m; i++)
-        if (violation[i] > 0.0 && ggt[i][i] > 0.0) {
-            double distance = violation[i] / sqrt(ggt[i][i]);
+        if (violation[i] > 0.0 && ggt[i * m + i] > 0.0) {
+            double distance = violation[i] / sqrt(ggt[i * m + i]);
             if (!scaled || distance > scale) { scale = distance; scaled = 1; }
         }
     if (!scaled) scale = 1.0;
@@ -407,8 +410,8 @@ static int solve_ldp(controller *c, const double *v0, const move_constraints *mo
         cvec[i] = violation[i] / scale;
     for (int i = 0; i < m; i++)
         for (int j = 0; j < m; j++)
-            gram[i][j] = ggt[i][j] + cvec[i] * cvec[j];
-    passive_set p = {.m = m, .gram = (const double (*)[MAX_ROWS])gram, .etf = cvec};
+            gram[i * m + j] = ggt[i * m + j] + cvec[i] * cvec[j];
+    passive_set p = {.m = m, .gram = gram, .etf = cvec, .chol = chol};
     int converged = nnls_gram(&p, c->active, c->n_active, x, &iterations);
     double sum = 0.0;
     for (int i = 0; i < m; i++)
@@ -422,7 +425,7 @@ static int solve_ldp(controller *c, const double *v0, const move_constraints *mo
         for (int i = 0; i < m; i++)
             multipliers[i] = x[i] * (scale / rho);
     } else {                                                         /* _active_set_multipliers */
-        passive_set q = {.m = m, .gram = (const double (*)[MAX_ROWS])ggt, .etf = violation};
+        passive_set q = {.m = m, .gram = ggt, .etf = violation, .chol = gram};  /* gram is no longer needed */
         double mu[MAX_ROWS];
         factor(&q, p.passive, p.n_passive);
         solve_passive(&q, violation, mu);
@@ -437,7 +440,7 @@ static int solve_ldp(controller *c, const double *v0, const move_constraints *mo
     for (int j = 0; j < m; j++) {
         double weight = -multipliers[j];
         if (weight != 0.0)
-            for (int i = 0; i < m; i++) residual[i] = residual[i] + weight * ggt[j][i];
+            for (int i = 0; i < m; i++) residual[i] = residual[i] + weight * ggt[j * m + i];
     }
     if (!satisfied(residual, h, m, SOLUTION_TOL))
         return INFEASIBLE;

@@ -422,6 +422,7 @@ def verdicts(figures: dict) -> dict:
 def table(figures: dict, targets: dict, extra_rows=()) -> str:
     """The README's speed table."""
     p, c, s, u = figures["plant"], figures["controller"], figures["cosim"], figures["startup"]
+    f = s["fmu_step_time_us"]
 
     def met(name):
         t = targets[name]
@@ -441,6 +442,10 @@ def table(figures: dict, targets: dict, extra_rows=()) -> str:
         ("controller step `cvxpy` (parametric fast path) / `ldp` in Python (median)",
          f"{c['cvxpy']['median_us']:.0f} us (p99 {c['cvxpy']['p99_us']:.0f}); {c['ratio_cvxpy_ldp_median']:.0f}x "
          "the compiled `ldp`", f"<= 10: {met('cvxpy')}"),
+        ("controller step inside the loop (the FMU's `step_time_us`, wall), `ldp` / `daqp` (median; p99)",
+         f"{f['ldp']['median_us']:.1f} / {f['daqp']['median_us']:.1f} us; {f['ldp']['p99_us']:.0f} / "
+         f"{f['daqp']['p99_us']:.0f} us", f"{f['ldp']['median_us'] / f['daqp']['median_us']:.2f}; "
+         f"{f['ldp']['p99_us'] / f['daqp']['p99_us']:.2f}"),
         ("paper scenario through both FMUs, `ldp`, per step / pythonfmu floor",
          f"{s['ldp']['per_step_us']:.0f} / {s['floor']['per_step_us']:.0f} us; "
          f"{s['ldp']['real_time_factor']:.0f}x real time with set-up", f"<= 2.5: {met('cosim')}"),

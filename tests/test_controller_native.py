@@ -51,7 +51,7 @@ def closed_loop(python, compiled, kind, steps=300, with_rows=False):
             rows = generator.preview(k * Ts, python.settings.N2, Ts)
             a, b = python.step(plant.x, rows), compiled.step(plant.x, rows)
         else:
-            (a, r_a), (b, r_b) = python.step_at(plant.x, k * Ts, generator), compiled.step_at(plant.x, k * Ts, generator)
+            (a, r_a), (b, r_b) = (c.step_at(plant.x, k * Ts, generator) for c in (python, compiled))
             assert r_a == pytest.approx(r_b, rel=TOL, abs=TOL)
         assert_same_output(a, b)
         outs.append(a)
@@ -68,8 +68,8 @@ def test_compiled_step_agrees_with_the_python_step_over_closed_loops(lib, techni
     assert limited > 10  # the constraints bind: the LDP/NNLS ran, not only the feasibility test
 
 
-@pytest.mark.parametrize("changes", [{"tail": "hold"}, {"Nu": 5, "technique": "tech1"}, {"Nu": 8},
-                                     {"N1": 1, "N2": 12, "lam": 1e-6}, {"delay_compensation": True},
+@pytest.mark.parametrize("changes", [{"tail": "hold"}, {"Nu": 5, "technique": "tech1"}, {"Nu": 10},
+                                     {"Nu": 16, "tail": "hold"}, {"N1": 1, "N2": 12, "lam": 1e-6}, {"delay_compensation": True},
                                      {"tau_min": (-50.0, -20.0), "tau_max": (80.0, 20.0), "mapping": "decoupled"}])
 def test_compiled_step_agrees_over_other_settings(lib, changes):
     closed_loop(*pair(ControllerSettings(**changes), lib), "sine")
@@ -105,12 +105,18 @@ def test_far_beyond_the_arms_speeds_both_steps_stay_within_the_limits(lib):
     (costs of 1e24 and more, a valid answer from one, "infeasible" from the other: the variable technique's status
     may differ in a few % of such steps). The torque sent stays within the limits, and no step fails."""
     python, compiled = pair(ControllerSettings(), lib)
+    statuses = []
     for x, r in random_states(np.random.default_rng(12), (2, 6), 300):
         python.step(x, r)
         compiled.restore(python.state())
-        for out in (python.step(x, r), compiled.step(x, r)):
+        outs = python.step(x, r), compiled.step(x, r)
+        for out in outs:
             assert out.status in (Status.OK, Status.RELAXED)
             assert -200.0 <= out.tau[0] <= 200.0 and -100.0 <= out.tau[1] <= 100.0
+        statuses.append(tuple(out.status for out in outs))
+    relaxed = [sum(status[i] == Status.RELAXED for status in statuses) for i in (0, 1)]
+    assert min(relaxed) > 30  # both drop the second move's constraints, in about a third of these steps
+    assert sum(a == b for a, b in statuses) >= 0.9 * len(statuses)
 
 
 @pytest.mark.parametrize("x, reference, status", [
