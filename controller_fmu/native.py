@@ -21,6 +21,7 @@ TECHNIQUE_CODES = {"unconstrained": 0, "tech1": 1, "tech2": 2, "variable": 3}   
 MAPPING_CODES = {"box": 0, "decoupled": 1, "exact": 2}
 REFERENCE_CODES = {"step": 0, "square": 1, "sine": 2}
 MAX_MOVES = 16
+INTERFACE_VERSION = 1  # as step_native.c: a library of another version is not used
 OUTPUTS = 11  # tau, tau_mpc, v, v_lb, v_ub (2 each), violation
 
 
@@ -42,12 +43,12 @@ def _functions(lib):
     if lib is None:
         return None
     try:
-        max_moves = ctypes.c_int()
-        size = lib.twolink_controller_layout(ctypes.byref(max_moves))
+        max_moves, version = ctypes.c_int(), ctypes.c_int()
+        size = lib.twolink_controller_layout(ctypes.byref(max_moves), ctypes.byref(version))
         step, reference = lib.twolink_controller_step, lib.twolink_reference
     except AttributeError:
         return None
-    if (max_moves.value, size) != (MAX_MOVES, ctypes.sizeof(ControllerData)):
+    if (max_moves.value, version.value, size) != (MAX_MOVES, INTERFACE_VERSION, ctypes.sizeof(ControllerData)):
         return None
     step.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
     step.restype = ctypes.c_int

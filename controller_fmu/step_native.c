@@ -52,9 +52,12 @@ typedef struct {
 
 typedef struct { double M[2][2], lower[2], upper[2]; int identity; } move_constraints;
 
-int twolink_controller_layout(int *max_moves)
+#define INTERFACE_VERSION 1          /* native.INTERFACE_VERSION: bump on any change of the interface's meaning */
+
+int twolink_controller_layout(int *max_moves, int *version)
 {
     *max_moves = MAX_MOVES;
+    *version = INTERFACE_VERSION;
     return (int)sizeof(controller);
 }
 

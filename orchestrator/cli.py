@@ -7,7 +7,8 @@ import os
 import sys
 from pathlib import Path
 
-from orchestrator.errors import FmuStepRefused, UserError
+from orchestrator import interrupts
+from orchestrator.errors import EXIT_INTERRUPTED, FmuStepRefused, UserError
 
 DEFAULT_FMU_DIR = Path("fmus")
 
@@ -194,6 +195,14 @@ def whole_number(text: str) -> int:
     return value
 
 
+def model_name(text: str) -> str:
+    from orchestrator.models import MODELS
+
+    if text not in MODELS:
+        raise argparse.ArgumentTypeError(f"invalid choice: {text!r} (choose from {', '.join(map(repr, MODELS))})")
+    return text
+
+
 def finite_number(text: str) -> float:
     """An argparse type: a finite number."""
     return _checked_number(text, lambda value: True, "a finite number")
@@ -287,7 +296,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=cmd_export_ssp)
 
     p = sub.add_parser("parameters", help="list every parameter of the project's FMUs: default, unit, range")
-    p.add_argument("models", nargs="*", choices=list(MODELS), help="TwoLinkPlant, FLMPCController (default: both)")
+    # not choices=: with nargs="*" Python 3.11's argparse refuses the empty list ("invalid choice: []")
+    p.add_argument("models", nargs="*", type=model_name, help="TwoLinkPlant, FLMPCController (default: both)")
     p.set_defaults(run=cmd_parameters)
 
     p = sub.add_parser("host-env", help="print the environment a non-Python host needs to load the FMUs")
@@ -327,7 +337,7 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def interrupted_message(interrupt: KeyboardInterrupt, written: list) -> str:
+def interrupted_message(interrupt: BaseException, written: list) -> str:
     """'interrupted at t = ... s (where); wrote ... / nothing written'."""
     time, where = getattr(interrupt, "time", None), getattr(interrupt, "where", "")
     at = f"interrupted at t = {time:g} s" if time is not None else "interrupted"
@@ -337,20 +347,34 @@ def interrupted_message(interrupt: KeyboardInterrupt, written: list) -> str:
 
 def main(argv=None) -> int:
     command = "twolink"
-    try:
-        args = build_parser().parse_args(argv)
-        command = f"twolink {args.command}"
-        return args.run(args)
-    except (UserError, FmuStepRefused) as error:
-        print(f"{command}: error: {error}", file=sys.stderr)
-        return 2
-    except BrokenPipeError:  # stdout closed early (`twolink ... | head`): nothing more to say to anyone
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 1
-    except KeyboardInterrupt as interrupt:  # Ctrl-C: FMI calls defer it (orchestrator.interrupts), files are atomic
-        output = sys.modules.get("orchestrator.csv_output")  # not imported yet: nothing written
-        print(f"{command}: {interrupted_message(interrupt, output.WRITTEN if output else [])}", file=sys.stderr)
-        return 130
+    with interrupts.installed():  # Ctrl-C: a flag beside the KeyboardInterrupt, which may get lost
+        try:
+            with interrupts.deferred():  # the start-up's imports run to their end, the interrupt taken after
+                parser = build_parser()
+            args = parser.parse_args(argv)
+            command = f"twolink {args.command}"
+            status = args.run(args)
+            if status != EXIT_INTERRUPTED:  # (a command that reported its interrupt)
+                interrupts.check()  # an interrupt that C code swallowed on the way
+            return status
+        except (UserError, FmuStepRefused) as error:
+            print(f"{command}: error: {error}", file=sys.stderr)
+            return 2
+        except BrokenPipeError:  # stdout closed early (`twolink ... | head`): nothing more to say to anyone
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            return 1
+        except KeyboardInterrupt as interrupt:  # FMI calls defer it (orchestrator.interrupts), files are atomic
+            return _report_interrupt(command, interrupt)
+        except Exception as error:
+            if not interrupts.pending():
+                raise
+            return _report_interrupt(command, error)  # e.g. numpy's import turned the interrupt into ImportError
+
+
+def _report_interrupt(command: str, interrupt: BaseException) -> int:
+    output = sys.modules.get("orchestrator.csv_output")  # not imported yet: nothing written
+    print(f"{command}: {interrupted_message(interrupt, output.WRITTEN if output else [])}", file=sys.stderr)
+    return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

@@ -1,6 +1,9 @@
 """User errors: reported by the CLI as one line, without a traceback; and the other ends a run can meet."""
 
 
+EXIT_INTERRUPTED = 130  # the twolink command's exit status after Ctrl-C (128 + SIGINT, as a shell reports it)
+
+
 class UserError(Exception):
     """Bad input from the user (a file, a variable, an option): the message says which."""
 

@@ -7,6 +7,12 @@ sets a flag; the master calls `check(t)` between steps, which raises `Interrupte
 FMUs are terminated and freed as on any other error. Leaving the block restores the previous
 handler and raises a SIGINT that came after the last check. Outside the main thread (where
 signal handlers cannot be set) it does nothing.
+
+The twolink command runs inside `installed()`: there a SIGINT outside `deferred()` raises
+KeyboardInterrupt as Python's default handler does, and also sets the flag. C code that clears
+Python errors (a library's callback, a dict look-up) can swallow a KeyboardInterrupt, and a C
+extension's import turns one into ImportError: the flag remembers the interrupt, the next `check`
+or the command's end takes it (`pending`).
 """
 from __future__ import annotations
 
@@ -23,6 +29,28 @@ _previous = None
 def _flag(signum, frame):
     global _pending
     _pending = True
+
+
+def _flag_and_raise(signum, frame):
+    _flag(signum, frame)
+    raise KeyboardInterrupt
+
+
+class installed:
+    """The twolink command's SIGINT handler (module docstring) while the block runs; the flag cleared first."""
+
+    def __enter__(self):
+        global _pending
+        self._active = threading.current_thread() is threading.main_thread()
+        if self._active:
+            _pending = False
+            self._previous = signal.signal(signal.SIGINT, _flag_and_raise)
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        if self._active:
+            signal.signal(signal.SIGINT, self._previous)
+        return False
 
 
 def pending() -> bool:
@@ -44,8 +72,7 @@ class deferred:
         global _depth, _previous, _pending
         self._active = threading.current_thread() is threading.main_thread()
         if self._active:
-            if _depth == 0:
-                _pending = False
+            if _depth == 0:  # a flag already set is an interrupt taken by nobody yet: the next check takes it
                 _previous = signal.signal(signal.SIGINT, _flag)
             _depth += 1
         return self

@@ -43,7 +43,7 @@ import threading
 import time
 from pathlib import Path
 
-from orchestrator.errors import UserError
+from orchestrator.errors import EXIT_INTERRUPTED, UserError
 from orchestrator.sweep_worker import METRIC_COLUMNS, SCRATCH_PREFIX, failed_row
 
 FMU_FILES = ("FLMPCController.fmu", "TwoLinkPlant.fmu")
@@ -351,7 +351,7 @@ def cmd_sweep(args) -> int:
     except KeyboardInterrupt:
         print(f"twolink sweep: interrupted; the finished points are in {args.out}/{RESULTS_CSV} "
               "(rerun the same command to resume)", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
     print(f"{args.out}/{RESULTS_CSV}: {counts['points']} points, {counts['skipped']} already done, "
           f"{counts['ok']} ok, {counts['failed']} failed")
     return 0  # failed points are results too: their status says why

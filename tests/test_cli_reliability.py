@@ -218,19 +218,24 @@ def interrupted(args, trigger, tmp_path, temp_dir):
     return process.returncode, stdout, stderr
 
 
-def fmus_mapped(pid: int, count: int) -> bool:
-    """True once `count` FMU binaries extracted by our master are loaded in process `pid`."""
+def mapped_files(pid: int) -> set:
+    """The files mapped into process `pid` (its shared libraries)."""
     try:
         maps = Path(f"/proc/{pid}/maps").read_text()
     except OSError:
-        return False
-    return len({line.split()[-1] for line in maps.splitlines() if "twolink-fmu-" in line}) >= count
+        return set()
+    return {line.split()[-1] for line in maps.splitlines() if len(line.split()) > 5}
 
 
-def after(seconds):
-    """True `seconds` after the first call for a process (its start, give or take the first poll)."""
-    started = {}
-    return lambda pid: time.monotonic() - started.setdefault(pid, time.monotonic()) >= seconds
+def fmus_mapped(pid: int, count: int) -> bool:
+    """True once `count` FMU binaries extracted by our master are loaded in process `pid`."""
+    return len({name for name in mapped_files(pid) if "twolink-fmu-" in name}) >= count
+
+
+def importing_numpy(pid: int) -> bool:
+    """numpy's core library loaded, no FMU yet: the command's start-up imports (twolink's main has begun)."""
+    files = mapped_files(pid)
+    return any("_multiarray_umath" in name for name in files) and not any("twolink-fmu-" in name for name in files)
 
 
 def mid_loop(pid, state={}):
@@ -241,7 +246,7 @@ def mid_loop(pid, state={}):
 
 
 @pytest.mark.parametrize("moment, trigger, said", [
-    ("at start-up", after(0.3), "interrupted; nothing written"),
+    ("at start-up", importing_numpy, "interrupted; nothing written"),
     ("while the FMUs load", lambda pid: fmus_mapped(pid, 1), "; nothing written"),
     ("mid-loop", mid_loop, "interrupted at t = "),
 ])
@@ -302,3 +307,39 @@ def test_identical_runs_give_identical_files_but_the_wall_time(fmu_dir, tmp_path
         assert run(*args, "--no-timing", "--out", str(tmp_path / name)).returncode == 0
     assert (tmp_path / "c.csv").read_bytes() == (tmp_path / "d.csv").read_bytes()
     assert (pd.read_csv(tmp_path / "c.csv")[timing] == 0).all()
+
+
+def swallowing(error=None):
+    """A twolink command in which C code swallows the KeyboardInterrupt of a Ctrl-C (then raises `error`)."""
+    def command(args):
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(1.0)  # the handler runs here
+        except KeyboardInterrupt:
+            pass
+        if error is not None:
+            raise error
+        return 0
+    return command
+
+
+@pytest.mark.parametrize("error", [None, ImportError("PyCapsule_Import could not import module \"datetime\"")])
+def test_an_interrupt_that_c_code_swallowed_still_ends_the_command_with_130(monkeypatch, capsys, error):
+    from orchestrator import cli
+
+    monkeypatch.setattr(cli, "cmd_parameters", swallowing(error))
+    assert cli.main(["parameters"]) == 130
+    err = capsys.readouterr().err
+    assert err.startswith("twolink parameters: interrupted; ") and err.count("\n") == 1
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # pytest's handler back
+
+
+def test_an_interrupt_swallowed_before_the_fmus_ran_stops_the_run_at_its_first_check():
+    from orchestrator import interrupts
+    from orchestrator.errors import Interrupted
+
+    with interrupts.installed():
+        swallowing()(None)
+        with pytest.raises(Interrupted):
+            with interrupts.deferred():
+                interrupts.check(0.0)

@@ -197,3 +197,9 @@ def test_the_controller_fmu_runs_the_compiled_step(fmu_dir, lib):
             "print([c.native for c in gc.get_objects() if isinstance(c, FlMpcController)])\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert out.stdout.strip() == "[True]", out.stderr
+
+
+def test_a_library_of_another_interface_version_means_the_python_step(lib, monkeypatch):
+    """E.g. FMUs built by another version of the project, run in this one's twolink process."""
+    monkeypatch.setattr(controller_native, "INTERFACE_VERSION", controller_native.INTERFACE_VERSION + 1)
+    assert not controller(ControllerSettings(), lib).native

@@ -74,6 +74,12 @@ def test_parameters_of_an_unknown_model_is_one_line():
     assert result.returncode == 2 and "invalid choice: 'Nope'" in result.stderr and "Traceback" not in result.stderr
 
 
+def test_parameters_without_a_model_lists_both():
+    result = twolink("parameters")
+    assert result.returncode == 0, result.stderr
+    assert [line for line in result.stdout.splitlines() if not line.startswith(" ")] == [f"{m}:" for m in MODELS]
+
+
 @pytest.mark.parametrize("model", MODELS)
 def test_every_declared_setting_is_in_the_model_description_and_the_cli(fmu_dir, model):
     """Same name, type, default, unit and range in the FMU's modelDescription and in `twolink parameters`;
