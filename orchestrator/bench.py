@@ -493,6 +493,10 @@ def run_bench(rounds: int = 5, quick: bool = False, progress=print) -> dict:
 
 
 def cmd_bench(args) -> int:
+    from orchestrator.csv_output import atomic_output, checked_output
+
+    if args.json:
+        checked_output(Path(args.json), "JSON file")  # before minutes of measuring
     report = run_bench(args.rounds, args.quick, progress=lambda m: print(m, file=sys.stderr))
     env = report["environment"]
     print(f"{env['cpu_count']} CPUs, load {env['load_average']}, Python {env['python']}, {args.rounds} rounds")
@@ -500,15 +504,18 @@ def cmd_bench(args) -> int:
     for name, t in report["targets"].items():
         print(f"target {t['what']}: {t['value']:.2f} {'met' if t['met'] else 'NOT met'}")
     if args.json:
-        Path(args.json).write_text(json.dumps(report, indent=1))
+        with atomic_output(Path(args.json)) as tmp:
+            tmp.write_text(json.dumps(report, indent=1))
         print(f"wrote {args.json}")
     return 0
 
 
 def add_parser(sub) -> None:
     """The `twolink bench` subcommand (orchestrator/cli.py adds it)."""
+    from orchestrator.cli import whole_number
+
     p = sub.add_parser("bench", help="speed figures with their floors, measured in one run (the README's table)")
     p.add_argument("--json", metavar="FILE", help="also write every figure, the CPU count and the versions as JSON")
-    p.add_argument("--rounds", type=int, default=5, help="interleaved rounds (default 5)")
+    p.add_argument("--rounds", type=whole_number, default=5, help="interleaved rounds (default 5)")
     p.add_argument("--quick", action="store_true", help="fewer samples per round")
     p.set_defaults(run=cmd_bench)

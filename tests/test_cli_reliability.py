@@ -109,6 +109,15 @@ def test_non_finite_numbers_are_refused_in_one_line(fmu_dir, tmp_path, args, mes
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.parametrize("args, message", [
+    (("--rounds", "0"), "--rounds: '0': must be a whole number >= 1"),
+    (("--json", "missing/bench.json"), "JSON file missing/bench.json: folder missing does not exist"),
+])
+def test_bench_refuses_bad_options_before_measuring(tmp_path, args, message):
+    assert_one_line_error(run("bench", *args, cwd=tmp_path), message)
+    assert list(tmp_path.iterdir()) == []
+
+
 # --- broken FMUs ---
 
 def broken_copy(source: Path, target: Path, damage: str) -> Path:
