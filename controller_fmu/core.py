@@ -289,14 +289,13 @@ class FlMpcController:
         self._reference_part = self._reference_and_state[:2 * n_outputs].reshape(n_outputs, 2)
         self._state_part = self._reference_and_state[2 * n_outputs:]
         # The rows of a preview r(k+1..k+N2) that are r(k+N1..k+N2); with delay compensation one row later,
-        # the last one held.
-        self._preview_rows = (slice(s.N1 - 1, None) if not s.delay_compensation else
-                              [min(j, s.N2 - 1) for j in range(s.N1, s.N2 + 1)])
+        # the last one held. Row i of a preview is r(t + (i + 1) Ts).
+        rows = ([min(j, s.N2 - 1) for j in range(s.N1, s.N2 + 1)] if s.delay_compensation else
+                list(range(s.N1 - 1, s.N2)))
+        self._preview_rows: slice | list[int] = rows if s.delay_compensation else slice(s.N1 - 1, None)  # a view
         self._predictor = Plant(s.arm, PlantSettings(saturate=False)) if s.delay_compensation else None
-        steps = [j + 1 for j in range(s.N2)][self._preview_rows] if not s.delay_compensation else \
-            [j + 1 for j in self._preview_rows]  # row i of the cost is r(t + steps[i] Ts)
         self._compiled = CompiledStep.make(s, self._minimum_gain, getattr(self._solver, "metric", None),
-                                           self._reference_and_state, steps)
+                                           self._reference_and_state, [i + 1 for i in rows])
         self.native = self._compiled is not None  # the compiled step runs (module docstring)
         self.reset()
 
@@ -324,9 +323,10 @@ class FlMpcController:
         state : dict
             What :meth:`state` returned (JSON-able: it may have been through ``json``).
         """
-        moves = [tuple(map(float, move)) for move in state["previous_moves"]]
-        if len(moves) != self.settings.Nu or any(len(move) != 2 for move in moves):
-            raise ValueError(f"state: {len(moves)} previous moves, the controller has Nu = {self.settings.Nu}")
+        parsed = [tuple(map(float, move)) for move in state["previous_moves"]]
+        if len(parsed) != self.settings.Nu or any(len(move) != 2 for move in parsed):
+            raise ValueError(f"state: {len(parsed)} previous moves, the controller has Nu = {self.settings.Nu}")
+        moves = [(v1, v2) for v1, v2 in parsed]
         last_tau = tuple(map(float, state["last_tau"]))
         if len(last_tau) != 2:
             raise ValueError("state: last_tau must be two torques")
@@ -431,9 +431,11 @@ class FlMpcController:
         return self._output(tau_mpc, v, bounds, Status.RELAXED if n_dropped else Status.OK, n_dropped)
 
     def _compiled_step(self, x, r) -> ControlOutput:
+        compiled = self._compiled
+        assert compiled is not None
         if r is not None:
             self._reference_part[...] = r
-        n_dropped, out = self._compiled.step(x)
+        n_dropped, out = compiled.step(x)
         if n_dropped < 0:
             raise _SafeTorque(*COMPILED_FAILURES[n_dropped])
         o = out[:]
@@ -449,7 +451,7 @@ class FlMpcController:
             raise ValueError(f"reference of shape {r.shape}: must be (2,) (held) or (N2, 2) = ({self.settings.N2}, 2)")
         return r[self._preview_rows]
 
-    def _unconstrained_minimum(self, r, z) -> list:
+    def _unconstrained_minimum(self, r, z) -> list | None:
         """v0 = [K, -K F] [r; z] (see __init__) as a list, or None if [r; z] is not finite or so large
         (LARGEST) that its products would overflow. A held r(k) is broadcast over the horizon."""
         self._reference_part[...] = r

@@ -75,15 +75,18 @@ class CompiledStep:
         self._reference_settings = None
 
     @classmethod
-    def make(cls, settings, gain: np.ndarray, metric: np.ndarray, reference_and_state: np.ndarray,
+    def make(cls, settings, gain: np.ndarray, metric: np.ndarray | None, reference_and_state: np.ndarray,
              preview_steps, lib=None) -> "CompiledStep | None":
         """The compiled step of a controller with these settings (ControllerSettings) and matrices.
 
-        gain: [K, -K F] (2 Nu x 2 (N2 - N1 + 1) + 4); metric: W = (Gamma^T Gamma)^-1; reference_and_state:
-        the float64 buffer the step reads; preview_steps: row i of the cost is r(t + preview_steps[i] Ts).
+        gain: [K, -K F] (2 Nu x 2 (N2 - N1 + 1) + 4); metric: W = (Gamma^T Gamma)^-1 (None: not the ldp solver);
+        reference_and_state: the float64 buffer the step reads; preview_steps: row i of the cost is
+        r(t + preview_steps[i] Ts).
         """
+        if metric is None or settings.solver != "ldp" or settings.Nu > MAX_MOVES:
+            return None
         functions = _functions(lib or native.library())
-        if functions is None or settings.solver != "ldp" or settings.Nu > MAX_MOVES:
+        if functions is None:
             return None
         c = settings.arm.coefficients()
         gain, metric = np.ascontiguousarray(gain, dtype=float), np.ascontiguousarray(metric, dtype=float)
