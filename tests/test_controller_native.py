@@ -203,3 +203,31 @@ def test_a_library_of_another_interface_version_means_the_python_step(lib, monke
     """E.g. FMUs built by another version of the project, run in this one's twolink process."""
     monkeypatch.setattr(controller_native, "INTERFACE_VERSION", controller_native.INTERFACE_VERSION + 1)
     assert not controller(ControllerSettings(), lib).native
+
+
+CLOSED_LOOP = """
+import gc, json, sys
+from pathlib import Path
+from controller_fmu.core import FlMpcController
+from orchestrator.master import System
+from orchestrator.scenario import closed_loop
+with System(closed_loop(Path(sys.argv[1]), reference="sine")) as running:
+    frame = running.run(2.0)
+    native = [c.native for c in gc.get_objects() if isinstance(c, FlMpcController)]
+print(json.dumps({"native": native, "q": frame[["plant.q[1]", "plant.q[2]"]].to_numpy().tolist()}))
+"""
+
+
+def test_fmus_built_without_a_compiler_run_the_python_steps_to_the_same_trajectory(fmu_dir, lib, tmp_path):
+    from orchestrator.build import build_fmus
+
+    plain = tmp_path / "fmus"
+    build_fmus(plain, compiled=False)
+    runs = {}
+    for name, folder in (("compiled", fmu_dir), ("plain", plain)):
+        out = subprocess.run([sys.executable, "-c", CLOSED_LOOP, str(folder)], capture_output=True, text=True)
+        assert out.returncode == 0, out.stderr
+        runs[name] = json.loads(out.stdout)
+    assert runs["compiled"]["native"] == [True] and runs["plain"]["native"] == [False]
+    difference = np.max(np.abs(np.subtract(runs["compiled"]["q"], runs["plain"]["q"])))
+    assert difference <= 1e-10  # 1.5e-15 rad measured
