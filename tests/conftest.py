@@ -16,12 +16,19 @@ def fmu_dir(tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
-def lib(tmp_path_factory):
-    """The project's compiled library (the plant's and the controller's steps), built once per session."""
+def library_or_none(tmp_path_factory):
+    """The project's compiled library (the plant's and the controller's steps), built once per session; None
+    without a C compiler."""
     path = compile_native_step(tmp_path_factory.mktemp("native"))
-    if path is None:
+    return None if path is None else native.load(path)
+
+
+@pytest.fixture(scope="session")
+def lib(library_or_none):
+    """The compiled library; the test is skipped without a C compiler."""
+    if library_or_none is None:
         pytest.skip("no C compiler: the compiled steps cannot be built (the FMUs then run the Python steps)")
-    return native.load(path)
+    return library_or_none
 
 
 def twolink(*args, cwd=None, timeout=600):

@@ -11,6 +11,7 @@ import pytest
 import controller_fmu.native as controller_native
 from controller_fmu.core import ControllerSettings, FlMpcController, Status
 from controller_fmu.reference import ReferenceGenerator
+from orchestrator.bench import native_setting
 from orchestrator.build import C_FLAGS, NATIVE_SOURCES
 from plant_fmu import native
 from plant_fmu.plant import Plant
@@ -21,12 +22,8 @@ FIELDS = ("tau", "tau_mpc", "v", "v_lb", "v_ub")
 
 def controller(settings, lib):
     """A controller on the compiled step of `lib` (None: the Python step)."""
-    saved = controller_native.native.library
-    controller_native.native.library = lambda: lib
-    try:
+    with native_setting(lib._name if lib is not None else "0"):
         return FlMpcController(settings)
-    finally:
-        controller_native.native.library = saved
 
 
 def pair(settings, lib):

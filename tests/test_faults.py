@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 from controller_fmu.core import MAPPINGS, TAILS, TECHNIQUES, ControllerSettings, FlMpcController, Status
 from controller_fmu.mappings import torque_excess
 from controller_fmu.qp import QpResult
+from orchestrator.bench import native_setting
 from orchestrator.fmu_instance import FmuInstance, FmuStepRefused
 from orchestrator.build import CONTROLLER_FMU, PLANT_FMU
 
@@ -131,13 +132,18 @@ def test_invalid_parameters_show_in_the_status_output(fmu_dir):
 TUNINGS = (dict(), dict(lam=1e-9), dict(lam=10.0), dict(N1=1, N2=2, Nu=1), dict(N2=60, Nu=10),
            dict(Ts=0.001), dict(Ts=0.1), dict(tau_min=(-1.0, -0.5), tau_max=(1.0, 0.5)),
            dict(delay_compensation=True))
-SOLVERS = ("ldp", "daqp", "cvxpy")
+SOLVERS = ("ldp", "ldp compiled", "daqp", "cvxpy")  # ldp compiled: controller_fmu/step_native.c, as the FMU runs
 
 
 @functools.lru_cache(maxsize=None)
-def controller_for(technique, mapping, tail, solver, tuning):
-    return FlMpcController(ControllerSettings(technique=technique, mapping=mapping, tail=tail, solver=solver,
-                                              **TUNINGS[tuning]))
+def controller_for(technique, mapping, tail, solver, tuning, library):
+    """library: the compiled one for "ldp compiled" (None without a C compiler: then the Python step)."""
+    compiled = solver == "ldp compiled" and library is not None
+    with native_setting(library._name if compiled else "0"):
+        controller = FlMpcController(ControllerSettings(technique=technique, mapping=mapping, tail=tail,
+                                                        solver=solver.split()[0], **TUNINGS[tuning]))
+    assert controller.native == compiled
+    return controller
 
 
 angle = st.floats(-1e3, 1e3, allow_nan=False)
@@ -149,10 +155,10 @@ speed = st.one_of(st.floats(-1e3, 1e3, allow_nan=False), st.sampled_from([1e6, -
 @given(technique=st.sampled_from(TECHNIQUES), mapping=st.sampled_from(MAPPINGS), tail=st.sampled_from(TAILS),
        solver=st.sampled_from(SOLVERS), tuning=st.integers(0, len(TUNINGS) - 1),
        x=st.tuples(angle, speed, angle, speed), reference=st.tuples(angle, angle), steps=st.integers(1, 3))
-def test_torque_sent_is_finite_and_within_the_limits_whatever_the_state(technique, mapping, tail, solver, tuning,
-                                                                         x, reference, steps):
+def test_torque_sent_is_finite_and_within_the_limits_whatever_the_state(library_or_none, technique, mapping, tail,
+                                                                         solver, tuning, x, reference, steps):
     controller = controller_for(technique, mapping, tail, solver if tuning != 6 or solver != "cvxpy" else "ldp",
-                                tuning)
+                                tuning, library_or_none)
     controller.reset()
     s = controller.settings
     with warnings.catch_warnings():
