@@ -86,8 +86,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from controller_fmu.native import CompiledStep
 from controller_fmu.mappings import MAPPING_FUNCTIONS, MAPPINGS, reported_box, torque
+from controller_fmu.native import CompiledStep
 from controller_fmu.prediction import TAILS, inverse_state_transform, predicted_states, prediction_matrices, \
     state_transform
 from controller_fmu.qp import QP_SOLVERS, make_qp_solver, violated_move
