@@ -307,7 +307,7 @@ class FlMpcController:
     def _forget_moves(self) -> None:
         self._previous_moves = [(0.0, 0.0)] * self.settings.Nu
         if self._compiled is not None:
-            self._compiled.set_memory(self._previous_moves, self._compiled.memory()[1])
+            self._compiled.set_memory(self._previous_moves)
 
     def state(self) -> dict:
         """Everything that changes between steps, as plain data (JSON-able): see restore."""

@@ -76,7 +76,7 @@ class CompiledStep:
 
     @classmethod
     def make(cls, settings, gain: np.ndarray, metric: np.ndarray | None, reference_and_state: np.ndarray,
-             preview_steps, lib=None) -> "CompiledStep | None":
+             preview_steps) -> "CompiledStep | None":
         """The compiled step of a controller with these settings (ControllerSettings) and matrices.
 
         gain: [K, -K F] (2 Nu x 2 (N2 - N1 + 1) + 4); metric: W = (Gamma^T Gamma)^-1 (None: not the ldp solver);
@@ -85,7 +85,7 @@ class CompiledStep:
         """
         if metric is None or settings.solver != "ldp" or settings.Nu > MAX_MOVES:
             return None
-        functions = _functions(lib or native.library())
+        functions = _functions(native.library())
         if functions is None:
             return None
         c = settings.arm.coefficients()
@@ -124,8 +124,9 @@ class CompiledStep:
         return ([(moves[2 * j], moves[2 * j + 1]) for j in range(self._data.moves)],
                 list(self._data.active[:self._data.n_active]))
 
-    def set_memory(self, moves, active) -> None:
-        """Continue from these previous moves (Nu pairs) and active set (distinct rows < 4 Nu)."""
+    def set_memory(self, moves, active=None) -> None:
+        """Continue from these previous moves (Nu pairs) and active set (distinct rows < 4 Nu; None: kept)."""
         self._data.previous_moves[:2 * len(moves)] = [value for move in moves for value in move]
-        self._data.active[:len(active)] = list(active)
-        self._data.n_active = len(active)
+        if active is not None:
+            self._data.active[:len(active)] = list(active)
+            self._data.n_active = len(active)

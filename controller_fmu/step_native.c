@@ -298,8 +298,8 @@ static void step_to_boundary(passive_set *p, double *x, const double *s)  /* _st
     x[blocking] = 0.0;
 }
 
-/* nnls_gram with fnorm 1 and the default iteration cap: 1 if converged; x, p->passive, *iterations. */
-static int nnls_gram(passive_set *p, const int *start, int n_start, double *x, int *iterations)
+/* nnls_gram with fnorm 1 and the default iteration cap: 1 if converged; x and p->passive. */
+static int nnls_gram(passive_set *p, const int *start, int n_start, double *x)
 {
     int m = p->m, max_iter = 3 * m + 10, rejected[MAX_ROWS], n_rejected = 0, kept[MAX_ROWS], n_kept = 0;
     double dual_tol2 = DUAL_TOL * DUAL_TOL, w[MAX_ROWS], s[MAX_ROWS];
@@ -317,18 +317,18 @@ static int nnls_gram(passive_set *p, const int *start, int n_start, double *x, i
     } else {
         for (int i = 0; i < m; i++) { x[i] = 0.0; w[i] = p->etf[i]; }
     }
-    *iterations = p->n_passive ? 1 : 0;
+    int iterations = p->n_passive ? 1 : 0;
     for (;;) {
         int t = entering(p, w, dual_tol2, rejected, n_rejected);
         if (t < 0)
             return 1;
-        if (*iterations >= max_iter)
+        if (iterations >= max_iter)
             return 0;
         if (!append_column(p, t)) {
             rejected[n_rejected++] = t;
             continue;
         }
-        ++*iterations;
+        ++iterations;
         solve_passive(p, p->etf, s);
         if (s[p->n_passive - 1] <= 0.0) {            /* roundoff: the entering column must grow */
             p->n_passive--;
@@ -336,14 +336,14 @@ static int nnls_gram(passive_set *p, const int *start, int n_start, double *x, i
             continue;
         }
         while (p->n_passive && python_min(s, p->n_passive) <= 0.0) {  /* back to the boundary */
-            if (*iterations >= max_iter)
+            if (iterations >= max_iter)
                 return 0;
             step_to_boundary(p, x, s);
             n_kept = 0;
             for (int k = 0; k < p->n_passive; k++)
                 if (x[p->passive[k]] > 0.0) kept[n_kept++] = p->passive[k];
             factor(p, kept, n_kept);
-            ++*iterations;
+            ++iterations;
             solve_passive(p, p->etf, s);
         }
         primal_dual(p, s, x, w);
@@ -382,7 +382,7 @@ static int satisfied(const double *violation, const double *h, int rows, double 
 static int solve_ldp(controller *c, const double *v0, const move_constraints *moves, int k, const double *violation,
                      const double *h, double *v)
 {
-    int n = 2 * c->moves, half = 2 * k, m = 2 * half, iterations, active_count;
+    int n = 2 * c->moves, half = 2 * k, m = 2 * half, active_count;
     double metric_at[n][half], ggt[m * m], gram[m * m], chol[m * m], cvec[MAX_ROWS];  /* half >= 2 here */
     double x[MAX_ROWS], multipliers[MAX_ROWS], residual[MAX_ROWS];
     for (int r = 0; r < n; r++)                                      /* W A^T, A block diagonal */
@@ -415,7 +415,7 @@ static int solve_ldp(controller *c, const double *v0, const move_constraints *mo
         for (int j = 0; j < m; j++)
             gram[i * m + j] = ggt[i * m + j] + cvec[i] * cvec[j];
     passive_set p = {.m = m, .gram = gram, .etf = cvec, .chol = chol};
-    int converged = nnls_gram(&p, c->active, c->n_active, x, &iterations);
+    int converged = nnls_gram(&p, c->active, c->n_active, x);
     double sum = 0.0;
     for (int i = 0; i < m; i++)
         sum += cvec[i] * x[i];

@@ -89,20 +89,6 @@ def interleaved(calls: dict, repeats: int, rounds: int) -> dict:
     return samples
 
 
-@contextlib.contextmanager
-def native_setting(value: str):
-    """TWOLINK_NATIVE = value (plant_fmu/native.py: 0, 1 or a library's path) while the block runs."""
-    previous = os.environ.get("TWOLINK_NATIVE")
-    os.environ["TWOLINK_NATIVE"] = value
-    try:
-        yield
-    finally:
-        if previous is None:
-            os.environ.pop("TWOLINK_NATIVE", None)
-        else:
-            os.environ["TWOLINK_NATIVE"] = previous
-
-
 class BenchContext:
     """What the benchmarks share: the FMUs (compiled plant step), the floor FMUs, rounds, a scratch folder."""
 
@@ -167,6 +153,7 @@ def recorded_inputs(stop_periods: float = 2.0) -> list:
 
 def bench_controller(ctx: BenchContext) -> dict:
     from controller_fmu.core import ControllerSettings, FlMpcController
+    from plant_fmu.native import setting as native_setting
 
     inputs = recorded_inputs()
 
@@ -280,34 +267,33 @@ def timed_cosim(fmu_dir: Path, controller: dict, stop_time: float, native: bool 
     from orchestrator.closed_loop import check_sampling
     from orchestrator.master import System
     from orchestrator.scenario import closed_loop
+    from plant_fmu.native import setting as native_setting
     from plant_fmu.plant import Plant
 
     system = closed_loop(fmu_dir, reference="square", controller=controller)
     check_sampling(system)
     plant_step = Plant.step
     try:
-        stack = contextlib.ExitStack()
-        stack.enter_context(native_setting("1" if native else "0"))
-        start = CLOCK()
-        with System(system) as running:
-            setup = CLOCK() - start
-            plant_times, compiled = [], set()
-            if time_plant:  # Plant.step of the plant FMU, which runs this process's plant_fmu (no delay compensation)
-                clock = CLOCK
-
-                def timed_step(self, *args):
-                    compiled.add(getattr(self.integrator, "native", False))
-                    begin = clock()
-                    result = plant_step(self, *args)
-                    plant_times.append((clock() - begin) * 1e6)
-                    return result
-                Plant.step = timed_step
+        with native_setting("1" if native else "0"):
             start = CLOCK()
-            frame = running.run(stop_time)
-            loop = CLOCK() - start
+            with System(system) as running:
+                setup = CLOCK() - start
+                plant_times, compiled = [], set()
+                if time_plant:  # Plant.step of the plant FMU, which runs this process's plant_fmu (no delay compensation)
+                    clock = CLOCK
+
+                    def timed_step(self, *args):
+                        compiled.add(getattr(self.integrator, "native", False))
+                        begin = clock()
+                        result = plant_step(self, *args)
+                        plant_times.append((clock() - begin) * 1e6)
+                        return result
+                    Plant.step = timed_step
+                start = CLOCK()
+                frame = running.run(stop_time)
+                loop = CLOCK() - start
     finally:
         Plant.step = plant_step
-        stack.close()
     if time_plant and compiled != {native}:
         raise RuntimeError(f"the plant FMU ran {'no' if not compiled else 'another'} step than asked (native = {native})")
     return {"setup_s": setup, "loop_s": loop, "plant_step_us": plant_times,

@@ -6,11 +6,12 @@ project's compiled library, which holds the controller's step too (controller_fm
 plant_fmu package (`candidates`). The library is optional: without it (no compiler at build
 time, another platform, a checkout that was never built, or TWOLINK_NATIVE=0) `library()` is
 None and the pure-Python step of plant_fmu/integrators.py runs, which stays the reference: the
-compiled step gives the same bits (tests/test_native.py). Only ctypes is imported: nothing that a host which does not
-finalize Python could trip over at exit (tests/test_c_host.py).
+compiled step gives the same bits (tests/test_native.py). Only ctypes is imported: nothing that
+a host which does not finalize Python could trip over at exit (tests/test_c_host.py).
 """
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import os
 import sys
@@ -48,6 +49,20 @@ def load(path) -> ctypes.CDLL | None:
 
 
 _loaded: dict = {}  # path -> library, once per process
+
+
+@contextlib.contextmanager
+def setting(value: str):
+    """TWOLINK_NATIVE = value (0, 1 or a library's path: `library`) while the block runs."""
+    previous = os.environ.get("TWOLINK_NATIVE")
+    os.environ["TWOLINK_NATIVE"] = value
+    try:
+        yield
+    finally:
+        if previous is None:
+            os.environ.pop("TWOLINK_NATIVE", None)
+        else:
+            os.environ["TWOLINK_NATIVE"] = previous
 
 
 def candidates():

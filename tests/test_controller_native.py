@@ -11,7 +11,6 @@ import pytest
 import controller_fmu.native as controller_native
 from controller_fmu.core import ControllerSettings, FlMpcController, Status
 from controller_fmu.reference import ReferenceGenerator
-from orchestrator.bench import native_setting
 from orchestrator.build import C_FLAGS, NATIVE_SOURCES
 from plant_fmu import native
 from plant_fmu.plant import Plant
@@ -22,7 +21,7 @@ FIELDS = ("tau", "tau_mpc", "v", "v_lb", "v_ub")
 
 def controller(settings, lib):
     """A controller on the compiled step of `lib` (None: the Python step)."""
-    with native_setting(lib._name if lib is not None else "0"):
+    with native.setting(lib._name if lib is not None else "0"):
         return FlMpcController(settings)
 
 

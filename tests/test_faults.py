@@ -17,9 +17,9 @@ from hypothesis import strategies as st
 from controller_fmu.core import MAPPINGS, TAILS, TECHNIQUES, ControllerSettings, FlMpcController, Status
 from controller_fmu.mappings import torque_excess
 from controller_fmu.qp import QpResult
-from orchestrator.bench import native_setting
 from orchestrator.fmu_instance import FmuInstance, FmuStepRefused
 from orchestrator.build import CONTROLLER_FMU, PLANT_FMU
+from plant_fmu.native import setting as native_setting
 
 X, FAR = (0.3, 0.0, -0.2, 0.0), (1.5, -1.0)  # a reference far enough to need the constraints
 
