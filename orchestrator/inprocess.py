@@ -40,8 +40,11 @@ def simulate_closed_loop(settings: ControllerSettings, reference: ReferenceGener
     for k in range(steps + 1):
         t = k * Ts
         x = plant.x
-        r_now = reference.value(t)
-        out = controller.step(x, reference.preview(t, settings.N2, Ts) if preview else r_now)
+        if preview:  # as the controller FMU samples: r(t) and the preview from one evaluation
+            out, r_now = controller.step_at(x, t, reference)
+        else:
+            r_now = reference.value(t)
+            out = controller.step(x, r_now)
         applied_tau, late_tau = (late_tau, out.tau) if delay_steps else (out.tau, out.tau)
         rows[k] = (t, *x, *plant.actuate(*applied_tau), *out.tau, *out.tau_mpc, *out.v,
                    out.status, out.n_dropped, *r_now)
