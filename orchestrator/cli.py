@@ -9,6 +9,7 @@ from pathlib import Path
 
 from orchestrator import interrupts
 from orchestrator.errors import EXIT_INTERRUPTED, FmuStepRefused, UserError
+from plant_fmu import native
 
 DEFAULT_FMU_DIR = Path("fmus")
 
@@ -353,6 +354,9 @@ def main(argv=None) -> int:
                 parser = build_parser()
             args = parser.parse_args(argv)
             command = f"twolink {args.command}"
+            problem = native.setting_problem()
+            if problem:
+                raise UserError(problem)
             status = args.run(args)
             if status != EXIT_INTERRUPTED:  # (a command that reported its interrupt)
                 interrupts.check()  # an interrupt that C code swallowed on the way

@@ -51,6 +51,15 @@ def load(path) -> ctypes.CDLL | None:
 _loaded: dict = {}  # path -> library, once per process
 
 
+def setting_problem() -> str | None:
+    """What is wrong with TWOLINK_NATIVE if it names a library that cannot be used (else None): for the twolink
+    command to say, where an FMU would silently run the Python steps."""
+    value = os.environ.get("TWOLINK_NATIVE", "1")
+    if value in ("", "0", "1") or load(Path(value)) is not None:
+        return None
+    return f"TWOLINK_NATIVE = {value!r}: not a loadable twolink library (0 switches the compiled steps off)"
+
+
 @contextlib.contextmanager
 def setting(value: str):
     """TWOLINK_NATIVE = value (0, 1 or a library's path: `library`) while the block runs."""

@@ -118,6 +118,13 @@ def test_bench_refuses_bad_options_before_measuring(tmp_path, args, message):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_a_twolink_native_that_names_no_library_is_one_line(tmp_path):
+    (tmp_path / "lib.so").write_text("not a library")
+    for value in ("missing.so", str(tmp_path / "lib.so")):
+        result = run("parameters", env={"TWOLINK_NATIVE": value}, cwd=tmp_path)
+        assert_one_line_error(result, f"TWOLINK_NATIVE = {value!r}: not a loadable twolink library")
+
+
 # --- broken FMUs ---
 
 def broken_copy(source: Path, target: Path, damage: str) -> Path:
