@@ -87,13 +87,14 @@ from typing import NamedTuple
 import numpy as np
 
 from controller_fmu.mappings import MAPPING_FUNCTIONS, MAPPINGS, reported_box, torque
-from controller_fmu.native import CompiledStep
+from controller_fmu.native import MAX_MOVES, CompiledStep
 from controller_fmu.prediction import TAILS, inverse_state_transform, predicted_states, prediction_matrices, \
     state_transform
 from controller_fmu.qp import QP_SOLVERS, make_qp_solver, violated_move
 from declarations import check, nested, setting
+from declarations.data import fields, real, reals
 from plant_fmu.model import ArmParameters, linearizing_law
-from plant_fmu.plant import PAPER_TORQUE_LIMITS, Plant, PlantSettings
+from plant_fmu.plant import MAX_TORQUE, PAPER_TORQUE_LIMITS, Plant, PlantSettings
 
 TECHNIQUES = ("unconstrained", "tech1", "tech2", "variable")
 __all__ = ["TECHNIQUES", "MAPPINGS", "TAILS", "QP_SOLVERS", "ControllerSettings", "Status", "ControlOutput",
@@ -106,6 +107,18 @@ def step_divides(step: float, Ts: float) -> bool:
         return False
     ratio = Ts / step
     return round(ratio) >= 1 and abs(ratio - round(ratio)) < 1e-9 * ratio
+
+
+# Upper (and lower) bounds of the settings whose size drives a step's memory and time, or its round-off; one
+# declaration for the FMU, `--param` and the sweep files (each refuses a value beyond in one line).
+MIN_TS, MAX_TS = 1e-4, 1.0  # s: a step costs 10-100 us, so a sample faster than 10 kHz is not served in time;
+# beyond 1 s the arm (time constants of ~0.1 s) runs open loop between samples (and Ts^2 overflowed at 1e300)
+MAX_N2 = 500  # samples of the cost horizon: 5 s at Ts = 10 ms, 25 times the paper's 20; the prediction matrices
+# stay 1000 x 32 (256 kB for [K, -K F]) and a step well under a millisecond (docs/reliability.md: measured)
+# Nu <= MAX_MOVES = 16: the compiled step's fixed buffers (step_native.c); the QP grows as (2 Nu)^2 rows
+MAX_LAMBDA = 1e6  # beyond, the moves' weight swamps every tracking term of (5) (H^T H ~ N2 Ts^4 << 1): v = 0
+# tau_min, tau_max within +-MAX_TORQUE (plant_fmu.plant): beyond, beta v + alpha and its bounds lose all digits
+MAX_STEP_TIME_US = 1e7  # a budget beyond 10 s is no budget
 
 
 @dataclass(frozen=True)
@@ -127,14 +140,16 @@ class ControllerSettings:
     """
 
     Ts: float = setting(0.01, "Sampling time; the communication step must divide it", "s",
-                        minimum=0.0, exclusive_minimum=True)
-    N1: int = setting(2, "Lower cost horizon N1 of eq. (5)", minimum=1)
-    N2: int = setting(20, "Upper cost horizon N2 of eq. (5) (>= N1)", minimum=1)
-    Nu: int = setting(2, "Control horizon Nu of eq. (5) (<= N2)", minimum=1)
-    lam: float = setting(1e-4, "Weight lambda of the moves in the cost (5)", minimum=0.0, fmi_name="lambda")
+                        minimum=MIN_TS, maximum=MAX_TS)
+    N1: int = setting(2, "Lower cost horizon N1 of eq. (5)", minimum=1, maximum=MAX_N2)
+    N2: int = setting(20, "Upper cost horizon N2 of eq. (5) (>= N1)", minimum=1, maximum=MAX_N2)
+    Nu: int = setting(2, "Control horizon Nu of eq. (5) (<= N2)", minimum=1, maximum=MAX_MOVES)
+    lam: float = setting(1e-4, "Weight lambda of the moves in the cost (5)", minimum=0.0, maximum=MAX_LAMBDA,
+                         fmi_name="lambda")
     tau_min: tuple = setting(tuple(-limit for limit in PAPER_TORQUE_LIMITS), "Lower torque limit of joint {i}",
-                             "N.m")
-    tau_max: tuple = setting(PAPER_TORQUE_LIMITS, "Upper torque limit of joint {i}", "N.m")
+                             "N.m", minimum=-MAX_TORQUE, maximum=MAX_TORQUE)
+    tau_max: tuple = setting(PAPER_TORQUE_LIMITS, "Upper torque limit of joint {i}", "N.m",
+                             minimum=-MAX_TORQUE, maximum=MAX_TORQUE)
     technique: str = setting("variable", "Constraint technique: unconstrained, tech1 (13), tech2 (14), "
                              "variable (15)-(16)", choices=TECHNIQUES)
     mapping: str = setting("exact", "Mapping of the torque box onto v: box (eq. 10), decoupled (eq. 12), "
@@ -148,7 +163,8 @@ class ControllerSettings:
                                        "already sent: for masters that step all FMUs before exchanging values "
                                        "(Jacobi), where the torque arrives one step late")
     max_step_time_us: float = setting(0.0, "Time budget of one control step: a step that takes longer sends the "
-                                      "safe torque (status 4); 0: no budget", "us", minimum=0.0)
+                                      "safe torque (status 4); 0: no budget", "us", minimum=0.0,
+                                      maximum=MAX_STEP_TIME_US)
 
     def __post_init__(self):
         check(self)
@@ -318,19 +334,22 @@ class FlMpcController:
     def restore(self, state: dict) -> None:
         """Continue from a state() of a controller with the same settings; ValueError if it does not fit.
 
+        Every field is checked before anything changes (a refused state leaves the controller as it was):
+        Nu finite moves, a last torque within the limits (the safe torque may send it), the solver's own.
+
         Parameters
         ----------
         state : dict
             What :meth:`state` returned (JSON-able: it may have been through ``json``).
         """
-        parsed = [tuple(map(float, move)) for move in state["previous_moves"]]
-        if len(parsed) != self.settings.Nu or any(len(move) != 2 for move in parsed):
-            raise ValueError(f"state: {len(parsed)} previous moves, the controller has Nu = {self.settings.Nu}")
-        moves = [(v1, v2) for v1, v2 in parsed]
-        last_tau = tuple(map(float, state["last_tau"]))
-        if len(last_tau) != 2:
-            raise ValueError("state: last_tau must be two torques")
-        self._solver.restore(state["solver"])
+        fields(state, "controller state", ("previous_moves", "last_tau", "solver"))
+        moves = state["previous_moves"]
+        if not isinstance(moves, list) or len(moves) != self.settings.Nu:
+            raise ValueError(f"previous_moves: must be Nu = {self.settings.Nu} moves")
+        moves = [reals(move, f"previous_moves[{j}]", 2) for j, move in enumerate(moves, start=1)]
+        last_tau = tuple(real(tau, f"last_tau[{i}]", lo, hi) for i, (tau, lo, hi) in
+                         enumerate(zip(reals(state["last_tau"], "last_tau", 2), self._tau_lb, self._tau_ub), start=1))
+        self._solver.restore(state["solver"])  # checks before it changes anything, the last check
         self._previous_moves, self._last_tau = moves, last_tau
         if self._compiled is not None:
             self._compiled.set_memory(moves, self._solver.state())

@@ -13,10 +13,12 @@ from pythonfmu.enums import Fmi2Status
 
 from controller_fmu.core import ControllerSettings, FlMpcController, Status, step_divides
 from controller_fmu.reference import ReferenceGenerator, ReferenceSettings
-from fmu_support.slave import INITIALIZATION_FAILED, DeclaredSlave
+from declarations.data import any_real, fields, integer, real, text
+from fmu_support.slave import DeclaredSlave
 from fmu_support.variable import Variable
 
 # ControlOutput field -> the FMU outputs of joints 1 and 2
+MAX_SAMPLES = 2 ** 53  # next_sample: beyond, k Ts is no longer exact in a float
 JOINT_OUTPUTS = tuple((name, f"{name}[1]", f"{name}[2]") for name in ("tau", "tau_mpc", "v", "v_lb", "v_ub"))
 
 
@@ -63,8 +65,9 @@ class FLMPCController(DeclaredSlave):
                                       "dropped, 2 fallback: the QP failed, safe torque sent, 3 bad input "
                                       "(NaN or infinite state or reference): safe torque sent, 4 the step took "
                                       "longer than max_step_time_us: safe torque sent; -1 initialization failed "
-                                      "(invalid parameters, see the log): every step refused"),
-                             getter=lambda: INITIALIZATION_FAILED if self.initialization_error else self.outputs["status"])
+                                      "(invalid parameters, see the log): every step refused; -2 fmi2SetFMUstate "
+                                      "refused a state (see the log): every step refused until a valid state is set"),
+                             getter=lambda: self.refusal_status() or self.outputs["status"])
         self._declare_output(Variable("n_dropped", 0, None, "Moves whose constraints were dropped to regain feasibility"))
         self._declare_output(Variable("step_time_us", 0.0, "us", "Wall time of this sample's reference preview, FL, mapping and QP"))
         self.controller = self.generator = None
@@ -87,13 +90,39 @@ class FLMPCController(DeclaredSlave):
                 "reported": self.reported, "controller": self.controller.state()}
 
     def restore_state(self, state: dict):
-        for name in ("inputs", "outputs"):
-            if set(state[name]) != set(getattr(self, name)):
-                raise ValueError(f"the state's {name} are not this FMU's")
-        self.controller.restore(state["controller"])
-        self.inputs.update(state["inputs"])
-        self.outputs.update(state["outputs"])
-        self.next_sample, self.reported = int(state["next_sample"]), str(state["reported"])
+        """Every field checked (_checked_outputs) before anything changes; inputs may be any number (fmi2SetReal
+        may set them so: a non-finite one gives the safe torque)."""
+        fields(state, "controller state", ("inputs", "outputs", "next_sample", "reported", "controller"))
+        inputs = {name: any_real(value, name) for name, value in fields(state["inputs"], "inputs", self.inputs).items()}
+        outputs = self._checked_outputs(fields(state["outputs"], "outputs", self.outputs))
+        next_sample = integer(state["next_sample"], "next_sample", 0, MAX_SAMPLES)
+        reported = text(state["reported"], "reported")
+        if bool(reported) != (outputs["status"] >= Status.FALLBACK):
+            raise ValueError(f"reported = {reported[:80]!r} with status {outputs['status']}: a fault is reported "
+                             f"exactly when the status is {int(Status.FALLBACK)} or more")
+        self.controller.restore(state["controller"])  # checks before it changes anything
+        self.inputs, self.outputs, self.next_sample, self.reported = inputs, outputs, next_sample, reported
+
+    def _checked_outputs(self, outputs: dict) -> dict:
+        """The outputs a sample can give: tau within the limits, status and n_dropped consistent, the others finite
+        (the bounds may be infinite: unconstrained; r_used any number: it echoes the reference input)."""
+        s = self.controller.settings
+        checked = {}
+        for i in (1, 2):
+            name = f"tau[{i}]"
+            checked[name] = real(outputs[name], name, s.tau_min[i - 1], s.tau_max[i - 1])
+            for name in (f"tau_mpc[{i}]", f"v[{i}]"):
+                checked[name] = real(outputs[name], name)
+            for name in (f"v_lb[{i}]", f"v_ub[{i}]"):
+                checked[name] = real(outputs[name], name, finite=False)
+            checked[f"r_used[{i}]"] = any_real(outputs[f"r_used[{i}]"], f"r_used[{i}]")
+        status = checked["status"] = integer(outputs["status"], "status", min(Status), max(Status))
+        n_dropped = checked["n_dropped"] = integer(outputs["n_dropped"], "n_dropped", 0, s.Nu - 1)
+        if (n_dropped > 0) != (status == Status.RELAXED):
+            raise ValueError(f"n_dropped = {n_dropped} with status {status}: moves are dropped exactly when the "
+                             f"status is {int(Status.RELAXED)}")
+        checked["step_time_us"] = real(outputs["step_time_us"], "step_time_us", 0.0)
+        return checked
 
     def step(self, current_time: float, step_size: float) -> bool:
         Ts = self.controller.settings.Ts

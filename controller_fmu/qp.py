@@ -64,6 +64,7 @@ from typing import NamedTuple
 import numpy as np
 
 from controller_fmu.nnls import nnls_gram, solve_subset
+from declarations.data import integer
 
 OPTIMAL, INFEASIBLE, ERROR = "optimal", "infeasible", "error"
 
@@ -141,7 +142,10 @@ class QpSolver:
         return None
 
     def restore(self, state) -> None:
-        """Continue from a state() of a solver for the same Gamma."""
+        """Continue from a state() of a solver for the same Gamma; ValueError (and nothing changed) if it does
+        not fit."""
+        if state is not None:
+            raise ValueError(f"solver state {str(state)[:80]!r}: this solver carries none")
 
     def _check(self, v0, moves) -> None:
         if len(v0) != self.n:
@@ -166,8 +170,10 @@ class LdpSolver(QpSolver):
         return list(self._active)
 
     def restore(self, state) -> None:
-        active = tuple(int(i) for i in state)
-        if any(not 0 <= i < 2 * self.n for i in active) or len(set(active)) < len(active):
+        if not isinstance(state, list):
+            raise ValueError(f"solver state {str(state)[:80]!r}: must be a list of rows (the active set)")
+        active = tuple(integer(i, "active set row", 0, 2 * self.n - 1) for i in state)
+        if len(set(active)) < len(active):
             raise ValueError(f"state: active set {active}: must be distinct rows of S, 0 to {2 * self.n - 1}")
         self._active = active
 

@@ -30,7 +30,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from declarations import check, setting
+from plant_fmu.plant import MAX_ANGLE
 
+MIN_PERIOD, MAX_PERIOD = 1e-3, 1e6  # s: faster than 1 kHz is no reference for an arm (t / period overflowed at 1e-320)
 REFERENCE_KINDS = ("step", "square", "sine")
 REFERENCE_SOURCES = ("input",) + REFERENCE_KINDS  # input: r held from the controller FMU's inputs
 DEFAULTS = {"step": {"amplitude": (0.5, 1.0)},
@@ -53,11 +55,11 @@ class ReferenceSettings:
                         "generator that gives the MPC exact preview", choices=REFERENCE_SOURCES,
                         fmi_name="reference")
     amplitude: tuple = setting(DEFAULTS["square"]["amplitude"], "Amplitude of the built-in reference of joint {i}",
-                               "rad", fmi_name="reference_amplitude")
+                               "rad", minimum=-MAX_ANGLE, maximum=MAX_ANGLE, fmi_name="reference_amplitude")
     period: float = setting(DEFAULTS["square"]["period"], "Period of the square and sine references", "s",
-                            minimum=0.0, exclusive_minimum=True, fmi_name="reference_period")
+                            minimum=MIN_PERIOD, maximum=MAX_PERIOD, fmi_name="reference_period")
     offset: tuple = setting((0.0, 0.0), "Offset of the built-in reference of joint {i}", "rad",
-                            fmi_name="reference_offset")
+                            minimum=-MAX_ANGLE, maximum=MAX_ANGLE, fmi_name="reference_offset")
 
     def __post_init__(self):
         check(self)

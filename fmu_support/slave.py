@@ -15,6 +15,7 @@ from pythonfmu.enums import Fmi2Initial, Fmi2Status
 from pythonfmu.variables import Boolean, Integer, Real, String
 
 from declarations import build, parameters
+from declarations.data import boolean, fields
 from fmu_support.variable import Variable, declared_variables
 
 # SI exponents (and factor) of every unit the project's FMUs use, for <UnitDefinitions>.
@@ -34,6 +35,7 @@ BASE_UNITS = {
 
 _TYPES = {float: Real, int: Integer, bool: Boolean, str: String}
 INITIALIZATION_FAILED = -1  # the `status` output of an instance whose initialization failed
+STATE_REFUSED = -2  # the `status` output of an instance refusing its steps after a failed fmi2SetFMUstate
 STATE_FORMAT = 1  # of the FMU state dict (and its serialized JSON): bump when save_state's contents change
 
 
@@ -51,6 +53,7 @@ class DeclaredSlave(Fmi2Slave):
         self._getter_lists: dict = {Real: {}, Integer: {}}
         self._setter_lists: dict = {Real: {}, Integer: {}}
         self.parameters: dict = {}  # parameter values by FMI name, set before initialization
+        self._settings_classes: list = []  # the declared settings dataclasses of the parameters
         self.initialization_error: str | None = "exitInitializationMode was not called"
         self.state_error: str | None = None  # a failed fmi2SetFMUstate: steps are refused until one succeeds
         self.last_step_refused = False
@@ -92,12 +95,15 @@ class DeclaredSlave(Fmi2Slave):
 
     def declare_settings(self, cls):
         """Register every parameter of the declared settings dataclass `cls` (see declarations)."""
+        self._settings_classes.append(cls)
         for var in declared_variables(cls):
             self.declare_parameter(var)
 
-    def settings(self, cls):
-        """An instance of the declared `cls` from the parameter values set; ValueError naming a bad one."""
-        return build(cls, {p.name: self.parameters[p.name] for p in parameters(cls)})
+    def settings(self, cls, given=None):
+        """An instance of the declared `cls` from the parameter values set (or `given`); ValueError naming a
+        bad one."""
+        given = self.parameters if given is None else given
+        return build(cls, {p.name: given[p.name] for p in parameters(cls)})
 
     # Fast paths for the Real and Integer variables a master gets and sets every step (pythonfmu's get_real ...
     # check each variable's type on every call): one list of getters or setters per tuple of valueReferences.
@@ -133,6 +139,13 @@ class DeclaredSlave(Fmi2Slave):
     def set_integer(self, vrs, values):
         for set_value, value in zip(self._accessors(True, Integer, vrs), values):
             set_value(value)
+
+    def refusal_status(self) -> int | None:
+        """The `status` output of an instance that refuses every step (INITIALIZATION_FAILED, STATE_REFUSED),
+        else None."""
+        if self.initialization_error:
+            return INITIALIZATION_FAILED
+        return STATE_REFUSED if self.state_error else None
 
     def log_error(self, message: str):
         self.log(message, Fmi2Status.error)
@@ -201,17 +214,36 @@ class DeclaredSlave(Fmi2Slave):
             self.log_error(self.state_error)
 
     def _restore(self, state):
+        """Restore all of `state` or, raising, none of it: the instance's attributes are put back as they were
+        (restore_state and initialize assign new objects; restore_state changes its model's only after every
+        check)."""
         if not isinstance(state, dict) or "error" in state:
             raise ValueError(state.get("error", "not a state") if isinstance(state, dict) else "not a state")
         if state.get("model") != type(self).__name__ or state.get("format") != STATE_FORMAT:
             raise ValueError(f"a state of {state.get('model')!r} (format {state.get('format')!r}), "
                              f"not of {type(self).__name__} (format {STATE_FORMAT})")
-        if self.initialization_error or state["parameters"] != self.parameters:
-            self.parameters.update(state["parameters"])  # a fresh instance: rebuild the model first
-            self.initialize()
-            self.initialization_error = None
-        self.restore_state(state["state"])
-        self.last_step_refused = bool(state["last_step_refused"])
+        fields(state, "state", ("model", "format", "parameters", "last_step_refused", "state"))
+        parameters = self._checked_parameters(state["parameters"])
+        last_step_refused = boolean(state["last_step_refused"], "last_step_refused")
+        attributes = dict(self.__dict__)
+        try:
+            if self.initialization_error or parameters != self.parameters:
+                self.parameters = parameters  # a fresh instance or other parameters: rebuild the model first
+                self.initialize()
+                self.initialization_error = None
+            self.restore_state(state["state"])
+        except BaseException:
+            self.__dict__.clear()
+            self.__dict__.update(attributes)
+            raise
+        self.last_step_refused = last_step_refused
+
+    def _checked_parameters(self, given) -> dict:
+        """A state's parameter values: this FMU's names, each valid by its declaration (type and range)."""
+        fields(given, "the state's parameters", self.parameters)
+        for cls in self._settings_classes:
+            self.settings(cls, given)
+        return dict(given)
 
     @staticmethod
     def _fmu_state_to_bytes(state) -> bytes:

@@ -11,6 +11,15 @@ from plant_fmu.model import ArmParameters, acceleration_law, total_energy
 
 PAPER_TORQUE_LIMITS = (200.0, 100.0)  # N.m, |tau1| <= 200, |tau2| <= 100: the paper's actuators
 
+# Bounds of the settings whose size drives a step's time or its round-off (one declaration for the FMU,
+# `--param` and the sweep files, each refusing a value beyond in one line):
+MAX_ANGLE = 1e3  # rad: beyond, sin and cos of the angle lose digits (ulp(1e3) ~ 1e-13; 1e308 warned)
+MAX_SPEED = 1e3  # rad/s, 160 turns a second: a 10 ms step already turns a link 10 rad
+MAX_TORQUE = 1e6  # N.m, 5000 times the paper's actuators (the controller's limits too)
+MAX_SUBSTEPS = 1000  # 10 us substeps at 10 ms, far below the arm's time constants; the cost is linear in them
+MIN_ATOL = 1e-14  # dop853: below, a joint at rest (|x| ~ 0) forces steps of round-off size: no bound on time
+MAX_STEP = 1.0  # s, the longest communication step the plant takes (its step cost grows with it: dop853)
+
 
 @dataclass(frozen=True)
 class PlantSettings:
@@ -23,17 +32,19 @@ class PlantSettings:
     (0.1, -0.2)
     """
 
-    q_start: tuple = setting((0.0, 0.0), "Initial angle of link {i}", "rad")
-    qd_start: tuple = setting((0.0, 0.0), "Initial angular velocity of link {i}", "rad/s")
+    q_start: tuple = setting((0.0, 0.0), "Initial angle of link {i}", "rad", minimum=-MAX_ANGLE, maximum=MAX_ANGLE)
+    qd_start: tuple = setting((0.0, 0.0), "Initial angular velocity of link {i}", "rad/s",
+                              minimum=-MAX_SPEED, maximum=MAX_SPEED)
     tau_max: tuple = setting(PAPER_TORQUE_LIMITS, "Actuator limit of joint {i}", "N.m",
-                             minimum=0.0, exclusive_minimum=True)
+                             minimum=0.0, exclusive_minimum=True, maximum=MAX_TORQUE)
     saturate: bool = setting(True, "If true the actuators clip tau to +-tau_max; tau_applied shows what was applied")
     integrator: str = setting("rk8", "Integrator over each communication step (rk8: fixed-step 8th order, "
                               "default; rk4: fixed-step; dop853: tolerance-controlled)", choices=INTEGRATORS)
-    substeps: int = setting(1, "Fixed-step integrators: equal substeps per communication step", minimum=1)
+    substeps: int = setting(1, "Fixed-step integrators: equal substeps per communication step", minimum=1,
+                            maximum=MAX_SUBSTEPS)
     rtol: float = setting(1e-10, "dop853: relative tolerance (scipy's floor is 100 machine epsilons)",
-                          minimum=1e-13)
-    atol: float = setting(1e-12, "dop853: absolute tolerance", minimum=0.0, exclusive_minimum=True)
+                          minimum=1e-13, maximum=0.1)
+    atol: float = setting(1e-12, "dop853: absolute tolerance", minimum=MIN_ATOL, maximum=1.0)
 
     def __post_init__(self):
         check(self)

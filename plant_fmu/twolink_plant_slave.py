@@ -5,12 +5,15 @@ A thin layer over plant_fmu.plant.Plant. The module name is unique to this FMU
 """
 from __future__ import annotations
 
+import math
+
 from pythonfmu import DefaultExperiment
 
-from fmu_support.slave import INITIALIZATION_FAILED, DeclaredSlave
+from declarations.data import any_reals, fields, real, reals
+from fmu_support.slave import DeclaredSlave
 from fmu_support.variable import Variable
 from plant_fmu.model import ArmParameters
-from plant_fmu.plant import Plant, PlantSettings
+from plant_fmu.plant import MAX_STEP, Plant, PlantSettings
 
 STATE = (  # (position, velocity) per joint, x = [q1, q1dot, q2, q2dot]
     ("q[{i}]", "rad", "Absolute angle of link {i} (0 upright, pi hanging)"),
@@ -45,8 +48,9 @@ class TwoLinkPlant(DeclaredSlave):
                      "output", getter=lambda: self.plant.energy if self.plant else float("nan"))
         self.declare(Variable("status", 0, None, "0 ok, 1 the last step was refused (non-finite torque, a diverged "
                               "state: see the log), state kept; -1 initialization failed (invalid parameters, "
-                              "see the log): every step refused"), "output",
-                     getter=lambda: INITIALIZATION_FAILED if self.initialization_error else int(self.last_step_refused))
+                              "see the log): every step refused; -2 fmi2SetFMUstate refused a state (see the "
+                              "log): every step refused until a valid state is set"), "output",
+                     getter=lambda: self.refusal_status() or int(self.last_step_refused))
 
     def _state(self):
         if self.plant is not None:
@@ -58,6 +62,8 @@ class TwoLinkPlant(DeclaredSlave):
         self.plant = Plant(self.settings(ArmParameters), self.settings(PlantSettings))
 
     def step(self, current_time: float, step_size: float) -> bool:
+        if step_size > MAX_STEP:
+            raise ValueError(f"communication step size {step_size!r} must be <= {MAX_STEP:g} s")
         self.plant.step(self.tau[0], self.tau[1], step_size)
         return True
 
@@ -65,7 +71,12 @@ class TwoLinkPlant(DeclaredSlave):
         return {"x": list(self.plant.x), "tau_applied": list(self.plant.tau_applied), "tau": list(self.tau)}
 
     def restore_state(self, state: dict):
-        x, applied, tau = (tuple(map(float, state[name])) for name in ("x", "tau_applied", "tau"))
-        if (len(x), len(applied), len(tau)) != (4, 2, 2):
-            raise ValueError("the state's x, tau_applied or tau has the wrong length")
+        """A finite x; the torque applied within the actuators' limits when they saturate; the torque input
+        any number (fmi2SetReal may set it so: the step refuses a non-finite one)."""
+        fields(state, "plant state", ("x", "tau_applied", "tau"))
+        x = reals(state["x"], "x", 4)
+        tau = any_reals(state["tau"], "tau", 2)
+        limits = self.plant.tau_max if self.plant.saturate else (math.inf, math.inf)
+        applied = tuple(real(value, f"tau_applied[{i}]", -limit, limit) for i, (value, limit) in
+                        enumerate(zip(reals(state["tau_applied"], "tau_applied", 2), limits), start=1))
         self.plant.x, self.plant.tau_applied, self.tau = x, applied, list(tau)

@@ -96,7 +96,7 @@ def test_an_output_folder_without_write_permission(tmp_path):
     (("simulate", "--stop-time", "inf"), "--stop-time: 'inf': must be a finite number > 0"),
     (("simulate", "--step", "nan"), "--step: 'nan': must be a finite number > 0"),
     (("simulate", "--Ts", "nan"), "Ts = nan: must be a finite number"),
-    (("simulate", "--Ts", "0"), "Ts = 0.0: must be > 0"),
+    (("simulate", "--Ts", "0"), "Ts = 0.0: must be >= 0.0001 and <= 1"),
     (("simulate", "--lambda", "inf"), "lambda = inf"),
     (("simulate", "--param", "controller.lambda=nan"), "controller.lambda = nan: must be a finite number"),
     (("compare", "--stop-time=-inf"), "--stop-time: '-inf': must be a finite number > 0"),

@@ -57,7 +57,7 @@ def assert_move_at(move, x, mapping="exact"):
     ({"N2": 2.5}, "N2 = 2.5: must be an integer"),
     ({"lam": -1e-3}, "lambda = -0.001: must be >= 0"),
     ({"lam": math.nan}, "lambda = nan: must be a finite number"),
-    ({"Ts": 0.0}, "Ts = 0.0: must be > 0"),
+    ({"Ts": 0.0}, "Ts = 0.0: must be >= 0.0001 and <= 1"),
     ({"Ts": -0.01}, "Ts = -0.01: must be > 0"),
     ({"Ts": math.inf}, "Ts = inf: must be a finite number"),
     ({"tau_min": (-200.0, 100.0)}, r"tau_min\[2\] = 100.0: must be < tau_max\[2\] = 100.0"),

@@ -53,9 +53,9 @@ def test_text_is_parsed_by_the_declared_type(name, text, value):
 @pytest.mark.parametrize("name, text, message", [
     ("saturate", "maybe", "saturate = 'maybe': must be true or false"),
     ("substeps", "2.5", "substeps = '2.5': must be an integer"),
-    ("substeps", "0", "substeps = 0: must be >= 1"),
+    ("substeps", "0", "substeps = 0: must be >= 1 and <= 1000"),
     ("rtol", "nan", "rtol = nan: must be a finite number"),
-    ("tau_max[2]", "0", r"tau_max\[2\] = 0.0: must be > 0"),
+    ("tau_max[2]", "0", r"tau_max\[2\] = 0.0: must be > 0 and <= 1e\+06"),
     ("integrator", "euler", "integrator = 'euler': must be one of rk8, rk4, dop853")])
 def test_bad_text_is_a_message_naming_the_parameter(name, text, message):
     with pytest.raises(ValueError, match=f"^{message}$"):
@@ -63,8 +63,8 @@ def test_bad_text_is_a_message_naming_the_parameter(name, text, message):
 
 
 def test_cross_setting_rules_are_checked_with_the_component_named():
-    with pytest.raises(UserError, match=r"^controller.Nu = 30: must be <= N2 = 20$"):
-        checked_settings("controller", "FLMPCController", {"Nu": "30"})
+    with pytest.raises(UserError, match=r"^controller.Nu = 12: must be <= N2 = 10$"):
+        checked_settings("controller", "FLMPCController", {"Nu": "12", "N2": "10"})
     with pytest.raises(UserError, match=r"^plant.lc2 = 2.0: must be <= l2 = 1.0$"):
         checked_settings("plant", "TwoLinkPlant", {"lc2": 2.0})
 
@@ -151,7 +151,7 @@ def test_metrics_json_is_strict_json_without_timing(fmu_dir, tmp_path):
     (["--param", "arm.m1=1"], "no component named 'arm' (components: controller, plant)"),
     (["--param", "controller.lambda"], "must be INSTANCE.NAME=VALUE"),
     (["--Ts", "nan"], "argument --Ts: Ts = nan: must be a finite number"),
-    (["--Ts", "0"], "argument --Ts: Ts = 0.0: must be > 0"),
+    (["--Ts", "0"], "argument --Ts: Ts = 0.0: must be >= 0.0001 and <= 1"),
     (["--lambda", "x"], "argument --lambda: lambda = 'x': must be a number"),
     (["--stop-time", "inf"], "argument --stop-time: 'inf': must be a finite number > 0"),
 ])
@@ -200,3 +200,47 @@ def test_the_slaves_are_the_only_modules_of_the_models_that_import_fmi():
     slaves = {ROOT / "plant_fmu/twolink_plant_slave.py", ROOT / "controller_fmu/flmpc_controller_slave.py"}
     for path in list(ROOT.glob("plant_fmu/*.py")) + list(ROOT.glob("controller_fmu/*.py")):
         assert (path in slaves) == bool(imported_packages(path) & FMI), path.name
+
+
+# -- bounds on the settings whose size drives memory and time: declared once, refused alike everywhere ---------
+
+BEYOND_BOUNDS = [  # (model, parameter, value beyond its bound, the one line): each ran for minutes, or warned
+    ("FLMPCController", "N2", 1_000_000, "N2 = 1000000: must be >= 1 and <= 500"),
+    ("FLMPCController", "Nu", 17, "Nu = 17: must be >= 1 and <= 16"),
+    ("FLMPCController", "N1", 501, "N1 = 501: must be >= 1 and <= 500"),
+    ("FLMPCController", "Ts", 1e300, "Ts = 1e+300: must be >= 0.0001 and <= 1"),
+    ("FLMPCController", "lambda", 1e300, "lambda = 1e+300: must be >= 0 and <= 1e+06"),
+    ("FLMPCController", "tau_max[1]", 1e308, "tau_max[1] = 1e+308: must be >= -1e+06 and <= 1e+06"),
+    ("FLMPCController", "reference_period", 1e-320, "reference_period = 1e-320: must be >= 0.001 and <= 1e+06"),
+    ("FLMPCController", "reference_amplitude[2]", 1e308, "reference_amplitude[2] = 1e+308: must be >= -1000"),
+    ("TwoLinkPlant", "substeps", 1_000_000_000, "substeps = 1000000000: must be >= 1 and <= 1000"),
+    ("TwoLinkPlant", "q_start[1]", 1e308, "q_start[1] = 1e+308: must be >= -1000 and <= 1000"),
+    ("TwoLinkPlant", "qd_start[2]", -1e308, "qd_start[2] = -1e+308: must be >= -1000 and <= 1000"),
+    ("TwoLinkPlant", "atol", 1e-300, "atol = 1e-300: must be >= 1e-14 and <= 1"),
+]
+
+
+@pytest.mark.parametrize("model, name, value, message", BEYOND_BOUNDS)
+def test_a_setting_beyond_its_bound_is_refused_by_the_declaration_the_cli_and_the_sweep_alike(model, name, value,
+                                                                                             message):
+    from orchestrator.sweep_spec import spec_from_dict
+    component = "controller" if model == "FLMPCController" else "plant"
+    with pytest.raises(UserError) as error:
+        checked_settings(component, model, {name: str(value)})  # as --param gives it
+    assert str(error.value).startswith(f"{component}.{message}")
+    with pytest.raises(UserError) as error:
+        spec_from_dict({"grid": {f"{component}.{name}": [value]}}, Path("s.toml"))
+    assert f"{component}.{message}" in str(error.value) and "\n" not in str(error.value)
+
+
+def test_the_cli_and_the_fmu_refuse_a_horizon_beyond_its_bound_in_one_line_at_once(fmu_dir):
+    """Was: --param controller.N2=1000000 ran 10 minutes at 1.7 GB; plant.substeps=1e9 needed SIGKILL."""
+    from orchestrator.fmu_instance import FmuInstance, FmuStepRefused
+    result = twolink("simulate", "--fmu-dir", str(fmu_dir), "--param", "controller.N2=1000000", timeout=60)
+    assert result.returncode == 2 and result.stderr.count("\n") == 1, result.stderr
+    assert "controller.N2 = 1000000: must be >= 1 and <= 500" in result.stderr
+    for fmu_name, name, value in ((CONTROLLER_FMU, "N2", 1_000_000), (PLANT_FMU, "substeps", 1_000_000_000)):
+        with FmuInstance(fmu_dir / fmu_name, "bounded") as fmu:
+            fmu.set(name, value)
+            with pytest.raises(FmuStepRefused, match=f"initialization failed: {name} = {value}: must be >= 1 and <="):
+                fmu.initialize()

@@ -169,3 +169,102 @@ def test_torque_sent_is_finite_and_within_the_limits_whatever_the_state(library_
     assert all(lo <= t <= hi for t, lo, hi in zip(out.tau, s.tau_min, s.tau_max)), out
     if mapping == "exact" and technique != "unconstrained":
         assert torque_excess(out.tau_mpc, s.tau_min, s.tau_max) <= 1e-9, out
+
+
+# -- property-based: any sequence of FMI calls, FMU states (saved, serialized, corrupted) and hostile inputs -----
+
+HOSTILE_VALUES = (math.nan, math.inf, -math.inf, 1e308, -1e308, 2 ** 70, "1.0", True, None, [], {})
+CONTROLLER_SETUPS = tuple(dict(technique=t, mapping=m, tail=tail, solver=solver)
+                          for t, m, tail, solver in (("variable", "exact", "zero", "ldp"), ("tech1", "box", "hold", "ldp"),
+                                                     ("variable", "decoupled", "hold", "daqp"),
+                                                     ("unconstrained", "exact", "zero", "ldp")))
+
+
+@functools.lru_cache(maxsize=None)
+def controller_slave(setup: int):
+    """An initialized controller slave (the Python object pythonfmu's C++ calls) and its start state."""
+    from controller_fmu.flmpc_controller_slave import FLMPCController
+    slave = FLMPCController(instance_name="hostile", resources="/tmp", visible=False)
+    slave.parameters.update(CONTROLLER_SETUPS[setup])
+    slave.exit_initialization_mode()
+    assert slave.initialization_error is None
+    return slave, slave._get_fmu_state()
+
+
+def leaves(tree, path=()):
+    """The paths to every scalar of a state's JSON."""
+    if isinstance(tree, dict):
+        return [p for key, value in tree.items() for p in leaves(value, path + (key,))]
+    if isinstance(tree, list):
+        return [p for i, value in enumerate(tree) for p in leaves(value, path + (i,))]
+    return [path]
+
+
+def with_leaf(tree, path, value):
+    import copy
+    tree = copy.deepcopy(tree)
+    inner = tree
+    for key in path[:-1]:
+        inner = inner[key]
+    inner[path[-1]] = value
+    return tree
+
+
+number = st.one_of(st.floats(-1e3, 1e3), st.sampled_from([math.nan, math.inf, -math.inf, 1e150, -1e300]))
+action = st.one_of(
+    st.tuples(st.just("input"), st.sampled_from(["q[1]", "qd[1]", "q[2]", "qd[2]", "r[1]", "r[2]"]), number),
+    st.tuples(st.just("step"), st.integers(1, 3)),
+    st.tuples(st.just("lost sensor"), st.sampled_from([math.nan, math.inf])),  # the safe torque's last-torque path
+    st.tuples(st.just("get")), st.tuples(st.just("bytes")),
+    st.tuples(st.just("set"), st.integers(0, 10)),
+    st.tuples(st.just("corrupt"), st.integers(0, 10), st.integers(0, 10 ** 6), st.integers(0, 10 ** 6),
+              st.sampled_from(HOSTILE_VALUES)),
+    st.tuples(st.just("garbage"), st.binary(max_size=40)))
+
+
+@settings(max_examples=int(__import__("os").environ.get("STATE_EXAMPLES", 400)), deadline=None,
+          suppress_health_check=[HealthCheck.too_slow])
+@given(setup=st.integers(0, len(CONTROLLER_SETUPS) - 1), actions=st.lists(action, min_size=1, max_size=25))
+def test_torque_sent_is_finite_and_within_the_limits_after_any_sequence_of_fmi_calls(setup, actions):
+    """The controller slave through the methods pythonfmu calls (set_real, do_step, _get/_set_fmu_state,
+    _fmu_state_to/from_bytes): after every call the torque output is finite and within the limits; a state the
+    FMU saved is always accepted back, from the object or its bytes."""
+    slave, start = controller_slave(setup)
+    slave.log_queue.clear()  # pythonfmu's C++ side empties it after each call
+    slave._set_fmu_state(start)
+    refs = {v.name: v.value_reference for v in slave.vars.values()}
+    tau_refs = [refs["tau[1]"], refs["tau[2]"]]
+    limits = list(zip(slave.controller.settings.tau_min, slave.controller.settings.tau_max))
+    saved, t = [(start, 0.0)], 0.0  # each state with its time: a host restores both
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for kind, *args in actions:
+            if kind == "input":
+                slave.set_real([refs[args[0]]], [args[1]])
+            elif kind == "step":
+                for _ in range(args[0]):
+                    slave.do_step(t, 0.01)
+                    t += 0.01
+            elif kind == "lost sensor":  # a non-finite measured state, one step
+                slave.set_real([refs[name] for name in ("q[1]", "qd[1]", "q[2]", "qd[2]")], [args[0]] * 4)
+                slave.do_step(t, 0.01)
+                t += 0.01
+            elif kind == "get":
+                saved.append((slave._get_fmu_state(), t))
+            elif kind == "bytes":
+                state, at = saved[-1]
+                saved.append((slave._fmu_state_from_bytes(slave._fmu_state_to_bytes(state)), at))
+            elif kind == "set":
+                state, t = saved[args[0] % len(saved)]
+                slave._set_fmu_state(state)
+                assert slave.state_error is None, slave.state_error  # its own states are always accepted
+            elif kind == "corrupt":  # a field of one container (inputs, outputs, last_tau, parameters, ...)
+                state, t = saved[args[0] % len(saved)]
+                containers = sorted({path[:-1] for path in leaves(state)}, key=str)
+                paths = [path for path in leaves(state) if path[:-1] == containers[args[1] % len(containers)]]
+                slave._set_fmu_state(with_leaf(state, paths[args[2] % len(paths)], args[3]))
+            else:
+                slave._set_fmu_state(slave._fmu_state_from_bytes(args[0]))
+            tau = slave.get_real(tau_refs)
+            assert all(math.isfinite(v) and lo <= v <= hi for v, (lo, hi) in zip(tau, limits)), (kind, tau)
+            assert slave.get_integer([refs["status"]])[0] in range(-2, 5)

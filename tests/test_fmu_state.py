@@ -114,7 +114,7 @@ def test_a_state_that_cannot_be_restored_is_an_error_and_refuses_the_next_step(f
                    for _, status, message in fmu.log.messages), fmu.log.messages
         with pytest.raises(FmuStepRefused, match=reason):
             fmu.do_step(0.0, STEP)
-        assert fmu.get("status") == 1
+        assert fmu.get("status") == -2
         fmu.set_state(good)  # a valid state lifts the refusal
         fmu.do_step(0.0, STEP)
         assert fmu.get("status") == 0 and fmu.get("q[1]") != 0.4
@@ -127,3 +127,69 @@ def test_the_fmus_declare_the_state_capabilities(fmu_dir):
         with FmuInstance(fmu_dir / name, "flags") as fmu:
             cosim = fmu.description.coSimulation
             assert cosim.canGetAndSetFMUstate and cosim.canSerializeFMUstate
+
+
+# -- a restored state cannot poison the torque: every field checked, else refused and nothing changed ------------
+
+NAN = math.nan
+CORRUPTIONS = {  # (FMU, path into the state's JSON, value): each was accepted before the checks
+    "NaN last torque": (CONTROLLER_FMU, ("state", "controller", "last_tau"), [NAN, NAN]),
+    "last torque beyond the limits": (CONTROLLER_FMU, ("state", "controller", "last_tau"), [250.0, 0.0]),
+    "NaN torque output": (CONTROLLER_FMU, ("state", "outputs", "tau[1]"), NAN),
+    "1e308 torque output": (CONTROLLER_FMU, ("state", "outputs", "tau[2]"), 1e308),
+    "a string for a Real output": (CONTROLLER_FMU, ("state", "outputs", "v[1]"), "1.0"),
+    "NaN move output": (CONTROLLER_FMU, ("state", "outputs", "tau_mpc[1]"), NAN),
+    "a Real for the Integer status": (CONTROLLER_FMU, ("state", "outputs", "status"), 0.5),
+    "status beyond the codes": (CONTROLLER_FMU, ("state", "outputs", "status"), 7),
+    "moves dropped with status 0": (CONTROLLER_FMU, ("state", "outputs", "n_dropped"), 1),
+    "a fault reported with status 0": (CONTROLLER_FMU, ("state", "reported"), "non-finite state"),
+    "a number for reported": (CONTROLLER_FMU, ("state", "reported"), 3),
+    "next_sample negative": (CONTROLLER_FMU, ("state", "next_sample"), -4),
+    "next_sample a float": (CONTROLLER_FMU, ("state", "next_sample"), 2.5),
+    "last_step_refused a string": (CONTROLLER_FMU, ("last_step_refused",), "no"),
+    "an infinite previous move": (CONTROLLER_FMU, ("state", "controller", "previous_moves"), [[1e400, 0], [0, 0]]),
+    "an active set of strings": (CONTROLLER_FMU, ("state", "controller", "solver"), ["3"]),
+    "an unknown field": (CONTROLLER_FMU, ("state", "extra"), 1),
+    "a parameter out of its range": (CONTROLLER_FMU, ("parameters", "N2"), 0),
+    "a parameter of the wrong type": (CONTROLLER_FMU, ("parameters", "lambda"), "1e-4"),
+    "a string in the plant's x": (PLANT_FMU, ("state", "x"), ["0.4", 0.0, 0.0, 0.0]),
+    "NaN in the plant's x": (PLANT_FMU, ("state", "x"), [NAN, 0.0, 0.0, 0.0]),
+    "applied torque beyond the actuator": (PLANT_FMU, ("state", "tau_applied"), [1e308, 0.0]),
+}
+
+
+def corrupted(data: bytes, path, value) -> bytes:
+    import json
+    state = json.loads(data)
+    inner = state
+    for key in path[:-1]:
+        inner = inner[key]
+    inner[path[-1]] = value
+    return json.dumps(state).encode()
+
+
+@pytest.mark.parametrize("case", CORRUPTIONS)
+def test_a_state_with_a_field_out_of_type_or_range_is_refused_and_changes_nothing(fmu_dir, case):
+    fmu_name, path, value = CORRUPTIONS[case]
+    parameters, inputs = CASES[fmu_name]
+    with started(fmu_dir / fmu_name, parameters) as fmu:
+        names = [v.name for v in fmu.description.modelVariables if v.causality == "output" and v.type == "Real"]
+        outputs_over(fmu, inputs, 0.0, steps=10)
+        good = fmu.get_state()
+        bad = fmu.deserialize_state(corrupted(fmu.serialize_state(good), path, value))
+        for name in ("q[1]", "tau[1]", "r[1]"):  # a NaN input beside the state (the NaN torque)
+            if name in fmu.vars and fmu.vars[name].causality == "input":
+                fmu.set(name, NAN)
+        before = [fmu.get(name) for name in names]
+        fmu.set_state(bad)
+        assert any(status == "error" and "fmi2SetFMUstate failed, no state restored" in message
+                   for _, status, message in fmu.log.messages), fmu.log.messages
+        assert fmu.get("status") == -2
+        np.testing.assert_array_equal([fmu.get(name) for name in names], before)  # nothing changed
+        with pytest.raises(FmuStepRefused, match="fmi2SetFMUstate failed"):
+            fmu.do_step(0.1, STEP)
+        fmu.set_state(good)
+        outputs_over(fmu, inputs, 0.1, steps=1)
+        assert fmu.get("status") in (0, 1) and all(map(math.isfinite, (fmu.get(n) for n in names if "v_" not in n)))
+        for state in (good, bad):
+            fmu.free_state(state)

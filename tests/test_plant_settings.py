@@ -42,13 +42,13 @@ def test_small_positive_torque_limits_are_allowed_and_others_refused_by_name():
     plant = Plant(settings=PlantSettings(tau_max=(0.5, 0.25)))
     plant.step(1.0, -1.0, 0.01)
     assert plant.tau_applied == (0.5, -0.25)
-    with pytest.raises(ValueError, match=r"^tau_max\[2\] = 0.0: must be > 0$"):
+    with pytest.raises(ValueError, match=r"^tau_max\[2\] = 0.0: must be > 0 and <= 1e\+06$"):
         PlantSettings(tau_max=(200.0, 0.0))
 
 
 def test_rtol_down_to_scipys_floor_is_allowed_and_below_it_refused_by_name():
     assert PlantSettings(integrator="dop853", rtol=1e-13).rtol == 1e-13
-    with pytest.raises(ValueError, match="^rtol = 9e-14: must be >= 1e-13$"):
+    with pytest.raises(ValueError, match="^rtol = 9e-14: must be >= 1e-13 and <= 0.1$"):
         PlantSettings(integrator="dop853", rtol=9e-14)
 
 
@@ -69,8 +69,10 @@ def test_a_non_finite_torque_is_refused_naming_the_input(tau, name):
 @pytest.mark.parametrize("integrator", ["rk8", "rk4"])
 @pytest.mark.parametrize("speed", [1e100, 1e150, 1e200])
 def test_a_state_that_overflows_is_an_arithmetic_error_and_the_state_kept(integrator, speed):
-    """Whether the overflow ends in nan (checked after the step) or in sin(inf) within it (a ValueError)."""
-    plant = Plant(settings=PlantSettings.from_state((0.3, speed, 0.0, 0.0), integrator=integrator))
+    """Whether the overflow ends in nan (checked after the step) or in sin(inf) within it (a ValueError). Such a
+    speed is no start state (qd_start <= 1e3 rad/s) but a state an FMU state may restore."""
+    plant = Plant(settings=PlantSettings(integrator=integrator))
+    plant.x = (0.3, speed, 0.0, 0.0)
     message = f"the arm's state diverged over the step of 0.01 s from x = {(0.3, speed, 0.0, 0.0)} with the torque " \
               "(0.0, 0.0) applied; the state is kept"
     with pytest.raises(ArithmeticError, match="^" + re.escape(message) + "$"):

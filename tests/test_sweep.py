@@ -154,7 +154,7 @@ def test_failing_points_are_recorded_not_fatal(fmu_dir, tmp_path):
     # Ts = 0.015 is a valid setting the 10 ms master cannot run; scipy's DOP853 at rtol 1e-13 (about 0.5 ms a
     # step, 50x rk8) overruns the time-out over 30 s, rk8 takes about 0.3 s
     spec = write_spec(tmp_path, 'stop_time = 30.0\ntimeout = 1.0\n[grid]\n"plant.integrator" = ["dop853", "rk8"]\n'
-                                '"plant.rtol" = [1e-13]\n"plant.atol" = [1e-16]\n"controller.Ts" = [0.01, 0.015]\n')
+                                '"plant.rtol" = [1e-13]\n"plant.atol" = [1e-14]\n"controller.Ts" = [0.01, 0.015]\n')
     out = tmp_path / "out"
     done = subprocess.run(sweep_args(spec, out, fmu_dir, "--workers", "1"), capture_output=True, text=True,
                           timeout=120, cwd=ROOT)
