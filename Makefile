@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 RESULTS ?= results
 
 # The public API's modules whose docstring examples make doctest runs.
-PUBLIC_MODULES := orchestrator/api.py orchestrator/master.py controller_fmu/core.py controller_fmu/reference.py \
+PUBLIC_MODULES := orchestrator/api.py orchestrator/cosim/master.py controller_fmu/core.py controller_fmu/reference.py \
                   plant_fmu/plant.py plant_fmu/model.py
 
 .PHONY: demo test bench mutate clean docs doctest typecheck

@@ -20,7 +20,7 @@ from timing import interleaved, report  # noqa: E402
 from controller_fmu.core import ControllerSettings, FlMpcController  # noqa: E402
 from controller_fmu.qp import DEFAULT_CVXPY_BACKEND  # noqa: E402
 from controller_fmu.reference import ReferenceGenerator  # noqa: E402
-from orchestrator.inprocess import simulate_closed_loop  # noqa: E402
+from orchestrator.studies.inprocess import run_in_process  # noqa: E402
 
 CVXPY_LABEL = f"cvxpy ({DEFAULT_CVXPY_BACKEND}, DPP)"
 STATE = ["plant.q[1]", "plant.qd[1]", "plant.q[2]", "plant.qd[2]"]
@@ -31,7 +31,7 @@ def recorded_inputs(settings):
     inputs = []
     for kind in ("square", "sine"):
         reference = ReferenceGenerator.default(kind)
-        frame = simulate_closed_loop(settings, reference, 2 * reference.period)
+        frame = run_in_process(settings, reference, 2 * reference.period)
         inputs += [(tuple(x), reference.preview(t, settings.N2, settings.Ts))
                    for t, x in zip(frame["time"], frame[STATE].to_numpy())]
     return inputs

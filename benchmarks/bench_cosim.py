@@ -17,9 +17,8 @@ import numpy as np
 from controller_fmu.core import ControllerSettings
 from controller_fmu.reference import ReferenceGenerator
 from orchestrator.build import build_fmus
-from orchestrator.closed_loop import run_closed_loop
-from orchestrator.inprocess import simulate_closed_loop
-from orchestrator.scenario import closed_loop
+from orchestrator.studies.inprocess import run_in_process
+from orchestrator.studies.scenario import closed_loop_system, run_closed_loop
 
 STOP_TIME = 10.0
 
@@ -38,10 +37,10 @@ def main():
     build_fmus(fmu_dir)
     runs = {}
     for solver in ("ldp", "cvxpy"):
-        description = closed_loop(fmu_dir, reference="square", controller={"solver": solver})
+        description = closed_loop_system(fmu_dir, reference="square", controller={"solver": solver})
         runs[f"FMUs, {solver}"] = lambda d=description: run_closed_loop(d, STOP_TIME)
         settings = ControllerSettings(solver=solver)
-        runs[f"in-process, {solver}"] = lambda s=settings: simulate_closed_loop(
+        runs[f"in-process, {solver}"] = lambda s=settings: run_in_process(
             s, ReferenceGenerator.default("square"), STOP_TIME)
     seconds = {name: [] for name in runs}
     for _ in range(args.rounds):

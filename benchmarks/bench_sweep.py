@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestrator.bench import sweep_throughput
-from orchestrator.sweep import Runner
+from orchestrator.bench.suite import sweep_throughput
+from orchestrator.studies.sweep.driver import Runner
 
 
 def main():

@@ -23,7 +23,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 from study_tools import run  # noqa: E402
 
-from controller_fmu.mappings import MAPPING_FUNCTIONS, inverse_input_map, torque  # noqa: E402
+from controller_fmu.mappings import MAPPING_FUNCTIONS, inverse_input_map  # noqa: E402
 from plant_fmu.model import ArmParameters, linearizing_terms  # noqa: E402
 
 C = ArmParameters().coefficients()
@@ -66,7 +66,7 @@ def main():
         print(f"{name:<10} {worst.max():10.0f} {np.median(worst):7.0f} |"
               f" {np.median([r['mean'] for r in rows]):14.0f} {np.median([r['inadmissible'] for r in rows]):17.0%}"
               f"  | {np.median([r['missed'] for r in rows]):10.0%}   (medians over states)")
-    print("exact: none beyond the limits, none missed, by construction (tests/test_mappings.py)")
+    print("exact: none beyond the limits, none missed, by construction (tests/core/test_mappings.py)")
     print("\nat rest, versus q1 - q2 (worst excess N.m / inadmissible part / missed part):")
     for d in (0.0, math.pi / 6, math.pi / 3, math.pi / 2, 2 * math.pi / 3, math.pi):
         x = (0.3 + d, 0.0, 0.3, 0.0)

@@ -6,7 +6,7 @@ Run: .venv/bin/python benchmarks/paper_claim_figures.py STUDY_DIR [--out docs/fi
 import argparse
 from pathlib import Path
 
-from orchestrator.plot_sweep import plot_sweep
+from orchestrator.studies.sweep.plot import plot_sweep
 
 T, M = "controller.technique", "controller.mapping"
 FIGURES = {  # name: (x, y, metric, facets, where, baseline)

@@ -12,7 +12,7 @@ Run: .venv/bin/python benchmarks/qp_agreement.py [--count 10000] [--backend CLAR
 A recorded file (benchmarks/record_qps.py) has keys Gamma (p x n), v0 (K x n), M (K x n/2 x 2 x 2),
 lower and upper (K x n/2 x 2), and moves (K,), the number of constrained moves of each problem.
 
-The problem generators below are also used by bench_qp.py and tests/test_qp.py.
+The problem generators below are also used by bench_qp.py and tests/core/test_qp.py.
 """
 from __future__ import annotations
 

@@ -6,15 +6,15 @@ import pandas as pd
 
 from controller_fmu.core import ControllerSettings
 from controller_fmu.reference import ReferenceGenerator
-from orchestrator.inprocess import simulate_closed_loop
-from orchestrator.metrics import overshoot
+from orchestrator.studies.inprocess import run_in_process
+from orchestrator.studies.metrics import overshoot
 
 REFERENCES = {kind: ReferenceGenerator.default(kind) for kind in ("square", "sine")}
 STOP_TIME = {"square": 8.0, "sine": 4.4}  # two periods of the square, four of the sine
 
 
 def run(kind: str, **settings) -> pd.DataFrame:
-    return simulate_closed_loop(ControllerSettings(**settings), REFERENCES[kind], STOP_TIME[kind])
+    return run_in_process(ControllerSettings(**settings), REFERENCES[kind], STOP_TIME[kind])
 
 
 def error(frame: pd.DataFrame, joint: int) -> np.ndarray:
@@ -50,7 +50,7 @@ def settling_time(frame: pd.DataFrame, joint: int, band: float = 0.02, preview_s
 
 
 def overshoot_percent(frame: pd.DataFrame, joint: int) -> float:
-    """orchestrator.metrics.overshoot on this table's reference column."""
+    """orchestrator.studies.metrics.overshoot on this table's reference column."""
     return overshoot(frame.rename(columns={f"reference.r[{joint}]": f"controller.r_used[{joint}]"}), joint)
 
 

@@ -44,7 +44,7 @@ and the project's compiled library (bundled into the FMUs by `twolink build`),
 steps 1-5 and the LDP/NNLS run in C, one call a step; delay compensation, the
 time budget and the safe torque stay here. The pure-Python step is the
 reference and the fallback (`native` says which runs); the two agree to
-round-off (tests/test_controller_native.py).
+round-off (tests/core/test_controller_native.py).
 
 Defaults (ControllerSettings), from benchmarks/lambda_study.py (variable +
 exact on the default square and sine of controller_fmu.reference; pole
@@ -91,7 +91,7 @@ from controller_fmu.native import CompiledStep
 from controller_fmu.prediction import TAILS, inverse_state_transform, predicted_states, prediction_matrices, \
     state_transform
 from controller_fmu.qp import QP_SOLVERS, make_qp_solver, violated_move
-from declarations import check, nested, setting
+from twolink_shared.declarations import check, nested, setting
 from plant_fmu.model import ArmParameters, linearizing_law
 from plant_fmu.plant import PAPER_TORQUE_LIMITS, Plant, PlantSettings
 

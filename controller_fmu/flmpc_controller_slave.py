@@ -13,8 +13,8 @@ from pythonfmu.enums import Fmi2Status
 
 from controller_fmu.core import ControllerSettings, FlMpcController, Status, step_divides
 from controller_fmu.reference import ReferenceGenerator, ReferenceSettings
-from fmu_support.slave import INITIALIZATION_FAILED, DeclaredSlave
-from fmu_support.variable import Variable
+from twolink_shared.slave import INITIALIZATION_FAILED, DeclaredSlave
+from twolink_shared.variable import Variable
 
 # ControlOutput field -> the FMU outputs of joints 1 and 2
 JOINT_OUTPUTS = tuple((name, f"{name}[1]", f"{name}[2]") for name in ("tau", "tau_mpc", "v", "v_lb", "v_ub"))

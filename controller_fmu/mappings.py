@@ -25,7 +25,7 @@ lower <= M v <= upper on one move v (MoveConstraints; M = I for a box):
   (reported_box) is the bounding box of (10).
 
 Plain floats: these run once per move and control step (their numpy forms, which they must
-equal: tests/test_mappings.py).
+equal: tests/core/test_mappings.py).
 """
 from __future__ import annotations
 

@@ -6,7 +6,7 @@ Nu <= MAX_MOVES: FL, the mapping, the variable technique's prediction, the uncon
 and the LDP/NNLS with its warm start (the reference generator's preview too). Without the library
 (no compiler at build time, another platform, a checkout never built, TWOLINK_NATIVE=0), or for
 another solver, FlMpcController runs its pure-Python step, which stays the reference: the compiled
-step agrees with it to round-off (tests/test_controller_native.py).
+step agrees with it to round-off (tests/core/test_controller_native.py).
 """
 from __future__ import annotations
 

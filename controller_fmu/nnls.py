@@ -13,7 +13,7 @@ factorization of the passive block of E^T E, grown by one column per step (a col
 numerically dependent on the passive ones is rejected, Lawson & Hanson's guard) and
 rebuilt when columns leave. Working on E^T E squares the condition number of the
 passive columns; qp.py checks and, where it matters, recomputes the LDP solution.
-The numpy reference it must agree with: scipy's nnls and the KKT conditions in tests/test_nnls.py.
+The numpy reference it must agree with: scipy's nnls and the KKT conditions in tests/core/test_nnls.py.
 
 An iteration cap (default 3 m + 10 passive-set solves) bounds the run time: the
 result then says converged=False instead of looping.

@@ -4,7 +4,7 @@ The paper's Fig. 6 (square) and Fig. 7 (sine) are lost with their values;
 the defaults below are ours (DEFAULTS), chosen by closed-loop runs of the
 default controller from rest upright (x0 = 0) so that both torques run into
 their limits |tau1| <= 200, |tau2| <= 100 N.m again and again while the
-tracking still works (tests/test_closed_loop.py checks both):
+tracking still works (tests/studies/test_closed_loop.py checks both):
 
 - square: amplitude (0.5, 1.0) rad about upright, period 4 s. Every edge
   asks for a 1 rad (joint 1) and 2 rad (joint 2) jump within the MPC's
@@ -29,7 +29,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from declarations import check, setting
+from twolink_shared.declarations import check, setting
 
 REFERENCE_KINDS = ("step", "square", "sine")
 REFERENCE_SOURCES = ("input",) + REFERENCE_KINDS  # input: r held from the controller FMU's inputs

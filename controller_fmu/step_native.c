@@ -4,7 +4,7 @@
    A transcription of the pure-Python step, which stays the reference and the fallback: core.py
    (FlMpcController.step with solver ldp), mappings.py, prediction.py, qp.py (LdpSolver) and nnls.py
    (nnls_gram). Each function below names the Python function it follows, in the same order of
-   operations, so that the results agree to round-off (tests/test_controller_native.py: 1e-12
+   operations, so that the results agree to round-off (tests/core/test_controller_native.py: 1e-12
    relative); they are not bit-identical because numpy's BLAS (the unconstrained minimum, W A^T)
    fuses multiply-adds and math.hypot is not the C library's. Build without -ffast-math.
 

@@ -1,8 +1,10 @@
 """Builds, validates and co-simulates the project's FMUs with FMPy: the `twolink` command, and its Python API.
 
-models.py knows the project's FMU models and checks parameter values against their declarations;
-master.py runs a system description; ssp.py writes and runs it as SSP; compare.py and metrics.py
-reproduce the paper's comparison.
+Rooms, each importing only those before it: registry.py (the project's FMU models and their declared
+settings) and build.py; cosim/ (the co-simulation runtime: the system description, the master, FMU
+instances, result files, interrupts); ssp/ (the SSP writer and the FMPy and libcosim runners); studies/
+(the closed loop, in-process runs, metrics, the paper's comparison, sweeps); bench/ (twolink bench);
+cli/ (the twolink command, a thin layer over the API).
 
 The public API (api.py, re-exported here; imported on first use, so that `twolink` starts fast):
 build_fmus, simulate, simulate_in_process, compare, export_ssp and their Result; the system
@@ -15,16 +17,16 @@ from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from orchestrator.api import Result, build_fmus, compare, export_ssp, simulate, simulate_in_process
+    from orchestrator.cosim.description import Component, SystemDescription
+    from orchestrator.cosim.master import System
     from orchestrator.errors import UserError
-    from orchestrator.master import System
-    from orchestrator.system import Component, SystemDescription
 
 __all__ = ["build_fmus", "simulate", "simulate_in_process", "compare", "export_ssp", "Result",
            "SystemDescription", "Component", "System", "UserError"]
 
 _HOME = {"build_fmus": "api", "simulate": "api", "simulate_in_process": "api", "compare": "api",
-         "export_ssp": "api", "Result": "api", "SystemDescription": "system", "Component": "system",
-         "System": "master", "UserError": "errors"}
+         "export_ssp": "api", "Result": "api", "SystemDescription": "cosim.description", "Component": "cosim.description",
+         "System": "cosim.master", "UserError": "errors"}
 
 
 def __getattr__(name: str) -> Any:

@@ -20,19 +20,18 @@ from typing import Any, Mapping, NamedTuple
 import pandas as pd
 
 from orchestrator.build import build_fmus as _build_fmus
-from orchestrator.closed_loop import check_sampling, run_closed_loop
-from orchestrator.inprocess import simulate_closed_loop
-from orchestrator.metrics import summary
-from orchestrator.models import checked_settings, torque_limits
-from orchestrator.scenario import closed_loop
-from orchestrator.system import SystemDescription
+from orchestrator.cosim.description import SystemDescription
+from orchestrator.registry import checked_settings, torque_limits
+from orchestrator.studies.inprocess import run_in_process
+from orchestrator.studies.metrics import summary
+from orchestrator.studies.scenario import check_sampling, closed_loop_system, run_closed_loop
 
 __all__ = ["Result", "build_fmus", "simulate", "simulate_in_process", "compare", "export_ssp"]
 
 PathLike = str | Path
 Parameters = Mapping[str, Any]
 
-# A `sweep(...)` over parameter grids belongs beside `simulate` here, delegating to orchestrator/sweep.py
+# A `sweep(...)` over parameter grids belongs beside `simulate` here, delegating to orchestrator/studies/sweep/driver.py
 # (the `twolink sweep` command) once that exists.
 
 
@@ -67,7 +66,7 @@ class Result(NamedTuple):
         pathlib.Path
             The file written.
         """
-        from orchestrator.csv_output import write_results
+        from orchestrator.cosim.outputs import write_results
 
         write_results(self.frame, Path(path))
         return Path(path)
@@ -104,7 +103,7 @@ def _description(system: SystemDescription | PathLike | None, fmu_dir: PathLike,
         return system
     if system is not None:
         return SystemDescription.from_json(Path(system))
-    return closed_loop(Path(fmu_dir), reference=reference, master=master, step=step,
+    return closed_loop_system(Path(fmu_dir), reference=reference, master=master, step=step,
                        delay_compensation=delay_compensation, controller=dict(controller or {}),
                        plant=dict(plant or {}))
 
@@ -149,7 +148,7 @@ def simulate(fmu_dir: PathLike = "fmus", *, reference: str = "square", master: s
     orchestrator.errors.UserError
         A missing FMU, an unknown parameter or a value out of its range, a step that does
         not divide ``Ts``, a bad system file: the message names it.
-    orchestrator.fmu_instance.FmuStepRefused
+    orchestrator.cosim.instance.FmuStepRefused
         An FMU refused a step during the run.
 
     Examples
@@ -213,7 +212,7 @@ def simulate_in_process(*, reference: str = "square", master: str = "gauss-seide
     if delay_compensation is None:
         delay_compensation = master == "jacobi"
     settings, generator, plant_settings, arm = _loop_settings(reference, delay_compensation, controller, plant)
-    frame = simulate_closed_loop(settings, generator, stop_time, plant=plant_settings, arm=arm,
+    frame = run_in_process(settings, generator, stop_time, plant=plant_settings, arm=arm,
                                  delay_steps=int(master == "jacobi"), preview=preview)
     as_recorded = frame.rename(columns={"reference.r[1]": "controller.r_used[1]",
                                         "reference.r[2]": "controller.r_used[2]"})
@@ -225,7 +224,7 @@ def _loop_settings(reference: str, delay_compensation: bool, controller: Paramet
                    plant: Parameters | None) -> tuple:
     """(ControllerSettings, ReferenceGenerator, PlantSettings, ArmParameters) from FMU parameter names."""
     from controller_fmu.reference import ReferenceGenerator, ReferenceSettings
-    from declarations import values
+    from twolink_shared.declarations import values
 
     given = {"delay_compensation": delay_compensation, **values(ReferenceSettings.default(reference)),
              **(controller or {})}
@@ -270,7 +269,7 @@ def compare(fmu_dir: PathLike = "fmus", out_dir: PathLike = "results", *, stop_t
     >>> [p.name for p in compare("fmus", "results", stop_time=1.0)][:2]  # doctest: +SKIP
     ['metrics.csv', 'fig6_square.png']
     """
-    from orchestrator.compare import write_comparison
+    from orchestrator.studies.compare import write_comparison
 
     return write_comparison(Path(fmu_dir), Path(out_dir), stop_time, master, dict(controller or {}) or None).written
 
@@ -308,7 +307,7 @@ def export_ssp(out: PathLike, fmu_dir: PathLike = "fmus", *, reference: str = "s
     >>> export_ssp("loop.ssp", "fmus", reference="sine").name  # doctest: +SKIP
     'loop.ssp'
     """
-    from orchestrator.ssp import write_ssp
+    from orchestrator.ssp.writer import write_ssp
 
     description = _description(system, fmu_dir, reference, master, step, delay_compensation, controller, plant)
     check_sampling(description)

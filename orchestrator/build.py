@@ -17,9 +17,9 @@ CONTROLLER_FMU = "FLMPCController.fmu"
 
 # FMU file name -> (slave script, packages bundled into the FMU's resources)
 FMU_SOURCES = {
-    PLANT_FMU: ("plant_fmu/twolink_plant_slave.py", ("plant_fmu", "fmu_support", "declarations")),
+    PLANT_FMU: ("plant_fmu/twolink_plant_slave.py", ("plant_fmu", "twolink_shared")),
     # The controller's FL uses the arm's equations: it bundles plant_fmu too.
-    CONTROLLER_FMU: ("controller_fmu/flmpc_controller_slave.py", ("controller_fmu", "plant_fmu", "fmu_support", "declarations")),
+    CONTROLLER_FMU: ("controller_fmu/flmpc_controller_slave.py", ("controller_fmu", "plant_fmu", "twolink_shared")),
 }
 # The compiled steps, one library (plant_fmu/native.py, controller_fmu/native.py).
 NATIVE_SOURCES = (ROOT / "plant_fmu" / "rk_native.c", ROOT / "controller_fmu" / "step_native.c")

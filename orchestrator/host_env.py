@@ -2,7 +2,7 @@
 
 A pythonfmu FMU's binary embeds CPython without linking libpython, and the
 interpreter it starts is not the project's environment. Each setting below was
-found necessary on Linux by running the FMUs from a C host (tests/test_c_host.py,
+found necessary on Linux by running the FMUs from a C host (tests/fmu/test_c_host.py,
 docs/other_tools.md):
 
 - LD_PRELOAD: the binary leaves every Python symbol undefined; without libpython

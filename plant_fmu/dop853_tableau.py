@@ -1,6 +1,6 @@
 """The 12-stage, 8th-order solution of Dormand and Prince's DOP853 tableau, as literals.
 
-Copied once from scipy.integrate._ivp.dop853_coefficients (A[:12, :12] and B; tests/test_plant_model.py
+Copied once from scipy.integrate._ivp.dop853_coefficients (A[:12, :12] and B; tests/core/test_plant_model.py
 checks every coefficient against scipy), so that the plant and controller FMUs import no scipy: a
 non-Python host that does not finalize pythonfmu's interpreter crashes at exit freeing scipy's objects
 (docs/other_tools.md).

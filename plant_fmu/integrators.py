@@ -3,7 +3,7 @@
 They advance x = [q1, q1dot, q2, q2dot] under an acceleration law
 qdd(q1, qd1, q2, qd2, tau1, tau2) -> (qdd1, qdd2) (plant_fmu.model). Plain
 Python floats: the fixed-step methods are the plant FMU's hot path (the textbook Runge-Kutta loop on numpy
-arrays they must equal: tests/test_plant_model.py).
+arrays they must equal: tests/core/test_plant_model.py).
 
 - `rk8`: the 8th-order solution of Dormand and Prince's DOP853 tableau, fixed
   step. The default: one 10 ms step costs 12 evaluations and keeps the

@@ -10,14 +10,14 @@ Angles are absolute (the coupling uses q1 - q2); q = 0 is upright and
 q1 = q2 = pi hangs down. Plain Python floats throughout: a 10 ms step with
 RK4 substeps must cost tens of microseconds, and numpy on 2-vectors would
 cost more than the arithmetic (eq. (17)-(18) as numpy matrices, which these must
-equal: tests/test_plant_model.py printed_matrices).
+equal: tests/core/test_plant_model.py printed_matrices).
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
-from declarations import check, setting
+from twolink_shared.declarations import check, setting
 
 
 def _positive(default: float, unit: str, description: str):

@@ -6,8 +6,8 @@ project's compiled library, which holds the controller's step too (controller_fm
 plant_fmu package (`candidates`). The library is optional: without it (no compiler at build
 time, another platform, a checkout that was never built, or TWOLINK_NATIVE=0) `library()` is
 None and the pure-Python step of plant_fmu/integrators.py runs, which stays the reference: the
-compiled step gives the same bits (tests/test_native.py). Only ctypes is imported: nothing that
-a host which does not finalize Python could trip over at exit (tests/test_c_host.py).
+compiled step gives the same bits (tests/core/test_native.py). Only ctypes is imported: nothing that
+a host which does not finalize Python could trip over at exit (tests/fmu/test_c_host.py).
 """
 from __future__ import annotations
 

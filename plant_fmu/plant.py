@@ -5,7 +5,7 @@ import math
 from dataclasses import dataclass
 from math import isfinite
 
-from declarations import check, setting
+from twolink_shared.declarations import check, setting
 from plant_fmu.integrators import INTEGRATORS, make_integrator
 from plant_fmu.model import ArmParameters, acceleration_law, total_energy
 

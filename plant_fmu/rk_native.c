@@ -2,7 +2,7 @@
 
    The same arithmetic, in the same order, as plant_fmu/integrators.py's unrolled Python step
    (ButcherTableau.compiled_step) and plant_fmu/model.py's acceleration_law, so that the
-   trajectory is bit-identical (tests/test_native.py): the stage sums are added left to right
+   trajectory is bit-identical (tests/core/test_native.py): the stage sums are added left to right
    over the nonzero tableau entries, with the coefficients h * a_ij computed by Python and
    passed in; sin and cos are the C library's, which Python's math module calls too.
    Build without -ffast-math and with -ffp-contract=off (no fused multiply-add):

@@ -7,8 +7,8 @@ from __future__ import annotations
 
 from pythonfmu import DefaultExperiment
 
-from fmu_support.slave import INITIALIZATION_FAILED, DeclaredSlave
-from fmu_support.variable import Variable
+from twolink_shared.slave import INITIALIZATION_FAILED, DeclaredSlave
+from twolink_shared.variable import Variable
 from plant_fmu.model import ArmParameters
 from plant_fmu.plant import Plant, PlantSettings
 

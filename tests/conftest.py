@@ -1,6 +1,3 @@
-import subprocess
-import sys
-
 import pytest
 
 from orchestrator.build import build_fmus, compile_native_step
@@ -31,7 +28,15 @@ def lib(library_or_none):
     return library_or_none
 
 
-def twolink(*args, cwd=None, timeout=600):
-    """The `twolink` command in a subprocess (a fresh interpreter, as a user runs it)."""
-    return subprocess.run([sys.executable, "-m", "orchestrator.cli", *args], capture_output=True,
-                          text=True, cwd=cwd, timeout=timeout)
+# Markers (declared in pyproject.toml, --strict-markers) from what a test needs, so that subsets are chosen by
+# marker (`-m "not fmu"`, mutmut's selection in setup.cfg) rather than by lists of files.
+FIXTURE_MARKERS = {"fmu_dir": "fmu", "lib": "compiled", "library_or_none": "compiled"}
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        for fixture, marker in FIXTURE_MARKERS.items():
+            if fixture in item.fixturenames:
+                item.add_marker(marker)
+        if item.path.parent.name == "cli":
+            item.add_marker("cli")

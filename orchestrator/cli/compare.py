@@ -1,0 +1,37 @@
+"""`twolink compare`: the paper's comparison (Fig. 6, 7), metrics.csv and the figures."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from orchestrator.cli.options import DEFAULT_FMU_DIR, positive_number
+
+
+def cmd_compare(args) -> int:
+    from orchestrator.cosim.outputs import checked_output_folder
+    from orchestrator.studies.compare import foreign_files, write_comparison
+
+    checked_output_folder(Path(args.out))
+    output = write_comparison(Path(args.fmu_dir), Path(args.out), args.stop_time, args.master)
+    for path in output.written:
+        print(f"wrote {path}")
+    for path in output.removed:
+        print(f"removed {path} (a previous comparison's, not produced by this one)")
+    for path in foreign_files(output):
+        print(f"left {path} as it was: not written by a comparison here")
+    return 0
+
+
+def add_parsers(sub) -> None:
+    from orchestrator.cosim.master import MASTERS
+
+    p = sub.add_parser("compare", help="the paper's comparison (Fig. 6, 7): metrics.csv and figures",
+                       description="The paper's comparison. The files go into --out together once every run and "
+                                   "figure succeeded (nothing on an error or Ctrl-C); the files a previous "
+                                   "comparison wrote there (listed in OUT/.twolink-files) and this one does not "
+                                   "are removed; other files are left and named.")
+    p.add_argument("--fmu-dir", default=str(DEFAULT_FMU_DIR))
+    p.add_argument("--out", default="results", help="folder for metrics.csv and the figures (created if missing; "
+                                                     "its parent must exist)")
+    p.add_argument("--stop-time", type=positive_number, default=10.0)
+    p.add_argument("--master", choices=MASTERS, default="gauss-seidel")
+    p.set_defaults(run=cmd_compare)

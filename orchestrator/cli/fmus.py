@@ -1,0 +1,69 @@
+"""Commands about the FMUs themselves: build, validate, parameters, host-env."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from orchestrator.cli.options import DEFAULT_FMU_DIR, model_name
+from orchestrator.errors import UserError
+
+
+def cmd_build(args) -> int:
+    from orchestrator.build import build_fmus
+
+    for path in build_fmus(Path(args.out)):
+        print(f"built {path}")
+    return 0
+
+
+def cmd_validate(args) -> int:
+    from orchestrator.cosim.files import validation_problems
+    from orchestrator.cosim.probe import probe_problems
+
+    paths = [Path(p) for p in args.fmus] or sorted(DEFAULT_FMU_DIR.glob("*.fmu"))
+    if not paths:
+        raise UserError(f"no FMU given and none in {DEFAULT_FMU_DIR}/ (run 'twolink build' first?)")
+    failed = 0
+    for path in paths:
+        problems = validation_problems(path) + probe_problems(path)
+        print(f"{path}: {len(problems)} problem(s)")
+        for problem in problems:
+            print(f"  {problem}")
+        failed += bool(problems)
+    return 1 if failed else 0
+
+
+def cmd_parameters(args) -> int:
+    from orchestrator.registry import MODELS, declared_parameters
+
+    for model in args.models or MODELS:
+        print(f"{model}:")
+        for p in declared_parameters(model).values():
+            allowed = p.declared.range_text()
+            print(f"  {p.name} = {p.default!r}{' ' + p.unit if p.unit else ''}"
+                  f"{'  [' + allowed + ']' if allowed else ''}  {p.description}")
+    return 0
+
+
+def cmd_host_env(args) -> int:
+    from orchestrator.host_env import format_host_environment, host_environment
+
+    print(format_host_environment(host_environment()))
+    return 0
+
+
+def add_parsers(sub) -> None:
+    p = sub.add_parser("build", help="build every FMU of the project")
+    p.add_argument("--out", default=str(DEFAULT_FMU_DIR), help="folder for the FMUs (default: fmus)")
+    p.set_defaults(run=cmd_build)
+
+    p = sub.add_parser("validate", help="validate FMUs with FMPy; non-zero exit on any problem")
+    p.add_argument("fmus", nargs="*", help="FMU files (default: every fmus/*.fmu)")
+    p.set_defaults(run=cmd_validate)
+
+    p = sub.add_parser("parameters", help="list every parameter of the project's FMUs: default, unit, range")
+    # not choices=: with nargs="*" Python 3.11's argparse refuses the empty list ("invalid choice: []")
+    p.add_argument("models", nargs="*", type=model_name, help="TwoLinkPlant, FLMPCController (default: both)")
+    p.set_defaults(run=cmd_parameters)
+
+    p = sub.add_parser("host-env", help="print the environment a non-Python host needs to load the FMUs")
+    p.set_defaults(run=cmd_host_env)

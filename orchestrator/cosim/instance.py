@@ -1,0 +1,259 @@
+"""One FMI 2.0 co-simulation instance over FMPy, addressed by variable name, with its log kept."""
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+import urllib.parse
+import zipfile
+import zlib
+from pathlib import Path
+
+import fmpy
+from fmpy import extract
+from fmpy.fmi2 import (
+    FMU2Slave,
+    calloc,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+    fmi2Fatal,
+    fmi2Integer,
+    fmi2Real,
+    fmi2ValueReference,
+    fmi2Warning,
+    free,
+)
+
+from orchestrator.cosim.files import checked_fmu
+from orchestrator.cosim.log import FmuLog
+from orchestrator.errors import FmuStepRefused, UserError  # noqa: F401 (FmuStepRefused: imported from here too)
+
+# Where an FMU may be extracted if the temporary folder cannot be used (tried in this order).
+FALLBACK_TEMP_FOLDERS = ("/tmp", "/var/tmp", "/dev/shm")
+
+
+def _uri_safe(folder: str) -> bool:
+    """True if FMPy's file URI of `folder` holds it unchanged: nothing percent-encoded (pythonfmu decodes only %20)."""
+    return urllib.parse.quote(folder) == folder
+
+
+def extraction_folder() -> Path:
+    """A new, empty folder for an FMU's files, under a base whose path needs no percent-encoding.
+
+    pythonfmu's slave crashes the host inside fmi2Instantiate when the resource URI is
+    percent-encoded (a non-ASCII TMPDIR does it: /work/shared/NOTES.md section 5), so a base like
+    that is skipped for the first of FALLBACK_TEMP_FOLDERS that is plain and writable.
+    """
+    bases = [tempfile.gettempdir(), *FALLBACK_TEMP_FOLDERS]
+    for base in dict.fromkeys(os.path.abspath(b) for b in bases):
+        if _uri_safe(base) and os.path.isdir(base):
+            try:
+                return Path(tempfile.mkdtemp(prefix="twolink-fmu-", dir=base))
+            except OSError:
+                continue
+    raise UserError(f"no temporary folder with a plain ASCII path to extract FMUs to "
+                    f"(tried {', '.join(dict.fromkeys(bases))}): set TMPDIR to one")
+
+
+def extracted(path: Path) -> Path:
+    """The FMU at `path` extracted to a new extraction_folder(); the folder is removed again if that fails."""
+    folder = extraction_folder()
+    try:
+        extract(str(path), unzipdir=str(folder))
+    except BaseException as error:
+        shutil.rmtree(folder, ignore_errors=True)
+        if isinstance(error, (zipfile.BadZipFile, zlib.error, EOFError)):
+            raise UserError(f"FMU file {path}: corrupt contents ({error})") from None
+        if isinstance(error, OSError):
+            raise UserError(f"FMU file {path}: cannot extract it to {folder} ({error.strerror})") from None
+        if isinstance(error, Exception):
+            raise UserError(f"FMU file {path}: cannot be extracted ({error})") from None
+        raise
+    return folder
+
+
+def binary_path(path: Path, unzip_dir: Path, model_identifier: str) -> Path:
+    """The FMU's shared library for this platform in `unzip_dir`, which must be there."""
+    relative = f"binaries/{fmpy.platform}/{model_identifier}{fmpy.sharedLibraryExtension}"
+    if not (unzip_dir / relative).is_file():
+        raise UserError(f"FMU file {path}: no binary for this platform ({relative} is missing)")
+    return unzip_dir / relative
+
+
+class ValueBlock:
+    """A fixed set of Real or Integer variables, got or set in one FMI call through preallocated buffers.
+
+    The master's hot path: FMPy's getReal/setReal build new ctypes arrays each call.
+    """
+
+    C_TYPES = {"Real": (fmi2Real, "fmi2GetReal", "fmi2SetReal"),
+               "Integer": (fmi2Integer, "fmi2GetInteger", "fmi2SetInteger")}
+
+    def __init__(self, instance: "FmuInstance", refs: list[int], kind: str = "Real"):
+        c_type, get_name, set_name = self.C_TYPES[kind]
+        self.size = len(refs)
+        self.refs = (fmi2ValueReference * self.size)(*refs)
+        self.values = (c_type * self.size)()
+        functions = instance.slave._functions
+        self._get, self._set = functions[get_name], functions[set_name]
+        self._instance, self._names = instance, (get_name, set_name)
+
+    def get(self) -> list:
+        status = self._get(self._instance.slave.component, self.refs, self.size, self.values)
+        if status > fmi2Warning:
+            self._instance.refused(self._names[0], status)
+        return self.values[:]
+
+    def set(self, values):
+        self.values[:] = values
+        status = self._set(self._instance.slave.component, self.refs, self.size, self.values)
+        if status > fmi2Warning:
+            self._instance.refused(self._names[1], status)
+
+
+class FmuInstance:
+    """Instantiates the FMU at `path` and enters initialization mode; `initialize()` leaves it.
+
+    `description`: its FMPy ModelDescription, if already read (a SystemDescription keeps it); else it is read here.
+    """
+
+    def __init__(self, path: Path, instance_name: str, description=None):
+        self.path, self.name = Path(path), instance_name
+        self.description = description or checked_fmu(self.path)
+        self.vars = {v.name: v for v in self.description.modelVariables}
+        self.log = FmuLog()
+        self._callbacks = fmi2CallbackFunctions()
+        self._callbacks.logger = fmi2CallbackLoggerTYPE(self.log)
+        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        self._fatal = self._instantiated = False
+        self.unzip_dir = None
+        self._closed = False
+        try:
+            self.unzip_dir = extracted(self.path)
+            self.slave = self._loaded_slave()
+            self._call(self.slave.instantiate, callbacks=self._callbacks, loggingOn=True)
+            self._instantiated = True
+            self._call(self.slave.setupExperiment, startTime=0.0)
+            self._call(self.slave.enterInitializationMode)
+        except BaseException:
+            self.close()
+            raise
+        self._do_step = self.slave._functions["fmi2DoStep"]
+
+    def _loaded_slave(self) -> FMU2Slave:
+        identifier = self.description.coSimulation.modelIdentifier
+        library = binary_path(self.path, self.unzip_dir, identifier)
+        work_dir = os.getcwd()
+        try:
+            return FMU2Slave(guid=self.description.guid, unzipDirectory=str(self.unzip_dir),
+                             modelIdentifier=identifier, instanceName=self.name)
+        except Exception as error:
+            reason = str(error).replace(f"Failed to load shared library {library}. ", "").replace(f"{library}: ", "")
+            raise UserError(f"FMU file {self.path}: {library.relative_to(self.unzip_dir)} is not a loadable "
+                            f"library ({reason})") from None
+        finally:
+            os.chdir(work_dir)  # FMPy changes into the binary's folder and stays there if loading fails
+
+    def variable(self, name: str):
+        if name not in self.vars:
+            raise UserError(f"FMU {self.path} ({self.name}): no variable named {name!r}")
+        return self.vars[name]
+
+    def set(self, name: str, value):
+        v = self.variable(name)
+        if v.type == "Real":
+            self._call(self.slave.setReal, [v.valueReference], [float(value)])
+        elif v.type == "Integer":
+            self._call(self.slave.setInteger, [v.valueReference], [int(value)])
+        elif v.type == "Boolean":
+            self._call(self.slave.setBoolean, [v.valueReference], [bool(value)])
+        else:
+            self._call(self.slave.setString, [v.valueReference], [str(value)])
+
+    def get(self, name: str):
+        v = self.variable(name)
+        getter = {"Real": self.slave.getReal, "Integer": self.slave.getInteger,
+                  "Boolean": self.slave.getBoolean, "String": self.slave.getString}[v.type]
+        value = self._call(getter, [v.valueReference])[0]
+        return value.decode() if isinstance(value, bytes) else value
+
+    def block(self, refs: list[int], kind: str = "Real") -> ValueBlock:
+        return ValueBlock(self, refs, kind)
+
+    def refused(self, function: str, status: int):
+        """Raise for a call that returned discard, error or fatal, with the FMU's last logged problem."""
+        self._fatal = self._fatal or status == fmi2Fatal
+        raise FmuStepRefused(self.log.last_problem() or f"{self.name}: {function} returned status {status}")
+
+    def initialize(self):
+        """Leave initialization mode; an error the FMU logged there (a bad parameter) is raised."""
+        first = len(self.log.messages)
+        self._call(self.slave.exitInitializationMode)
+        errors = [m for _, status, m in self.log.messages[first:] if status in ("error", "fatal")]
+        if errors:
+            raise FmuStepRefused(f"{self.name}: {errors[-1]}")
+        return self
+
+    def do_step(self, t: float, dt: float):
+        status = self._do_step(self.slave.component, t, dt, 1)
+        if status > fmi2Warning:
+            self.refused("fmi2DoStep", status)
+
+    # FMU state: opaque handles of the FMU (fmi2GetFMUstate), serializable to bytes and back.
+
+    def get_state(self):
+        return self._call(self.slave.getFMUstate)
+
+    def set_state(self, state):
+        self._call(self.slave.setFMUstate, state)
+
+    def free_state(self, state):
+        self._call(self.slave.freeFMUstate, state)
+
+    def serialize_state(self, state) -> bytes:
+        return bytes(self._call(self.slave.serializeFMUstate, state))
+
+    def deserialize_state(self, data: bytes):
+        return self._call(self.slave.deSerializeFMUstate, data)
+
+    def close(self):
+        """Terminate and free the instance (once); its logger callback must outlive it. Removes the extracted files."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            # FMI 2.0: after fmi2Fatal no function may be called, freeInstance included
+            if self._instantiated and not self._fatal:
+                try:
+                    self.slave.terminate()
+                except Exception:
+                    pass  # an instance that failed may refuse terminate; it is freed all the same
+                self.slave.freeInstance()
+        finally:
+            # The library stays loaded (pythonfmu keeps its interpreter); its extracted files can go.
+            if self.unzip_dir is not None:
+                shutil.rmtree(self.unzip_dir, ignore_errors=True)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def __del__(self):
+        if getattr(self, "_closed", True):
+            return  # never set up (an error before extraction) or closed already
+        try:
+            self.close()
+        except Exception:
+            pass  # at interpreter exit FMPy or shutil may be gone: nothing to report from a destructor
+
+    def _call(self, function, *args, **kwargs):
+        try:
+            return function(*args, **kwargs)
+        except Exception as error:
+            self._fatal = self._fatal or getattr(error, "status", None) == fmi2Fatal
+            raise FmuStepRefused(self.log.last_problem() or f"{self.name}: {error}") from None

@@ -1,0 +1,193 @@
+"""Writing results without leaving half-written files behind, checked before the run, with the user's umask."""
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import stat
+import tempfile
+from contextlib import contextmanager
+from pathlib import Path
+
+import pandas as pd
+
+from orchestrator.errors import UserError
+
+# Every result file this process has put in place, in order (the CLI reports them on an interrupt).
+WRITTEN: list[Path] = []
+
+
+def _missing_folder_problem(folder: Path) -> str:
+    """Why `folder` (which does not exist) cannot be written in: a missing folder or a file on its way."""
+    for ancestor in (folder, *folder.parents):
+        if ancestor.exists():
+            if not ancestor.is_dir():
+                return f"{ancestor} is a file, not a folder"
+            break
+    return f"folder {folder} does not exist"
+
+
+def _probe_writable(folder: Path, what: str, path: Path):
+    """Create and remove a file in `folder`: the only test of write permission that holds for root too."""
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".twolink-probe.", dir=folder)
+    except OSError as error:
+        raise UserError(f"{what} {path}: cannot write in {folder} ({error.strerror})") from None
+    os.close(fd)
+    os.remove(probe)
+
+
+def checked_output(path: Path, what: str = "output file") -> Path:
+    """`path` if a result file can be put there; else a one-line UserError naming it. Call before running anything.
+
+    Its folder must exist, be a folder and be writable; `path` must not be a folder, nor an existing
+    file that cannot be replaced.
+    """
+    path = Path(path)
+    folder = path.parent
+    if path.is_dir():
+        raise UserError(f"{what} {path}: is a folder")
+    if not folder.is_dir():
+        raise UserError(f"{what} {path}: {_missing_folder_problem(folder)}")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise UserError(f"{what} {path}: exists and is not writable")
+    _probe_writable(folder, what, path)
+    return path
+
+
+def checked_output_folder(path: Path, what: str = "output folder") -> Path:
+    """`path` if result files can be written into it (it may not exist yet: its parent must); else a UserError."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise UserError(f"{what} {path}: is a file, not a folder")
+    if path.is_dir():
+        _probe_writable(path, what, path)
+    else:
+        if not path.parent.is_dir():
+            raise UserError(f"{what} {path}: {_missing_folder_problem(path.parent)}")
+        _probe_writable(path.parent, what, path)
+    return path
+
+
+def current_umask() -> int:
+    """The process's umask, read without changing it where Linux shows it (/proc), else by setting it back."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return int(line.split()[1], 8)
+    except OSError:
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def install(tmp: Path, path: Path):
+    """Move the finished file `tmp` onto `path`: the mode of the file it replaces, else 0666 less the umask."""
+    try:
+        mode = stat.S_IMODE(os.stat(path).st_mode)
+    except FileNotFoundError:
+        mode = 0o666 & ~current_umask()
+    os.chmod(tmp, mode)
+    os.replace(tmp, path)
+    WRITTEN.append(Path(path))
+
+
+@contextmanager
+def atomic_output(path: Path):
+    """Yields a temporary path beside `path`; it replaces `path` only if the block succeeds."""
+    path = checked_output(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        install(Path(tmp), path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
+def write_results(frame: pd.DataFrame, path: Path):
+    """CSV with a quoted header, time first, as in the FMI cross-check result format; or Parquet by suffix."""
+    path = Path(path)
+    with atomic_output(path) as tmp:
+        if path.suffix == ".parquet":
+            frame.to_parquet(tmp, index=False)
+        else:
+            with open(tmp, "w", newline="") as f:
+                csv.writer(f, quoting=csv.QUOTE_ALL).writerow(frame.columns)
+                frame.to_csv(f, header=False, index=False, float_format="%.17g")
+
+
+def write_json(data: dict, path: Path):
+    """The flat dict `data` as indented, strict JSON at `path`, written atomically: a NaN or infinite
+    number (e.g. the step-time metrics under --no-timing) is null, which every JSON reader accepts."""
+    strict = {key: None if isinstance(value, float) and not math.isfinite(value) else value
+              for key, value in data.items()}
+    with atomic_output(path) as tmp:
+        Path(tmp).write_text(json.dumps(strict, indent=2, allow_nan=False) + "\n")
+
+
+class OutputSet:
+    """The files of one run, put into `folder` together or not at all, replacing those of the previous run.
+
+    Use as a context manager; write each file at `path(name)` (a staging folder inside `folder`),
+    then `commit()`: every file is moved in (Ctrl-C deferred meanwhile), the files the previous run
+    listed in `folder/MANIFEST` and this run did not write are removed, and the manifest lists
+    this run's files. Without a commit (an error, Ctrl-C) `folder` is left as it was: the staging
+    folder goes, and so does `folder` if the set created it. Files no run of the set wrote are kept.
+    """
+
+    MANIFEST = ".twolink-files"
+
+    def __init__(self, folder: Path):
+        self.folder = checked_output_folder(folder)
+        self.names: list[str] = []
+        self.written: list[Path] = []
+        self.removed: list[Path] = []
+
+    def __enter__(self):
+        self._created = not self.folder.exists()
+        try:
+            self.folder.mkdir(exist_ok=True)
+            self._stage = Path(tempfile.mkdtemp(prefix=".twolink-staging.", dir=self.folder))
+        except OSError as error:
+            raise UserError(f"output folder {self.folder}: {error.strerror}") from None
+        return self
+
+    def path(self, name: str) -> Path:
+        self.names.append(name)
+        return self._stage / name
+
+    def previous(self) -> list[str]:
+        manifest = self.folder / self.MANIFEST
+        return manifest.read_text().split("\n")[:-1] if manifest.is_file() else []
+
+    def commit(self) -> list[Path]:
+        from orchestrator.cosim import interrupts
+
+        with interrupts.deferred():
+            stale = [name for name in self.previous() if name not in self.names]
+            for name in self.names:
+                install(self._stage / name, self.folder / name)
+                self.written.append(self.folder / name)
+            for name in stale:
+                if (self.folder / name).is_file():
+                    (self.folder / name).unlink()
+                    self.removed.append(self.folder / name)
+            manifest = self._stage / self.MANIFEST
+            manifest.write_text("".join(f"{name}\n" for name in self.names))
+            os.replace(manifest, self.folder / self.MANIFEST)
+        return self.written
+
+    def __exit__(self, *exc):
+        import shutil
+
+        shutil.rmtree(self._stage, ignore_errors=True)
+        if self._created and not self.written:
+            try:
+                self.folder.rmdir()
+            except OSError:
+                pass
+        return False

@@ -1,0 +1,96 @@
+"""An SSP archive (orchestrator.ssp.writer) run in FMPy's SSP runner, with the help it needs: FMPy 0.3.32 ignores the
+SSD's parameter bindings and step size (both passed in here), sets a Boolean to `value != 0.0` and a String not at
+all (typed values, strings set by hand)."""
+from __future__ import annotations
+
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from orchestrator.cosim.master import communication_steps
+from orchestrator.errors import UserError
+from orchestrator.ssp.writer import output_connectors
+
+
+def run_ssp_fmpy(path: Path, stop_time: float, step: float) -> pd.DataFrame:
+    """The archive run in FMPy's SSP runner: "time" and every output connector at t = step, 2 step, .., stop_time.
+
+    FMPy 0.3.32 starts every connector at 0.0, so in the first step a connected input
+    sees 0.0 where libcosim and our master pass the output's value at t = 0.
+    """
+    from fmpy.ssp import simulation
+    from fmpy.ssp.ssd import find_components
+
+    steps = communication_steps(stop_time, step)
+    outputs = output_connectors(path)
+    components = find_components(_fmpy_ssd(path).system)
+    parameters = _fmpy_parameter_set(components)
+    with _fmpy_sets_strings(simulation):
+        # it steps while t < stop_time with t summed up: half a step short gives exactly `steps` steps
+        result = simulation.simulate_ssp(str(path), stop_time=(steps - 0.5) * step, step_size=step,
+                                         parameter_set=parameters)
+    # its rows are stamped with the time a step started, not the time of the values
+    frame = pd.DataFrame({column: result[column] for column, *_ in outputs})
+    frame.insert(0, "time", step * np.arange(1, steps + 1))
+    return frame
+
+
+def _fmpy_ssd(path: Path):
+    from fmpy.ssp.ssd import read_ssd
+
+    try:
+        return read_ssd(str(path))  # validates against the SSP 1.0 schema
+    except Exception as error:
+        raise UserError(f"SSP {path}: FMPy cannot read it ({str(error).splitlines()[0]})") from None
+
+
+def _fmpy_parameter_set(components):
+    """FMPy's runner ignores the SSD's parameter bindings; it applies one set of "component.variable"
+    values, matched by name prefix, and sets a Boolean to `value != 0.0`: give it typed values."""
+    from fmpy.ssp.ssd import Parameter, ParameterSet
+
+    names = [c.name for c in components]
+    for name in names:
+        clash = [other for other in names if other != name and other.startswith(name)]
+        if clash:
+            raise UserError(f"component names {name!r} and {clash[0]!r}: FMPy's SSP runner would mix up "
+                            f"their parameters (it matches them by name prefix); rename one")
+    parameters = ParameterSet(name="default")
+    for component in components:
+        for binding in component.parameterBindings:
+            for values in binding.parameterValues:
+                for p in values.parameters:
+                    parameters.parameters.append(Parameter(name=f"{component.name}.{p.name}", type=p.type,
+                                                           value=_python_value(p.type, p.value)))
+    return parameters
+
+
+def _python_value(kind: str, text: str):
+    if kind == "Real":
+        return float(text)
+    if kind == "Integer":
+        return int(text)
+    if kind == "Boolean":
+        return text in ("true", "1")
+    return text
+
+
+@contextmanager
+def _fmpy_sets_strings(simulation):
+    """FMPy 0.3.32's SSP runner raises on String variables; while it runs, let it set String parameters."""
+    original = simulation.set_value
+
+    def set_value(component, name, value):
+        variable = component.variables[name]
+        if variable.type == "String":
+            component.fmu.setString([variable.valueReference], [value])
+        else:
+            original(component, name, value)
+
+    simulation.set_value = set_value
+    try:
+        yield
+    finally:
+        simulation.set_value = original

@@ -1,0 +1,158 @@
+"""A SystemDescription (orchestrator.cosim.description) as an SSP 1.0 archive (run by fmpy_runner.py, libcosim_runner.py).
+
+The archive holds SystemStructure.ssd and the FMUs under resources/. Every SSP tool
+steps the components Jacobi-fashion (all read the outputs of time t, then all step),
+so only systems with master "jacobi" are exported: a "gauss-seidel" system would
+silently gain a step of delay between components.
+
+The SSD carries, per component, a connector for every Real/Integer output, every
+connected input and every parameter set, typed explicitly (libcosim requires it),
+and the parameter values inline as an ssv:ParameterSet with names relative to the
+component. The step size goes into the DefaultExperiment as the OSP annotation
+libcosim reads; FMPy's SSP runner reads neither the step nor the parameter
+bindings, so `fmpy_runner.run_ssp_fmpy` passes both in.
+"""
+from __future__ import annotations
+
+import math
+import zipfile
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+from orchestrator.cosim.description import CONNECTED_TYPES, SystemDescription
+from orchestrator.cosim.outputs import atomic_output
+from orchestrator.errors import UserError
+
+SSD_NAME = "SystemStructure.ssd"
+NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+      "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+      "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+      "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations"}
+for _prefix, _uri in NS.items():
+    # libcosim matches these exact prefixes, and needs every xmlns on the root element
+    ET.register_namespace(_prefix, _uri)
+
+
+def _tag(qualified: str) -> str:
+    prefix, _, name = qualified.partition(":")
+    return f"{{{NS[prefix]}}}{name}"
+
+
+def write_ssp(system: SystemDescription, path: Path, stop_time: float | None = None) -> Path:
+    """Writes the system as an SSP 1.0 archive at `path` (atomically); returns the path."""
+    if system.master != "jacobi":
+        raise UserError(f"master {system.master!r}: SSP tools step Jacobi-fashion; export a system with master 'jacobi'")
+    if stop_time is not None and not (math.isfinite(stop_time) and stop_time > 0):
+        raise UserError(f"stop time {stop_time!r}: must be a number > 0")
+    resources = _resource_names(system)
+    ssd = _ssd(system, resources, stop_time)
+    with atomic_output(path) as tmp:
+        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as archive:
+            ET.indent(ssd)
+            archive.writestr(SSD_NAME, ET.tostring(ssd, encoding="UTF-8", xml_declaration=True))
+            for fmu, resource in resources.items():
+                archive.write(fmu, resource)
+    return Path(path)
+
+
+def _ssv_text(kind: str, value) -> str:
+    """A validated parameter value as SSV text."""
+    if kind == "Real":
+        return repr(float(value))
+    if kind == "Boolean":
+        return "true" if value else "false"
+    return str(value)
+
+
+def _resource_names(system: SystemDescription) -> dict[Path, str]:
+    """FMU file -> its path in the archive, resources/<file name>; one copy per file."""
+    resources = {}
+    for component in system.components:
+        fmu = component.fmu.resolve()
+        resource = f"resources/{fmu.name}"
+        if resource in resources.values() and resources.get(fmu) != resource:
+            raise UserError(f"FMU {component.fmu}: another FMU of the same file name is in the system")
+        resources[fmu] = resource
+    return resources
+
+
+def _ssd(system: SystemDescription, resources, stop_time) -> ET.Element:
+    root = ET.Element(_tag("ssd:SystemStructureDescription"), version="1.0", name="twolink")
+    element = ET.SubElement(root, _tag("ssd:System"), name="twolink")
+    elements = ET.SubElement(element, _tag("ssd:Elements"))
+    for component in system.components:
+        connected = {w.input.name for w in system.wires if w.target == component.name}
+        elements.append(_component_element(system, component, connected, resources[component.fmu.resolve()]))
+    if system.wires:
+        connections = ET.SubElement(element, _tag("ssd:Connections"))
+        for wire in system.wires:
+            ET.SubElement(connections, _tag("ssd:Connection"), startElement=wire.source,
+                          startConnector=wire.output.name, endElement=wire.target, endConnector=wire.input.name)
+    root.append(_default_experiment(system.step, stop_time))
+    return root
+
+
+def _has_connector(v, connected_inputs: set, parameters: dict) -> bool:
+    """Every Real/Integer output, connected input and parameter set; not an unconnected input,
+    which FMPy's runner would set to 0.0 every step."""
+    if v.causality == "output":
+        return v.type in CONNECTED_TYPES
+    if v.causality == "input":
+        return v.name in connected_inputs
+    return v.causality == "parameter" and v.name in parameters
+
+
+def _component_element(system: SystemDescription, component, connected_inputs: set, source: str) -> ET.Element:
+    element = ET.Element(_tag("ssd:Component"), name=component.name, type="application/x-fmu-sharedlibrary",
+                         source=source)
+    connectors = ET.SubElement(element, _tag("ssd:Connectors"))
+    for v in system.model(component.name).modelVariables:
+        if _has_connector(v, connected_inputs, component.parameters):
+            connector = ET.SubElement(connectors, _tag("ssd:Connector"), name=v.name, kind=v.causality)
+            ET.SubElement(connector, _tag(f"ssc:{v.type}"))
+    if component.parameters:
+        element.append(_parameter_binding(system, component))
+    return element
+
+
+def _parameter_binding(system: SystemDescription, component) -> ET.Element:
+    bindings = ET.Element(_tag("ssd:ParameterBindings"))
+    values = ET.SubElement(ET.SubElement(bindings, _tag("ssd:ParameterBinding")), _tag("ssd:ParameterValues"))
+    parameter_set = ET.SubElement(values, _tag("ssv:ParameterSet"), version="1.0", name="default")
+    parameters = ET.SubElement(parameter_set, _tag("ssv:Parameters"))
+    for name, value in component.parameters.items():
+        kind = system.variable(component.name, name).type
+        parameter = ET.SubElement(parameters, _tag("ssv:Parameter"), name=name)
+        ET.SubElement(parameter, _tag(f"ssv:{kind}"), value=_ssv_text(kind, value))
+    return bindings
+
+
+def _default_experiment(step: float, stop_time: float | None) -> ET.Element:
+    experiment = ET.Element(_tag("ssd:DefaultExperiment"), startTime="0.0")
+    if stop_time is not None:
+        experiment.set("stopTime", repr(float(stop_time)))
+    annotation = ET.SubElement(ET.SubElement(experiment, _tag("ssd:Annotations")), _tag("ssc:Annotation"),
+                               type="com.opensimulationplatform")
+    algorithm = ET.SubElement(annotation, _tag("osp:Algorithm"))
+    ET.SubElement(algorithm, _tag("osp:FixedStepAlgorithm"), baseStepSize=repr(step))
+    return experiment
+
+
+def output_connectors(path: Path) -> list[tuple[str, str, str, str]]:
+    """(column, component, variable, type) of every Real and Integer output connector of the archive's
+    SSD, per component Real before Integer, as the master orders its columns."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            root = ET.fromstring(archive.read(SSD_NAME))
+    except (OSError, KeyError, zipfile.BadZipFile, ET.ParseError) as error:
+        raise UserError(f"SSP {path}: no readable {SSD_NAME} ({error})") from None
+    outputs = []
+    for component in root.iterfind("ssd:System/ssd:Elements/ssd:Component", NS):
+        connectors = []
+        for connector in component.iterfind("ssd:Connectors/ssd:Connector[@kind='output']", NS):
+            kind = connector[0].tag.rpartition("}")[2]
+            name = (component.get("name"), connector.get("name"))
+            if kind in CONNECTED_TYPES:
+                connectors.append((".".join(name), *name, kind))
+        outputs += sorted(connectors, key=lambda c: CONNECTED_TYPES.index(c[3]))
+    return outputs

@@ -1,0 +1,84 @@
+"""The co-simulation master on plant-only systems: orderings exactly as documented."""
+import numpy as np
+import pandas as pd
+import pytest
+
+from orchestrator.cosim.description import Component, SystemDescription
+from orchestrator.cosim.master import System
+from orchestrator.errors import UserError
+from orchestrator.studies.metrics import iae, overshoot
+from plant_fmu.plant import Plant, PlantSettings
+
+COUPLING = [["a.qd[1]", "b.tau[1]"], ["b.q[2]", "a.tau[2]"]]
+
+
+def coupled(fmu_dir, master):
+    plant = fmu_dir / "TwoLinkPlant.fmu"
+    return SystemDescription(components=(Component("a", plant, parameters={"q_start[1]": 0.3, "tau[1]": 40.0}),
+                                         Component("b", plant, parameters={"q_start[2]": 2.0})),
+                             connections=COUPLING, step=0.01, master=master, order=("a", "b"))
+
+
+def hand_loop(master, steps):
+    """The same coupling stepped by hand with the plant model."""
+    a, b = Plant(settings=PlantSettings.from_state((0.3, 0.0, 0.0, 0.0))), Plant(settings=PlantSettings.from_state((0.0, 0.0, 2.0, 0.0)))
+    rows = [(a.x, b.x)]
+    for _ in range(steps):
+        if master == "jacobi":
+            tau_b1, tau_a2 = a.x[1], b.x[2]
+            a.step(40.0, tau_a2, 0.01)
+            b.step(tau_b1, 0.0, 0.01)
+        else:  # gauss-seidel, a first: b sees a's new velocity
+            a.step(40.0, b.x[2], 0.01)
+            b.step(a.x[1], 0.0, 0.01)
+        rows.append((a.x, b.x))
+    return rows
+
+
+@pytest.mark.parametrize("master", ["jacobi", "gauss-seidel"])
+def test_orderings_exchange_exactly_as_documented(fmu_dir, master):
+    with System(coupled(fmu_dir, master)) as system:
+        frame = system.run(0.5)
+    expected = hand_loop(master, 50)
+    assert len(frame) == 51
+    for k in (1, 10, 50):
+        assert frame.loc[k, "a.q[1]"] == expected[k][0][0]
+        assert frame.loc[k, "b.qd[1]"] == expected[k][1][1]
+        assert frame.loc[k, "a.q[2]"] == expected[k][0][2]
+
+
+def test_the_two_orderings_differ(fmu_dir):
+    with System(coupled(fmu_dir, "jacobi")) as system:
+        jacobi = system.run(0.2)
+    with System(coupled(fmu_dir, "gauss-seidel")) as system:
+        seidel = system.run(0.2)
+    assert np.max(np.abs(jacobi["b.q[1]"] - seidel["b.q[1]"])) > 1e-6
+
+
+def test_stop_time_must_be_a_multiple_of_the_step(fmu_dir):
+    with System(coupled(fmu_dir, "jacobi")) as system:
+        with pytest.raises(UserError, match="multiple of the step"):
+            system.run(0.015)
+
+
+def frame_of(r, q):
+    t = np.arange(len(r)) * 0.01
+    return pd.DataFrame({"time": t, "controller.r_used[1]": r, "plant.q[1]": q})
+
+
+def test_overshoot_of_a_square_is_relative_to_each_jump():
+    r = np.r_[np.zeros(10), np.ones(40), -np.ones(40)]
+    q = np.r_[np.zeros(10), np.full(40, 1.2), np.full(40, -1.5)]  # 20 % past +1, then 25 % past -1 (jump 2)
+    assert overshoot(frame_of(r, q), 1) == pytest.approx(25.0)
+
+
+def test_overshoot_of_a_sine_is_relative_to_its_band():
+    t = np.arange(400) * 0.01
+    r = np.sin(2 * np.pi * t)
+    assert overshoot(frame_of(r, 1.1 * r), 1) == pytest.approx(5.0, rel=1e-3)
+    assert overshoot(frame_of(r, 0.5 * r), 1) == 0.0
+
+
+def test_iae_integrates_the_absolute_error():
+    r = np.ones(101)
+    assert iae(frame_of(r, np.zeros(101)), 1) == pytest.approx(1.0)

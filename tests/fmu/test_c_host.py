@@ -1,0 +1,175 @@
+"""The FMUs run from a C host (tests/fmu/c_host/fmi2_host.c), outside any Python process.
+
+The host runs in an environment made only of orchestrator.host_env.host_environment():
+nothing of this test process (PYTHONPATH, the venv, the locale) is inherited, so a pass
+proves those settings are sufficient. The FMU is extracted to a folder whose name has a
+space and a non-ASCII character, as users' folders do.
+"""
+from __future__ import annotations
+
+import csv
+import math
+import shutil
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import fmpy
+import pytest
+import scipy
+from fmpy import read_model_description
+
+from orchestrator.build import CONTROLLER_FMU, PLANT_FMU
+from orchestrator.host_env import format_host_environment, host_environment
+from plant_fmu.plant import Plant, PlantSettings
+
+HOST_SOURCE = Path(__file__).parent / "c_host" / "fmi2_host.c"
+TYPE_CODES = {"Real": "r", "Integer": "i", "Boolean": "b", "String": "s"}
+STEP = 0.01
+STATE = ["q[1]", "qd[1]", "q[2]", "qd[2]"]
+
+
+@pytest.fixture(scope="session")
+def host_binary(tmp_path_factory) -> Path:
+    """The C host, compiled with the system compiler against FMPy's FMI 2.0 headers."""
+    compiler = shutil.which("cc") or shutil.which("gcc")
+    if compiler is None:
+        pytest.skip("no C compiler (cc or gcc) on PATH: the C host cannot be built")
+    binary = tmp_path_factory.mktemp("c_host") / "fmi2_host"
+    headers = Path(fmpy.__file__).parent / "c-code"
+    build = subprocess.run([compiler, "-std=c99", "-Wall", "-Wextra", "-Werror", f"-I{headers}",
+                            "-o", str(binary), str(HOST_SOURCE), "-ldl"], capture_output=True, text=True)
+    assert build.returncode == 0, f"compiling {HOST_SOURCE.name} failed:\n{build.stderr}"
+    return binary
+
+
+class HostedFmu:
+    """An FMU extracted to a folder, driven by the C host by variable name."""
+
+    def __init__(self, fmu: Path, folder: Path, host: Path):
+        with zipfile.ZipFile(fmu) as archive:
+            archive.extractall(folder)
+        self.folder, self.host = folder, host
+        self.description = read_model_description(str(fmu))
+        self.variables = {v.name: v for v in self.description.modelVariables}
+
+    def _assignment(self, name: str, value) -> str:
+        var = self.variables[name]
+        if var.type == "Boolean":
+            value = int(value)
+        elif var.type == "Real":
+            value = repr(float(value))  # round-trips exactly through strtod, nan included
+        return f"{TYPE_CODES[var.type]}:{var.valueReference}={value}"
+
+    def command(self, steps: int, outputs: list[str], start_values: dict, finalize: bool = True) -> list[str]:
+        command = [str(self.host)] + ([] if finalize else ["-F"]) + ["-m", self.description.coSimulation.modelIdentifier,
+                   "-g", self.description.guid, "-s", repr(STEP), "-n", str(steps),
+                   "-o", ",".join(str(self.variables[n].valueReference) for n in outputs), str(self.folder)]
+        return command + [self._assignment(name, value) for name, value in start_values.items()]
+
+    def run(self, steps: int, outputs: list[str], start_values: dict, extra_env=None, cwd=None):
+        """Runs the host; returns (CompletedProcess, rows: one {name: value} per line of CSV)."""
+        env = host_environment() | (extra_env or {})
+        result = subprocess.run(self.command(steps, outputs, start_values), env=env, cwd=cwd, capture_output=True,
+                                text=True, timeout=60)
+        lines = result.stdout.splitlines()
+        rows = [dict(zip(["time"] + outputs, map(float, row))) for row in csv.reader(lines[1:])]
+        return result, rows
+
+
+@pytest.fixture()
+def plant(fmu_dir, host_binary, tmp_path) -> HostedFmu:
+    return HostedFmu(fmu_dir / PLANT_FMU, tmp_path / "extracted fmü", host_binary)
+
+
+def test_host_environment_points_at_the_running_interpreter():
+    env = host_environment()
+    assert Path(env["LD_PRELOAD"]).is_file() and Path(env["LD_PRELOAD"]).name.startswith("libpython")
+    assert (Path(env["PYTHONHOME"].split(":")[0]) / "lib").is_dir()
+    assert str(Path(scipy.__file__).parent.parent) in env["PYTHONPATH"].split(":")
+
+
+def test_formatted_environment_survives_a_shell(tmp_path):
+    env = {"ODD": "it's a $HOME; `x` \\ \"q\"", **host_environment()}
+    script = format_host_environment(env) + '\nprintf %s "$ODD"'
+    shown = subprocess.run(["sh", "-c", script], capture_output=True, text=True, env={})
+    assert shown.stdout == env["ODD"]
+
+
+def test_plant_in_c_host_equals_in_process_plant(plant):
+    x0, tau = (0.5, 0.0, -0.3, 0.0), (250.0, -30.0)  # tau[1] beyond its limit: saturated to 200
+    settings = {"integrator": "rk4", "substeps": 2, "saturate": True}  # a String, an Integer, a Boolean
+    result, rows = plant.run(100, STATE + ["tau_applied[1]"], {
+        "q_start[1]": x0[0], "q_start[2]": x0[2], "tau[1]": tau[0], "tau[2]": tau[1], **settings})
+    assert result.returncode == 0, result.stderr
+    assert len(rows) == 101
+    reference = Plant(settings=PlantSettings.from_state(x0, **settings))
+    assert [rows[0][n] for n in STATE] == list(x0)
+    for row in rows[1:]:
+        expected = reference.step(*tau, STEP)
+        assert [row[n] for n in STATE] == pytest.approx(expected, abs=1e-12, rel=0), f"t = {row['time']}"
+        assert row["tau_applied[1]"] == 200.0
+
+
+def test_nan_torque_is_discarded_not_a_crash(plant):
+    result, rows = plant.run(5, STATE, {"q_start[1]": 0.5, "tau[1]": math.nan})
+    assert result.returncode == 2, f"expected exit 2 (a refused step), got {result.returncode}: {result.stderr}"
+    assert "fmi2DoStep at t = 0 s returned fmi2Discard" in result.stderr
+    assert "tau[1] = nan is not finite" in result.stderr  # logged by the FMU through the callback
+    assert [rows[0][n] for n in STATE] == [0.5, 0.0, 0.0, 0.0] and len(rows) == 1
+
+
+@pytest.mark.parametrize("fmu, imported", [(PLANT_FMU, ()), (CONTROLLER_FMU, ("numpy",))])
+def test_embedded_interpreter_imports_the_running_environment(fmu_dir, host_binary, tmp_path, fmu, imported):
+    """The base interpreter may hold its own packages: check which copy the FMU imports (the plant needs
+    none), and that neither imports scipy, whose objects crash a host that does not finalize the interpreter
+    at exit."""
+    hosted = HostedFmu(fmu_dir / fmu, tmp_path / "extracted", host_binary)
+    result, _ = hosted.run(1, ["tau[1]" if fmu == CONTROLLER_FMU else "q[1]"], {}, extra_env={"PYTHONVERBOSE": "1"})
+    assert result.returncode == 0, result.stderr[-2000:]
+    for package in ("numpy", "scipy"):
+        init = str(Path(__import__(package).__file__))
+        found = f"matches {init}" in result.stderr or f"code object from '{init}'" in result.stderr
+        assert found == (package in imported), f"{fmu}: {package} {'not ' * found}imported from {init}"
+
+
+@pytest.mark.parametrize("fmu", [PLANT_FMU, CONTROLLER_FMU])
+def test_host_that_does_not_finalize_python_exits_cleanly(fmu_dir, host_binary, tmp_path, fmu):
+    """A third-party host never calls finalizePythonInterpreter(): 20 runs of each FMU, every one exits 0."""
+    hosted = HostedFmu(fmu_dir / fmu, tmp_path / "extracted", host_binary)
+    command = hosted.command(10, ["tau[1]" if fmu == CONTROLLER_FMU else "q[1]"], {}, finalize=False)
+    statuses = []
+    for _ in range(10):  # 2 x 10 runs, two at a time (2 cores)
+        pair = [subprocess.Popen(command, env=host_environment(), stdout=subprocess.DEVNULL,
+                                 stderr=subprocess.PIPE) for _ in range(2)]
+        statuses += [(p.wait(timeout=60), p.stderr.read().decode()[-500:]) for p in pair]
+    assert [code for code, _ in statuses] == [0] * 20, statuses
+
+
+def test_working_directory_does_not_choose_the_standard_library(plant, tmp_path):
+    """pythonfmu's interpreter looks for its library from the working directory unless PYTHONHOME is set."""
+    tool = tmp_path / "tool"
+    stdlib = tool / "lib" / f"python{sys.version_info.major}.{sys.version_info.minor}"
+    stdlib.mkdir(parents=True)
+    (stdlib / "os.py").write_text("")  # the landmark of a Python installation
+    (tool / "bin").mkdir()
+    result, rows = plant.run(1, STATE, {"q_start[1]": 0.5}, cwd=tool / "bin")
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert rows[-1]["q[1]"] != 0.5
+
+
+def test_controller_in_c_host_equals_in_process_controller(fmu_dir, host_binary, tmp_path):
+    if not (fmu_dir / CONTROLLER_FMU).exists():
+        pytest.skip(f"{CONTROLLER_FMU} is not built yet (not in orchestrator.build.FMU_SOURCES)")
+    core = pytest.importorskip("controller_fmu.core", reason="controller_fmu.core is not available")
+    controller = HostedFmu(fmu_dir / CONTROLLER_FMU, tmp_path / "controller", host_binary)
+    x, reference = (0.3, -0.5, -0.2, 0.4), (1.0, -0.5)
+    inputs = {"q[1]": x[0], "qd[1]": x[1], "q[2]": x[2], "qd[2]": x[3], "r[1]": reference[0], "r[2]": reference[1]}
+    result, rows = controller.run(3, ["tau[1]", "tau[2]"], inputs)
+    assert result.returncode == 0, result.stderr
+    in_process = core.FlMpcController()
+    for row in rows[1:]:
+        expected = in_process.step(x, reference).tau
+        assert abs(row["tau[1]"]) <= 200 and abs(row["tau[2]"]) <= 100
+        assert (row["tau[1]"], row["tau[2]"]) == pytest.approx(expected, abs=1e-9), f"t = {row['time']}"

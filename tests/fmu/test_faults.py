@@ -1,0 +1,171 @@
+"""Faults inside the controller and hostile inputs: the torque sent stays finite and within the limits.
+
+Fault injection replaces the controller's QP solver by one that raises, returns NaN, returns a point
+outside its constraints, or runs past the step's time budget; the controller must send the safe torque,
+say why, and recover when the fault stops. The property-based test drives every technique, mapping, tail
+and solver with states far from the reference, high speeds and tunings at the edges of their ranges.
+"""
+import functools
+import math
+import time
+import warnings
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from controller_fmu.core import MAPPINGS, TAILS, TECHNIQUES, ControllerSettings, FlMpcController, Status
+from controller_fmu.mappings import torque_excess
+from controller_fmu.qp import QpResult
+from orchestrator.build import CONTROLLER_FMU, PLANT_FMU
+from orchestrator.cosim.instance import FmuInstance, FmuStepRefused
+from plant_fmu.native import setting as native_setting
+
+X, FAR = (0.3, 0.0, -0.2, 0.0), (1.5, -1.0)  # a reference far enough to need the constraints
+
+
+class FaultySolver:
+    """Stands in for the controller's solver: the fault while `faulty`, the real answer otherwise."""
+
+    def __init__(self, solver, fault):
+        self.solver, self.fault, self.faulty = solver, fault, True
+
+    def solve(self, v0, moves):
+        result = self.solver.solve(v0, moves)
+        if not self.faulty:
+            return result
+        return self.fault(result, moves)
+
+    def state(self):
+        return self.solver.state()
+
+
+def raises(result, moves):
+    raise RuntimeError("solver bug")
+
+
+def returns_nan(result, moves):
+    return QpResult([math.nan] * len(result.v), "optimal", 1)
+
+
+def violates(result, moves):
+    return QpResult([1e6] * len(result.v), "optimal", 1)  # far outside any torque polytope
+
+
+def is_slow(result, moves):
+    time.sleep(0.002)
+    return result
+
+
+FAULTS = {"raises": (raises, Status.FALLBACK, "raised RuntimeError: solver bug"),
+          "nan": (returns_nan, Status.FALLBACK, "non-finite move"),
+          "violates": (violates, Status.FALLBACK, "move 1 violates its constraints"),
+          "slow": (is_slow, Status.OVERTIME, "longer than max_step_time_us = 1000")}
+
+
+@pytest.mark.parametrize("fault", FAULTS)
+def test_a_faulty_solver_gives_the_safe_torque_and_the_controller_recovers(fault):
+    inject, status, reason = FAULTS[fault]
+    controller = FlMpcController(ControllerSettings(max_step_time_us=1000.0))
+    reference = FlMpcController(ControllerSettings())  # the same controller, no fault
+    controller._solver = FaultySolver(controller._solver, inject)
+    out = controller.step(X, FAR)
+    assert out.status == status and reason in out.reason
+    safe_alpha = reference._linearize(X)[1]
+    assert out.tau == pytest.approx(tuple(min(max(a, lo), hi) for a, lo, hi in
+                                          zip(safe_alpha, (-200, -100), (200, 100))), abs=1e-12)
+    controller._solver.faulty = False
+    recovered = controller.step(X, FAR)
+    assert recovered.status == Status.OK and recovered.reason == ""
+    assert recovered.tau == pytest.approx(reference.step(X, FAR).tau, abs=1e-9)
+
+
+def test_the_controller_fmu_logs_a_fault_once_and_its_end_once(fmu_dir):
+    """Through the FMU: a NaN state for 5 samples, then a good one: one warning, one recovery line."""
+    with FmuInstance(fmu_dir / CONTROLLER_FMU, "controller") as fmu:
+        fmu.set("r[1]", 1.0)
+        fmu.initialize()
+        for k in range(8):
+            fmu.set("q[1]", math.nan if 1 <= k <= 5 else 0.1)
+            fmu.do_step(k * 0.01, 0.01)
+            assert abs(fmu.get("tau[1]")) <= 200 and abs(fmu.get("tau[2]")) <= 100
+            assert fmu.get("status") == (Status.BAD_INPUT if 1 <= k <= 5 else Status.OK)
+        logged = [m for _, status, m in fmu.log.messages if "safe torque sent" in m or "recovered" in m]
+    assert len(logged) == 2, logged
+    assert "t = 0.01 s: safe torque sent (status 3): non-finite state" in logged[0]
+    assert "t = 0.06 s: recovered" in logged[1]
+
+
+# -- the plant FMU's bad steps --------------------------------------------------------------------
+
+@pytest.mark.parametrize("h, text", [(-0.01, "-0.01"), (0.0, "0.0"), (math.nan, "nan"), (math.inf, "inf")])
+def test_plant_refuses_a_step_that_is_not_a_finite_positive_size(fmu_dir, h, text):
+    with FmuInstance(fmu_dir / PLANT_FMU, "plant") as fmu:
+        fmu.set("q_start[1]", 0.4)
+        fmu.initialize()
+        with pytest.raises(FmuStepRefused, match=f"communication step size {text} must be a finite number > 0"):
+            fmu.do_step(0.0, h)
+        assert fmu.get("q[1]") == 0.4 and fmu.get("status") == 1
+
+
+def test_plant_blow_up_says_what_diverged(fmu_dir):
+    with FmuInstance(fmu_dir / PLANT_FMU, "plant") as fmu:
+        fmu.set("saturate", False)
+        fmu.initialize()
+        fmu.set("tau[1]", 1e308)
+        with pytest.raises(FmuStepRefused, match=r"the arm's state diverged over the step .*saturate is false"):
+            fmu.do_step(0.0, 0.01)
+        assert fmu.get("q[1]") == 0.0
+
+
+def test_invalid_parameters_show_in_the_status_output(fmu_dir):
+    """FMPy's simulate_fmu does not raise on a failed initialization (pythonfmu returns fmi2OK from
+    fmi2ExitInitializationMode): the `status` outputs say -1."""
+    from fmpy import simulate_fmu
+    for name, parameters in ((PLANT_FMU, {"m1": -1.0}), (CONTROLLER_FMU, {"N2": 1})):
+        result = simulate_fmu(str(fmu_dir / name), start_values=parameters, stop_time=0.05, output_interval=0.01)
+        assert list(result["status"]) == [-1] * len(result)
+
+
+# -- property-based: hostile states and edge tunings ----------------------------------------------
+
+TUNINGS = (dict(), dict(lam=1e-9), dict(lam=10.0), dict(N1=1, N2=2, Nu=1), dict(N2=60, Nu=10),
+           dict(Ts=0.001), dict(Ts=0.1), dict(tau_min=(-1.0, -0.5), tau_max=(1.0, 0.5)),
+           dict(delay_compensation=True))
+SOLVERS = ("ldp", "ldp compiled", "daqp", "cvxpy")  # ldp compiled: controller_fmu/step_native.c, as the FMU runs
+
+
+@functools.lru_cache(maxsize=None)
+def controller_for(technique, mapping, tail, solver, tuning, library):
+    """library: the compiled one for "ldp compiled" (None without a C compiler: then the Python step)."""
+    compiled = solver == "ldp compiled" and library is not None
+    with native_setting(library._name if compiled else "0"):
+        controller = FlMpcController(ControllerSettings(technique=technique, mapping=mapping, tail=tail,
+                                                        solver=solver.split()[0], **TUNINGS[tuning]))
+    assert controller.native == compiled
+    return controller
+
+
+angle = st.floats(-1e3, 1e3, allow_nan=False)
+speed = st.one_of(st.floats(-1e3, 1e3, allow_nan=False), st.sampled_from([1e6, -1e8, 1e150]))
+
+
+@settings(max_examples=int(__import__("os").environ.get("FAULT_EXAMPLES", 10_000)), deadline=None,
+          suppress_health_check=[HealthCheck.too_slow])
+@given(technique=st.sampled_from(TECHNIQUES), mapping=st.sampled_from(MAPPINGS), tail=st.sampled_from(TAILS),
+       solver=st.sampled_from(SOLVERS), tuning=st.integers(0, len(TUNINGS) - 1),
+       x=st.tuples(angle, speed, angle, speed), reference=st.tuples(angle, angle), steps=st.integers(1, 3))
+def test_torque_sent_is_finite_and_within_the_limits_whatever_the_state(library_or_none, technique, mapping, tail,
+                                                                         solver, tuning, x, reference, steps):
+    controller = controller_for(technique, mapping, tail, solver if tuning != 6 or solver != "cvxpy" else "ldp",
+                                tuning, library_or_none)
+    controller.reset()
+    s = controller.settings
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no numpy RuntimeWarning may escape either
+        for _ in range(steps):
+            out = controller.step(x, reference)
+    assert all(map(math.isfinite, out.tau))
+    assert all(lo <= t <= hi for t, lo, hi in zip(out.tau, s.tau_min, s.tau_max)), out
+    if mapping == "exact" and technique != "unconstrained":
+        assert torque_excess(out.tau_mpc, s.tau_min, s.tau_max) <= 1e-9, out

@@ -1,0 +1,39 @@
+"""The slaves' fast getters and setters (twolink_shared/slave.py): pythonfmu's answers and errors, cached per tuple."""
+import pytest
+
+from controller_fmu.flmpc_controller_slave import FLMPCController
+
+
+@pytest.fixture()
+def slave():
+    slave = FLMPCController(instance_name="controller", resources="/tmp", visible=False)
+    slave.exit_initialization_mode()
+    return slave
+
+
+def refs(slave, *names):
+    by_name = {v.name: v.value_reference for v in slave.vars.values()}
+    return [by_name[name] for name in names]
+
+
+def test_real_and_integer_access(slave):
+    assert slave.get_integer(refs(slave, "status", "n_dropped")) == [0, 0]
+    slave.set_real(refs(slave, "q[1]", "qd[2]"), [0.25, -1.5])
+    assert slave.get_real(refs(slave, "q[1]", "qd[2]", "tau[1]")) == [0.25, -1.5, 0.0]
+    assert slave.get_real(refs(slave, "qd[2]", "q[1]")) == [-1.5, 0.25]  # another tuple, another list
+    slave.set_integer(refs(slave, "N2"), [15])
+    assert slave.parameters["N2"] == 15 and slave.get_integer(refs(slave, "N2")) == [15]
+    assert all(type(v) is int for v in slave.get_integer(refs(slave, "status", "N2")))
+
+
+@pytest.mark.parametrize("call", ["get_integer", "get_real", "set_real", "set_integer"])
+def test_wrong_type_or_reference_is_a_type_error(slave, call):
+    wrong = refs(slave, "tau[1]" if call.endswith("integer") else "status")
+    for vrs in (wrong, [9999]):
+        with pytest.raises(TypeError, match=f"valueReference {vrs[0]}"):
+            getattr(slave, call)(vrs, *([[1]] if call.startswith("set") else []))
+
+
+def test_outputs_are_not_settable(slave):
+    with pytest.raises(TypeError, match="no settable Real"):
+        slave.set_real(refs(slave, "tau[1]"), [1.0])

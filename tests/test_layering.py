@@ -1,0 +1,108 @@
+"""The layering of the packages, read from their import statements (every import, also inside functions).
+
+The FMUs bundle plant_fmu, controller_fmu and twolink_shared: they import nothing of the orchestrator. The
+physics and control core imports no FMI; the settings declarations nothing at all of the project. Inside the
+orchestrator, the rooms import only rooms below them: cosim nothing of studies, bench or cli; ssp nothing of
+studies, bench or cli; studies nothing of bench or cli. No import cycle between modules anywhere.
+"""
+import ast
+from fnmatch import fnmatch
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).parents[1]
+PACKAGES = ("twolink_shared", "plant_fmu", "controller_fmu", "orchestrator")
+FMI = ("pythonfmu", "fmpy", "twolink_shared.slave", "twolink_shared.variable")
+SLAVES = ("plant_fmu/twolink_plant_slave.py", "controller_fmu/flmpc_controller_slave.py")
+RULES = {  # module files (glob) -> modules (prefixes) they must not import
+    "twolink_shared/declarations.py": FMI + ("plant_fmu", "controller_fmu", "orchestrator", "numpy", "scipy"),
+    "twolink_shared/*.py": ("plant_fmu", "controller_fmu", "orchestrator", "fmpy"),
+    "plant_fmu/*.py": ("controller_fmu", "orchestrator", "fmpy"),
+    "controller_fmu/*.py": ("orchestrator", "fmpy"),
+    "orchestrator/cosim/*.py": ("orchestrator.studies", "orchestrator.bench", "orchestrator.cli",
+                                "orchestrator.ssp", "orchestrator.api"),
+    "orchestrator/ssp/*.py": ("orchestrator.studies", "orchestrator.bench", "orchestrator.cli", "orchestrator.api"),
+    "orchestrator/studies/*.py": ("orchestrator.bench", "orchestrator.cli", "orchestrator.api"),
+    "orchestrator/studies/sweep/*.py": ("orchestrator.bench", "orchestrator.cli", "orchestrator.api"),
+    "orchestrator/bench/*.py": ("orchestrator.cli",),
+}
+
+
+def module_name(path: Path) -> str:
+    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def imported_modules(path: Path) -> set[str]:
+    """Every module `path` imports, by full name (`from a.b import c` gives a.b and a.b.c)."""
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            names |= {alias.name for alias in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            names.add(node.module)
+            names |= {f"{node.module}.{alias.name}" for alias in node.names}
+    return names
+
+
+def project_files() -> list[Path]:
+    return sorted(path for package in PACKAGES for path in (ROOT / package).rglob("*.py"))
+
+
+def within(module: str, prefix: str) -> bool:
+    return module == prefix or module.startswith(prefix + ".")
+
+
+@pytest.mark.parametrize("pattern", RULES)
+def test_layering(pattern):
+    files = [path for path in project_files() if fnmatch(str(path.relative_to(ROOT)), pattern)]
+    assert files, pattern
+    for path in files:
+        forbidden = sorted(m for m in imported_modules(path) for prefix in RULES[pattern] if within(m, prefix))
+        assert not forbidden, f"{path.relative_to(ROOT)} imports {forbidden}"
+
+
+def test_the_slaves_are_the_only_modules_of_the_models_that_import_fmi():
+    for path in project_files():
+        relative = str(path.relative_to(ROOT))
+        if relative.startswith(("plant_fmu/", "controller_fmu/")):
+            imports_fmi = any(within(m, prefix) for m in imported_modules(path) for prefix in FMI)
+            assert imports_fmi == (relative in SLAVES), relative
+
+
+def project_dependencies(path: Path, modules) -> set[str]:
+    """The project's modules `path` needs: for `from package import submodule`, the submodule alone (its
+    package's __init__ may be the one importing `path`, which Python allows)."""
+    needed = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            needed |= {alias.name for alias in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            submodules = {f"{node.module}.{alias.name}" for alias in node.names} & set(modules)
+            needed |= submodules if len(submodules) == len(node.names) else {node.module} | submodules
+    return needed & set(modules)
+
+
+def test_no_import_cycle():
+    modules = {module_name(path): path for path in project_files()}
+    graph = {name: project_dependencies(path, modules) - {name} for name, path in modules.items()}
+    done: set[str] = set()
+
+    def visit(name, stack):
+        if name in stack:
+            raise AssertionError("import cycle: " + " -> ".join(stack[stack.index(name):] + [name]))
+        if name not in done:
+            for other in sorted(graph[name]):
+                visit(other, stack + [name])
+            done.add(name)
+
+    for name in sorted(graph):
+        visit(name, [])
+
+
+def test_the_rules_can_fail(tmp_path):
+    """A planted forbidden import is seen (the parser reads imports inside functions too)."""
+    path = tmp_path / "m.py"
+    path.write_text("def f():\n    from orchestrator.cli.options import whole_number\n")
+    assert "orchestrator.cli.options" in imported_modules(path)

@@ -1,0 +1,266 @@
+"""The pythonfmu base class both FMUs use.
+
+pythonfmu 0.7 writes no units and no <InitialUnknowns>; this base registers
+declared variables (twolink_shared/variable.py) and writes `unit` attributes,
+<UnitDefinitions> and <ModelStructure><InitialUnknowns> into the description.
+"""
+from __future__ import annotations
+
+import json
+import math
+from xml.etree.ElementTree import Element, SubElement
+
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability
+from pythonfmu.enums import Fmi2Initial, Fmi2Status
+from pythonfmu.variables import Boolean, Integer, Real, String
+
+from twolink_shared.declarations import build, parameters
+from twolink_shared.variable import Variable, declared_variables
+
+# SI exponents (and factor) of every unit the project's FMUs use, for <UnitDefinitions>.
+BASE_UNITS = {
+    "s": {"s": 1},
+    "us": {"s": 1, "factor": 1e-6},
+    "kg": {"kg": 1},
+    "m": {"m": 1},
+    "rad": {"rad": 1},
+    "rad/s": {"rad": 1, "s": -1},
+    "rad/s2": {"rad": 1, "s": -2},
+    "m/s2": {"m": 1, "s": -2},
+    "kg.m2": {"kg": 1, "m": 2},
+    "N.m": {"kg": 1, "m": 2, "s": -2},
+    "J": {"kg": 1, "m": 2, "s": -2},
+}
+
+_TYPES = {float: Real, int: Integer, bool: Boolean, str: String}
+INITIALIZATION_FAILED = -1  # the `status` output of an instance whose initialization failed
+STATE_FORMAT = 1  # of the FMU state dict (and its serialized JSON): bump when save_state's contents change
+
+
+class DeclaredSlave(Fmi2Slave):
+    """pythonfmu slave whose variables carry units and whose outputs are initial unknowns."""
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._units: dict[str, str] = {}
+        self._ranges: dict[str, tuple] = {}  # name -> (min, max) for the min/max attributes
+        # Fast paths (get_real ... set_integer): Real or Integer -> {valueReference: getter or setter}, and
+        # Real or Integer -> {tuple of valueReferences asked for: the list of their getters or setters}.
+        self._getters: dict = {Real: {}, Integer: {}}
+        self._setters: dict = {Real: {}, Integer: {}}
+        self._getter_lists: dict = {Real: {}, Integer: {}}
+        self._setter_lists: dict = {Real: {}, Integer: {}}
+        self.parameters: dict = {}  # parameter values by FMI name, set before initialization
+        self.initialization_error: str | None = "exitInitializationMode was not called"
+        self.state_error: str | None = None  # a failed fmi2SetFMUstate: steps are refused until one succeeds
+        self.last_step_refused = False
+
+    def declare(self, var: Variable, causality: str, getter, setter=None):
+        """Register `var` as 'input', 'output' or 'parameter' (fixed) of the FMU."""
+        kind = _TYPES[type(var.start)]
+        options = dict(description=var.description, getter=getter, setter=setter)
+        if causality == "parameter":
+            options.update(causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+                           start=var.start)
+        elif causality == "input":
+            options.update(causality=Fmi2Causality.input, start=var.start)
+        elif causality == "output":
+            # Outputs depend on parameters (q starts at q_start): calculated, listed in InitialUnknowns.
+            options.update(causality=Fmi2Causality.output, initial=Fmi2Initial.calculated)
+        else:
+            raise ValueError(f"causality {causality!r}: must be input, output or parameter")
+        if kind is not Real and causality != "parameter":
+            options["variability"] = Fmi2Variability.discrete
+        if var.unit is not None:
+            if var.unit not in BASE_UNITS:
+                raise ValueError(f"variable {var.name}: unit {var.unit!r} is not in BASE_UNITS")
+            self._units[var.name] = var.unit
+        if kind in (Real, Integer) and (var.minimum is not None or var.maximum is not None):
+            self._ranges[var.name] = (var.minimum, var.maximum)
+        variable = kind(var.name, **options)
+        self.register_variable(variable)
+        if kind in self._getters:
+            self._getters[kind][variable.value_reference] = getter
+            if setter is not None:
+                self._setters[kind][variable.value_reference] = setter
+
+    def declare_parameter(self, var: Variable):
+        """Register `var` as a fixed parameter whose value lives in self.parameters."""
+        self.parameters[var.name] = var.start
+        self.declare(var, "parameter", getter=lambda: self.parameters[var.name],
+                     setter=lambda v: self.parameters.__setitem__(var.name, v))
+
+    def declare_settings(self, cls):
+        """Register every parameter of the declared settings dataclass `cls` (see declarations)."""
+        for var in declared_variables(cls):
+            self.declare_parameter(var)
+
+    def settings(self, cls):
+        """An instance of the declared `cls` from the parameter values set; ValueError naming a bad one."""
+        return build(cls, {p.name: self.parameters[p.name] for p in parameters(cls)})
+
+    # Fast paths for the Real and Integer variables a master gets and sets every step (pythonfmu's get_real ...
+    # check each variable's type on every call): one list of getters or setters per tuple of valueReferences.
+
+    MAX_LISTS = 256  # cached lists of accessors; beyond, the cache starts again (a host asking ever new tuples)
+
+    def _accessors(self, setters: bool, kind, vrs) -> list:
+        lists = (self._setter_lists if setters else self._getter_lists)[kind]
+        key = tuple(vrs)
+        found = lists.get(key)
+        if found is None:
+            by_reference = (self._setters if setters else self._getters)[kind]
+            try:
+                found = [by_reference[vr] for vr in key]
+            except KeyError as missing:
+                raise TypeError(f"no {'settable ' if setters else ''}{kind.__name__} variable with valueReference "
+                                f"{missing}") from None
+            if len(lists) >= self.MAX_LISTS:
+                lists.clear()
+            lists[key] = found
+        return found
+
+    def get_real(self, vrs):
+        return [float(get()) for get in self._accessors(False, Real, vrs)]
+
+    def get_integer(self, vrs):
+        return [int(get()) for get in self._accessors(False, Integer, vrs)]
+
+    def set_real(self, vrs, values):
+        for set_value, value in zip(self._accessors(True, Real, vrs), values):
+            set_value(value)
+
+    def set_integer(self, vrs, values):
+        for set_value, value in zip(self._accessors(True, Integer, vrs), values):
+            set_value(value)
+
+    def log_error(self, message: str):
+        self.log(message, Fmi2Status.error)
+
+    # pythonfmu 0.7 turns a Python exception into fmi2Fatal and releases the Python
+    # object; a host that then frees the instance, as most do, corrupts the
+    # interpreter (a segfault a few instances later). So no exception may leave
+    # the slave: failures are logged with fmi2Error and the steps refused.
+
+    def exit_initialization_mode(self):
+        """Calls `initialize`; if it fails the error is logged and every step refused."""
+        try:
+            self.initialize()
+            self.initialization_error = None
+        except Exception as error:
+            self.initialization_error = f"initialization failed: {error}"
+            self.log_error(self.initialization_error)
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        """Calls `step`; an exception is logged and the step refused (fmi2Discard), never fmi2Fatal."""
+        self.last_step_refused = True
+        refusal = self.initialization_error or self.state_error
+        if refusal:
+            self.log_error(f"t = {current_time:g} s: step refused: {refusal}")
+            return False
+        if not (math.isfinite(step_size) and step_size > 0):
+            self.log_error(f"t = {current_time:g} s: step refused: communication step size {step_size!r} "
+                           f"must be a finite number > 0")
+            return False
+        try:
+            self.last_step_refused = not self.step(current_time, step_size)
+        except Exception as error:  # the host must never lose the instance to a Python error
+            self.log_error(f"t = {current_time:g} s: step refused, state kept: {error}")
+        return not self.last_step_refused
+
+    # FMU state (fmi2GetFMUstate, fmi2SetFMUstate, fmi2(De)SerializeFMUstate). pythonfmu calls these four and
+    # returns fmi2OK unless they raise, and raising loses the instance (above). So they never raise: a state
+    # that cannot be taken or restored is logged with fmi2Error and every following step is refused
+    # (fmi2Discard, naming the reason) until a valid state is set; the call itself still returns fmi2OK.
+
+    def save_state(self) -> dict:
+        """Everything of the slave that changes between steps, as JSON-able data (after initialization)."""
+        raise NotImplementedError
+
+    def restore_state(self, state: dict):
+        """Continue from a save_state() of an instance with the same parameters; raise ValueError if it does not fit."""
+        raise NotImplementedError
+
+    def _get_fmu_state(self):
+        try:
+            if self.initialization_error:
+                raise ValueError(self.initialization_error)
+            return {"model": type(self).__name__, "format": STATE_FORMAT, "parameters": dict(self.parameters),
+                    "last_step_refused": self.last_step_refused, "state": self.save_state()}
+        except Exception as error:
+            message = f"fmi2GetFMUstate: no state to save ({error})"
+            self.log_error(message)
+            return {"error": message}
+
+    def _set_fmu_state(self, state):
+        try:
+            self._restore(state)
+            self.state_error = None
+        except Exception as error:
+            self.state_error = f"fmi2SetFMUstate failed, no state restored: {error}"
+            self.log_error(self.state_error)
+
+    def _restore(self, state):
+        if not isinstance(state, dict) or "error" in state:
+            raise ValueError(state.get("error", "not a state") if isinstance(state, dict) else "not a state")
+        if state.get("model") != type(self).__name__ or state.get("format") != STATE_FORMAT:
+            raise ValueError(f"a state of {state.get('model')!r} (format {state.get('format')!r}), "
+                             f"not of {type(self).__name__} (format {STATE_FORMAT})")
+        if self.initialization_error or state["parameters"] != self.parameters:
+            self.parameters.update(state["parameters"])  # a fresh instance: rebuild the model first
+            self.initialize()
+            self.initialization_error = None
+        self.restore_state(state["state"])
+        self.last_step_refused = bool(state["last_step_refused"])
+
+    @staticmethod
+    def _fmu_state_to_bytes(state) -> bytes:
+        try:
+            return json.dumps(state).encode("utf-8")
+        except (TypeError, ValueError) as error:
+            return json.dumps({"error": f"fmi2SerializeFMUstate: {error}"}).encode("utf-8")
+
+    @staticmethod
+    def _fmu_state_from_bytes(data: bytes):
+        try:
+            return json.loads(bytes(data).decode("utf-8"))
+        except (UnicodeDecodeError, ValueError) as error:
+            return {"error": f"fmi2DeSerializeFMUstate: not a state of this FMU ({error})"}
+
+    def initialize(self):
+        """Build the model from the parameters; raise ValueError naming a bad one."""
+
+    def step(self, current_time: float, step_size: float) -> bool:
+        raise NotImplementedError
+
+    def to_xml(self, model_options=dict()) -> Element:
+        root = super().to_xml(model_options)
+        for capability in ("canGetAndSetFMUstate", "canSerializeFMUstate"):
+            root.find("CoSimulation").set(capability, "true")
+        for element in root.find("ModelVariables"):
+            name = element.get("name")
+            if name in self._units:
+                element.find("Real").set("unit", self._units[name])
+            for attribute, bound in zip(("min", "max"), self._ranges.get(name, ())):
+                if bound is not None:
+                    element[0].set(attribute, repr(float(bound)) if element[0].tag == "Real" else str(int(bound)))
+        self._insert_unit_definitions(root)
+        self._insert_initial_unknowns(root)
+        return root
+
+    def _insert_unit_definitions(self, root: Element):
+        definitions = Element("UnitDefinitions")
+        for name in sorted(set(self._units.values())):
+            unit = SubElement(definitions, "Unit", name=name)
+            SubElement(unit, "BaseUnit", {k: f"{v:g}" for k, v in BASE_UNITS[name].items()})
+        position = list(root).index(root.find("CoSimulation")) + 1
+        root.insert(position, definitions)
+
+    def _insert_initial_unknowns(self, root: Element):
+        structure = root.find("ModelStructure")
+        calculated = [i for i, v in enumerate(self.vars.values(), start=1)
+                      if v.causality == Fmi2Causality.output and v.initial == Fmi2Initial.calculated]
+        if calculated:
+            unknowns = SubElement(structure, "InitialUnknowns")
+            for index in calculated:
+                SubElement(unknowns, "Unknown", index=str(index))
