@@ -24,7 +24,7 @@ LAMBDAS = (1e-7, 1e-6, 1e-5, 3e-5, 1e-4, 3e-4, 1e-3)
 
 def linear_loop(tail: str, lam: float):
     """(dominant pole radius, its time constant in s) of z(k+1) = (Ad - Bd K F) z(k), v(k) = K (r - F z)."""
-    s = ControllerSettings(lam=lam, tail=tail)
+    s = ControllerSettings(lambda_=lam, tail=tail)
     Ad, Bd, _ = discrete_double_integrator(s.Ts)
     F, H = prediction_matrices(s.Ts, s.N1, s.N2, s.Nu, tail)
     K = np.linalg.solve(H.T @ H + lam * np.eye(2 * s.Nu), H.T)[:2]
@@ -39,9 +39,9 @@ def main():
     for tail in TAILS:
         for lam in LAMBDAS:
             radius, time_constant = linear_loop(tail, lam)
-            square = run("square", tail=tail, lam=lam)
-            sine = run("sine", tail=tail, lam=lam)
-            demand = run("square", tail=tail, lam=lam, technique="unconstrained")
+            square = run("square", tail=tail, lambda_=lam)
+            sine = run("sine", tail=tail, lambda_=lam)
+            demand = run("square", tail=tail, lambda_=lam, technique="unconstrained")
             print(f"{tail:<5} {lam:7.0e} | {radius:11.3f} {time_constant:9.3f} |"
                   f" {settling_time(square, 1):7.2f} {settling_time(square, 2):5.2f}"
                   f"   {overshoot_percent(square, 1):8.1f} {overshoot_percent(square, 2):6.1f}"

@@ -45,7 +45,7 @@ def record(settings: ControllerSettings, reference: ReferenceGenerator, stop_tim
 def gamma(s: ControllerSettings) -> np.ndarray:
     """Gamma = [H; sqrt(lambda) I] of eq. (6), as the controller builds it."""
     H = prediction_matrices(s.Ts, s.N1, s.N2, s.Nu, s.tail)[1]
-    return np.vstack([H, np.sqrt(s.lam) * np.eye(2 * s.Nu)])
+    return np.vstack([H, np.sqrt(s.lambda_) * np.eye(2 * s.Nu)])
 
 
 def save(path: Path, Gamma, log):

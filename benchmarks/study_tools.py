@@ -18,7 +18,7 @@ def run(kind: str, **settings) -> pd.DataFrame:
 
 
 def error(frame: pd.DataFrame, joint: int) -> np.ndarray:
-    return (frame[f"reference.r[{joint}]"] - frame[f"plant.q[{joint}]"]).to_numpy()
+    return (frame[f"controller.r_used[{joint}]"] - frame[f"plant.q[{joint}]"]).to_numpy()
 
 
 def rms_error(frame: pd.DataFrame, joint: int, after: float = 0.0) -> float:
@@ -34,7 +34,7 @@ def settling_time(frame: pd.DataFrame, joint: int, band: float = 0.02, preview_s
     MPC already moves towards the next jump it sees coming; inf if q does
     not settle within a segment.
     """
-    t, r, e = frame["time"].to_numpy(), frame[f"reference.r[{joint}]"].to_numpy(), np.abs(error(frame, joint))
+    t, r, e = frame["time"].to_numpy(), frame[f"controller.r_used[{joint}]"].to_numpy(), np.abs(error(frame, joint))
     jumps = list(np.flatnonzero(np.abs(np.diff(r)) > 1e-12) + 1)
     times = []
     for start, end in zip([0] + jumps, [j - preview_steps for j in jumps]):
@@ -51,7 +51,7 @@ def settling_time(frame: pd.DataFrame, joint: int, band: float = 0.02, preview_s
 
 def overshoot_percent(frame: pd.DataFrame, joint: int) -> float:
     """orchestrator.studies.metrics.overshoot on this table's reference column."""
-    return overshoot(frame.rename(columns={f"reference.r[{joint}]": f"controller.r_used[{joint}]"}), joint)
+    return overshoot(frame, joint)
 
 
 def saturated_fraction(frame: pd.DataFrame, joint: int, limit: float) -> float:

@@ -20,7 +20,7 @@ from study_tools import REFERENCES, overshoot_percent, rms_error, run, settling_
 from controller_fmu.core import TECHNIQUES, ControllerSettings  # noqa: E402
 
 # (tail, lambda): the default, and the held tail at the default and at its own best lambda (lambda_study.py)
-CASES = (("zero", ControllerSettings().lam), ("hold", ControllerSettings().lam), ("hold", 1e-6))
+CASES = (("zero", ControllerSettings().lambda_), ("hold", ControllerSettings().lambda_), ("hold", 1e-6))
 
 
 def main():
@@ -30,8 +30,8 @@ def main():
     for tail, lam in CASES:
         for technique in TECHNIQUES:
             for mapping in (("exact",) if technique == "unconstrained" else ("box", "exact")):
-                square = run("square", tail=tail, lam=lam, technique=technique, mapping=mapping)
-                sine = run("sine", tail=tail, lam=lam, technique=technique, mapping=mapping)
+                square = run("square", tail=tail, lambda_=lam, technique=technique, mapping=mapping)
+                sine = run("sine", tail=tail, lambda_=lam, technique=technique, mapping=mapping)
                 print(f"{tail:<5} {lam:6.0e} {technique:<14} {mapping:<7} |"
                       f" {settling_time(square, 1):7.2f} {settling_time(square, 2):5.2f}"
                       f"   {overshoot_percent(square, 1):8.1f} {overshoot_percent(square, 2):6.1f}"

@@ -80,6 +80,8 @@ from __future__ import annotations
 
 import math
 import time
+import functools
+import warnings
 from dataclasses import dataclass
 from enum import IntEnum
 from typing import NamedTuple
@@ -112,13 +114,15 @@ def step_divides(step: float, Ts: float) -> bool:
 class ControllerSettings:
     """Every setting of the controller, declared once (declarations): the FMU's parameters derive from it.
 
-    Fields are named as in Python (``lam``); ``declarations.build(ControllerSettings, {"lambda": 1e-3})``
-    takes the FMU's names. Invalid values raise ValueError naming the FMU parameter.
+    Fields are named as the FMU's parameters, ``lambda`` spelled ``lambda_`` (a Python keyword; ``lam`` is
+    its deprecated old name, still accepted with a DeprecationWarning);
+    ``declarations.build(ControllerSettings, {"lambda": 1e-3})`` takes the FMU's names. Invalid values raise
+    ValueError naming the FMU parameter.
 
     Examples
     --------
     >>> from controller_fmu import ControllerSettings
-    >>> ControllerSettings(lam=1e-3, technique="tech1").N2
+    >>> ControllerSettings(lambda_=1e-3, technique="tech1").N2
     20
     >>> ControllerSettings(N1=3, N2=2)
     Traceback (most recent call last):
@@ -131,7 +135,7 @@ class ControllerSettings:
     N1: int = setting(2, "Lower cost horizon N1 of eq. (5)", minimum=1)
     N2: int = setting(20, "Upper cost horizon N2 of eq. (5) (>= N1)", minimum=1)
     Nu: int = setting(2, "Control horizon Nu of eq. (5) (<= N2)", minimum=1)
-    lam: float = setting(1e-4, "Weight lambda of the moves in the cost (5)", minimum=0.0, fmi_name="lambda")
+    lambda_: float = setting(1e-4, "Weight lambda of the moves in the cost (5)", minimum=0.0, fmi_name="lambda")
     tau_min: tuple = setting(tuple(-limit for limit in PAPER_TORQUE_LIMITS), "Lower torque limit of joint {i}",
                              "N.m")
     tau_max: tuple = setting(PAPER_TORQUE_LIMITS, "Upper torque limit of joint {i}", "N.m")
@@ -161,8 +165,33 @@ class ControllerSettings:
                 raise ValueError(f"tau_min[{i}] = {lo!r}: must be < tau_max[{i}] = {hi!r}")
         if self.backend and self.solver != "cvxpy":
             raise ValueError(f"backend = {self.backend!r}: only the cvxpy solver has a backend")
-        if self.lam == 0 and self.N2 - self.N1 + 1 < self.Nu:
+        if self.lambda_ == 0 and self.N2 - self.N1 + 1 < self.Nu:
             raise ValueError("lambda = 0: needs N2 - N1 + 1 >= Nu, or Gamma = [H; 0] is rank deficient")
+
+
+def _deprecated_lam():
+    warnings.warn("ControllerSettings: lam is deprecated, use lambda_ (the FMU parameter lambda)",
+                  DeprecationWarning, stacklevel=3)
+
+
+def _accepting_lam(init):
+    """ControllerSettings(lam=...), the old name of lambda_, still works (with a DeprecationWarning)."""
+    @functools.wraps(init)
+    def __init__(self, *args, lam=None, **kwargs):
+        if lam is not None:
+            _deprecated_lam()
+            kwargs["lambda_"] = lam
+        init(self, *args, **kwargs)
+    return __init__
+
+
+def _lam(settings: ControllerSettings) -> float:
+    _deprecated_lam()
+    return settings.lambda_
+
+
+ControllerSettings.__init__ = _accepting_lam(ControllerSettings.__init__)  # type: ignore[method-assign]
+ControllerSettings.lam = property(_lam)  # type: ignore[attr-defined]  # the old name, read
 
 
 class Status(IntEnum):
@@ -278,7 +307,7 @@ class FlMpcController:
         self._tau_lb, self._tau_ub = tuple(map(float, s.tau_min)), tuple(map(float, s.tau_max))
         self._map = MAPPING_FUNCTIONS[s.mapping]
         F, H = prediction_matrices(s.Ts, s.N1, s.N2, s.Nu, s.tail)
-        Gamma = np.vstack([H, math.sqrt(s.lam) * np.eye(2 * s.Nu)])  # eq. (6)
+        Gamma = np.vstack([H, math.sqrt(s.lambda_) * np.eye(2 * s.Nu)])  # eq. (6)
         self._solver = make_qp_solver(s.solver, Gamma, backend=s.backend or None)
         n_outputs = s.N2 - s.N1 + 1
         # The unconstrained minimum of (6), v0 = Gamma^+ b = K (r - F z) = [K, -K F] [r; z], with K the columns

@@ -13,6 +13,7 @@ from pythonfmu.enums import Fmi2Status
 
 from controller_fmu.core import ControllerSettings, FlMpcController, Status, step_divides
 from controller_fmu.reference import ReferenceGenerator, ReferenceSettings
+from twolink_shared.declarations import values
 from twolink_shared.slave import INITIALIZATION_FAILED, DeclaredSlave
 from twolink_shared.variable import Variable
 
@@ -77,7 +78,8 @@ class FLMPCController(DeclaredSlave):
 
     def initialize(self):
         self.controller = FlMpcController(self.settings(ControllerSettings))
-        reference = self.settings(ReferenceSettings)
+        reference = ReferenceSettings.from_parameters(self.parameters, self.parameters_given)
+        self.parameters.update(values(reference))  # a built-in kind's values in force, as the host reads them
         self.generator = None if reference.kind == "input" else ReferenceGenerator(reference)
         self.next_sample = 0
         self.reported = ""

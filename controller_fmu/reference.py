@@ -1,7 +1,10 @@
 """Reference signals r(t) = [q1_ref, q2_ref] and their preview for the MPC.
 
 The paper's Fig. 6 (square) and Fig. 7 (sine) are lost with their values;
-the defaults below are ours (DEFAULTS), chosen by closed-loop runs of the
+the defaults below are ours (DEFAULTS, the one table of the built-in
+references: `ReferenceSettings.default`, which the command line, the API, the
+sweep files and the comparison use, and the controller FMU, whose `reference =
+sine` with nothing else set is this sine), chosen by closed-loop runs of the
 default controller from rest upright (x0 = 0) so that both torques run into
 their limits |tau1| <= 200, |tau2| <= 100 N.m again and again while the
 tracking still works (tests/studies/test_closed_loop.py checks both):
@@ -26,10 +29,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import Any, Collection, Mapping
 
 import numpy as np
 
-from twolink_shared.declarations import check, setting
+from twolink_shared.declarations import build, check, setting, values
 
 REFERENCE_KINDS = ("step", "square", "sine")
 REFERENCE_SOURCES = ("input",) + REFERENCE_KINDS  # input: r held from the controller FMU's inputs
@@ -52,9 +56,11 @@ class ReferenceSettings:
     kind: str = setting("input", "Reference source: input (r[1], r[2] held over the horizon) or a built-in "
                         "generator that gives the MPC exact preview", choices=REFERENCE_SOURCES,
                         fmi_name="reference")
-    amplitude: tuple = setting(DEFAULTS["square"]["amplitude"], "Amplitude of the built-in reference of joint {i}",
+    amplitude: tuple = setting(DEFAULTS["square"]["amplitude"], "Amplitude of the built-in reference of joint {i}; "
+                               "if not set, the kind's (step, square: 0.5, 1.0; sine: 0.4, 1.25)",
                                "rad", fmi_name="reference_amplitude")
-    period: float = setting(DEFAULTS["square"]["period"], "Period of the square and sine references", "s",
+    period: float = setting(DEFAULTS["square"]["period"], "Period of the square and sine references; if not set, "
+                            "the kind's (square: 4 s; sine: 1.1 s)", "s",
                             minimum=0.0, exclusive_minimum=True, fmi_name="reference_period")
     offset: tuple = setting((0.0, 0.0), "Offset of the built-in reference of joint {i}", "rad",
                             fmi_name="reference_offset")
@@ -74,6 +80,33 @@ class ReferenceSettings:
         if kind not in DEFAULTS:
             raise ValueError(f"reference = {kind!r}: must be one of {', '.join(REFERENCE_KINDS)}")
         return replace(cls(), kind=kind, **DEFAULTS[kind])
+
+    @classmethod
+    def from_parameters(cls, parameters: Mapping[str, Any], given: Collection[str]) -> "ReferenceSettings":
+        """The settings an FMU's parameter values by FMI name make: for a built-in kind, a parameter not
+        `given` (set by the host or the FMU's configuration) takes the kind's value in DEFAULTS, not its
+        FMI start value (which is the square's: one start value serves every kind).
+
+        Parameters
+        ----------
+        parameters : mapping of str to value
+            Every parameter of these settings by FMI name (others are ignored).
+        given : collection of str
+            The FMI names whose values were set.
+
+        Examples
+        --------
+        >>> fmu = {"reference": "sine", "reference_amplitude[1]": 0.5, "reference_amplitude[2]": 1.0,
+        ...        "reference_period": 4.0, "reference_offset[1]": 0.0, "reference_offset[2]": 0.0}
+        >>> ReferenceSettings.from_parameters(fmu, given={"reference"}) == ReferenceSettings.default("sine")
+        True
+        >>> ReferenceSettings.from_parameters(fmu, given={"reference", "reference_period"}).period
+        4.0
+        """
+        own = {name: parameters[name] for name in values(cls())}
+        kind = own.get("reference", "input")
+        table = values(cls.default(kind)) if kind in DEFAULTS else {}
+        return build(cls, {name: own[name] if name in given else table.get(name, own[name]) for name in own})
 
 
 class ReferenceGenerator:

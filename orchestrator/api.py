@@ -174,7 +174,8 @@ def simulate_in_process(*, reference: str = "square", master: str = "gauss-seide
 
     Takes the arguments of :func:`simulate` (less the FMUs and the step: the loop steps at the
     controller's ``Ts``). Row k holds the state at t = k Ts and the controller's output computed
-    from it; the reference is in ``reference.r[1]``, ``reference.r[2]``.
+    from it; the reference is in ``controller.r_used[1]``, ``controller.r_used[2]`` as in :func:`simulate`
+    (the old names ``reference.r[1]``, ``reference.r[2]`` still read them, with a DeprecationWarning).
 
     Parameters
     ----------
@@ -214,9 +215,7 @@ def simulate_in_process(*, reference: str = "square", master: str = "gauss-seide
     settings, generator, plant_settings, arm = _loop_settings(reference, delay_compensation, controller, plant)
     frame = run_in_process(settings, generator, stop_time, plant=plant_settings, arm=arm,
                                  delay_steps=int(master == "jacobi"), preview=preview)
-    as_recorded = frame.rename(columns={"reference.r[1]": "controller.r_used[1]",
-                                        "reference.r[2]": "controller.r_used[2]"})
-    as_recorded["controller.step_time_us"] = float("nan")
+    as_recorded = frame.assign(**{"controller.step_time_us": float("nan")})
     return Result(frame, summary(as_recorded, settings.tau_min, settings.tau_max))
 
 

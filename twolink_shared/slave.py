@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 from xml.etree.ElementTree import Element, SubElement
 
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability
@@ -35,6 +36,23 @@ BASE_UNITS = {
 _TYPES = {float: Real, int: Integer, bool: Boolean, str: String}
 INITIALIZATION_FAILED = -1  # the `status` output of an instance whose initialization failed
 STATE_FORMAT = 1  # of the FMU state dict (and its serialized JSON): bump when save_state's contents change
+# A configured copy of an FMU (orchestrator.ssp.configured) carries this file in its resources: parameter values by
+# FMI name that replace the start values, for hosts that set no parameter (its modelDescription says the same).
+CONFIGURATION_FILE = "twolink_configuration.json"
+
+
+def read_configuration(resources: str | None) -> tuple[dict, str | None]:
+    """(parameter values, None) from the FMU's configuration file; ({}, None) without one; ({}, reason) if unreadable."""
+    path = Path(resources or ".") / CONFIGURATION_FILE
+    if resources is None or not path.is_file():
+        return {}, None
+    try:
+        configured = json.loads(path.read_text(encoding="utf-8"))["parameters"]
+        if not isinstance(configured, dict):
+            raise ValueError("'parameters' is not an object")
+        return configured, None
+    except (OSError, ValueError, KeyError, TypeError) as error:
+        return {}, f"{CONFIGURATION_FILE}: unreadable ({error})"
 
 
 class DeclaredSlave(Fmi2Slave):
@@ -51,6 +69,8 @@ class DeclaredSlave(Fmi2Slave):
         self._getter_lists: dict = {Real: {}, Integer: {}}
         self._setter_lists: dict = {Real: {}, Integer: {}}
         self.parameters: dict = {}  # parameter values by FMI name, set before initialization
+        self.parameters_given: set = set()  # the names set by the host or the configuration file (not start values)
+        self.configured, self.configuration_error = read_configuration(self.resources)
         self.initialization_error: str | None = "exitInitializationMode was not called"
         self.state_error: str | None = None  # a failed fmi2SetFMUstate: steps are refused until one succeeds
         self.last_step_refused = False
@@ -85,10 +105,17 @@ class DeclaredSlave(Fmi2Slave):
                 self._setters[kind][variable.value_reference] = setter
 
     def declare_parameter(self, var: Variable):
-        """Register `var` as a fixed parameter whose value lives in self.parameters."""
+        """Register `var` as a fixed parameter whose value lives in self.parameters (the configured value if any)."""
         self.parameters[var.name] = var.start
+        if var.name in self.configured:
+            self.parameters[var.name] = self.configured[var.name]
+            self.parameters_given.add(var.name)
         self.declare(var, "parameter", getter=lambda: self.parameters[var.name],
-                     setter=lambda v: self.parameters.__setitem__(var.name, v))
+                     setter=lambda v: self._set_parameter(var.name, v))
+
+    def _set_parameter(self, name: str, value):
+        self.parameters[name] = value
+        self.parameters_given.add(name)
 
     def declare_settings(self, cls):
         """Register every parameter of the declared settings dataclass `cls` (see declarations)."""
@@ -145,6 +172,9 @@ class DeclaredSlave(Fmi2Slave):
     def exit_initialization_mode(self):
         """Calls `initialize`; if it fails the error is logged and every step refused."""
         try:
+            unknown = sorted(set(self.configured) - set(self.parameters))
+            if self.configuration_error or unknown:
+                raise ValueError(self.configuration_error or f"{CONFIGURATION_FILE}: {unknown[0]}: no such parameter")
             self.initialize()
             self.initialization_error = None
         except Exception as error:
@@ -208,6 +238,7 @@ class DeclaredSlave(Fmi2Slave):
                              f"not of {type(self).__name__} (format {STATE_FORMAT})")
         if self.initialization_error or state["parameters"] != self.parameters:
             self.parameters.update(state["parameters"])  # a fresh instance: rebuild the model first
+            self.parameters_given.update(state["parameters"])  # the values in force, resolved by the saved instance
             self.initialize()
             self.initialization_error = None
         self.restore_state(state["state"])

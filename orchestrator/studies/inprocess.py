@@ -5,8 +5,14 @@ computed from it. With delay_steps = 0 that torque acts over [t, t + Ts];
 with delay_steps = 1 the plant applies the previous row's torque (zero at
 t = 0), as under a Jacobi master. plant.tau_applied is the torque the
 actuators apply over [t, t + Ts] (after their own saturation).
+
+The columns are named as the FMUs' outputs are in a co-simulation (`controller.r_used[i]`
+is the reference the controller used); `reference.r[i]`, the old name of that column, still
+reads it, with a DeprecationWarning.
 """
 from __future__ import annotations
+
+import warnings
 
 import numpy as np
 import pandas as pd
@@ -19,7 +25,22 @@ from plant_fmu.plant import Plant, PlantSettings
 COLUMNS = ("time", "plant.q[1]", "plant.qd[1]", "plant.q[2]", "plant.qd[2]",
            "plant.tau_applied[1]", "plant.tau_applied[2]", "controller.tau[1]", "controller.tau[2]",
            "controller.tau_mpc[1]", "controller.tau_mpc[2]", "controller.v[1]", "controller.v[2]",
-           "controller.status", "controller.n_dropped", "reference.r[1]", "reference.r[2]")
+           "controller.status", "controller.n_dropped", "controller.r_used[1]", "controller.r_used[2]")
+RENAMED = {"reference.r[1]": "controller.r_used[1]", "reference.r[2]": "controller.r_used[2]"}  # old: new
+
+
+class InProcessFrame(pd.DataFrame):
+    """The result's DataFrame, where a column's old name (RENAMED) still reads it, with a DeprecationWarning."""
+
+    @property
+    def _constructor(self):
+        return InProcessFrame
+
+    def __getitem__(self, key):
+        if isinstance(key, str) and key in RENAMED and key not in self.columns:
+            warnings.warn(f"column {key!r} is now {RENAMED[key]!r}", DeprecationWarning, stacklevel=2)
+            key = RENAMED[key]
+        return super().__getitem__(key)
 
 
 def run_in_process(settings: ControllerSettings, reference: ReferenceGenerator, stop_time: float,
@@ -50,5 +71,5 @@ def run_in_process(settings: ControllerSettings, reference: ReferenceGenerator, 
                    out.status, out.n_dropped, *r_now)
         if k < steps:
             plant.step(*applied_tau, Ts)
-    frame = pd.DataFrame(rows, columns=COLUMNS)
+    frame = InProcessFrame(rows, columns=COLUMNS)
     return frame.astype({"controller.status": int, "controller.n_dropped": int})

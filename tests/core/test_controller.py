@@ -55,8 +55,8 @@ def assert_move_at(move, x, mapping="exact"):
     ({"Nu": 0}, "Nu = 0: must be >= 1"),
     ({"Nu": 21}, "Nu = 21: must be <= N2 = 20"),
     ({"N2": 2.5}, "N2 = 2.5: must be an integer"),
-    ({"lam": -1e-3}, "lambda = -0.001: must be >= 0"),
-    ({"lam": math.nan}, "lambda = nan: must be a finite number"),
+    ({"lambda_": -1e-3}, "lambda = -0.001: must be >= 0"),
+    ({"lambda_": math.nan}, "lambda = nan: must be a finite number"),
     ({"Ts": 0.0}, "Ts = 0.0: must be > 0"),
     ({"Ts": -0.01}, "Ts = -0.01: must be > 0"),
     ({"Ts": math.inf}, "Ts = inf: must be a finite number"),
@@ -70,7 +70,7 @@ def assert_move_at(move, x, mapping="exact"):
     ({"tail": "foo"}, "tail = 'foo': must be one of zero, hold"),
     ({"arm": "Table 1"}, "arm = 'Table 1': must be an ArmParameters"),
     ({"delay_compensation": 1}, "delay_compensation = 1: must be true or false"),
-    ({"lam": 0.0, "N1": 20, "N2": 20}, "lambda = 0: needs N2 - N1 \\+ 1 >= Nu"),
+    ({"lambda_": 0.0, "N1": 20, "N2": 20}, "lambda = 0: needs N2 - N1 \\+ 1 >= Nu"),
 ])
 def test_invalid_settings_are_refused_naming_the_setting(changes, message):
     with pytest.raises(ValueError, match=f"^{message}"):
@@ -79,7 +79,7 @@ def test_invalid_settings_are_refused_naming_the_setting(changes, message):
 
 def test_defaults_are_the_documented_ones():
     s = ControllerSettings()
-    assert (s.Ts, s.N1, s.N2, s.Nu, s.lam, s.tail) == (0.01, 2, 20, 2, 1e-4, "zero")
+    assert (s.Ts, s.N1, s.N2, s.Nu, s.lambda_, s.tail) == (0.01, 2, 20, 2, 1e-4, "zero")
     assert (s.technique, s.mapping, s.solver, s.delay_compensation) == ("variable", "exact", "ldp", False)
 
 
@@ -131,7 +131,7 @@ def test_the_qp_gets_the_unconstrained_minimum_of_eq_6():
     controller, solver = recording(s)
     controller.step(X, FAR)
     F, H = prediction_matrices(s.Ts, s.N1, s.N2, s.Nu, s.tail)
-    Gamma = np.vstack([H, math.sqrt(s.lam) * np.eye(4)])
+    Gamma = np.vstack([H, math.sqrt(s.lambda_) * np.eye(4)])
     z = np.array([X[0], X[2], X[1], X[3]])
     b = np.concatenate([np.tile(FAR, s.N2 - s.N1 + 1) - F @ z, np.zeros(4)])
     assert np.allclose(solver.calls[0][0], np.linalg.lstsq(Gamma, b, rcond=None)[0], rtol=1e-9)

@@ -91,7 +91,7 @@ def test_non_finite_inputs_give_a_safe_torque_and_a_status(controller_fmu, bad):
 
 
 @pytest.mark.parametrize("name, value, expected", [
-    ("N1", 0, "N1"), ("N2", 1, "N2"), ("Nu", 30, "Nu"), ("lambda", -1.0, "lam"),
+    ("N1", 0, "N1"), ("N2", 1, "N2"), ("Nu", 30, "Nu"), ("lambda", -1.0, "lambda = -1"),
     ("Ts", 0.0, "Ts"), ("tau_min[2]", 150.0, "tau_min"),
     ("technique", "tech3", "technique = 'tech3': must be one of unconstrained, tech1, tech2, variable"),
     ("mapping", "ellipse", "mapping = 'ellipse'"), ("solver", "quadprog", "solver = 'quadprog'"),

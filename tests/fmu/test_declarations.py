@@ -34,7 +34,7 @@ def test_values_and_build_are_inverse(cls):
 
 def test_build_sets_nested_and_pair_values_by_fmi_name():
     s = build(ControllerSettings, {"lambda": 1e-3, "tau_max[2]": 80.0, "arm.m2": 6, "delay_compensation": True})
-    assert (s.lam, s.tau_max, s.arm.m2, s.delay_compensation) == (1e-3, (200.0, 80.0), 6.0, True)
+    assert (s.lambda_, s.tau_max, s.arm.m2, s.delay_compensation) == (1e-3, (200.0, 80.0), 6.0, True)
     assert isinstance(s.arm.m2, float)  # an int given for a Real is converted
     with pytest.raises(ValueError, match="^arm.mass: no such parameter"):
         build(ControllerSettings, {"arm.mass": 6.0})
@@ -122,7 +122,7 @@ def test_cli_param_reaches_both_fmus_and_metrics_json_holds_the_printed_summary(
                      "--param", "controller.tau_max[1]=150", "--param", "plant.saturate=false")
     assert result.returncode == 0, result.stderr
     cosim = pd.read_csv(out)
-    settings = ControllerSettings(lam=1e-3, tau_max=(150.0, 100.0))
+    settings = ControllerSettings(lambda_=1e-3, tau_max=(150.0, 100.0))
     in_process = run_in_process(settings, ReferenceGenerator.default("square"), 1.0,
                                       plant=PlantSettings(saturate=False), arm=ArmParameters(m2=6.0))
     assert (cosim["plant.q[1]"] - in_process["plant.q[1]"]).abs().max() <= 1e-12

@@ -22,7 +22,7 @@ def runs():
 
 
 def error(frame, joint):
-    return (frame[f"reference.r[{joint}]"] - frame[f"plant.q[{joint}]"]).to_numpy()
+    return (frame[f"controller.r_used[{joint}]"] - frame[f"plant.q[{joint}]"]).to_numpy()
 
 
 def excess(frame, column):
@@ -86,7 +86,7 @@ def test_rows_hold_the_state_and_the_output_computed_from_it():
     assert tuple(frame.columns) == COLUMNS and len(frame) == 51
     assert np.allclose(frame["time"], 0.01 * np.arange(51))
     assert tuple(frame.loc[0, ["plant.q[1]", "plant.qd[1]", "plant.q[2]", "plant.qd[2]"]]) == (0.1, 0.0, -0.2, 0.0)
-    assert np.allclose(frame["reference.r[1]"], [SQUARE.value(t)[0] for t in frame["time"]])
+    assert np.allclose(frame["controller.r_used[1]"], [SQUARE.value(t)[0] for t in frame["time"]])
     assert np.array_equal(frame["plant.tau_applied[1]"], frame["controller.tau[1]"])  # no delay
     plant = Plant(settings=PlantSettings.from_state(tuple(frame.loc[10, ["plant.q[1]", "plant.qd[1]", "plant.q[2]", "plant.qd[2]"]])))
     plant.step(*frame.loc[10, ["controller.tau[1]", "controller.tau[2]"]], settings.Ts)
@@ -103,7 +103,7 @@ def test_one_step_delay_applies_the_previous_rows_torque():
 
 
 def square_overshoot(frame):
-    return overshoot(frame.rename(columns={"reference.r[1]": "controller.r_used[1]"}), 1)
+    return overshoot(frame, 1)
 
 
 def test_delay_compensation_recovers_the_undelayed_response():
