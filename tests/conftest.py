@@ -1,3 +1,8 @@
+import shutil
+import subprocess
+from pathlib import Path
+
+import fmpy
 import pytest
 
 from orchestrator.build import build_fmus, compile_native_step
@@ -26,6 +31,23 @@ def lib(library_or_none):
     if library_or_none is None:
         pytest.skip("no C compiler: the compiled steps cannot be built (the FMUs then run the Python steps)")
     return library_or_none
+
+
+HOST_SOURCE = Path(__file__).parent / "fmu" / "c_host" / "fmi2_host.c"
+
+
+@pytest.fixture(scope="session")
+def host_binary(tmp_path_factory) -> Path:
+    """The C host, compiled with the system compiler against FMPy's FMI 2.0 headers."""
+    compiler = shutil.which("cc") or shutil.which("gcc")
+    if compiler is None:
+        pytest.skip("no C compiler (cc or gcc) on PATH: the C host cannot be built")
+    binary = tmp_path_factory.mktemp("c_host") / "fmi2_host"
+    headers = Path(fmpy.__file__).parent / "c-code"
+    build = subprocess.run([compiler, "-std=c99", "-Wall", "-Wextra", "-Werror", f"-I{headers}",
+                            "-o", str(binary), str(HOST_SOURCE), "-ldl"], capture_output=True, text=True)
+    assert build.returncode == 0, f"compiling {HOST_SOURCE.name} failed:\n{build.stderr}"
+    return binary
 
 
 # Markers (declared in pyproject.toml, --strict-markers) from what a test needs, so that subsets are chosen by

@@ -1,9 +1,52 @@
 """What several test files share (fixtures are in conftest.py)."""
+import csv
 import subprocess
 import sys
+import zipfile
+from pathlib import Path
+
+from fmpy import read_model_description
+
+from orchestrator.host_env import host_environment
+
+TYPE_CODES = {"Real": "r", "Integer": "i", "Boolean": "b", "String": "s"}  # the C host's T:VR=VALUE
 
 
 def twolink(*args, cwd=None, timeout=600):
     """The `twolink` command in a subprocess (a fresh interpreter, as a user runs it)."""
     return subprocess.run([sys.executable, "-m", "orchestrator.cli", *args], capture_output=True,
                           text=True, cwd=cwd, timeout=timeout)
+
+
+class HostedFmu:
+    """An FMU extracted to a folder, driven by the C host by variable name."""
+
+    def __init__(self, fmu: Path, folder: Path, host: Path, step: float = 0.01):
+        with zipfile.ZipFile(fmu) as archive:
+            archive.extractall(folder)
+        self.folder, self.host, self.step = folder, host, step
+        self.description = read_model_description(str(fmu))
+        self.variables = {v.name: v for v in self.description.modelVariables}
+
+    def _assignment(self, name: str, value) -> str:
+        var = self.variables[name]
+        if var.type == "Boolean":
+            value = int(value)
+        elif var.type == "Real":
+            value = repr(float(value))  # round-trips exactly through strtod, nan included
+        return f"{TYPE_CODES[var.type]}:{var.valueReference}={value}"
+
+    def command(self, steps: int, outputs: list[str], start_values: dict, finalize: bool = True) -> list[str]:
+        command = [str(self.host)] + ([] if finalize else ["-F"]) + ["-m", self.description.coSimulation.modelIdentifier,
+                   "-g", self.description.guid, "-s", repr(self.step), "-n", str(steps),
+                   "-o", ",".join(str(self.variables[n].valueReference) for n in outputs), str(self.folder)]
+        return command + [self._assignment(name, value) for name, value in start_values.items()]
+
+    def run(self, steps: int, outputs: list[str], start_values: dict, extra_env=None, cwd=None):
+        """Runs the host; returns (CompletedProcess, rows: one {name: value} per line of CSV)."""
+        env = host_environment() | (extra_env or {})
+        result = subprocess.run(self.command(steps, outputs, start_values), env=env, cwd=cwd, capture_output=True,
+                                text=True, timeout=60)
+        lines = result.stdout.splitlines()
+        rows = [dict(zip(["time"] + outputs, map(float, row))) for row in csv.reader(lines[1:])]
+        return result, rows

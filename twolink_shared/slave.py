@@ -37,7 +37,8 @@ _TYPES = {float: Real, int: Integer, bool: Boolean, str: String}
 INITIALIZATION_FAILED = -1  # the `status` output of an instance whose initialization failed
 STATE_FORMAT = 1  # of the FMU state dict (and its serialized JSON): bump when save_state's contents change
 # A configured copy of an FMU (orchestrator.ssp.configured) carries this file in its resources: parameter values by
-# FMI name that replace the start values, for hosts that set no parameter (its modelDescription says the same).
+# FMI name that replace the start values of parameters and inputs, for hosts that set none (its modelDescription
+# says the same).
 CONFIGURATION_FILE = "twolink_configuration.json"
 
 
@@ -71,12 +72,13 @@ class DeclaredSlave(Fmi2Slave):
         self.parameters: dict = {}  # parameter values by FMI name, set before initialization
         self.parameters_given: set = set()  # the names set by the host or the configuration file (not start values)
         self.configured, self.configuration_error = read_configuration(self.resources)
+        self.configured_applied: set = set()
         self.initialization_error: str | None = "exitInitializationMode was not called"
         self.state_error: str | None = None  # a failed fmi2SetFMUstate: steps are refused until one succeeds
         self.last_step_refused = False
 
     def declare(self, var: Variable, causality: str, getter, setter=None):
-        """Register `var` as 'input', 'output' or 'parameter' (fixed) of the FMU."""
+        """Register `var` as 'input', 'output' or 'parameter' (fixed) of the FMU; set it to its configured value."""
         kind = _TYPES[type(var.start)]
         options = dict(description=var.description, getter=getter, setter=setter)
         if causality == "parameter":
@@ -99,17 +101,17 @@ class DeclaredSlave(Fmi2Slave):
             self._ranges[var.name] = (var.minimum, var.maximum)
         variable = kind(var.name, **options)
         self.register_variable(variable)
+        if var.name in self.configured and setter is not None:  # a configured copy's value replaces the start
+            setter(self.configured[var.name])
+            self.configured_applied.add(var.name)
         if kind in self._getters:
             self._getters[kind][variable.value_reference] = getter
             if setter is not None:
                 self._setters[kind][variable.value_reference] = setter
 
     def declare_parameter(self, var: Variable):
-        """Register `var` as a fixed parameter whose value lives in self.parameters (the configured value if any)."""
+        """Register `var` as a fixed parameter whose value lives in self.parameters."""
         self.parameters[var.name] = var.start
-        if var.name in self.configured:
-            self.parameters[var.name] = self.configured[var.name]
-            self.parameters_given.add(var.name)
         self.declare(var, "parameter", getter=lambda: self.parameters[var.name],
                      setter=lambda v: self._set_parameter(var.name, v))
 
@@ -172,7 +174,7 @@ class DeclaredSlave(Fmi2Slave):
     def exit_initialization_mode(self):
         """Calls `initialize`; if it fails the error is logged and every step refused."""
         try:
-            unknown = sorted(set(self.configured) - set(self.parameters))
+            unknown = sorted(set(self.configured) - self.configured_applied)
             if self.configuration_error or unknown:
                 raise ValueError(self.configuration_error or f"{CONFIGURATION_FILE}: {unknown[0]}: no such parameter")
             self.initialize()

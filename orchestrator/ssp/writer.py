@@ -5,12 +5,16 @@ steps the components Jacobi-fashion (all read the outputs of time t, then all st
 so only systems with master "jacobi" are exported: a "gauss-seidel" system would
 silently gain a step of delay between components.
 
-The SSD carries, per component, a connector for every Real/Integer output, every
+Every component with parameters gets its own configured copy of its FMU in the archive
+(orchestrator.ssp.configured): its defaults are the component's values, so that a tool that
+ignores the parameter bindings (FMPy's plain `simulate_ssp`, fmucontainer) still runs the
+scenario. The SSD carries, per component, a connector for every Real/Integer output, every
 connected input and every parameter set, typed explicitly (libcosim requires it),
 and the parameter values inline as an ssv:ParameterSet with names relative to the
 component. The step size goes into the DefaultExperiment as the OSP annotation
 libcosim reads; FMPy's SSP runner reads neither the step nor the parameter
-bindings, so `fmpy_runner.run_ssp_fmpy` passes both in.
+bindings, so `fmpy_runner.run_ssp_fmpy` passes both in (with the configured
+copies, its plain `simulate_ssp` gives the same result).
 """
 from __future__ import annotations
 
@@ -22,6 +26,7 @@ from xml.etree import ElementTree as ET
 from orchestrator.cosim.description import CONNECTED_TYPES, SystemDescription
 from orchestrator.cosim.outputs import atomic_output
 from orchestrator.errors import UserError
+from orchestrator.ssp.configured import start_text, write_configured_copy
 
 SSD_NAME = "SystemStructure.ssd"
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -50,29 +55,32 @@ def write_ssp(system: SystemDescription, path: Path, stop_time: float | None = N
         with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as archive:
             ET.indent(ssd)
             archive.writestr(SSD_NAME, ET.tostring(ssd, encoding="UTF-8", xml_declaration=True))
-            for fmu, resource in resources.items():
-                archive.write(fmu, resource)
+            for component in system.components:
+                resource = resources[component.name]
+                if component.parameters:
+                    write_configured_copy(component.fmu, component.parameters, archive, resource)
+                elif resource not in archive.namelist():
+                    archive.write(component.fmu, resource)
     return Path(path)
 
 
-def _ssv_text(kind: str, value) -> str:
-    """A validated parameter value as SSV text."""
-    if kind == "Real":
-        return repr(float(value))
-    if kind == "Boolean":
-        return "true" if value else "false"
-    return str(value)
-
-
-def _resource_names(system: SystemDescription) -> dict[Path, str]:
-    """FMU file -> its path in the archive, resources/<file name>; one copy per file."""
-    resources = {}
+def _resource_names(system: SystemDescription) -> dict[str, str]:
+    """Component name -> its FMU's path in the archive: resources/<component>_<file name> for a configured
+    copy (a component with parameters), else resources/<file name>, one per file."""
+    resources, files = {}, {}
     for component in system.components:
         fmu = component.fmu.resolve()
+        if component.parameters:
+            resources[component.name] = f"resources/{component.name}_{fmu.name}"
+            continue
         resource = f"resources/{fmu.name}"
-        if resource in resources.values() and resources.get(fmu) != resource:
+        if files.setdefault(resource, fmu) != fmu:
             raise UserError(f"FMU {component.fmu}: another FMU of the same file name is in the system")
-        resources[fmu] = resource
+        resources[component.name] = resource
+    configured = [resources[c.name] for c in system.components if c.parameters]
+    shared = [r for r in configured if list(resources.values()).count(r) > 1]
+    if shared:
+        raise UserError(f"SSP: two components would share the archive's {shared[0]}")
     return resources
 
 
@@ -82,7 +90,7 @@ def _ssd(system: SystemDescription, resources, stop_time) -> ET.Element:
     elements = ET.SubElement(element, _tag("ssd:Elements"))
     for component in system.components:
         connected = {w.input.name for w in system.wires if w.target == component.name}
-        elements.append(_component_element(system, component, connected, resources[component.fmu.resolve()]))
+        elements.append(_component_element(system, component, connected, resources[component.name]))
     if system.wires:
         connections = ET.SubElement(element, _tag("ssd:Connections"))
         for wire in system.wires:
@@ -123,7 +131,7 @@ def _parameter_binding(system: SystemDescription, component) -> ET.Element:
     for name, value in component.parameters.items():
         kind = system.variable(component.name, name).type
         parameter = ET.SubElement(parameters, _tag("ssv:Parameter"), name=name)
-        ET.SubElement(parameter, _tag(f"ssv:{kind}"), value=_ssv_text(kind, value))
+        ET.SubElement(parameter, _tag(f"ssv:{kind}"), value=start_text(kind, value))
     return bindings
 
 
@@ -138,14 +146,32 @@ def _default_experiment(step: float, stop_time: float | None) -> ET.Element:
     return experiment
 
 
+def _read_ssd(path: Path) -> ET.Element:
+    try:
+        with zipfile.ZipFile(path) as archive:
+            return ET.fromstring(archive.read(SSD_NAME))
+    except (OSError, KeyError, zipfile.BadZipFile, ET.ParseError) as error:
+        raise UserError(f"SSP {path}: no readable {SSD_NAME} ({error})") from None
+
+
+def experiment(path: Path) -> tuple[float | None, float | None]:
+    """(communication step, stop time) of the archive's DefaultExperiment, each None if it gives none."""
+    found = _read_ssd(path).find("ssd:DefaultExperiment", NS)
+    if found is None:
+        return None, None
+    algorithm = found.find("ssd:Annotations/ssc:Annotation/osp:Algorithm/osp:FixedStepAlgorithm", NS)
+    try:
+        step = float(algorithm.get("baseStepSize")) if algorithm is not None else None
+        stop = float(found.get("stopTime")) if found.get("stopTime") is not None else None
+    except ValueError as error:
+        raise UserError(f"SSP {path}: DefaultExperiment: {error}") from None
+    return step, stop
+
+
 def output_connectors(path: Path) -> list[tuple[str, str, str, str]]:
     """(column, component, variable, type) of every Real and Integer output connector of the archive's
     SSD, per component Real before Integer, as the master orders its columns."""
-    try:
-        with zipfile.ZipFile(path) as archive:
-            root = ET.fromstring(archive.read(SSD_NAME))
-    except (OSError, KeyError, zipfile.BadZipFile, ET.ParseError) as error:
-        raise UserError(f"SSP {path}: no readable {SSD_NAME} ({error})") from None
+    root = _read_ssd(path)
     outputs = []
     for component in root.iterfind("ssd:System/ssd:Elements/ssd:Component", NS):
         connectors = []

@@ -1,81 +1,27 @@
 """The FMUs run from a C host (tests/fmu/c_host/fmi2_host.c), outside any Python process.
 
-The host runs in an environment made only of orchestrator.host_env.host_environment():
+The host (compiled by the fixture host_binary, tests/conftest.py; driven by helpers.HostedFmu) runs in an environment made only of orchestrator.host_env.host_environment():
 nothing of this test process (PYTHONPATH, the venv, the locale) is inherited, so a pass
 proves those settings are sufficient. The FMU is extracted to a folder whose name has a
 space and a non-ASCII character, as users' folders do.
 """
 from __future__ import annotations
 
-import csv
 import math
-import shutil
 import subprocess
 import sys
-import zipfile
 from pathlib import Path
 
-import fmpy
 import pytest
 import scipy
-from fmpy import read_model_description
+from helpers import HostedFmu
 
 from orchestrator.build import CONTROLLER_FMU, PLANT_FMU
 from orchestrator.host_env import format_host_environment, host_environment
 from plant_fmu.plant import Plant, PlantSettings
 
-HOST_SOURCE = Path(__file__).parent / "c_host" / "fmi2_host.c"
-TYPE_CODES = {"Real": "r", "Integer": "i", "Boolean": "b", "String": "s"}
 STEP = 0.01
 STATE = ["q[1]", "qd[1]", "q[2]", "qd[2]"]
-
-
-@pytest.fixture(scope="session")
-def host_binary(tmp_path_factory) -> Path:
-    """The C host, compiled with the system compiler against FMPy's FMI 2.0 headers."""
-    compiler = shutil.which("cc") or shutil.which("gcc")
-    if compiler is None:
-        pytest.skip("no C compiler (cc or gcc) on PATH: the C host cannot be built")
-    binary = tmp_path_factory.mktemp("c_host") / "fmi2_host"
-    headers = Path(fmpy.__file__).parent / "c-code"
-    build = subprocess.run([compiler, "-std=c99", "-Wall", "-Wextra", "-Werror", f"-I{headers}",
-                            "-o", str(binary), str(HOST_SOURCE), "-ldl"], capture_output=True, text=True)
-    assert build.returncode == 0, f"compiling {HOST_SOURCE.name} failed:\n{build.stderr}"
-    return binary
-
-
-class HostedFmu:
-    """An FMU extracted to a folder, driven by the C host by variable name."""
-
-    def __init__(self, fmu: Path, folder: Path, host: Path):
-        with zipfile.ZipFile(fmu) as archive:
-            archive.extractall(folder)
-        self.folder, self.host = folder, host
-        self.description = read_model_description(str(fmu))
-        self.variables = {v.name: v for v in self.description.modelVariables}
-
-    def _assignment(self, name: str, value) -> str:
-        var = self.variables[name]
-        if var.type == "Boolean":
-            value = int(value)
-        elif var.type == "Real":
-            value = repr(float(value))  # round-trips exactly through strtod, nan included
-        return f"{TYPE_CODES[var.type]}:{var.valueReference}={value}"
-
-    def command(self, steps: int, outputs: list[str], start_values: dict, finalize: bool = True) -> list[str]:
-        command = [str(self.host)] + ([] if finalize else ["-F"]) + ["-m", self.description.coSimulation.modelIdentifier,
-                   "-g", self.description.guid, "-s", repr(STEP), "-n", str(steps),
-                   "-o", ",".join(str(self.variables[n].valueReference) for n in outputs), str(self.folder)]
-        return command + [self._assignment(name, value) for name, value in start_values.items()]
-
-    def run(self, steps: int, outputs: list[str], start_values: dict, extra_env=None, cwd=None):
-        """Runs the host; returns (CompletedProcess, rows: one {name: value} per line of CSV)."""
-        env = host_environment() | (extra_env or {})
-        result = subprocess.run(self.command(steps, outputs, start_values), env=env, cwd=cwd, capture_output=True,
-                                text=True, timeout=60)
-        lines = result.stdout.splitlines()
-        rows = [dict(zip(["time"] + outputs, map(float, row))) for row in csv.reader(lines[1:])]
-        return result, rows
 
 
 @pytest.fixture()

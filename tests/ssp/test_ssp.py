@@ -1,4 +1,5 @@
 """SSP export: the archive, its SSD against the SSP 1.0 schema, FMPy's SSP runner and libcosim against our master."""
+import json
 import subprocess
 import sys
 import zipfile
@@ -6,7 +7,10 @@ from dataclasses import replace
 from xml.etree import ElementTree as ET
 
 import numpy as np
+import pandas as pd
 import pytest
+
+from helpers import twolink
 
 from orchestrator.cosim.description import Component, SystemDescription
 from orchestrator.cosim.master import System
@@ -15,6 +19,7 @@ from orchestrator.ssp.fmpy_runner import run_ssp_fmpy
 from orchestrator.ssp.libcosim_runner import run_ssp_libcosim
 from orchestrator.ssp.writer import NS, SSD_NAME, write_ssp
 from orchestrator.studies.scenario import closed_loop_system
+from twolink_shared.slave import CONFIGURATION_FILE
 
 STEP, STOP = 0.01, 1.5
 CONTROLLER = "FLMPCController.fmu"
@@ -60,19 +65,79 @@ def ssd_root(path):
         return ET.fromstring(archive.read(SSD_NAME))
 
 
-def test_archive_holds_the_ssd_and_one_copy_of_each_fmu(fmu_dir, tmp_path):
-    path = write_ssp(coupled(fmu_dir), tmp_path / "coupled.ssp", stop_time=STOP)
+def test_archive_holds_the_ssd_and_a_configured_copy_per_component_with_parameters(fmu_dir, tmp_path):
+    system = replace(coupled(fmu_dir), components=coupled(fmu_dir).components + (plant(fmu_dir, "c"),),
+                     order=("a", "b", "c"))
+    path = write_ssp(system, tmp_path / "coupled.ssp", stop_time=STOP)
     with zipfile.ZipFile(path) as archive:
         assert archive.testzip() is None
-        assert sorted(archive.namelist()) == [SSD_NAME, "resources/TwoLinkPlant.fmu"]
+        assert sorted(archive.namelist()) == [SSD_NAME, "resources/TwoLinkPlant.fmu", "resources/a_TwoLinkPlant.fmu",
+                                              "resources/b_TwoLinkPlant.fmu"]
         assert archive.read("resources/TwoLinkPlant.fmu") == (fmu_dir / "TwoLinkPlant.fmu").read_bytes()
     components = ssd_root(path).findall("ssd:System/ssd:Elements/ssd:Component", NS)
     assert [(c.get("name"), c.get("source"), c.get("type")) for c in components] == [
-        ("a", "resources/TwoLinkPlant.fmu", "application/x-fmu-sharedlibrary"),
-        ("b", "resources/TwoLinkPlant.fmu", "application/x-fmu-sharedlibrary")]
+        ("a", "resources/a_TwoLinkPlant.fmu", "application/x-fmu-sharedlibrary"),
+        ("b", "resources/b_TwoLinkPlant.fmu", "application/x-fmu-sharedlibrary"),
+        ("c", "resources/TwoLinkPlant.fmu", "application/x-fmu-sharedlibrary")]
     assert [tmp_path / "coupled.ssp"] == list(tmp_path.iterdir())
 
 
+def configured_copy(ssp, component, tmp_path):
+    """The configured copy of `component` in the archive `ssp`, extracted as an .fmu file."""
+    root = ssd_root(ssp)
+    source = root.find(f"ssd:System/ssd:Elements/ssd:Component[@name='{component}']", NS).get("source")
+    copy = tmp_path / f"{component}.fmu"
+    with zipfile.ZipFile(ssp) as archive:
+        copy.write_bytes(archive.read(source))
+    return copy
+
+
+def test_configured_copy_has_the_values_as_start_values_and_in_its_resources(fmu_dir, tmp_path):
+    from fmpy import read_model_description
+
+    description = single(fmu_dir)
+    copy = configured_copy(write_ssp(description, tmp_path / "s.ssp"), "plant", tmp_path)
+    original, configured = (read_model_description(str(f)) for f in (fmu_dir / "TwoLinkPlant.fmu", copy))
+    starts = {v.name: v.start for v in configured.modelVariables}
+    assert starts["tau[1]"] == "300.0" and starts["integrator"] == "rk4" and starts["saturate"] == "false"
+    assert starts["substeps"] == "4" and starts["q_start[1]"] == "0.3"
+    assert starts["m2"] == {v.name: v.start for v in original.modelVariables}["m2"]  # not set: unchanged
+    assert configured.guid != original.guid
+    with zipfile.ZipFile(copy) as archive:
+        assert json.loads(archive.read(f"resources/{CONFIGURATION_FILE}")) == {
+            "parameters": description.components[0].parameters}
+
+
+def plain_fmpy(path):
+    """What an FMPy user runs first: simulate_ssp with nothing but the file (1 s at 10 ms, FMPy's defaults, no
+    parameter set), as a frame like the runners' (FMPy stamps a row with the time its step started, summed up)."""
+    from fmpy.ssp.simulation import simulate_ssp
+
+    result = simulate_ssp(str(path))
+    frame = pd.DataFrame({name: result[name] for name in result.dtype.names if name != "time"})
+    assert np.allclose(result["time"], STEP * np.arange(len(frame)), rtol=0, atol=1e-12)
+    frame.insert(0, "time", STEP * np.arange(1, len(frame) + 1))
+    return frame
+
+
+@pytest.mark.parametrize("system", [single, coupled])
+def test_plain_fmpy_simulate_ssp_runs_the_parameters(fmu_dir, tmp_path, system):
+    """With the configured copies, FMPy's simulate_ssp, which applies no binding, runs the system as set up."""
+    description = system(fmu_dir)
+    path = write_ssp(description, tmp_path / "s.ssp")
+    frame, ours = plain_fmpy(path), run_ssp_fmpy(path, 1.0, STEP)
+    q = [c for c in ours.columns if ".q[" in c]
+    assert len(frame) == len(ours) == 100
+    assert np.allclose(frame[q], ours[q], rtol=0, atol=1e-12)  # the same FMPy loop: round-off at most
+
+
+def test_plain_fmpy_simulate_ssp_runs_the_closed_loop(fmu_dir, tmp_path):
+    description = closed_loop_system(fmu_dir, reference="sine", master="jacobi")  # what export-ssp writes
+    path = write_ssp(description, tmp_path / "loop.ssp")
+    frame = plain_fmpy(path)
+    ours = run_ssp_fmpy(path, 1.0, STEP)
+    assert max_dq(frame[list(ours.columns)], master_run(description, 1.0)) <= 1e-9
+    assert frame["controller.tau[1]"].abs().max() == 200.0 and frame["plant.q[1]"].abs().max() > 0.1  # it moves
 @pytest.mark.parametrize("system", [single, coupled])
 def test_ssd_validates_against_the_ssp_1_0_schema(fmu_dir, tmp_path, system):
     from fmpy.ssp.ssd import validate_tree  # the SSP 1.0 schema FMPy ships
@@ -160,7 +225,7 @@ def test_cli_export_ssp_writes_the_closed_loop(fmu_dir, tmp_path):
     assert result.returncode == 0, result.stderr
     with zipfile.ZipFile(out) as archive:
         ssd = archive.read("SystemStructure.ssd").decode()
-        assert {"resources/FLMPCController.fmu", "resources/TwoLinkPlant.fmu"} <= set(archive.namelist())
+        assert {"resources/controller_FLMPCController.fmu", "resources/TwoLinkPlant.fmu"} <= set(archive.namelist())
     assert 'name="technique"' in ssd and "tech1" in ssd and 'baseStepSize="0.01"' in ssd
 
 
@@ -192,3 +257,21 @@ def test_runners_name_a_file_that_is_no_ssp(tmp_path, runner):
     path.write_text("not a zip")
     with pytest.raises(UserError, match=r"not\.ssp"):
         runner(path, STOP, STEP)
+
+
+@pytest.mark.parametrize("runner, run", [("fmpy", run_ssp_fmpy), ("libcosim", run_ssp_libcosim)])
+def test_cli_run_ssp_writes_the_runners_result(fmu_dir, tmp_path, runner, run):
+    path = write_ssp(coupled(fmu_dir), tmp_path / "s.ssp", stop_time=0.2)  # the archive's stop time and step
+    out = tmp_path / "out.csv"
+    result = twolink("run-ssp", str(path), "--runner", runner, "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    assert np.allclose(pd.read_csv(out), run(path, 0.2, STEP), rtol=0, atol=1e-15)
+
+
+def test_cli_run_ssp_names_what_is_missing(fmu_dir, tmp_path):
+    path = write_ssp(coupled(fmu_dir), tmp_path / "s.ssp")  # no stop time in it
+    result = twolink("run-ssp", str(path), "--out", str(tmp_path / "out.csv"))
+    assert result.returncode == 2 and result.stderr.count("\n") == 1, result.stderr
+    assert "gives no stop time: pass --stop-time" in result.stderr and not (tmp_path / "out.csv").exists()
+    result = twolink("run-ssp", str(tmp_path / "none.ssp"), "--stop-time", "1", "--out", str(tmp_path / "out.csv"))
+    assert result.returncode == 2 and "none.ssp: no such file" in result.stderr
