@@ -3,18 +3,17 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import pandas as pd
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import pandas as pd  # noqa: E402
-
-from orchestrator.cosim import interrupts  # noqa: E402
-from orchestrator.cosim.outputs import OutputSet  # noqa: E402
-from orchestrator.errors import Interrupted  # noqa: E402
-from orchestrator.registry import torque_limits  # noqa: E402
-from orchestrator.studies.metrics import summary  # noqa: E402
-from orchestrator.studies.scenario import closed_loop_system, run_closed_loop  # noqa: E402
+from orchestrator.cosim import interrupts
+from orchestrator.cosim.outputs import OutputSet
+from orchestrator.errors import Interrupted
+from orchestrator.registry import torque_limits
+from orchestrator.studies.metrics import summary
+from orchestrator.studies.scenario import closed_loop_system, run_closed_loop
 
 REFERENCES = ("square", "sine")
 # (technique, mapping): the unconstrained case, the paper's three techniques with its mapping
@@ -60,39 +59,113 @@ def metrics_table(runs: dict, tau_min, tau_max) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=COLUMNS)
 
 
-def figure(runs: dict, reference: str, title: str, tau_min, tau_max):
-    """Laid out like the paper's Fig. 6/7: (a), (b) the angles with the reference, (c), (d) the torques."""
-    fig, axes = plt.subplots(4, 1, figsize=(8, 11), sharex=True)
-    for technique, mapping in PLOTTED:
-        frame = runs[(reference, technique, mapping)]
+# Curves closer than this (rad for q, N.m for the torques) over the whole run are drawn once and said to coincide.
+COINCIDE_TOL = 1e-9
+TORQUE_AXIS_LIMITS = 2.5  # the torque axes span 2.5 x the limits: the limits and the clipping stay readable
+LIMIT_STYLE = {"color": "0.35", "linestyle": "-.", "linewidth": 0.9}
+PLOTTED_SIGNALS = ("plant.q[1]", "plant.q[2]", "controller.tau_mpc[1]", "controller.tau_mpc[2]",
+                   "plant.tau_applied[1]", "plant.tau_applied[2]")
+
+
+def coinciding(runs: dict, reference: str, tol: float = COINCIDE_TOL) -> list[list[tuple[str, str]]]:
+    """PLOTTED cases of `reference` in groups whose angles and torques (asked and applied) differ by at most
+    `tol` at every row (each case joins the first group it matches), in PLOTTED's order."""
+    groups: list[list[tuple[str, str]]] = []
+    for case in PLOTTED:
+        signals = runs[(reference, *case)][list(PLOTTED_SIGNALS)].to_numpy()
+        for group in groups:
+            first = runs[(reference, *group[0])][list(PLOTTED_SIGNALS)].to_numpy()
+            if first.shape == signals.shape and abs(first - signals).max() <= tol:
+                group.append(case)
+                break
+        else:
+            groups.append([case])
+    return groups
+
+
+def group_label(group: list[tuple[str, str]]) -> str:
+    """'tech1, tech2, variable + decoupled' for cases of one mapping, else their labels joined by ' = '."""
+    mappings = {mapping for _, mapping in group}
+    if len(group) > 1 and len(mappings) == 1 and all(t != "unconstrained" for t, _ in group):
+        return f"{', '.join(t for t, _ in group)} + {group[0][1]}"
+    return " = ".join(case_label(*case) for case in group)
+
+
+def figure(runs: dict, reference: str, title: str, tau_min, tau_max) -> Figure:
+    """Laid out like the paper's Fig. 6/7: (a), (b) the angles with the reference, (c), (d) the torques, asked
+    by the MPC (dashed) and applied by the actuator (solid). Cases that coincide (COINCIDE_TOL) are one curve,
+    said so on the figure; a torque axis that cuts off the torque asked says how far it went."""
+    fig = Figure(figsize=(9, 12))
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(4, 1, sharex=True)
+    groups = coinciding(runs, reference)
+    colors = [f"C{i}" for i in range(len(groups))]
+    for group, color in zip(groups, colors):
+        frame = runs[(reference, *group[0])]
         for j, ax in zip((1, 2), axes[:2]):
-            ax.plot(frame["time"], frame[f"plant.q[{j}]"], label=case_label(technique, mapping))
+            ax.plot(frame["time"], frame[f"plant.q[{j}]"], color=color, label=group_label(group))
         for j, ax in zip((1, 2), axes[2:]):
-            ax.step(frame["time"], frame[f"controller.tau_mpc[{j}]"], where="post", linewidth=0.9)
+            ax.step(frame["time"], frame[f"controller.tau_mpc[{j}]"], where="post", color=color, linewidth=0.9,
+                    linestyle="--")
+            ax.step(frame["time"], frame[f"plant.tau_applied[{j}]"], where="post", color=color, linewidth=1.1)
     frame = runs[(reference, *PLOTTED[0])]
     for j, ax in zip((1, 2), axes[:2]):
-        ax.plot(frame["time"], frame[f"controller.r_used[{j}]"], "k--", linewidth=1, label="reference")
+        ax.plot(frame["time"], frame[f"controller.r_used[{j}]"], "k:", linewidth=1.2, label="reference")
         ax.set_ylabel(f"q{j} [rad]")
-        ax.set_title(f"({'ab'[j - 1]}) The angle of link{j}", fontsize=10)
+        ax.set_title(f"({'ab'[j - 1]}) The angle of link {j}", fontsize=10)
     for j, (ax, low, high) in enumerate(zip(axes[2:], tau_min, tau_max), start=1):
-        ax.axhline(high, color="k", linestyle=":", linewidth=1)
-        ax.axhline(low, color="k", linestyle=":", linewidth=1, label="limit (the actuator clips)")
-        ax.set_ylim(2.5 * low, 2.5 * high)
-        ax.set_ylabel(f"tau{j} asked [N.m]")
-        ax.set_title(f"({'cd'[j - 1]}) The torque of input{j}, as the MPC asked it", fontsize=10)
-    axes[0].legend(fontsize=8, ncol=2)
-    axes[3].legend(fontsize=8, loc="lower right")
+        _torque_axis(ax, j, low, high, [(group, runs[(reference, *group[0])]) for group in groups])
+    handles, labels = axes[0].get_legend_handles_labels()
+    styles = [Line2D([], [], color="grey", linestyle="--", linewidth=0.9),
+              Line2D([], [], color="grey", linewidth=1.1), Line2D([], [], **LIMIT_STYLE)]
+    fig.legend(handles + styles, labels + ["torque asked (MPC)", "torque applied (actuator)", "torque limit"],
+               loc="upper center", ncol=3, fontsize=8, bbox_to_anchor=(0.5, 0.97))
     axes[3].set_xlabel("time [s]")
     fig.suptitle(title)
-    fig.tight_layout()
+    fig.text(0.5, 0.005, _coincidence_note(runs, reference, groups), ha="center", va="bottom", fontsize=8, wrap=True)
+    fig.tight_layout(rect=(0, 0.035, 1, 0.935))
     return fig
 
 
+def _torque_axis(ax, joint: int, low: float, high: float, drawn: list):
+    """Limits, range and the clipping note of the torque axis of `joint`; `drawn`: (group, frame) plotted."""
+    for limit in (low, high):
+        ax.axhline(limit, **LIMIT_STYLE)
+    bottom, top = TORQUE_AXIS_LIMITS * low, TORQUE_AXIS_LIMITS * high
+    ax.set_ylim(bottom, top)
+    ax.set_ylabel(f"tau{joint} [N.m]")
+    ax.set_title(f"({'cd'[joint - 1]}) The torque of input {joint}: asked (dashed), applied (solid)", fontsize=10)
+    beyond = [(float(frame[f"controller.tau_mpc[{joint}]"].abs().max()), group) for group, frame in drawn]
+    clipped = sorted(((peak, group) for peak, group in beyond if peak > min(-bottom, top)), key=lambda b: -b[0])
+    if clipped:
+        text = "; ".join(f"{group_label(group)} asked up to {peak:.0f} N.m" for peak, group in clipped)
+        ax.text(0.01, 0.97, f"axis clipped at {bottom:.0f} / {top:.0f} N.m: {text}", transform=ax.transAxes,
+                va="top", fontsize=7.5, bbox={"facecolor": "white", "edgecolor": "0.6", "alpha": 0.9})
+
+
+def _coincidence_note(runs: dict, reference: str, groups: list) -> str:
+    """What the figure draws as one curve, and the closest of the curves it draws apart."""
+    shared = [group_label(group) for group in groups if len(group) > 1]
+    text = (f"One curve for {'; '.join(shared)}: their angles and torques coincide (max |difference| <= "
+            f"{COINCIDE_TOL:g} rad and N.m over the whole run)." if shared else
+            f"No two cases coincide within {COINCIDE_TOL:g} rad and N.m.")
+    q = ["plant.q[1]", "plant.q[2]"]
+    apart = [(float(abs(runs[(reference, *a[0])][q].to_numpy() - runs[(reference, *b[0])][q].to_numpy()).max()),
+              a, b) for i, a in enumerate(groups) for b in groups[i + 1:]]
+    if apart:
+        dq, a, b = min(apart, key=lambda pair: pair[0])
+        text += f" Closest curves drawn apart: {group_label(a)} and {group_label(b)}, max |dq| = {dq:.2g} rad."
+    return text
+
+
 def save_figure(fig, path: Path):
+    """Writes `fig` as PNG; a pyplot figure (one with a manager) is closed after."""
     try:
         fig.savefig(path, format="png", dpi=110)
     finally:
-        plt.close(fig)
+        if fig.canvas.manager is not None:
+            import matplotlib.pyplot as plt
+            plt.close(fig)
 
 
 # What a previous version or a user may have left in the folder that looks like the comparison's output.
