@@ -43,7 +43,8 @@ CONFIGURATION_FILE = "twolink_configuration.json"
 
 
 def read_configuration(resources: str | None) -> tuple[dict, str | None]:
-    """(parameter values, None) from the FMU's configuration file; ({}, None) without one; ({}, reason) if unreadable."""
+    """(parameter values, None) from the FMU's configuration file; ({}, None) without one; ({}, reason) if
+    it cannot be read."""
     path = Path(resources or ".") / CONFIGURATION_FILE
     if resources is None or not path.is_file():
         return {}, None

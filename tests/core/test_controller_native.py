@@ -65,7 +65,8 @@ def test_compiled_step_agrees_with_the_python_step_over_closed_loops(lib, techni
 
 
 @pytest.mark.parametrize("changes", [{"tail": "hold"}, {"Nu": 5, "technique": "tech1"}, {"Nu": 10},
-                                     {"Nu": 16, "tail": "hold"}, {"N1": 1, "N2": 12, "lambda_": 1e-6}, {"delay_compensation": True},
+                                     {"Nu": 16, "tail": "hold"}, {"N1": 1, "N2": 12, "lambda_": 1e-6},
+                                     {"delay_compensation": True},
                                      {"tau_min": (-50.0, -20.0), "tau_max": (80.0, 20.0), "mapping": "decoupled"}])
 def test_compiled_step_agrees_over_other_settings(lib, changes):
     closed_loop(*pair(ControllerSettings(**changes), lib), "sine")

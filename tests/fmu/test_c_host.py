@@ -1,9 +1,10 @@
 """The FMUs run from a C host (tests/fmu/c_host/fmi2_host.c), outside any Python process.
 
-The host (compiled by the fixture host_binary, tests/conftest.py; driven by helpers.HostedFmu) runs in an environment made only of orchestrator.host_env.host_environment():
-nothing of this test process (PYTHONPATH, the venv, the locale) is inherited, so a pass
-proves those settings are sufficient. The FMU is extracted to a folder whose name has a
-space and a non-ASCII character, as users' folders do.
+The host (compiled by the fixture host_binary in tests/conftest.py, driven by helpers.HostedFmu)
+runs in an environment made only of orchestrator.host_env.host_environment(): nothing of this
+test process (PYTHONPATH, the venv, the locale) is inherited, so a pass proves those settings
+are sufficient. The FMU is extracted to a folder whose name has a space and a non-ASCII
+character, as users' folders do.
 """
 from __future__ import annotations
 

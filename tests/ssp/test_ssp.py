@@ -14,7 +14,7 @@ from helpers import twolink
 
 from orchestrator.cosim.description import Component, SystemDescription
 from orchestrator.cosim.master import System
-from orchestrator.errors import UserError
+from orchestrator.errors import FmuStepRefused, UserError
 from orchestrator.ssp.fmpy_runner import run_ssp_fmpy
 from orchestrator.ssp.libcosim_runner import run_ssp_libcosim
 from orchestrator.ssp.writer import NS, SSD_NAME, write_ssp
@@ -275,3 +275,17 @@ def test_cli_run_ssp_names_what_is_missing(fmu_dir, tmp_path):
     assert "gives no stop time: pass --stop-time" in result.stderr and not (tmp_path / "out.csv").exists()
     result = twolink("run-ssp", str(tmp_path / "none.ssp"), "--stop-time", "1", "--out", str(tmp_path / "out.csv"))
     assert result.returncode == 2 and "none.ssp: no such file" in result.stderr
+
+
+def test_configured_copy_with_an_unknown_name_fails_initialization_naming_it(fmu_dir, tmp_path):
+    copy = configured_copy(write_ssp(single(fmu_dir), tmp_path / "s.ssp"), "plant", tmp_path)
+    broken = tmp_path / "broken.fmu"
+    with zipfile.ZipFile(copy) as source, zipfile.ZipFile(broken, "w") as target:
+        for info in source.infolist():
+            data = source.read(info)
+            if info.filename == f"resources/{CONFIGURATION_FILE}":
+                data = json.dumps({"parameters": {"m7": 1.0}}).encode()
+            target.writestr(info, data)
+    description = SystemDescription((Component("plant", broken, "TwoLinkPlant", {}),), step=STEP, master="jacobi")
+    with pytest.raises(FmuStepRefused, match=rf"initialization failed: {CONFIGURATION_FILE}: m7: no such parameter"):
+        master_run(description, 0.05)
