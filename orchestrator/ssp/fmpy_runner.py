@@ -1,6 +1,8 @@
 """An SSP archive (orchestrator.ssp.writer) run in FMPy's SSP runner, with the help it needs: FMPy 0.3.32 ignores the
 SSD's parameter bindings and step size (both passed in here), sets a Boolean to `value != 0.0` and a String not at
-all (typed values, strings set by hand)."""
+all (typed values, strings set by hand). Archives of orchestrator.ssp.writer also run right in FMPy's plain
+`simulate_ssp` (their configured FMU copies: orchestrator.ssp.configured); this runner gives the same numbers and
+reads archives of other writers too."""
 from __future__ import annotations
 
 from contextlib import contextmanager
@@ -10,7 +12,7 @@ import numpy as np
 import pandas as pd
 
 from orchestrator.cosim.master import communication_steps
-from orchestrator.errors import UserError
+from orchestrator.errors import FmuStepRefused, UserError
 from orchestrator.ssp.writer import output_connectors
 
 
@@ -20,6 +22,7 @@ def run_ssp_fmpy(path: Path, stop_time: float, step: float) -> pd.DataFrame:
     FMPy 0.3.32 starts every connector at 0.0, so in the first step a connected input
     sees 0.0 where libcosim and our master pass the output's value at t = 0.
     """
+    from fmpy.fmi1 import FMICallException
     from fmpy.ssp import simulation
     from fmpy.ssp.ssd import find_components
 
@@ -29,8 +32,11 @@ def run_ssp_fmpy(path: Path, stop_time: float, step: float) -> pd.DataFrame:
     parameters = _fmpy_parameter_set(components)
     with _fmpy_sets_strings(simulation):
         # it steps while t < stop_time with t summed up: half a step short gives exactly `steps` steps
-        result = simulation.simulate_ssp(str(path), stop_time=(steps - 0.5) * step, step_size=step,
-                                         parameter_set=parameters)
+        try:
+            result = simulation.simulate_ssp(str(path), stop_time=(steps - 0.5) * step, step_size=step,
+                                             parameter_set=parameters)
+        except FMICallException as error:  # FMPy's runner keeps no log: the FMI call and its status
+            raise FmuStepRefused(f"SSP {path}: FMPy: {error}") from None
     # its rows are stamped with the time a step started, not the time of the values
     frame = pd.DataFrame({column: result[column] for column, *_ in outputs})
     frame.insert(0, "time", step * np.arange(1, steps + 1))

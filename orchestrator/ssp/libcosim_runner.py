@@ -6,7 +6,7 @@ from pathlib import Path
 import pandas as pd
 
 from orchestrator.cosim.master import communication_steps
-from orchestrator.errors import UserError
+from orchestrator.errors import FmuStepRefused, UserError
 from orchestrator.ssp.writer import output_connectors
 
 
@@ -35,7 +35,8 @@ def run_ssp_libcosim(path: Path, stop_time: float, step: float) -> pd.DataFrame:
     rows = []
     for k in range(1, steps + 1):
         if not execution.step():
-            raise RuntimeError(f"libcosim: step {k} of {path} failed ({get_last_error_message()})")
+            raise FmuStepRefused(f"SSP {path}: libcosim: step {k} at t = {(k - 1) * step:g} s failed "
+                                 f"({get_last_error_message().strip()})")
         rows.append([k * step] + [value for index, kind, refs, _ in groups for value in read[kind](index, refs)])
     return pd.DataFrame(rows, columns=["time"] + [column for *_, columns in groups for column in columns])
 

@@ -289,3 +289,13 @@ def test_configured_copy_with_an_unknown_name_fails_initialization_naming_it(fmu
     description = SystemDescription((Component("plant", broken, "TwoLinkPlant", {}),), step=STEP, master="jacobi")
     with pytest.raises(FmuStepRefused, match=rf"initialization failed: {CONFIGURATION_FILE}: m7: no such parameter"):
         master_run(description, 0.05)
+
+
+@pytest.mark.parametrize("runner", ["fmpy", "libcosim"])
+def test_cli_run_ssp_reports_a_refused_step_in_one_line(fmu_dir, tmp_path, runner):
+    path = write_ssp(closed_loop_system(fmu_dir, master="jacobi"), tmp_path / "loop.ssp")
+    out = tmp_path / "out.csv"
+    result = twolink("run-ssp", str(path), "--runner", runner, "--step", "0.004", "--stop-time", "0.04",
+                     "--out", str(out))  # 4 ms does not divide the controller's Ts = 10 ms
+    assert result.returncode == 2 and result.stderr.startswith(f"twolink run-ssp: error: SSP {path}: "), result.stderr
+    assert "Traceback" not in result.stderr and not out.exists()
