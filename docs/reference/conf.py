@@ -1,15 +1,22 @@
-"""Sphinx configuration of the API reference: `make docs` builds it into build/docs/, failing on any warning."""
+"""Sphinx configuration of the manual: `make docs` builds it into build/docs/, failing on any warning.
+
+The CLI page and the FMUs' variables are generated at build time from the code (_ext/generated.py).
+"""
 import dataclasses
 import sys
 from pathlib import Path
 
 from sphinx.util import logging
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parents[1]))
+sys.path.insert(0, str(HERE / "_ext"))
 
 project = "twolink-flmpc"
-extensions = ["sphinx.ext.autodoc", "numpydoc"]
-exclude_patterns = ["_build"]
+extensions = ["sphinx.ext.autodoc", "numpydoc", "myst_parser", "generated"]
+exclude_patterns = ["_build", "_ext"]
+source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
+myst_heading_anchors = 3
 html_theme = "alabaster"
 autodoc_member_order = "bysource"
 autodoc_typehints = "none"  # numpydoc's sections say the types
@@ -28,7 +35,8 @@ numpydoc_validation_exclude = {r"\.__\w+__$", r"\._\w+$", r"^orchestrator\.Syste
 
 
 def declared_parameters(app, what, name, obj, options, lines):
-    """A settings dataclass's Parameters section from its declarations (declarations/): one source for both."""
+    """A settings dataclass's Parameters section from its declarations (twolink_shared/declarations.py): one
+    source for both. A dataclass with no declarations documents its fields in its own Parameters section."""
     if what != "class" or not dataclasses.is_dataclass(obj) or any(line.strip() == "Parameters" for line in lines):
         return
     section = ["", "Parameters", "----------"]
@@ -38,7 +46,8 @@ def declared_parameters(app, what, name, obj, options, lines):
             section += [f"{field.name} : {cls.__name__}", f"    Its parameters under ``{prefix}``."]
             continue
         if "declared" not in field.metadata:
-            section += [f"{field.name}", "    See the class description."]
+            logging.getLogger(__name__).warning(f"{name}.{field.name}: a field neither declared nor documented "
+                                                f"in a Parameters section")
             continue
         declared = field.metadata["declared"]
         kind = f"pair of {declared.kind.__name__}" if declared.pair else declared.kind.__name__

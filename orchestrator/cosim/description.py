@@ -44,7 +44,25 @@ FITS = {"Real": lambda value: _is_number(value) and math.isfinite(value),
 
 @dataclass(frozen=True)
 class Component:
-    """One FMU instance: its name, its FMU file, the model it must be (None: any), parameter values by FMI name."""
+    """One FMU instance of a system: its name, its FMU file, the model it must be, its parameter values.
+
+    Parameters
+    ----------
+    name : str
+        The instance's name, unique in the system and without ``.``: connections, ``order``, ``--param``
+        and the result's columns (``plant.q[1]``) name variables as ``name.variable``.
+    fmu : pathlib.Path or str
+        The FMU file. In a JSON file, relative to the file's folder.
+    model : str or None
+        The ``modelName`` the FMU's modelDescription must have (``TwoLinkPlant``, ``FLMPCController``), or
+        None (the default) to accept any model. A project model's parameters are also checked against
+        its declarations (range, cross-setting rules such as ``N2 >= N1``) before the FMU is loaded.
+    parameters : dict
+        Values set before initialization, by FMI variable name (``{"lambda": 1e-3, "tau_max[1]": 150.0}``):
+        parameters, or inputs' start values. A value must fit the variable's FMI type without conversion
+        (a JSON ``2.0`` is no Integer, ``"1"`` no Real; true/false for a Boolean). Default: none, the
+        FMU's own start values.
+    """
     name: str
     fmu: Path
     model: str | None = None
@@ -65,7 +83,31 @@ class Wire(NamedTuple):
 
 @dataclass(frozen=True)
 class SystemDescription:
-    """Components, connections ('component.variable' output -> input), communication step, ordering, stepping order."""
+    """A system of FMU instances the master co-simulates: components, connections, step, master, order.
+
+    Constructing one validates it against the FMUs' modelDescriptions (see the module docstring); a problem
+    is a one-line UserError naming the component, variable or file.
+
+    Parameters
+    ----------
+    components : sequence of Component
+        The FMU instances, at least one, with unique names.
+    connections : sequence of (str, str)
+        Pairs ``("source.output", "target.input")``: after each communication step the master sets the
+        input to the output's value. Both ends Real, or both Integer; each input connected once; an input
+        left unconnected keeps its start value. Default: none.
+    step : float
+        The communication step in s, > 0 (default 0.01). It must divide the controller's sampling time
+        ``Ts`` when a controller is in the system.
+    master : str
+        How the master orders a communication step: ``"gauss-seidel"`` (default) steps the components one
+        after the other in ``order`` and hands each one's outputs on before the next steps (no delay from
+        controller to plant); ``"jacobi"`` steps all from the same values, then exchanges (what FMPy's SSP
+        runner and libcosim do: the plant sees the controller's torque one step late).
+    order : sequence of str or None
+        The components' names in the order they step (each once). None (default): the order of
+        ``components``. Only the ``gauss-seidel`` master depends on it.
+    """
     components: tuple[Component, ...]
     connections: tuple[tuple[str, str], ...] = ()
     step: float = 0.01
