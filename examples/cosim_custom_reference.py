@@ -4,7 +4,8 @@
 
 The controller FMU's built-in reference is shaped by its parameters (`twolink parameters
 FLMPCController` lists them): here a slow sine about a bent arm. The FMUs are built into
-$TWOLINK_FMU_DIR (default fmus/) if they are not there. Writes custom_reference.csv.
+$TWOLINK_FMU_DIR (default: the repository's fmus/, wherever this runs from) if they are not there.
+Writes custom_reference.csv into the current folder.
 """
 import os
 import sys
@@ -13,7 +14,7 @@ from pathlib import Path
 from orchestrator import build_fmus, simulate
 
 stop_time = float(sys.argv[1] if len(sys.argv) > 1 else os.environ.get("TWOLINK_STOP_TIME", 6.0))
-fmu_dir = Path(os.environ.get("TWOLINK_FMU_DIR", "fmus"))
+fmu_dir = Path(os.environ.get("TWOLINK_FMU_DIR", Path(__file__).resolve().parents[1] / "fmus"))
 if not (fmu_dir / "FLMPCController.fmu").exists():
     build_fmus(fmu_dir)
 

@@ -3,7 +3,8 @@
     python examples/model_mismatch.py [STOP_TIME]   # s, default 8 (or $TWOLINK_STOP_TIME)
 
 The plant FMU's `m2` and the controller FMU's `arm.m2` (its FL model) are separate parameters:
-set one and not the other. Through the FMUs (built into $TWOLINK_FMU_DIR, default fmus/, if missing).
+set one and not the other. Through the FMUs (built into $TWOLINK_FMU_DIR, default: the repository's fmus/,
+if missing).
 """
 import os
 import sys
@@ -15,7 +16,7 @@ from orchestrator import build_fmus, simulate
 from plant_fmu import ArmParameters
 
 stop_time = float(sys.argv[1] if len(sys.argv) > 1 else os.environ.get("TWOLINK_STOP_TIME", 8.0))
-fmu_dir = Path(os.environ.get("TWOLINK_FMU_DIR", "fmus"))
+fmu_dir = Path(os.environ.get("TWOLINK_FMU_DIR", Path(__file__).resolve().parents[1] / "fmus"))
 if not (fmu_dir / "TwoLinkPlant.fmu").exists():
     build_fmus(fmu_dir)
 

@@ -23,7 +23,7 @@ if len(sys.argv) > 1:
 else:
     from orchestrator import build_fmus, simulate
 
-    fmu_dir = Path(os.environ.get("TWOLINK_FMU_DIR", "fmus"))
+    fmu_dir = Path(os.environ.get("TWOLINK_FMU_DIR", Path(__file__).resolve().parents[1] / "fmus"))
     if not (fmu_dir / "TwoLinkPlant.fmu").exists():
         build_fmus(fmu_dir)
     stop_time = float(os.environ.get("TWOLINK_STOP_TIME", 8.0))
