@@ -1,10 +1,10 @@
 """Every example script and the notebook in examples/ runs, with short stop times, so they never rot."""
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
 
-import nbclient
 import nbformat
 import pytest
 
@@ -40,12 +40,21 @@ def test_plot_result_reads_a_file_of_the_command(fmu_dir, tmp_path):
     assert (tmp_path / "fig6_like.png").stat().st_size > 10_000
 
 
-def test_notebook_runs(fmu_dir, tmp_path, monkeypatch):
-    for name, value in example_environment(fmu_dir).items():
-        monkeypatch.setenv(name, value)
-    notebook = nbformat.read(EXAMPLES / "paper_comparison.ipynb", as_version=4)
-    nbclient.NotebookClient(notebook, timeout=120, kernel_name="python3",
-                            resources={"metadata": {"path": str(tmp_path)}}).execute()
+def test_notebook_runs_with_the_documented_command(fmu_dir, tmp_path):
+    """`jupyter execute examples/paper_comparison.ipynb` (the notebook's own words) in a copy of the layout: it
+    runs in examples/, uses the repository's fmus/ and leaves no examples/fmus/ behind."""
+    examples, fmus = tmp_path / "examples", tmp_path / "fmus"
+    examples.mkdir()
+    shutil.copytree(fmu_dir, fmus)
+    shutil.copy(EXAMPLES / "paper_comparison.ipynb", examples)
+    environment = {name: value for name, value in example_environment(fmu_dir).items() if name != "TWOLINK_FMU_DIR"}
+    done = subprocess.run([str(Path(sys.executable).parent / "jupyter"), "execute", "--inplace",
+                           "examples/paper_comparison.ipynb"], cwd=tmp_path, env=environment,
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert sorted(path.name for path in examples.iterdir()) == ["paper_comparison.ipynb"]
+    assert sorted(path.name for path in fmus.iterdir()) == sorted(path.name for path in fmu_dir.iterdir())
+    notebook = nbformat.read(examples / "paper_comparison.ipynb", as_version=4)
     errors = [output for cell in notebook.cells if cell.cell_type == "code" for output in cell.outputs
               if output.output_type == "error"]
     assert not errors
