@@ -1,20 +1,39 @@
 # The README's two commands: `make demo` (set up, build, run the main job) and `make test`.
 PYTHON ?= python3
-VENV := .venv
+# The venv installs the versions pinned in constraints.txt (`make lock` refreshes it). CONSTRAINTS= (empty)
+# installs the newest versions pyproject.toml's bounds allow, into a venv of its own: make test CONSTRAINTS=
+CONSTRAINTS ?= constraints.txt
+VENV ?= $(if $(CONSTRAINTS),.venv,.venv-newest)
 BIN := $(VENV)/bin
 RESULTS ?= results
+EXTRAS := test,cluster,docs,notebook
+PIP_INSTALL = $(BIN)/python -m pip install --quiet $(if $(CONSTRAINTS),--constraint $(CONSTRAINTS))
 
 # The public API's modules whose docstring examples make doctest runs.
 PUBLIC_MODULES := orchestrator/api.py orchestrator/cosim/master.py controller_fmu/core.py controller_fmu/reference.py \
                   plant_fmu/plant.py plant_fmu/model.py
 
-.PHONY: demo test bench mutate clean docs doctest typecheck
+.PHONY: demo test bench mutate clean docs doctest typecheck lock
 
-$(BIN)/.installed: pyproject.toml
+$(BIN)/.installed: pyproject.toml $(CONSTRAINTS)
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,cluster,docs]'
+	$(PIP_INSTALL) -e '.[$(EXTRAS)]'
 	touch $@
+
+# constraints.txt: every package of a fresh venv with every extra, at the newest versions the bounds allow
+# (pip freeze, without the project itself). Commit it after `make test` passed on it.
+LOCK_VENV := build/lock-venv
+lock:
+	rm -rf $(LOCK_VENV)
+	$(PYTHON) -m venv $(LOCK_VENV)
+	$(LOCK_VENV)/bin/python -m pip install --quiet --upgrade pip
+	$(LOCK_VENV)/bin/python -m pip install --quiet -e '.[$(EXTRAS),mutation]'
+	{ echo "# The versions make and CI install (pip --constraint); written by 'make lock' on Python" \
+	       "$$($(LOCK_VENV)/bin/python -c 'import platform; print(platform.python_version())')."; \
+	  $(LOCK_VENV)/bin/python -m pip freeze --exclude-editable; } > constraints.txt.new
+	mv constraints.txt.new constraints.txt
+	rm -rf $(LOCK_VENV)
 
 demo: $(BIN)/.installed
 	$(BIN)/twolink build
@@ -24,8 +43,9 @@ demo: $(BIN)/.installed
 test: $(BIN)/.installed doctest typecheck docs
 	$(BIN)/python -m pytest -q
 
-# The API reference from the docstrings into build/docs/; any warning (a broken reference, a public name
-# without a docstring or with parameters it does not document) fails it.
+# The manual (docs/reference/: the API from the docstrings, the CLI and the FMUs' variables generated from
+# the code) into build/docs/; any warning (a broken reference, a public name without a docstring or with
+# parameters it does not document, an option without help) fails it.
 docs: $(BIN)/.installed
 	$(BIN)/python -m sphinx -W --keep-going -q -b html docs/reference build/docs
 
@@ -50,7 +70,7 @@ MUTANTS ?=
 CHILDREN ?= 2
 
 $(BIN)/.mutmut: $(BIN)/.installed
-	$(BIN)/python -m pip install --quiet -e '.[test,cluster,docs,mutation]'
+	$(PIP_INSTALL) -e '.[$(EXTRAS),mutation]'
 	touch $@
 
 mutate: $(BIN)/.mutmut
@@ -58,4 +78,4 @@ mutate: $(BIN)/.mutmut
 	$(BIN)/python tools/mutation_scores.py
 
 clean:
-	rm -rf $(VENV) $(RESULTS) fmus/*.fmu mutants mutants-run.log
+	rm -rf .venv .venv-newest $(RESULTS) fmus/*.fmu mutants mutants-run.log
