@@ -119,7 +119,7 @@ def fmu_lines(model: str) -> list[str]:
     order = {"input": 0, "output": 1, "parameter": 2}
     rows = sorted(fmu_variables(model), key=lambda row: order.get(row["causality"], 3))
     lines = [".. list-table::", "   :header-rows: 1", "   :widths: 16 9 8 7 9 10 41", "",
-             "   * - name", "     - causality", "     - type", "     - unit", "     - start", "     - range",
+             "   * - name", "     - causality", "     - type", "     - unit", "     - start (default)", "     - range",
              "     - description"]
     for row in rows:
         cells = [f"``{row['name']}``", row["causality"], row["type"], row["unit"],
