@@ -13,7 +13,7 @@ PIP_INSTALL = $(BIN)/python -m pip install --quiet $(if $(CONSTRAINTS),--constra
 PUBLIC_MODULES := orchestrator/api.py orchestrator/cosim/master.py controller_fmu/core.py controller_fmu/reference.py \
                   plant_fmu/plant.py plant_fmu/model.py
 
-.PHONY: demo test bench mutate clean docs doctest typecheck lock
+.PHONY: demo test bench mutate clean docs doctest typecheck
 
 $(BIN)/.installed: pyproject.toml $(CONSTRAINTS)
 	$(PYTHON) -m venv $(VENV)
@@ -24,6 +24,7 @@ $(BIN)/.installed: pyproject.toml $(CONSTRAINTS)
 # constraints.txt: every package of a fresh venv with every extra, at the newest versions the bounds allow
 # (pip freeze, without the project itself). Commit it after `make test` passed on it.
 LOCK_VENV := build/lock-venv
+.PHONY: lock
 lock:
 	rm -rf $(LOCK_VENV)
 	$(PYTHON) -m venv $(LOCK_VENV)
@@ -78,4 +79,4 @@ mutate: $(BIN)/.mutmut
 	$(BIN)/python tools/mutation_scores.py
 
 clean:
-	rm -rf .venv .venv-newest $(RESULTS) fmus/*.fmu mutants mutants-run.log
+	rm -rf $(VENV) $(RESULTS) fmus/*.fmu mutants mutants-run.log
