@@ -46,9 +46,10 @@ test: $(BIN)/.installed doctest typecheck docs
 
 # The manual (docs/reference/: the API from the docstrings, the CLI and the FMUs' variables generated from
 # the code) into build/docs/; any warning (a broken reference, a public name without a docstring or with
-# parameters it does not document, an option without help) fails it.
+# parameters it does not document, an option without help) fails it. -E: read every page anew, the generated
+# ones come from code Sphinx does not watch.
 docs: $(BIN)/.installed
-	$(BIN)/python -m sphinx -W --keep-going -q -b html docs/reference build/docs
+	$(BIN)/python -m sphinx -E -W --keep-going -q -b html docs/reference build/docs
 
 doctest: $(BIN)/.installed
 	$(BIN)/python -m pytest -q -p no:cacheprovider --doctest-modules $(PUBLIC_MODULES)

@@ -71,6 +71,8 @@ def test_option_text_says_choices_default_and_escapes_markup(generated):
     action = parser.add_argument("--fmus", choices=("a", "b"), default="a", help="every fmus/*.fmu or name_")
     text = generated.option_text(parser, action)
     assert text == r"every fmus/\*.fmu or name\_ One of ``a``, ``b``. Default ``a``."
+    pair = parser.add_argument("--q-start", nargs=2, metavar=("Q1", "Q2"))
+    assert generated.option_signature(parser, pair) == "--q-start Q1 Q2"  # as --help shows it
 
 
 @pytest.mark.parametrize("model", MODELS)

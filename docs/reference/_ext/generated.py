@@ -48,14 +48,14 @@ def documented_actions(parser: argparse.ArgumentParser) -> list[argparse.Action]
     return [a for a in parser._actions if not isinstance(a, (argparse._HelpAction, argparse._SubParsersAction))]
 
 
-def option_signature(action: argparse.Action) -> str:
-    """`--stop-time STOP_TIME`, `--flag`, `fmus`: what the option directive shows."""
+def option_signature(parser: argparse.ArgumentParser, action: argparse.Action) -> str:
+    """`--stop-time STOP_TIME`, `--q-start Q1 Q2`, `--flag`, `fmus`: what the option directive shows, with
+    the metavar `--help` shows."""
     if not action.option_strings:
         return action.metavar or action.dest
     if action.nargs == 0:
         return ", ".join(action.option_strings)
-    metavar = action.metavar or (f"{{{','.join(map(str, action.choices))}}}" if action.choices
-                                 else action.dest.upper())
+    metavar = parser._get_formatter()._format_args(action, action.dest.upper())
     return ", ".join(f"{name} {metavar}" for name in action.option_strings)
 
 
@@ -87,8 +87,8 @@ def cli_lines(parser: argparse.ArgumentParser) -> list[str]:
         for action in documented_actions(sub):
             text = option_text(sub, action)
             if not action.help:
-                LOGGER.warning(f"twolink {name} {option_signature(action)}: an option without a help text")
-            lines += [f".. option:: {option_signature(action)}", "", f"   {text or '(no help text)'}", ""]
+                LOGGER.warning(f"twolink {name} {option_signature(sub, action)}: an option without a help text")
+            lines += [f".. option:: {option_signature(sub, action)}", "", f"   {text or '(no help text)'}", ""]
     return lines
 
 
