@@ -6,7 +6,7 @@ Directives (each reads the code at build time, so the pages cannot drift from it
   option: its names, metavar, choices, default and help text. An option without help is a warning
   (an error under ``make docs``' -W).
 - ``.. twolink-fmu:: MODEL`` a table of every variable the FMU's modelDescription declares (name,
-  causality, type, unit, start, range, description), from the pythonfmu slave's own ``to_xml``.
+  causality, type, unit, start value (the default), range, description), from the pythonfmu slave's own ``to_xml``.
 - ``.. twolink-module-doc:: MODULE`` a module docstring written as plain text (indented blocks are
   examples): the documented formats of the system description and the sweep SPEC.
 
@@ -68,7 +68,7 @@ def option_text(parser: argparse.ArgumentParser, action: argparse.Action) -> str
     if action.option_strings and action.nargs != 0 and action.default not in (None, [], argparse.SUPPRESS) \
             and "default" not in help_text:
         extra.append(f"Default ``{action.default}``.")
-    if action.__class__.__name__ == "_AppendAction":
+    if isinstance(action, argparse._AppendAction):
         extra.append("Repeatable.")
     return " ".join([escaped(help_text)] + extra).strip()
 
@@ -118,9 +118,9 @@ def fmu_lines(model: str) -> list[str]:
     """A list table of the model's variables, inputs and outputs first, then its parameters."""
     order = {"input": 0, "output": 1, "parameter": 2}
     rows = sorted(fmu_variables(model), key=lambda row: order.get(row["causality"], 3))
+    header = ["name", "causality", "type", "unit", "start (default)", "range", "description"]
     lines = [".. list-table::", "   :header-rows: 1", "   :widths: 16 9 8 7 9 10 41", "",
-             "   * - name", "     - causality", "     - type", "     - unit", "     - start (default)", "     - range",
-             "     - description"]
+             f"   * - {header[0]}", *(f"     - {title}" for title in header[1:])]
     for row in rows:
         cells = [f"``{row['name']}``", row["causality"], row["type"], row["unit"],
                  f"``{row['start']}``" if row["start"] else "", _range(row), escaped(row["description"])]
@@ -146,7 +146,7 @@ class _Generated(SphinxDirective):
         raise NotImplementedError
 
     def run(self):
-        node = nodes.section() if self.name == "twolink-cli" else nodes.container()
+        node = nodes.section()  # a holder: its children (sections of the CLI page's commands among them) go in
         nested_parse_with_titles(self.state, StringList(self.lines(), source=self.name), node)
         return node.children
 
