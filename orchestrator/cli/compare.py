@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from orchestrator.cli.options import DEFAULT_FMU_DIR, positive_number
+from orchestrator.cli.options import DEFAULT_FMU_DIR, MASTER_HELP, positive_number
 
 
 def cmd_compare(args) -> int:
@@ -29,9 +29,10 @@ def add_parsers(sub) -> None:
                                    "figure succeeded (nothing on an error or Ctrl-C); the files a previous "
                                    "comparison wrote there (listed in OUT/.twolink-files) and this one does not "
                                    "are removed; other files are left and named.")
-    p.add_argument("--fmu-dir", default=str(DEFAULT_FMU_DIR))
+    p.add_argument("--fmu-dir", default=str(DEFAULT_FMU_DIR), help="folder of the built FMUs (default: fmus)")
     p.add_argument("--out", default="results", help="folder for metrics.csv and the figures (created if missing; "
                                                      "its parent must exist)")
-    p.add_argument("--stop-time", type=positive_number, default=10.0)
-    p.add_argument("--master", choices=MASTERS, default="gauss-seidel")
+    p.add_argument("--stop-time", type=positive_number, default=10.0, help="s, each run (default 10)")
+    p.add_argument("--master", choices=MASTERS, default="gauss-seidel",
+                   help=MASTER_HELP)
     p.set_defaults(run=cmd_compare)

@@ -10,6 +10,9 @@ from orchestrator.errors import UserError
 DEFAULT_FMU_DIR = Path("fmus")
 
 # Controller parameters with an option of their own (--NAME; lambda as --lambda); any other by --param.
+MASTER_HELP = ("gauss-seidel: the controller steps, its torque goes on, then the plant steps (no delay); jacobi: "
+               "all step, then exchange (the torque one step late, as SSP runners do); default gauss-seidel")
+
 CONTROLLER_OPTIONS = ("technique", "mapping", "solver", "backend", "tail", "lambda", "Ts", "N1", "N2", "Nu")
 
 
@@ -87,7 +90,8 @@ def add_scenario_options(p):
     declared = declared_parameters("FLMPCController")
     for name in CONTROLLER_OPTIONS:
         p.add_argument(f"--{name}", **declared_option(declared[name]))
-    p.add_argument("--master", choices=MASTERS, default="gauss-seidel")
+    p.add_argument("--master", choices=MASTERS, default="gauss-seidel",
+                   help=MASTER_HELP)
     p.add_argument("--delay-compensation", choices=("auto", "on", "off"), default="auto",
                    help="auto: on for the jacobi master (default)")
     p.add_argument("--param", action="append", default=[], metavar="INSTANCE.NAME=VALUE",

@@ -53,7 +53,8 @@ def cmd_simulate_plant(args) -> int:
 
 def add_parsers(sub) -> None:
     p = sub.add_parser("simulate-plant", help="run the plant FMU alone through FMPy, write a CSV")
-    p.add_argument("--fmu", default=str(DEFAULT_FMU_DIR / "TwoLinkPlant.fmu"))
+    p.add_argument("--fmu", default=str(DEFAULT_FMU_DIR / "TwoLinkPlant.fmu"),
+                   help="the plant FMU (default: fmus/TwoLinkPlant.fmu)")
     p.add_argument("--stop-time", type=positive_number, default=10.0, help="s (default 10)")
     p.add_argument("--step", type=positive_number, default=0.01, help="communication step, s (default 0.01)")
     p.add_argument("--q-start", type=finite_number, nargs=2, default=(0.5, -0.3), metavar=("Q1", "Q2"),
