@@ -6,19 +6,19 @@ import pandas as pd
 
 from controller_fmu.core import ControllerSettings
 from controller_fmu.reference import ReferenceGenerator
-from orchestrator.inprocess import simulate_closed_loop
-from orchestrator.metrics import overshoot
+from orchestrator.studies.inprocess import run_in_process
+from orchestrator.studies.metrics import overshoot
 
 REFERENCES = {kind: ReferenceGenerator.default(kind) for kind in ("square", "sine")}
 STOP_TIME = {"square": 8.0, "sine": 4.4}  # two periods of the square, four of the sine
 
 
 def run(kind: str, **settings) -> pd.DataFrame:
-    return simulate_closed_loop(ControllerSettings(**settings), REFERENCES[kind], STOP_TIME[kind])
+    return run_in_process(ControllerSettings(**settings), REFERENCES[kind], STOP_TIME[kind])
 
 
 def error(frame: pd.DataFrame, joint: int) -> np.ndarray:
-    return (frame[f"reference.r[{joint}]"] - frame[f"plant.q[{joint}]"]).to_numpy()
+    return (frame[f"controller.r_used[{joint}]"] - frame[f"plant.q[{joint}]"]).to_numpy()
 
 
 def rms_error(frame: pd.DataFrame, joint: int, after: float = 0.0) -> float:
@@ -34,7 +34,7 @@ def settling_time(frame: pd.DataFrame, joint: int, band: float = 0.02, preview_s
     MPC already moves towards the next jump it sees coming; inf if q does
     not settle within a segment.
     """
-    t, r, e = frame["time"].to_numpy(), frame[f"reference.r[{joint}]"].to_numpy(), np.abs(error(frame, joint))
+    t, r, e = frame["time"].to_numpy(), frame[f"controller.r_used[{joint}]"].to_numpy(), np.abs(error(frame, joint))
     jumps = list(np.flatnonzero(np.abs(np.diff(r)) > 1e-12) + 1)
     times = []
     for start, end in zip([0] + jumps, [j - preview_steps for j in jumps]):
@@ -50,8 +50,8 @@ def settling_time(frame: pd.DataFrame, joint: int, band: float = 0.02, preview_s
 
 
 def overshoot_percent(frame: pd.DataFrame, joint: int) -> float:
-    """orchestrator.metrics.overshoot on this table's reference column."""
-    return overshoot(frame.rename(columns={f"reference.r[{joint}]": f"controller.r_used[{joint}]"}), joint)
+    """orchestrator.studies.metrics.overshoot on this table's reference column."""
+    return overshoot(frame, joint)
 
 
 def saturated_fraction(frame: pd.DataFrame, joint: int, limit: float) -> float:

@@ -44,7 +44,7 @@ and the project's compiled library (bundled into the FMUs by `twolink build`),
 steps 1-5 and the LDP/NNLS run in C, one call a step; delay compensation, the
 time budget and the safe torque stay here. The pure-Python step is the
 reference and the fallback (`native` says which runs); the two agree to
-round-off (tests/test_controller_native.py).
+round-off (tests/core/test_controller_native.py).
 
 Defaults (ControllerSettings), from benchmarks/lambda_study.py (variable +
 exact on the default square and sine of controller_fmu.reference; pole
@@ -80,6 +80,8 @@ from __future__ import annotations
 
 import math
 import time
+import functools
+import warnings
 from dataclasses import dataclass
 from enum import IntEnum
 from typing import NamedTuple
@@ -91,8 +93,8 @@ from controller_fmu.native import MAX_MOVES, CompiledStep
 from controller_fmu.prediction import TAILS, inverse_state_transform, predicted_states, prediction_matrices, \
     state_transform
 from controller_fmu.qp import QP_SOLVERS, make_qp_solver, violated_move
-from declarations import check, nested, setting
-from declarations.data import fields, real, reals
+from twolink_shared.declarations import check, nested, setting
+from twolink_shared.data import fields, real, reals
 from plant_fmu.model import ArmParameters, linearizing_law
 from plant_fmu.plant import MAX_TORQUE, PAPER_TORQUE_LIMITS, Plant, PlantSettings
 
@@ -125,13 +127,15 @@ MAX_STEP_TIME_US = 1e7  # a budget beyond 10 s is no budget
 class ControllerSettings:
     """Every setting of the controller, declared once (declarations): the FMU's parameters derive from it.
 
-    Fields are named as in Python (``lam``); ``declarations.build(ControllerSettings, {"lambda": 1e-3})``
-    takes the FMU's names. Invalid values raise ValueError naming the FMU parameter.
+    Fields are named as the FMU's parameters, ``lambda`` spelled ``lambda_`` (a Python keyword; ``lam`` is
+    its deprecated old name, still accepted with a DeprecationWarning);
+    ``declarations.build(ControllerSettings, {"lambda": 1e-3})`` takes the FMU's names. Invalid values raise
+    ValueError naming the FMU parameter.
 
     Examples
     --------
     >>> from controller_fmu import ControllerSettings
-    >>> ControllerSettings(lam=1e-3, technique="tech1").N2
+    >>> ControllerSettings(lambda_=1e-3, technique="tech1").N2
     20
     >>> ControllerSettings(N1=3, N2=2)
     Traceback (most recent call last):
@@ -144,8 +148,8 @@ class ControllerSettings:
     N1: int = setting(2, "Lower cost horizon N1 of eq. (5)", minimum=1, maximum=MAX_N2)
     N2: int = setting(20, "Upper cost horizon N2 of eq. (5) (>= N1)", minimum=1, maximum=MAX_N2)
     Nu: int = setting(2, "Control horizon Nu of eq. (5) (<= N2)", minimum=1, maximum=MAX_MOVES)
-    lam: float = setting(1e-4, "Weight lambda of the moves in the cost (5)", minimum=0.0, maximum=MAX_LAMBDA,
-                         fmi_name="lambda")
+    lambda_: float = setting(1e-4, "Weight lambda of the moves in the cost (5)", minimum=0.0, maximum=MAX_LAMBDA,
+                             fmi_name="lambda")
     tau_min: tuple = setting(tuple(-limit for limit in PAPER_TORQUE_LIMITS), "Lower torque limit of joint {i}",
                              "N.m", minimum=-MAX_TORQUE, maximum=MAX_TORQUE)
     tau_max: tuple = setting(PAPER_TORQUE_LIMITS, "Upper torque limit of joint {i}", "N.m",
@@ -177,8 +181,33 @@ class ControllerSettings:
                 raise ValueError(f"tau_min[{i}] = {lo!r}: must be < tau_max[{i}] = {hi!r}")
         if self.backend and self.solver != "cvxpy":
             raise ValueError(f"backend = {self.backend!r}: only the cvxpy solver has a backend")
-        if self.lam == 0 and self.N2 - self.N1 + 1 < self.Nu:
+        if self.lambda_ == 0 and self.N2 - self.N1 + 1 < self.Nu:
             raise ValueError("lambda = 0: needs N2 - N1 + 1 >= Nu, or Gamma = [H; 0] is rank deficient")
+
+
+def _deprecated_lam():
+    warnings.warn("ControllerSettings: lam is deprecated, use lambda_ (the FMU parameter lambda)",
+                  DeprecationWarning, stacklevel=3)
+
+
+def _accepting_lam(init):
+    """ControllerSettings(lam=...), the old name of lambda_, still works (with a DeprecationWarning)."""
+    @functools.wraps(init)
+    def __init__(self, *args, lam=None, **kwargs):
+        if lam is not None:
+            _deprecated_lam()
+            kwargs["lambda_"] = lam
+        init(self, *args, **kwargs)
+    return __init__
+
+
+def _lam(settings: ControllerSettings) -> float:
+    _deprecated_lam()
+    return settings.lambda_
+
+
+ControllerSettings.__init__ = _accepting_lam(ControllerSettings.__init__)  # type: ignore[method-assign]
+ControllerSettings.lam = property(_lam)  # type: ignore[attr-defined]  # the old name, read
 
 
 class Status(IntEnum):
@@ -294,7 +323,7 @@ class FlMpcController:
         self._tau_lb, self._tau_ub = tuple(map(float, s.tau_min)), tuple(map(float, s.tau_max))
         self._map = MAPPING_FUNCTIONS[s.mapping]
         F, H = prediction_matrices(s.Ts, s.N1, s.N2, s.Nu, s.tail)
-        Gamma = np.vstack([H, math.sqrt(s.lam) * np.eye(2 * s.Nu)])  # eq. (6)
+        Gamma = np.vstack([H, math.sqrt(s.lambda_) * np.eye(2 * s.Nu)])  # eq. (6)
         self._solver = make_qp_solver(s.solver, Gamma, backend=s.backend or None)
         n_outputs = s.N2 - s.N1 + 1
         # The unconstrained minimum of (6), v0 = Gamma^+ b = K (r - F z) = [K, -K F] [r; z], with K the columns

@@ -13,9 +13,10 @@ from pythonfmu.enums import Fmi2Status
 
 from controller_fmu.core import ControllerSettings, FlMpcController, Status, step_divides
 from controller_fmu.reference import ReferenceGenerator, ReferenceSettings
-from declarations.data import any_real, fields, integer, real, text
-from fmu_support.slave import DeclaredSlave
-from fmu_support.variable import Variable
+from twolink_shared.data import any_real, fields, integer, real, text
+from twolink_shared.declarations import values
+from twolink_shared.slave import DeclaredSlave
+from twolink_shared.variable import Variable
 
 # ControlOutput field -> the FMU outputs of joints 1 and 2
 MAX_SAMPLES = 2 ** 53  # next_sample: beyond, k Ts is no longer exact in a float
@@ -80,7 +81,8 @@ class FLMPCController(DeclaredSlave):
 
     def initialize(self):
         self.controller = FlMpcController(self.settings(ControllerSettings))
-        reference = self.settings(ReferenceSettings)
+        reference = ReferenceSettings.from_parameters(self.parameters, self.parameters_given)
+        self.parameters.update(values(reference))  # a built-in kind's values in force, as the host reads them
         self.generator = None if reference.kind == "input" else ReferenceGenerator(reference)
         self.next_sample = 0
         self.reported = ""

@@ -64,7 +64,7 @@ from typing import NamedTuple
 import numpy as np
 
 from controller_fmu.nnls import nnls_gram, solve_subset
-from declarations.data import integer
+from twolink_shared.data import integer
 
 OPTIMAL, INFEASIBLE, ERROR = "optimal", "infeasible", "error"
 

@@ -9,9 +9,9 @@ import math
 
 from pythonfmu import DefaultExperiment
 
-from declarations.data import any_reals, fields, real, reals
-from fmu_support.slave import DeclaredSlave
-from fmu_support.variable import Variable
+from twolink_shared.data import any_reals, fields, real, reals
+from twolink_shared.slave import DeclaredSlave
+from twolink_shared.variable import Variable
 from plant_fmu.model import ArmParameters
 from plant_fmu.plant import MAX_STEP, Plant, PlantSettings
 

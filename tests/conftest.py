@@ -1,6 +1,8 @@
+import shutil
 import subprocess
-import sys
+from pathlib import Path
 
+import fmpy
 import pytest
 
 from orchestrator.build import build_fmus, compile_native_step
@@ -31,7 +33,32 @@ def lib(library_or_none):
     return library_or_none
 
 
-def twolink(*args, cwd=None, timeout=600):
-    """The `twolink` command in a subprocess (a fresh interpreter, as a user runs it)."""
-    return subprocess.run([sys.executable, "-m", "orchestrator.cli", *args], capture_output=True,
-                          text=True, cwd=cwd, timeout=timeout)
+HOST_SOURCE = Path(__file__).parent / "fmu" / "c_host" / "fmi2_host.c"
+
+
+@pytest.fixture(scope="session")
+def host_binary(tmp_path_factory) -> Path:
+    """The C host, compiled with the system compiler against FMPy's FMI 2.0 headers."""
+    compiler = shutil.which("cc") or shutil.which("gcc")
+    if compiler is None:
+        pytest.skip("no C compiler (cc or gcc) on PATH: the C host cannot be built")
+    binary = tmp_path_factory.mktemp("c_host") / "fmi2_host"
+    headers = Path(fmpy.__file__).parent / "c-code"
+    build = subprocess.run([compiler, "-std=c99", "-Wall", "-Wextra", "-Werror", f"-I{headers}",
+                            "-o", str(binary), str(HOST_SOURCE), "-ldl"], capture_output=True, text=True)
+    assert build.returncode == 0, f"compiling {HOST_SOURCE.name} failed:\n{build.stderr}"
+    return binary
+
+
+# Markers (declared in pyproject.toml, --strict-markers) from what a test needs, so that subsets are chosen by
+# marker (`-m "not fmu"`, mutmut's selection in setup.cfg) rather than by lists of files.
+FIXTURE_MARKERS = {"fmu_dir": "fmu", "lib": "compiled", "library_or_none": "compiled"}
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        for fixture, marker in FIXTURE_MARKERS.items():
+            if fixture in item.fixturenames:
+                item.add_marker(marker)
+        if item.path.parent.name == "cli":
+            item.add_marker("cli")
