@@ -59,6 +59,30 @@ def read_configuration(resources: str | None) -> tuple[dict, str | None]:
         return {}, f"{CONFIGURATION_FILE}: unreadable ({error})"
 
 
+FREED: list = []  # every FmuState the host freed, kept alive (FmuState)
+
+
+class FmuState(dict):
+    """An FMU state as handed to the host (fmi2GetFMUstate, fmi2DeSerializeFMUstate): a dict that outlives its
+    fmi2FreeFMUstate.
+
+    pythonfmu's C++ side hands the host this object's address and frees it with a bare Py_XDECREF; a host
+    that then passes the freed address to fmi2SetFMUstate (or serializes it) made Python read freed memory:
+    a segfault. When the last reference goes, the finalizer empties the dict, marks it freed and keeps the
+    object alive in FREED (Python calls a finalizer once, so a state is never handed out twice): the
+    address stays valid while the process lives, and a freed state is refused by name. It costs an empty
+    dict, about 100 bytes, per state freed.
+    """
+
+    freed = False
+
+    def __del__(self, kept=FREED):  # `kept` bound now: module globals may be gone when the interpreter ends
+        self.clear()
+        self.freed = True
+        kept.append(self)
+FREED_STATE = "a state the host freed (fmi2FreeFMUstate) was passed"
+
+
 class DeclaredSlave(Fmi2Slave):
     """pythonfmu slave whose variables carry units and whose outputs are initial unknowns."""
 
@@ -231,12 +255,12 @@ class DeclaredSlave(Fmi2Slave):
         try:
             if self.initialization_error:
                 raise ValueError(self.initialization_error)
-            return {"model": type(self).__name__, "format": STATE_FORMAT, "parameters": dict(self.parameters),
-                    "last_step_refused": self.last_step_refused, "state": self.save_state()}
+            return FmuState(model=type(self).__name__, format=STATE_FORMAT, parameters=dict(self.parameters),
+                            last_step_refused=self.last_step_refused, state=self.save_state())
         except Exception as error:
             message = f"fmi2GetFMUstate: no state to save ({error})"
             self.log_error(message)
-            return {"error": message}
+            return FmuState(error=message)
 
     def _set_fmu_state(self, state):
         try:
@@ -250,6 +274,8 @@ class DeclaredSlave(Fmi2Slave):
         """Restore all of `state` or, raising, none of it: the instance's attributes are put back as they were
         (restore_state and initialize assign new objects; restore_state changes its model's only after every
         check)."""
+        if getattr(state, "freed", False):
+            raise ValueError(FREED_STATE)
         if not isinstance(state, dict) or "error" in state:
             raise ValueError(state.get("error", "not a state") if isinstance(state, dict) else "not a state")
         if state.get("model") != type(self).__name__ or state.get("format") != STATE_FORMAT:
@@ -282,6 +308,8 @@ class DeclaredSlave(Fmi2Slave):
     @staticmethod
     def _fmu_state_to_bytes(state) -> bytes:
         try:
+            if getattr(state, "freed", False):
+                raise ValueError(FREED_STATE)
             return json.dumps(state).encode("utf-8")
         except (TypeError, ValueError) as error:
             return json.dumps({"error": f"fmi2SerializeFMUstate: {error}"}).encode("utf-8")
@@ -289,9 +317,10 @@ class DeclaredSlave(Fmi2Slave):
     @staticmethod
     def _fmu_state_from_bytes(data: bytes):
         try:
-            return json.loads(bytes(data).decode("utf-8"))
-        except (UnicodeDecodeError, ValueError) as error:
-            return {"error": f"fmi2DeSerializeFMUstate: not a state of this FMU ({error})"}
+            state = json.loads(bytes(data).decode("utf-8"))
+            return FmuState(state) if isinstance(state, dict) else FmuState(error="not a state")
+        except (UnicodeDecodeError, ValueError, RecursionError) as error:  # RecursionError: nested too deep
+            return FmuState(error=f"fmi2DeSerializeFMUstate: not a state of this FMU ({error})")
 
     def initialize(self):
         """Build the model from the parameters; raise ValueError naming a bad one."""

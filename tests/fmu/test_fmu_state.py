@@ -193,3 +193,66 @@ def test_a_state_with_a_field_out_of_type_or_range_is_refused_and_changes_nothin
         assert fmu.get("status") in (0, 1) and all(map(math.isfinite, (fmu.get(n) for n in names if "v_" not in n)))
         for state in (good, bad):
             fmu.free_state(state)
+
+
+# -- a freed state passed back, a NULL state: never a crash of the host ---------------------------------------
+
+RAW_CALLS = """
+import sys
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+path, case = sys.argv[1:]
+md = read_model_description(path)
+fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier=md.coSimulation.modelIdentifier,
+                instanceName="raw")
+fmu.instantiate(loggingOn=True)
+fmu.setupExperiment(startTime=0.0)
+fmu.enterInitializationMode()
+fmu.exitInitializationMode()
+fmu.doStep(0.0, 0.01)
+state = fmu.getFMUstate()
+if case == "freed":
+    fmu.freeFMUstate(state)
+    others = [fmu.getFMUstate() for _ in range(3)]  # new states, maybe where the freed one lay
+    print("serialized:", bytes(fmu.serializeFMUstate(state)).decode())
+try:
+    fmu.setFMUstate(None if case == "null" else state)
+    print("set: ok")
+except Exception as error:
+    print("set:", error)
+try:
+    fmu.doStep(0.01, 0.01)
+    print("step: ok")
+except Exception as error:
+    print("step:", error)
+fmu.terminate()
+fmu.freeInstance()
+print("done")
+"""
+
+
+@pytest.mark.parametrize("fmu_name", CASES)
+def test_a_freed_state_set_again_is_refused_not_a_segfault(fmu_dir, fmu_name):
+    """Was: SIGSEGV in 6 of 6 runs (pythonfmu frees the state object with Py_XDECREF; the next call read freed
+    memory). In a subprocess through FMPy's raw calls: a crash fails the test, it does not end pytest."""
+    import subprocess
+    import sys
+    run = subprocess.run([sys.executable, "-c", RAW_CALLS, str(fmu_dir / fmu_name), "freed"], capture_output=True,
+                         text=True, timeout=120)
+    assert run.returncode == 0, (run.returncode, run.stdout[-2000:], run.stderr[-2000:])
+    assert "a state the host freed (fmi2FreeFMUstate) was passed" in run.stdout
+    assert 'serialized: {"error": "fmi2SerializeFMUstate: a state the host freed' in run.stdout
+    assert "step: fmi2DoStep failed with status 2 (discard)" in run.stdout and "done" in run.stdout
+
+
+def test_a_null_state_is_fmi2fatal_from_pythonfmu_and_no_crash(fmu_dir):
+    """pythonfmu's C++ SetFMUstate builds the call's arguments with Py_BuildValue("(O)", NULL), which fails
+    before any Python runs: fmi2Fatal, which the slave cannot change. The host goes on: no crash, the
+    instance still steps and is freed."""
+    import subprocess
+    import sys
+    run = subprocess.run([sys.executable, "-c", RAW_CALLS, str(fmu_dir / PLANT_FMU), "null"], capture_output=True,
+                         text=True, timeout=120)
+    assert run.returncode == 0, (run.returncode, run.stdout[-2000:], run.stderr[-2000:])
+    assert "set: fmi2SetFMUstate failed with status 4 (fatal)" in run.stdout
+    assert "step: ok" in run.stdout and "done" in run.stdout
