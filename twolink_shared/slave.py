@@ -6,8 +6,11 @@ declared variables (twolink_shared/variable.py) and writes `unit` attributes,
 """
 from __future__ import annotations
 
+import ctypes
+import gc
 import json
 import math
+import sys
 from pathlib import Path
 from xml.etree.ElementTree import Element, SubElement
 
@@ -83,6 +86,28 @@ class FmuState(dict):
 FREED_STATE = "a state the host freed (fmi2FreeFMUstate) was passed"
 
 
+UARRAY = "scipy._lib._uarray._uarray"  # scipy's dispatch module, imported by scipy.fft
+_PINNED: set = set()  # ids of the uarray functions given a reference never released
+
+
+def pin_uarray_functions() -> None:
+    """Give each of scipy's uarray `_Function` objects one reference that is never released.
+
+    scipy.integrate (dop853) and cvxpy import scipy.optimize, whose linprog imports scipy.linalg.interpolative
+    and with it scipy.fft, built on uarray. When pythonfmu finalizes the embedded interpreter at the host's
+    exit (Py_FinalizeEx on its worker thread, the library unloading), uarray frees its functions twice
+    (`Function::clear`): the host segfaulted at exit in most runs. Pinned, they are never freed by the
+    interpreter (the process's end frees their memory): 28 small objects, a leak by design.
+    """
+    uarray = sys.modules.get(UARRAY)
+    if uarray is None:
+        return
+    for obj in gc.get_objects():
+        if type(obj) is uarray._Function and id(obj) not in _PINNED:
+            ctypes.pythonapi.Py_IncRef(ctypes.py_object(obj))
+            _PINNED.add(id(obj))
+
+
 class DeclaredSlave(Fmi2Slave):
     """pythonfmu slave whose variables carry units and whose outputs are initial unknowns."""
 
@@ -104,6 +129,7 @@ class DeclaredSlave(Fmi2Slave):
         self.initialization_error: str | None = "exitInitializationMode was not called"
         self.state_error: str | None = None  # a failed fmi2SetFMUstate: steps are refused until one succeeds
         self.last_step_refused = False
+        self._uarray_pinned = False  # pin_uarray_functions ran after scipy's uarray was imported
 
     def declare(self, var: Variable, causality: str, getter, setter=None):
         """Register `var` as 'input', 'output' or 'parameter' (fixed) of the FMU; set it to its configured value."""
@@ -236,6 +262,9 @@ class DeclaredSlave(Fmi2Slave):
             self.last_step_refused = not self.step(current_time, step_size)
         except Exception as error:  # the host must never lose the instance to a Python error
             self.log_error(f"t = {current_time:g} s: step refused, state kept: {error}")
+        if not self._uarray_pinned and UARRAY in sys.modules:  # scipy arrives at the first step (dop853)
+            pin_uarray_functions()
+            self._uarray_pinned = True
         return not self.last_step_refused
 
     # FMU state (fmi2GetFMUstate, fmi2SetFMUstate, fmi2(De)SerializeFMUstate). pythonfmu calls these four and

@@ -81,17 +81,22 @@ def test_embedded_interpreter_imports_the_running_environment(fmu_dir, host_bina
         assert found == (package in imported), f"{fmu}: {package} {'not ' * found}imported from {init}"
 
 
-@pytest.mark.parametrize("fmu", [PLANT_FMU, CONTROLLER_FMU])
-def test_host_that_does_not_finalize_python_exits_cleanly(fmu_dir, host_binary, tmp_path, fmu):
-    """A third-party host never calls finalizePythonInterpreter(): 20 runs of each FMU, every one exits 0."""
+@pytest.mark.parametrize("fmu, options, runs", [
+    (PLANT_FMU, {}, 20), (CONTROLLER_FMU, {}, 20),
+    # scipy's uarray freed its functions twice in Py_FinalizeEx (was: 10 of 10 runs crashed with dop853, 7 of
+    # 10 with cvxpy): twolink_shared.slave.pin_uarray_functions. 6 runs each here; 20 of 20 measured clean.
+    (PLANT_FMU, {"integrator": "dop853"}, 6), (CONTROLLER_FMU, {"solver": "cvxpy"}, 6)])
+def test_host_that_does_not_finalize_python_exits_cleanly(fmu_dir, host_binary, tmp_path, fmu, options, runs):
+    """A third-party host never calls finalizePythonInterpreter() (pythonfmu finalizes the interpreter when
+    the library unloads at exit): every run exits 0."""
     hosted = HostedFmu(fmu_dir / fmu, tmp_path / "extracted", host_binary)
-    command = hosted.command(10, ["tau[1]" if fmu == CONTROLLER_FMU else "q[1]"], {}, finalize=False)
+    command = hosted.command(10, ["tau[1]" if fmu == CONTROLLER_FMU else "q[1]"], options, finalize=False)
     statuses = []
-    for _ in range(10):  # 2 x 10 runs, two at a time (2 cores)
+    for _ in range(runs // 2):  # two at a time (2 cores)
         pair = [subprocess.Popen(command, env=host_environment(), stdout=subprocess.DEVNULL,
                                  stderr=subprocess.PIPE) for _ in range(2)]
         statuses += [(p.wait(timeout=60), p.stderr.read().decode()[-500:]) for p in pair]
-    assert [code for code, _ in statuses] == [0] * 20, statuses
+    assert [code for code, _ in statuses] == [0] * runs, statuses
 
 
 def test_working_directory_does_not_choose_the_standard_library(plant, tmp_path):
