@@ -16,7 +16,7 @@ def cmd_build(args) -> int:
 
 
 def cmd_validate(args) -> int:
-    from orchestrator.cosim.files import validation_problems
+    from orchestrator.cosim.files import file_problem, validation_problems
     from orchestrator.cosim.probe import probe_problems
 
     paths = [Path(p) for p in args.fmus] or sorted(DEFAULT_FMU_DIR.glob("*.fmu"))
@@ -24,7 +24,8 @@ def cmd_validate(args) -> int:
         raise UserError(f"no FMU given and none in {DEFAULT_FMU_DIR}/ (run 'twolink build' first?)")
     failed = 0
     for path in paths:
-        problems = validation_problems(path) + probe_problems(path)
+        unreadable = file_problem(path)  # a file that is no FMU is its one problem; the next one is checked
+        problems = [unreadable] if unreadable else validation_problems(path) + probe_problems(path)
         print(f"{path}: {len(problems)} problem(s)")
         for problem in problems:
             print(f"  {problem}")

@@ -1,6 +1,8 @@
 """Checks on FMU files before FMPy touches them, and their validation."""
 from __future__ import annotations
 
+import os
+import stat
 import zipfile
 from pathlib import Path
 
@@ -13,8 +15,9 @@ from orchestrator.errors import UserError
 def checked_fmu(path: Path, model_name: str | None = None):
     """The model description of the FMU at `path`, which must exist, be a zip and (optionally) be `model_name`."""
     path = Path(path)
-    if not path.is_file():
-        raise UserError(f"FMU file {path}: not found (run 'twolink build' first?)")
+    kind = _not_a_file(path)
+    if kind:
+        raise UserError(f"FMU file {path}: {kind}")
     if not zipfile.is_zipfile(path):
         raise UserError(f"FMU file {path}: not an FMU (not a zip archive)")
     try:
@@ -24,6 +27,35 @@ def checked_fmu(path: Path, model_name: str | None = None):
     if model_name is not None and description.modelName != model_name:
         raise UserError(f"FMU file {path}: model {description.modelName!r}, expected {model_name!r}")
     return description
+
+
+_SPECIAL_FILES = ((stat.S_ISDIR, "a folder"), (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+                  (stat.S_ISFIFO, "a FIFO"), (stat.S_ISSOCK, "a socket"))
+
+
+def _not_a_file(path: Path) -> str:
+    """"" if `path` is (a symlink to) a regular file, else what it is, never opening it (/dev/zero never ends)."""
+    try:
+        mode = os.stat(path).st_mode
+    except FileNotFoundError:
+        broken = " (a symlink to a missing file)" if path.is_symlink() else ""
+        return f"not found{broken} (run 'twolink build' first?)"
+    except OSError as error:
+        return f"cannot be read ({error.strerror})"
+    target = f" (a symlink to {os.path.realpath(path)})" if path.is_symlink() else ""
+    for test, name in _SPECIAL_FILES:
+        if test(mode):
+            return f"is {name}{target}, not an FMU file"
+    return "" if stat.S_ISREG(mode) else f"is not a regular file{target}"
+
+
+def file_problem(path: Path) -> str | None:
+    """Why `path` is no readable FMU (missing, a folder, a device, not a zip, ...), or None."""
+    try:
+        checked_fmu(path)
+    except UserError as error:
+        return str(error)
+    return None
 
 
 def validation_problems(path: Path) -> list[str]:

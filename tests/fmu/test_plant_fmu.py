@@ -104,8 +104,10 @@ def test_cli_reports_bad_files_in_one_line(plant_fmu, tmp_path):
     corrupt = tmp_path / "corrupt.fmu"
     corrupt.write_bytes(b"not a zip")
     for args, text in [(("validate", str(tmp_path / "missing.fmu")), "missing.fmu: not found"),
-                       (("validate", str(corrupt)), "corrupt.fmu: not an FMU"),
-                       (("simulate-plant", "--fmu", str(plant_fmu), "--integrator", "euler",
+                       (("validate", str(corrupt)), "corrupt.fmu: not an FMU")]:  # validate: each FMU's report
+        result = twolink(*args)
+        assert result.returncode == 1 and text in result.stdout and "1 problem(s)" in result.stdout, result
+    for args, text in [(("simulate-plant", "--fmu", str(plant_fmu), "--integrator", "euler",
                          "--out", str(tmp_path / "x.csv")), "integrator = 'euler'")]:
         result = twolink(*args)
         assert result.returncode == 2
