@@ -116,7 +116,8 @@ def step_divides(step: float, Ts: float) -> bool:
 MIN_TS, MAX_TS = 1e-4, 1.0  # s: a step costs 10-100 us, so a sample faster than 10 kHz is not served in time;
 # beyond 1 s the arm (time constants of ~0.1 s) runs open loop between samples (and Ts^2 overflowed at 1e300)
 MAX_N2 = 500  # samples of the cost horizon: 5 s at Ts = 10 ms, 25 times the paper's 20; the prediction matrices
-# stay 1000 x 32 (256 kB for [K, -K F]) and a step well under a millisecond (docs/reliability.md: measured)
+# stay 1000 x 32 (256 kB for [K, -K F]); at N2 = 500, Nu = 16 the compiled step takes ~0.6 ms (median), the
+# Python LDP step 0.1-0.3 s (docs/reliability.md)
 # Nu <= MAX_MOVES = 16: the compiled step's fixed buffers (step_native.c); the QP grows as (2 Nu)^2 rows
 MAX_LAMBDA = 1e6  # beyond, the moves' weight swamps every tracking term of (5) (H^T H ~ N2 Ts^4 << 1): v = 0
 # tau_min, tau_max within +-MAX_TORQUE (plant_fmu.plant): beyond, beta v + alpha and its bounds lose all digits

@@ -18,7 +18,7 @@ MAX_SPEED = 1e3  # rad/s, 160 turns a second: a 10 ms step already turns a link 
 MAX_TORQUE = 1e6  # N.m, 5000 times the paper's actuators (the controller's limits too)
 MAX_SUBSTEPS = 1000  # 10 us substeps at 10 ms, far below the arm's time constants; the cost is linear in them
 MIN_ATOL = 1e-14  # dop853: below, a joint at rest (|x| ~ 0) forces steps of round-off size: no bound on time
-MAX_STEP = 1.0  # s, the longest communication step the plant takes (its step cost grows with it: dop853)
+MAX_STEP = 0.1  # s, the longest communication step the plant takes: dop853 at rtol 1e-13 takes 6 ms (0.27 s for 1 s)
 
 
 @dataclass(frozen=True)
