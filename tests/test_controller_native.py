@@ -1,4 +1,24 @@
-"""The controller's compiled step (controller_fmu/step_native.c) against the pure-Python step, the reference."""
+"""The controller's compiled step (controller_fmu/step_native.c) against the pure-Python step, the reference.
+
+How far apart the two may be (Bound). They do the same floating-point operations in the same order, except the
+products numpy hands to BLAS (v0 = [K, -K F] [r; z], W A^T, A W A^T) and the libm functions: BLAS sums in
+another order, with fused multiply-adds, chosen per CPU (OpenBLAS's DYNAMIC_ARCH). A sum of n products in any
+order is within n eps sum_j |a_j b_j| of the exact sum (Higham, Accuracy and Stability, eq. (3.5)), so the two
+v0 differ by at most 2 n eps s, s = max_i sum_j |[K, -K F]_ij| |[r; z]_j|: where the prediction's terms cancel
+(small lambda, short horizons) s is much larger than |v0|. The LDP then projects v0 onto the moves' constraints
+in the metric Gamma^T Gamma, a non-expansive map in that metric, which amplifies a difference by at most
+cond(Gamma) in the plain norm; its correction v - v0 = W S^T mu is itself a sum of products of scale
+|v - v0|. Hence, per step,
+
+    |v_python - v_compiled| <= 2 n eps cond(Gamma) (s + |v - v0|_inf),   n = max(2 (N2 - N1 + 1) + 4, 4 Nu),
+
+the torques within ||beta||_inf = max(H11, H22) + |H12| times that (tau = beta v + alpha), the first move's
+bounds within it plus 4 eps |bound| (libm's hypot, sin, cos against Python's). On the default settings
+(cond(Gamma) = 1.2, s ~ 300 |v|) this is ~6e-12 relative, where 2e-14 is seen; at N1 = 1, N2 = 12,
+lam = 1e-6 (cond 3.3, s ~ 1500 |v|) ~1e-10, where 3e-12 is seen on an AMD EPYC (the 1e-12 tolerance read off
+an Intel CPU failed there). The LDP's part of the bound is an estimate (the NNLS on the same Gram matrix up to
+that round-off), not a theorem; status and n_dropped must agree exactly.
+"""
 import json
 import math
 import shutil
@@ -15,8 +35,37 @@ from orchestrator.build import C_FLAGS, NATIVE_SOURCES
 from plant_fmu import native
 from plant_fmu.plant import Plant
 
-TOL = 1e-12  # relative to 1 + |value|: the steps' round-off (BLAS's fused multiply-adds, math.hypot, sin)
+EPS = float(np.finfo(float).eps)
+# r(t) of the built-in reference: the same formula, numpy's sin (SIMD kernels per CPU) against libm's, each
+# within a few ulps: 8 eps relative to 1 + |r|.
+REFERENCE_TOL = 8 * EPS
 FIELDS = ("tau", "tau_mpc", "v", "v_lb", "v_ub")
+
+
+class Bound:
+    """The bound of the module docstring on the difference of the two steps, for the Python controller
+    `python` right after its step."""
+
+    def __init__(self, python):
+        self.python = python
+        c, s = python.settings.arm.coefficients(), python.settings
+        self.condition = math.sqrt(np.linalg.cond(python._solver.metric))  # W = (Gamma^T Gamma)^-1
+        self.beta_norm = max(c.H11, c.H22) + abs(c.H12)
+        self.terms = max(python._minimum_gain.shape[1], 4 * s.Nu)
+
+    def moves(self) -> float:
+        """The bound on |v_python - v_compiled| of the step just made."""
+        gain, reference_and_state = self.python._minimum_gain, self.python._reference_and_state
+        v0 = gain @ reference_and_state
+        v = np.ravel(self.python.state()["previous_moves"])
+        scale = np.max(np.abs(gain) @ np.abs(reference_and_state)) + np.max(np.abs(v - v0))
+        return 2 * self.terms * EPS * self.condition * scale
+
+    def of(self, field: str, value: float, moves: float) -> float:
+        """The bound on one output (FIELDS) of value `value`, given the moves' bound."""
+        if field.startswith("tau"):
+            return self.beta_norm * moves + 4 * EPS * abs(value)
+        return moves + 4 * EPS * abs(value)
 
 
 def controller(settings, lib):
@@ -31,25 +80,33 @@ def pair(settings, lib):
     return python, compiled
 
 
-def assert_same_output(a, b, tol=TOL):
+def assert_same_output(a, b, bound):
+    """a (the Python step's output) and b (the compiled step's) agree: status, n_dropped and reason exactly,
+    the numbers within `bound` (Bound, of the Python controller that made a). The safe torque is the same
+    Python code (FlMpcController._safe_output) on the same state in both: identical."""
     assert (a.status, a.n_dropped, a.reason) == (b.status, b.n_dropped, b.reason)
+    if a.status >= Status.FALLBACK:
+        assert a == b
+        return
+    moves = bound.moves()
     for field in FIELDS:
         for p, q in zip(getattr(a, field), getattr(b, field)):
-            assert p == q or abs(p - q) <= tol * (1.0 + abs(p)), (field, p, q)
-    assert abs(a.violation - b.violation) <= tol * (1.0 + max(abs(t) for t in a.tau_mpc))
+            assert p == q or abs(p - q) <= bound.of(field, p, moves), (field, p, q, bound.of(field, p, moves))
+    assert abs(a.violation - b.violation) <= bound.of("tau", max(map(abs, a.tau_mpc)), moves)
 
 
 def closed_loop(python, compiled, kind, steps=300, with_rows=False):
     """The Python step drives the arm; the compiled step sees the same states. Returns the Python outputs."""
     generator, plant, Ts, outs = ReferenceGenerator.default(kind), Plant(), python.settings.Ts, []
+    bound = Bound(python)
     for k in range(steps):
         if with_rows:
             rows = generator.preview(k * Ts, python.settings.N2, Ts)
             a, b = python.step(plant.x, rows), compiled.step(plant.x, rows)
         else:
             (a, r_a), (b, r_b) = (c.step_at(plant.x, k * Ts, generator) for c in (python, compiled))
-            assert r_a == pytest.approx(r_b, rel=TOL, abs=TOL)
-        assert_same_output(a, b)
+            assert r_a == pytest.approx(r_b, rel=REFERENCE_TOL, abs=REFERENCE_TOL)
+        assert_same_output(a, b, bound)
         outs.append(a)
         plant.step(*a.tau, Ts)
     return outs
@@ -75,7 +132,7 @@ def test_compiled_step_agrees_on_a_preview_and_a_held_reference(lib):
     python, compiled = pair(ControllerSettings(), lib)
     closed_loop(python, compiled, "square", steps=200, with_rows=True)
     assert_same_output(python.step((0.1, 3.0, -0.2, -4.0), (2.0, -1.0)),
-                       compiled.step((0.1, 3.0, -0.2, -4.0), (2.0, -1.0)))
+                       compiled.step((0.1, 3.0, -0.2, -4.0), (2.0, -1.0)), Bound(python))
 
 
 def random_states(rng, decades, count):
@@ -87,13 +144,14 @@ def random_states(rng, decades, count):
 @pytest.mark.parametrize("technique", ["tech1", "variable"])
 def test_compiled_step_agrees_on_random_states_from_the_same_memory(lib, technique):
     """Angles and speeds up to 100 (rad, rad/s), the previous moves of a step at a nearby state: the difference
-    grows with the bounds' size (alpha ~ qd^2), 3.5e-12 at 100 rad/s, hence 1e-11 here."""
+    grows with the bounds' size (alpha ~ qd^2), through the LDP's correction |v - v0| of the bound."""
     python, compiled = pair(ControllerSettings(technique=technique), lib)
+    bound = Bound(python)
     for x, r in random_states(np.random.default_rng(11), (-2, 2), 400):
         python.step(x, r)
         compiled.restore(python.state())
         nearby = tuple(value * (1 + 1e-3) for value in x)
-        assert_same_output(python.step(nearby, r), compiled.step(nearby, r), tol=1e-11)
+        assert_same_output(python.step(nearby, r), compiled.step(nearby, r), bound)
 
 
 def test_far_beyond_the_arms_speeds_both_steps_stay_within_the_limits(lib):
@@ -128,7 +186,7 @@ def test_bad_input_gives_the_same_safe_torque(lib, x, reference, status):
         c.step((0.2, 0.0, 0.1, 0.0), (0.5, 1.0))
     a, b = python.step(x, reference), compiled.step(x, reference)
     assert a.status == status
-    assert_same_output(a, b)
+    assert_same_output(a, b, Bound(python))
     assert compiled.state()["previous_moves"] == python.state()["previous_moves"] == [[0.0, 0.0]] * 2
 
 
@@ -142,10 +200,11 @@ def test_a_state_moves_between_the_two_steps(lib):
     assert state["solver"] and any(any(move) for move in state["previous_moves"])  # something to carry over
     python.restore(state)
     assert python.state() == state
+    bound = Bound(python)
     for k in range(120, 240):
         a, _ = python.step_at(plant.x, 0.01 * k, generator)
         b, _ = compiled.step_at(plant.x, 0.01 * k, generator)
-        assert_same_output(a, b)
+        assert_same_output(a, b, bound)
         plant.step(*a.tau, 0.01)
     compiled.restore(python.state())
     assert compiled.state() == python.state()
