@@ -73,13 +73,17 @@ class Result(NamedTuple):
         return Path(path)
 
 
-def build_fmus(out_dir: PathLike = "fmus") -> list[Path]:
+def build_fmus(out_dir: PathLike = "fmus", compiled: bool = True) -> list[Path]:
     """Build both FMUs, ``TwoLinkPlant.fmu`` and ``FLMPCController.fmu``, as ``twolink build`` does.
 
     Parameters
     ----------
     out_dir : str or pathlib.Path, optional
         The folder for the FMUs (created if missing); default ``fmus``.
+    compiled : bool, optional
+        Bundle the compiled steps (default): without a C compiler they are left out with a
+        ``NoCompilerWarning``; C that does not compile raises ``NativeBuildError``. False: the FMUs
+        run the Python steps (``twolink build --python-steps``).
 
     Returns
     -------
@@ -93,7 +97,7 @@ def build_fmus(out_dir: PathLike = "fmus") -> list[Path]:
     >>> sorted(path.name for path in build_fmus(tempfile.mkdtemp()))  # doctest: +SKIP
     ['FLMPCController.fmu', 'TwoLinkPlant.fmu']
     """
-    return _build_fmus(Path(out_dir))
+    return _build_fmus(Path(out_dir), compiled)
 
 
 def _description(system: SystemDescription | PathLike | None, fmu_dir: PathLike, reference: str, master: str,

@@ -1,14 +1,17 @@
-"""Builds the project's FMUs with pythonfmu, with the plant's compiled step when a C compiler is there."""
+"""Builds the project's FMUs with pythonfmu, with the compiled steps when a C compiler is there."""
 from __future__ import annotations
 
 import os
+import shlex
 import shutil
 import subprocess
 import tempfile
+import warnings
 from pathlib import Path
 
 from pythonfmu import FmuBuilder
 
+from orchestrator.errors import UserError
 from plant_fmu import native
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -27,19 +30,46 @@ NATIVE_SOURCES = (ROOT / "plant_fmu" / "rk_native.c", ROOT / "controller_fmu" / 
 C_FLAGS = ("-O2", "-shared", "-fPIC", "-ffp-contract=off", "-fno-fast-math")
 
 
-def compile_native_step(out_dir: Path) -> Path | None:
-    """NATIVE_SOURCES compiled into one library in out_dir (the system's cc, or $CC); None without a compiler or
-    if it fails.
+NO_COMPILER = "no C compiler (cc, gcc or $CC): the FMUs will run the Python steps (about 10x slower)"
 
-    The FMUs then run the pure-Python steps (plant_fmu/native.py, controller_fmu/native.py)."""
-    compiler = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
-    if compiler is None or os.name == "nt":
+
+class NoCompilerWarning(UserWarning):
+    """build_fmus found no C compiler: the FMUs run the Python steps."""
+
+
+class NativeBuildError(UserError):
+    """The project's C sources did not compile (or the library did not load): the compiler's first error."""
+
+
+def find_compiler() -> list[str] | None:
+    """The C compiler's command: $CC (split as a shell would), else cc or gcc on PATH; None if there is none."""
+    command = shlex.split(os.environ.get("CC", "")) or [shutil.which("cc") or shutil.which("gcc") or ""]
+    if os.name == "nt" or not shutil.which(command[0]):
+        return None
+    return command
+
+
+def _first_error(stderr: str) -> str:
+    """The compiler's first line that says error, else its first line."""
+    lines = [line.strip() for line in stderr.splitlines() if line.strip()]
+    return next((line for line in lines if "error" in line.lower()), lines[0] if lines else "no message")
+
+
+def compile_native_step(out_dir: Path, sources=None) -> Path | None:
+    """The sources (default NATIVE_SOURCES) compiled into one library in out_dir; None without a compiler
+    (find_compiler; then the FMUs run the pure-Python steps, plant_fmu/native.py, controller_fmu/native.py).
+
+    Raises NativeBuildError if they do not compile or the library does not load: the project's C is broken."""
+    compiler = find_compiler()
+    if compiler is None:
         return None
     target = out_dir / native.LIBRARY_NAME
-    result = subprocess.run([compiler, *C_FLAGS, "-o", str(target), *map(str, NATIVE_SOURCES), "-lm"],
+    result = subprocess.run([*compiler, *C_FLAGS, "-o", str(target), *map(str, sources or NATIVE_SOURCES), "-lm"],
                             capture_output=True, text=True)
-    if result.returncode != 0 or native.load(target) is None:
-        return None
+    if result.returncode != 0:
+        raise NativeBuildError(f"the compiled steps do not compile: {_first_error(result.stderr)}")
+    if native.load(target) is None:
+        raise NativeBuildError(f"the compiled steps' library {target.name} does not load")
     return target
 
 
@@ -47,11 +77,14 @@ def build_fmus(out_dir: Path, compiled: bool = True) -> list[Path]:
     """Build every FMU of the project into out_dir; returns their paths.
 
     compiled: bundle the compiled steps (the plant's Runge-Kutta step, bit-identical to the Python one, and the
-    controller's) if they compile."""
+    controller's); without a C compiler they are left out, with a warning (NO_COMPILER). NativeBuildError if the
+    project's C does not compile (compiled=False builds without it)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     built = []
     with tempfile.TemporaryDirectory(prefix="twolink_native_") as scratch:
         library = compile_native_step(Path(scratch)) if compiled else None
+        if compiled and library is None:
+            warnings.warn(NO_COMPILER, NoCompilerWarning, stacklevel=2)
         for name, (script, packages) in FMU_SOURCES.items():
             target = out_dir / name
             files = [ROOT / package for package in packages] + ([library] if library else [])

@@ -15,9 +15,19 @@ DEFAULT_FMU_DIR = Path("fmus")
 
 
 def cmd_build(args) -> int:
-    from orchestrator.build import build_fmus
+    import warnings
 
-    for path in build_fmus(Path(args.out)):
+    from orchestrator.build import NoCompilerWarning, build_fmus
+
+    with warnings.catch_warnings(record=True) as caught:  # no compiler: said in one line, not as a warning
+        warnings.simplefilter("always", NoCompilerWarning)
+        built = build_fmus(Path(args.out), compiled=not args.python_steps)
+    for warning in caught:
+        if issubclass(warning.category, NoCompilerWarning):
+            print(f"twolink build: {warning.message}")
+        else:
+            warnings.showwarning(warning.message, warning.category, warning.filename, warning.lineno)
+    for path in built:
         print(f"built {path}")
     return 0
 
@@ -248,6 +258,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("build", help="build every FMU of the project")
     p.add_argument("--out", default=str(DEFAULT_FMU_DIR), help="folder for the FMUs (default: fmus)")
+    p.add_argument("--python-steps", action="store_true",
+                   help="leave the compiled steps out: the FMUs run the Python steps (else a C file that does not "
+                        "compile is an error)")
     p.set_defaults(run=cmd_build)
 
     p = sub.add_parser("validate", help="validate FMUs with FMPy; non-zero exit on any problem")

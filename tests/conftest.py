@@ -1,10 +1,22 @@
+import os
 import subprocess
 import sys
 
 import pytest
 
-from orchestrator.build import build_fmus, compile_native_step
+from orchestrator.build import build_fmus, compile_native_step, find_compiler
 from plant_fmu import native
+
+# Set by .ci/run (CI has a compiler): a test of the compiled steps may not skip for want of one.
+REQUIRE_COMPILED = os.environ.get("TWOLINK_REQUIRE_COMPILED") == "1"
+
+
+def skip_without_compiler():
+    """Skip the calling test (no C compiler); a failure when TWOLINK_REQUIRE_COMPILED=1."""
+    reason = "no C compiler: the compiled steps cannot be built (the FMUs then run the Python steps)"
+    if REQUIRE_COMPILED:
+        pytest.fail(f"{reason}, and TWOLINK_REQUIRE_COMPILED=1 requires them")
+    pytest.skip(reason)
 
 
 @pytest.fixture(scope="session")
@@ -18,17 +30,26 @@ def fmu_dir(tmp_path_factory):
 @pytest.fixture(scope="session")
 def library_or_none(tmp_path_factory):
     """The project's compiled library (the plant's and the controller's steps), built once per session; None
-    without a C compiler."""
+    without a C compiler. C that does not compile is an error (NativeBuildError) of every test that uses it."""
     path = compile_native_step(tmp_path_factory.mktemp("native"))
     return None if path is None else native.load(path)
 
 
 @pytest.fixture(scope="session")
 def lib(library_or_none):
-    """The compiled library; the test is skipped without a C compiler."""
+    """The compiled library; the test is skipped without a C compiler (skip_without_compiler)."""
     if library_or_none is None:
-        pytest.skip("no C compiler: the compiled steps cannot be built (the FMUs then run the Python steps)")
+        skip_without_compiler()
     return library_or_none
+
+
+@pytest.fixture
+def compiler():
+    """The C compiler's command (find_compiler); the test is skipped without one (skip_without_compiler)."""
+    command = find_compiler()
+    if command is None:
+        skip_without_compiler()
+    return command
 
 
 def twolink(*args, cwd=None, timeout=600):

@@ -21,7 +21,6 @@ that round-off), not a theorem; status and n_dropped must agree exactly.
 """
 import json
 import math
-import shutil
 import subprocess
 import sys
 
@@ -233,12 +232,9 @@ def test_what_the_compiled_step_does_not_cover_runs_the_python_step(lib, changes
     assert not controller(ControllerSettings(**changes), lib).native
 
 
-def test_a_library_without_the_controller_step_means_the_python_step(tmp_path):
-    compiler = shutil.which("cc") or shutil.which("gcc")
-    if compiler is None:
-        pytest.skip("no C compiler")
+def test_a_library_without_the_controller_step_means_the_python_step(tmp_path, compiler):
     target = tmp_path / native.LIBRARY_NAME
-    subprocess.run([compiler, *C_FLAGS, "-o", str(target), str(NATIVE_SOURCES[0]), "-lm"], check=True)
+    subprocess.run([*compiler, *C_FLAGS, "-o", str(target), str(NATIVE_SOURCES[0]), "-lm"], check=True)
     plant_only = native.load(target)
     assert plant_only is not None and not controller(ControllerSettings(), plant_only).native
 
