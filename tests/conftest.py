@@ -4,7 +4,7 @@ import sys
 
 import pytest
 
-from orchestrator.build import build_fmus, compile_native_step, find_compiler
+from orchestrator.build import NativeBuildError, build_fmus, compile_native_step, find_compiler
 from plant_fmu import native
 
 # Set by .ci/run (CI has a compiler): a test of the compiled steps may not skip for want of one.
@@ -23,15 +23,22 @@ def skip_without_compiler():
 def fmu_dir(tmp_path_factory):
     """Every FMU of the project, built once per test session into a temporary folder."""
     out = tmp_path_factory.mktemp("fmus")
-    build_fmus(out)
+    try:
+        build_fmus(out)
+    except NativeBuildError as error:
+        pytest.exit(f"the project's C: {error}", returncode=1)
     return out
 
 
 @pytest.fixture(scope="session")
 def library_or_none(tmp_path_factory):
     """The project's compiled library (the plant's and the controller's steps), built once per session; None
-    without a C compiler. C that does not compile is an error (NativeBuildError) of every test that uses it."""
-    path = compile_native_step(tmp_path_factory.mktemp("native"))
+    without a C compiler. C that does not compile ends the session at once, failed, with the compiler's first
+    error line."""
+    try:
+        path = compile_native_step(tmp_path_factory.mktemp("native"))
+    except NativeBuildError as error:
+        pytest.exit(f"the project's C: {error}", returncode=1)
     return None if path is None else native.load(path)
 
 

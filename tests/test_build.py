@@ -79,3 +79,14 @@ def test_asked_for_the_python_steps_the_build_ignores_the_c(tmp_path, broken_sou
     with warnings.catch_warnings():
         warnings.simplefilter("error", NoCompilerWarning)  # asked for: no warning
         build_fmus(tmp_path / "api", compiled=False)
+
+
+def test_where_the_compiled_steps_are_required_a_missing_compiler_fails_the_test(monkeypatch):
+    import conftest
+
+    monkeypatch.setattr(conftest, "REQUIRE_COMPILED", True)
+    with pytest.raises(pytest.fail.Exception, match="TWOLINK_REQUIRE_COMPILED=1"):
+        conftest.skip_without_compiler()
+    monkeypatch.setattr(conftest, "REQUIRE_COMPILED", False)
+    with pytest.raises(pytest.skip.Exception, match="no C compiler"):
+        conftest.skip_without_compiler()

@@ -172,6 +172,43 @@ def test_far_beyond_the_arms_speeds_both_steps_stay_within_the_limits(lib):
     assert sum(a == b for a, b in statuses) >= 0.9 * len(statuses)
 
 
+def robustly_relaxed_states(python, rng, count, perturbation=1e-8):
+    """(x, r, memory) of `count` random states, at 10-100 rad/s and up to 100 rad, whose QP (from the memory of a
+    step at the same state) the Python step solves only by dropping the last moves' constraints, with the same
+    n_dropped when x moves by `perturbation` relative either way: a decision far from the LDP's tolerances
+    (INFEASIBILITY_TOL, SOLUTION_TOL), which the two steps' round-off (~1e-13 relative) cannot flip."""
+    found = []
+    while len(found) < count:
+        (x, r), = random_states(rng, (1, 2), 1)
+        python.step(x, r)
+        memory = python.state()
+        dropped = set()
+        for factor in (1.0, 1.0 + perturbation, 1.0 - perturbation):
+            python.restore(memory)
+            dropped.add(python.step(tuple(value * factor for value in x), r).n_dropped)
+        if len(dropped) == 1 and dropped.pop() > 0:
+            found.append((x, r, memory))
+    return found
+
+
+@pytest.mark.parametrize("changes", [{"Nu": 16}, {"Nu": 10, "tau_min": (-5.0, -1.0), "tau_max": (1.0, 3.0)}])
+def test_both_steps_drop_the_same_last_moves_constraints(lib, changes):
+    """Issue 19: the variable technique with the exact mapping, the held tail and many moves, at states far from
+    the reference, where the QP is infeasible (to the LDP's tolerances) until the constraints of the last moves
+    are dropped: the compiled step drops as many (status RELAXED, n_dropped) and finds the same moves."""
+    python, compiled = pair(ControllerSettings(technique="variable", mapping="exact", tail="hold", **changes), lib)
+    bound = Bound(python)
+    dropped = []
+    for x, r, memory in robustly_relaxed_states(python, np.random.default_rng(19), 10):
+        python.restore(memory)
+        compiled.restore(memory)
+        a, b = python.step(x, r), compiled.step(x, r)
+        assert a.status == Status.RELAXED and a.n_dropped > 0
+        assert_same_output(a, b, bound)
+        dropped.append(a.n_dropped)
+    assert len(set(dropped)) > 2  # not only the last move's constraints dropped
+
+
 @pytest.mark.parametrize("x, reference, status", [
     ((math.nan, 0.0, 0.0, 0.0), (0.5, 1.0), Status.BAD_INPUT),
     ((0.0, math.inf, 0.0, 0.0), (0.5, 1.0), Status.BAD_INPUT),
