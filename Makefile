@@ -8,7 +8,7 @@ RESULTS ?= results
 PUBLIC_MODULES := orchestrator/api.py orchestrator/master.py controller_fmu/core.py controller_fmu/reference.py \
                   plant_fmu/plant.py plant_fmu/model.py
 
-.PHONY: demo test bench mutate clean docs doctest typecheck
+.PHONY: demo test bench mutate mutate-c clean docs doctest typecheck
 
 $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -57,5 +57,13 @@ mutate: $(BIN)/.mutmut
 	TWOLINK_NATIVE=0 $(BIN)/mutmut run --max-children $(CHILDREN) $(MUTANTS) > mutants-run.log 2>&1 || (tail -c 2000 mutants-run.log; false)
 	$(BIN)/python tools/mutation_scores.py
 
+# A text-mutation pass over the compiled steps' C (tools/mutate_c.py, survivors in docs/mutation.md): not part of
+# `make test` or CI. C_SAMPLE=N runs N mutants drawn at random (0: all, about 900, several hours); C_SEED picks them.
+C_SAMPLE ?= 0
+C_SEED ?= 0
+
+mutate-c: $(BIN)/.installed
+	$(BIN)/python tools/mutate_c.py --sample $(C_SAMPLE) --seed $(C_SEED)
+
 clean:
-	rm -rf $(VENV) $(RESULTS) fmus/*.fmu mutants mutants-run.log
+	rm -rf $(VENV) $(RESULTS) fmus/*.fmu mutants mutants-run.log mutants-c.jsonl

@@ -1,0 +1,132 @@
+"""A text-mutation pass over the compiled steps' C (make mutate-c; docs/mutation.md): one small change at a time
+(+ / -, * / /, < / <=, > / >=, == / !=, && / ||, a dropped !, a numeric constant changed), planted in the file
+into a copy of the checkout (the files git knows, committed or not: the checkout itself is never touched), the
+library recompiled, the tests of the compiled steps run there; the copy's file is restored after each mutant.
+
+killed: the tests fail (or time out); survived: they pass; stillborn: the mutant does not compile (not counted).
+score = killed / (killed + survived). Results, one JSON object a mutant, in mutants-c.jsonl; survivors printed.
+
+    python tools/mutate_c.py [--sample N] [--seed S] [--file PATH]...
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import random
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from orchestrator.build import NATIVE_SOURCES, NativeBuildError, compile_native_step  # noqa: E402
+
+TESTS = ("tests/test_controller_native.py", "tests/test_native.py")
+TIMEOUT = 300  # s per mutant; an unmutated run takes about 20 s
+SWAPS = {" + ": " - ", " - ": " + ", " * ": " / ", " / ": " * ", "<=": "<", ">=": ">", "==": "!=", "!=": "==",
+         "&&": "||", "||": "&&", "!(": "("}
+# Operators as whole tokens: < and > not part of <=, >=, ->, <<, >>, #include <...>.
+OPERATOR = re.compile(r" \+ | - | \* | / |<=|>=|==|!=|&&|\|\||!\(|(?<![<>\-=])<(?![<=])|(?<![<>\-])>(?![>=])")
+NUMBER = re.compile(r"(?<![\w.])(\d+\.\d*(?:e[-+]?\d+)?|\d+e[-+]?\d+|\d+)(?![\w.])")
+
+
+def code_mask(text: str) -> str:
+    """text with comments and #include lines blanked (same length): mutants go in code only."""
+    blank = lambda match: re.sub(r"[^\n]", " ", match.group(0))  # noqa: E731
+    return re.sub(r"/\*.*?\*/|//[^\n]*|#include[^\n]*", blank, text, flags=re.S)
+
+
+def changed_number(literal: str) -> str:
+    """An integer n -> n + 1 (0 -> 1); a float x -> 2 x (0.0 -> 1.0), e.g. a tolerance 1e-9 -> 2e-09."""
+    if re.fullmatch(r"\d+", literal):
+        return str(int(literal) + 1)
+    value = float(literal)
+    return repr(2 * value) if value else "1.0"
+
+
+def mutants(path: Path):
+    """(path, offset, original, replacement, line) of every mutant of the file, in order."""
+    text = path.read_text()
+    code = code_mask(text)
+    for match in OPERATOR.finditer(code):
+        token = match.group(0)
+        yield path, match.start(), token, SWAPS.get(token, {"<": "<=", ">": ">="}.get(token)), text.count(
+            "\n", 0, match.start()) + 1
+    for match in NUMBER.finditer(code):
+        yield path, match.start(), match.group(0), changed_number(match.group(0)), text.count(
+            "\n", 0, match.start()) + 1
+
+
+def copy_of_checkout(to: Path) -> Path:
+    """The checkout's files that git knows (tracked or not ignored) copied under `to`."""
+    listed = subprocess.run(["git", "ls-files", "--cached", "--others", "--exclude-standard", "-z"], cwd=ROOT,
+                            capture_output=True, text=True, check=True).stdout.split("\0")
+    for name in filter(None, listed):
+        if (ROOT / name).is_file():
+            (to / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(ROOT / name, to / name)
+    return to
+
+
+def run_mutant(workspace: Path, path: Path, offset: int, original: str, replacement: str) -> str:
+    """killed, survived, timeout or stillborn, of the mutant in the copy `workspace`; its file restored after."""
+    sources = [workspace / source.relative_to(ROOT) for source in NATIVE_SOURCES]
+    path = workspace / path.relative_to(ROOT)
+    text = path.read_text()
+    assert text[offset:offset + len(original)] == original
+    try:
+        path.write_text(text[:offset] + replacement + text[offset + len(original):])
+        with tempfile.TemporaryDirectory(prefix="twolink_mutant_") as scratch:
+            try:
+                compile_native_step(Path(scratch), sources)
+            except NativeBuildError:
+                return "stillborn"
+        command = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *TESTS]
+        env = {**os.environ, "TWOLINK_REQUIRE_COMPILED": "1"}
+        try:
+            done = subprocess.run(command, cwd=workspace, env=env, capture_output=True, timeout=TIMEOUT)
+        except subprocess.TimeoutExpired:
+            return "timeout"
+        return "survived" if done.returncode == 0 else "killed"
+    finally:
+        path.write_text(text)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--sample", type=int, default=0, help="run this many mutants, drawn at random (0: all)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--file", action="append", type=Path, help="a C file (default: both compiled steps)")
+    parser.add_argument("--out", type=Path, default=ROOT / "mutants-c.jsonl")
+    args = parser.parse_args()
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # the copy is removed on the way out
+    every = [m for path in (args.file or NATIVE_SOURCES) for m in mutants(Path(path).resolve())]
+    chosen = sorted(random.Random(args.seed).sample(every, args.sample)) if 0 < args.sample < len(every) else every
+    print(f"{len(every)} mutants, running {len(chosen)}", flush=True)
+    counts = {"killed": 0, "timeout": 0, "survived": 0, "stillborn": 0}
+    with args.out.open("w") as log, tempfile.TemporaryDirectory(prefix="twolink_mutate_c_") as scratch:
+        workspace = copy_of_checkout(Path(scratch))
+        for i, (path, offset, original, replacement, line) in enumerate(chosen, 1):
+            outcome = run_mutant(workspace, path, offset, original, replacement)
+            counts[outcome] += 1
+            where = f"{path.relative_to(ROOT)}:{line}"
+            log.write(json.dumps({"where": where, "offset": offset, "from": original, "to": replacement,
+                                  "outcome": outcome}) + "\n")
+            log.flush()
+            print(f"[{i}/{len(chosen)}] {outcome:9s} {where} {original.strip()!r} -> {replacement.strip()!r}",
+                  flush=True)
+    killed = counts["killed"] + counts["timeout"]
+    scored = killed + counts["survived"]
+    print(f"killed {killed} (timeouts {counts['timeout']}), survived {counts['survived']}, stillborn "
+          f"{counts['stillborn']}; score {killed / scored:.1%}" if scored else "no mutant ran")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
