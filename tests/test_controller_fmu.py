@@ -13,6 +13,7 @@ from controller_fmu.reference import ReferenceGenerator
 from orchestrator.closed_loop import run_closed_loop
 from orchestrator.errors import UserError
 from conftest import twolink
+from test_controller_native import Bound
 from orchestrator.fmu_instance import FmuInstance, FmuStepRefused
 from orchestrator.inprocess import simulate_closed_loop
 from orchestrator import metrics
@@ -38,8 +39,10 @@ def test_validates_with_zero_problems(controller_fmu):
 
 
 def test_fmu_output_is_the_core_output(controller_fmu):
-    """The FMU runs the compiled step where it was built with one, the core here the Python step: equal to round-off."""
+    """The FMU runs the compiled step where it was built with one, the core here the Python step: equal within
+    the two steps' round-off bound (tests/test_controller_native.py's Bound)."""
     core = FlMpcController(ControllerSettings(technique="tech1", mapping="box"))
+    bound = Bound(core)
     rng = np.random.default_rng(4)
     with FmuInstance(controller_fmu, "controller") as fmu:
         fmu.set("technique", "tech1")
@@ -51,9 +54,11 @@ def test_fmu_output_is_the_core_output(controller_fmu):
             set_inputs(fmu, x, r)
             fmu.do_step(0.01 * k, 0.01)
             expected = core.step(x, np.array(r))
+            moves = bound.moves()
             for names, values in ((("tau[1]", "tau[2]"), expected.tau), (("tau_mpc[1]", "tau_mpc[2]"), expected.tau_mpc),
                                   (("v_lb[1]", "v_ub[2]"), (expected.v_lb[0], expected.v_ub[1]))):
-                assert outputs(fmu, *names) == pytest.approx(values, rel=1e-12)
+                for got, value in zip(outputs(fmu, *names), values):
+                    assert abs(got - value) <= bound.of(names[0][:-3], value, moves), (names, got, value)
             assert fmu.get("status") == expected.status and fmu.get("step_time_us") > 0
 
 
@@ -116,13 +121,18 @@ def in_process(delay_steps, reference="square", stop_time=2.0, **settings):
 
 
 def test_gauss_seidel_cosimulation_gives_the_in_process_numbers(fmu_dir):
+    """The FMU runs the compiled step, in-process the Python step: per step their torques differ by at most the
+    round-off bound of tests/test_controller_native.py, ~2e-9 N.m at 200 N.m on these settings (the default:
+    cond(Gamma) = 1.2, s ~ 300 |v|), 1e-8 with the loop carrying it on; held for Ts such a difference moves q by
+    Ts^2 / 2 ||H^-1|| 1e-8 ~ 6e-13 rad, which the stable loop (pole radius 0.91) keeps within 10x: 1e-11.
+    Seen: 6e-13 N.m and 1e-15 rad. A delay or ordering error gives O(1) differences."""
     cosim = run_closed_loop(scenario(fmu_dir, "gauss-seidel"), 2.0)
     reference = in_process(0)
     for column in ("plant.q[1]", "plant.q[2]", "plant.qd[1]"):
-        assert np.max(np.abs(cosim[column] - reference[column])) <= 1e-12
+        assert np.max(np.abs(cosim[column] - reference[column])) <= 1e-11
     # the master records the torque computed at t on the row of t + Ts, when the plant has applied it
     np.testing.assert_allclose(cosim["controller.tau[1]"].to_numpy()[1:],
-                               reference["controller.tau[1]"].to_numpy()[:-1], rtol=0, atol=1e-9)
+                               reference["controller.tau[1]"].to_numpy()[:-1], rtol=0, atol=1e-8)
 
 
 @pytest.mark.parametrize("compensation", [False, True])

@@ -32,6 +32,9 @@ def trajectories(lib, method, substeps, x0, steps=1000):
 @pytest.mark.parametrize("method, substeps", [("rk8", 1), ("rk8", 3), ("rk4", 10)])
 @pytest.mark.parametrize("x0", [(math.pi - 0.5, 0.0, math.pi + 0.3, 0.0), (0.5, 2.0, -0.3, -7.0)])
 def test_compiled_step_gives_the_python_steps_bits_over_10_s(lib, method, substeps, x0):
+    """Bit for bit by construction, on any CPU: the same IEEE double operations in the same order (Python floats,
+    no BLAS; C without fused multiply-adds, -ffp-contract=off), and sin and cos from the same libm, the one the
+    process loaded, which Python's math module calls too."""
     python, compiled = trajectories(lib, method, substeps, x0)
     assert compiled == python  # bit for bit, every state of 10 s
 
