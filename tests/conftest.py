@@ -1,6 +1,4 @@
 import os
-import subprocess
-import sys
 
 import pytest
 
@@ -59,7 +57,15 @@ def compiler():
     return command
 
 
-def twolink(*args, cwd=None, timeout=600):
-    """The `twolink` command in a subprocess (a fresh interpreter, as a user runs it)."""
-    return subprocess.run([sys.executable, "-m", "orchestrator.cli", *args], capture_output=True,
-                          text=True, cwd=cwd, timeout=timeout)
+# Markers (declared in pyproject.toml, --strict-markers) from what a test needs, so that subsets are chosen by
+# marker (`-m "not fmu"`, mutmut's selection in setup.cfg) rather than by lists of files.
+FIXTURE_MARKERS = {"fmu_dir": "fmu", "lib": "compiled", "library_or_none": "compiled", "compiler": "compiled"}
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        for fixture, marker in FIXTURE_MARKERS.items():
+            if fixture in item.fixturenames:
+                item.add_marker(marker)
+        if item.path.parent.name == "cli":
+            item.add_marker("cli")

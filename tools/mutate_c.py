@@ -27,7 +27,7 @@ sys.path.insert(0, str(ROOT))
 
 from orchestrator.build import NATIVE_SOURCES, NativeBuildError, compile_native_step  # noqa: E402
 
-TESTS = ("tests/test_controller_native.py", "tests/test_native.py")
+TESTS = ("tests/core/test_controller_native.py", "tests/core/test_native.py")
 TIMEOUT = 300  # s per mutant; an unmutated run takes about 20 s
 SWAPS = {" + ": " - ", " - ": " + ", " * ": " / ", " / ": " * ", "<=": "<", ">=": ">", "==": "!=", "!=": "==",
          "&&": "||", "||": "&&", "!(": "("}
