@@ -24,6 +24,8 @@ from orchestrator.build import CONTROLLER_FMU, PLANT_FMU
 from orchestrator.host_env import format_host_environment, host_environment
 from plant_fmu.plant import Plant, PlantSettings
 
+from helpers import Bound
+
 HOST_SOURCE = Path(__file__).parent / "c_host" / "fmi2_host.c"
 TYPE_CODES = {"Real": "r", "Integer": "i", "Boolean": "b", "String": "s"}
 STEP = 0.01
@@ -169,7 +171,10 @@ def test_controller_in_c_host_equals_in_process_controller(fmu_dir, host_binary,
     result, rows = controller.run(3, ["tau[1]", "tau[2]"], inputs)
     assert result.returncode == 0, result.stderr
     in_process = core.FlMpcController()
+    bound = Bound(in_process)  # the FMU may run the compiled step, here the Python one: their round-off bound
     for row in rows[1:]:
         expected = in_process.step(x, reference).tau
         assert abs(row["tau[1]"]) <= 200 and abs(row["tau[2]"]) <= 100
-        assert (row["tau[1]"], row["tau[2]"]) == pytest.approx(expected, abs=1e-9), f"t = {row['time']}"
+        moves = bound.moves()
+        for got, value in zip((row["tau[1]"], row["tau[2]"]), expected):
+            assert abs(got - value) <= bound.of("tau", value, moves), f"t = {row['time']}"
