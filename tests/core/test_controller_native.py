@@ -32,6 +32,7 @@ from controller_fmu.core import ControllerSettings, FlMpcController, Status
 from controller_fmu.reference import ReferenceGenerator
 from orchestrator.build import C_FLAGS, NATIVE_SOURCES
 from plant_fmu import native
+from plant_fmu.model import ArmParameters
 from plant_fmu.plant import Plant
 
 from helpers import EPS, Bound
@@ -97,7 +98,8 @@ def test_compiled_step_agrees_with_the_python_step_over_closed_loops(lib, techni
 
 @pytest.mark.parametrize("changes", [{"tail": "hold"}, {"Nu": 5, "technique": "tech1"}, {"Nu": 10},
                                      {"Nu": 16, "tail": "hold"}, {"N1": 1, "N2": 12, "lam": 1e-6}, {"delay_compensation": True},
-                                     {"tau_min": (-50.0, -20.0), "tau_max": (80.0, 20.0), "mapping": "decoupled"}])
+                                     {"tau_min": (-50.0, -20.0), "tau_max": (80.0, 20.0), "mapping": "decoupled"},
+                                     {"arm": ArmParameters(I2=10.0), "mapping": "decoupled"}])  # H22 > H11
 def test_compiled_step_agrees_over_other_settings(lib, changes):
     closed_loop(*pair(ControllerSettings(**changes), lib), "sine")
 
