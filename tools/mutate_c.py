@@ -3,7 +3,8 @@
 into a copy of the checkout (the files git knows, committed or not: the checkout itself is never touched), the
 library recompiled, the tests of the compiled steps run there; the copy's file is restored after each mutant.
 
-killed: the tests fail (or time out); survived: they pass; stillborn: the mutant does not compile (not counted).
+killed: the tests fail (or time out), or the library is refused at load (its layout check: the build fails);
+survived: they pass; stillborn: the mutant does not compile (not counted).
 score = killed / (killed + survived). Results, one JSON object a mutant, in mutants-c.jsonl; survivors printed.
 
     python tools/mutate_c.py [--sample N] [--seed S] [--file PATH]...
@@ -85,8 +86,8 @@ def run_mutant(workspace: Path, path: Path, offset: int, original: str, replacem
         with tempfile.TemporaryDirectory(prefix="twolink_mutant_") as scratch:
             try:
                 compile_native_step(Path(scratch), sources)
-            except NativeBuildError:
-                return "stillborn"
+            except NativeBuildError as error:  # a library whose layout check refuses it fails the build: killed
+                return "refused" if "does not load" in str(error) else "stillborn"
         command = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *TESTS]
         env = {**os.environ, "TWOLINK_REQUIRE_COMPILED": "1"}
         try:
@@ -109,7 +110,7 @@ def main() -> int:
     every = [m for path in (args.file or NATIVE_SOURCES) for m in mutants(Path(path).resolve())]
     chosen = sorted(random.Random(args.seed).sample(every, args.sample)) if 0 < args.sample < len(every) else every
     print(f"{len(every)} mutants, running {len(chosen)}", flush=True)
-    counts = {"killed": 0, "timeout": 0, "survived": 0, "stillborn": 0}
+    counts = {"killed": 0, "timeout": 0, "refused": 0, "survived": 0, "stillborn": 0}
     with args.out.open("w") as log, tempfile.TemporaryDirectory(prefix="twolink_mutate_c_") as scratch:
         workspace = copy_of_checkout(Path(scratch))
         for i, (path, offset, original, replacement, line) in enumerate(chosen, 1):
@@ -121,9 +122,9 @@ def main() -> int:
             log.flush()
             print(f"[{i}/{len(chosen)}] {outcome:9s} {where} {original.strip()!r} -> {replacement.strip()!r}",
                   flush=True)
-    killed = counts["killed"] + counts["timeout"]
+    killed = counts["killed"] + counts["timeout"] + counts["refused"]
     scored = killed + counts["survived"]
-    print(f"killed {killed} (timeouts {counts['timeout']}), survived {counts['survived']}, stillborn "
+    print(f"killed {killed} (timeouts {counts['timeout']}, refused at load {counts['refused']}), survived {counts['survived']}, stillborn "
           f"{counts['stillborn']}; score {killed / scored:.1%}" if scored else "no mutant ran")
     return 0
 
