@@ -29,10 +29,11 @@ import pytest
 
 import controller_fmu.native as controller_native
 from controller_fmu.core import ControllerSettings, FlMpcController, Status
+from controller_fmu.qp import FEASIBILITY_TOL
 from controller_fmu.reference import ReferenceGenerator
 from orchestrator.build import C_FLAGS, NATIVE_SOURCES
 from plant_fmu import native
-from plant_fmu.model import ArmParameters
+from plant_fmu.model import ArmParameters, linearizing_law
 from plant_fmu.plant import Plant
 
 from helpers import EPS, Bound
@@ -184,6 +185,22 @@ def test_both_steps_drop_the_same_last_moves_constraints(lib, changes):
         assert_same_output(a, b, bound)
         dropped.append(a.n_dropped)
     assert len(set(dropped)) > 2  # not only the last move's constraints dropped
+
+
+@pytest.mark.parametrize("times_tol", [0.75, 1.5])
+def test_both_steps_accept_the_unconstrained_minimum_within_the_same_tolerance(lib, times_tol):
+    """A torque limit set so that v0 lies beyond it by times_tol x qp.FEASIBILITY_TOL (relative to 1 + |h|): at 0.75
+    both steps keep v0, at 1.5 both solve the LDP (v moves by ~1e-9 relative, far beyond the round-off bound)."""
+    x, r = (0.3, 1.5, -0.6, -2.0), (2.0, 1.0)
+    unconstrained = FlMpcController(ControllerSettings(technique="unconstrained")).step(x, r)
+    asked = unconstrained.tau_mpc  # beta v0 + alpha
+    alpha = linearizing_law(ControllerSettings().arm.coefficients())(x)[1]
+    upper = asked[0] - times_tol * FEASIBILITY_TOL * (1.0 + abs(asked[0] - alpha[0]))  # h = -(upper - alpha)
+    settings = ControllerSettings(technique="tech2", tau_min=(-1e4, -1e4), tau_max=(upper, 1e4))
+    python, compiled = pair(settings, lib)
+    a, b = python.step(x, r), compiled.step(x, r)
+    assert (a.v == unconstrained.v) == (times_tol < 1)  # kept v0 below the tolerance, solved beyond it
+    assert_same_output(a, b, Bound(python))
 
 
 @pytest.mark.parametrize("x, reference, status", [
