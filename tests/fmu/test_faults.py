@@ -52,21 +52,26 @@ def violates(result, moves):
     return QpResult([1e6] * len(result.v), "optimal", 1)  # far outside any torque polytope
 
 
+# The time budget (wall time): 0.1 s, so that the recovered step, about 20 us of work, cannot overrun it when the
+# process is descheduled on a loaded machine (1 ms did, under a load of 11 on 2 cores).
+BUDGET_US = 1e5
+
+
 def is_slow(result, moves):
-    time.sleep(0.002)
+    time.sleep(BUDGET_US * 2e-6)  # twice the budget
     return result
 
 
 FAULTS = {"raises": (raises, Status.FALLBACK, "raised RuntimeError: solver bug"),
           "nan": (returns_nan, Status.FALLBACK, "non-finite move"),
           "violates": (violates, Status.FALLBACK, "move 1 violates its constraints"),
-          "slow": (is_slow, Status.OVERTIME, "longer than max_step_time_us = 1000")}
+          "slow": (is_slow, Status.OVERTIME, f"longer than max_step_time_us = {BUDGET_US:g}")}
 
 
 @pytest.mark.parametrize("fault", FAULTS)
 def test_a_faulty_solver_gives_the_safe_torque_and_the_controller_recovers(fault):
     inject, status, reason = FAULTS[fault]
-    controller = FlMpcController(ControllerSettings(max_step_time_us=1000.0))
+    controller = FlMpcController(ControllerSettings(max_step_time_us=BUDGET_US))
     reference = FlMpcController(ControllerSettings())  # the same controller, no fault
     controller._solver = FaultySolver(controller._solver, inject)
     out = controller.step(X, FAR)
