@@ -1,6 +1,7 @@
 """`twolink compare`: the paper's comparison (Fig. 6, 7), metrics.csv and the figures."""
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from orchestrator.cli.options import DEFAULT_FMU_DIR, positive_number
@@ -16,6 +17,9 @@ def cmd_compare(args) -> int:
         print(f"wrote {path}")
     for path in output.removed:
         print(f"removed {path} (a previous comparison's, not produced by this one)")
+    for name in output.refused:
+        print(f"left {name!r} alone: {output.MANIFEST} names it, but it is no file a comparison writes in "
+              f"{args.out}", file=sys.stderr)
     for path in foreign_files(output):
         print(f"left {path} as it was: not written by a comparison here")
     return 0

@@ -137,15 +137,22 @@ class OutputSet:
     listed in `folder/MANIFEST` and this run did not write are removed, and the manifest lists
     this run's files. Without a commit (an error, Ctrl-C) `folder` is left as it was: the staging
     folder goes, and so does `folder` if the set created it. Files no run of the set wrote are kept.
+
+    The manifest is only a list in a file anyone can edit: a line is removed only if it is a plain name
+    in `folder` matching one of `owned` (the names the set writes) and a regular file there, not a
+    link; any other line (`../x`, `/abs`, a folder, a link, another name) is left alone and listed in
+    `refused`.
     """
 
     MANIFEST = ".twolink-files"
 
-    def __init__(self, folder: Path):
+    def __init__(self, folder: Path, owned: tuple[str, ...] = ("*",)):
         self.folder = checked_output_folder(folder)
+        self.owned = owned
         self.names: list[str] = []
         self.written: list[Path] = []
         self.removed: list[Path] = []
+        self.refused: list[str] = []
 
     def __enter__(self):
         self._created = not self.folder.exists()
@@ -164,6 +171,16 @@ class OutputSet:
         manifest = self.folder / self.MANIFEST
         return manifest.read_text().split("\n")[:-1] if manifest.is_file() else []
 
+    def _ours(self, name: str) -> bool:
+        """Whether the manifest line `name` may name a file of the set: a plain owned name, no link, no folder."""
+        from fnmatch import fnmatchcase
+
+        plain = name not in ("", ".", "..") and "/" not in name and os.sep not in name and "\0" not in name
+        if not (plain and any(fnmatchcase(name, pattern) for pattern in self.owned)):
+            return False
+        path = self.folder / name
+        return not path.is_symlink() and (path.is_file() or not os.path.lexists(path))
+
     def commit(self) -> list[Path]:
         from orchestrator.cosim import interrupts
 
@@ -173,9 +190,12 @@ class OutputSet:
                 install(self._stage / name, self.folder / name)
                 self.written.append(self.folder / name)
             for name in stale:
-                if (self.folder / name).is_file():
-                    (self.folder / name).unlink()
-                    self.removed.append(self.folder / name)
+                path = self.folder / name
+                if not self._ours(name):
+                    self.refused.append(name)
+                elif path.is_file():
+                    path.unlink()
+                    self.removed.append(path)
             manifest = self._stage / self.MANIFEST
             manifest.write_text("".join(f"{name}\n" for name in self.names))
             os.replace(manifest, self.folder / self.MANIFEST)

@@ -111,7 +111,7 @@ def write_comparison(fmu_dir: Path, out_dir: Path, stop_time: float = 10.0, mast
 
     default_tail = ControllerSettings().tail
     tau_min, tau_max = torque_limits(controller or {})
-    with OutputSet(out_dir) as output:
+    with OutputSet(out_dir, owned=OUTPUT_PATTERNS) as output:
         for tail in sorted(TAILS, key=lambda t: t != default_tail):
             suffix = "" if tail == default_tail else f"_tail-{tail}"
             runs = run_cases(fmu_dir, tail, stop_time, master, controller)
