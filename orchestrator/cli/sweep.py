@@ -5,7 +5,7 @@ import signal
 import sys
 from pathlib import Path
 
-from orchestrator.cli.options import DEFAULT_FMU_DIR, whole_number
+from orchestrator.cli.options import DEFAULT_FMU_DIR, positive_number, whole_number
 from orchestrator.errors import EXIT_INTERRUPTED
 
 
@@ -18,13 +18,18 @@ def cmd_sweep(args) -> int:
 
     signal.signal(signal.SIGTERM, _terminated)
     try:
-        counts = run_sweep(Path(args.spec), Path(args.out), Path(args.fmu_dir), args.workers, args.scheduler)
+        counts = run_sweep(Path(args.spec), Path(args.out), Path(args.fmu_dir), args.workers, args.scheduler,
+                           max_points=args.max_points, connect_timeout=args.connect_timeout)
     except KeyboardInterrupt:
         print(f"twolink sweep: interrupted; the finished points are in {args.out}/{RESULTS_CSV} "
               "(rerun the same command to resume)", file=sys.stderr)
         return EXIT_INTERRUPTED
     print(f"{args.out}/{RESULTS_CSV}: {counts['points']} points, {counts['skipped']} already done, "
           f"{counts['ok']} ok, {counts['failed']} failed")
+    if counts["not_run"]:  # the cluster's failure, not the points': a rerun runs them
+        print(f"twolink sweep: {counts['not_run']} points did not run ({counts['not_run_reason']}); rerun the same "
+              "command to run them", file=sys.stderr)
+        return 1
     return 0  # failed points are results too: their status says why
 
 
@@ -40,13 +45,19 @@ def cmd_plot_sweep(args) -> int:
 
 
 def add_parsers(sub) -> None:
+    from orchestrator.studies.sweep.driver import CONNECT_TIMEOUT, MAX_POINTS
+
     p = sub.add_parser("sweep", help="run the points of a SPEC (TOML) locally or on a Dask cluster; resumable")
     p.add_argument("spec", help="the SPEC file (orchestrator/studies/sweep/spec.py; examples/sweep-small.toml)")
     p.add_argument("--out", required=True, help="folder for results.csv, results.parquet and spec.toml")
     p.add_argument("--fmu-dir", default=str(DEFAULT_FMU_DIR), help="folder of the built FMUs (default: fmus)")
     p.add_argument("--workers", type=whole_number, default=None,
-                   help="local runner processes, >= 1 (default: the CPU count)")
+                   help="local runner processes, >= 1 (default and at most: one a core, as many as the memory holds)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="run on the Dask cluster at ADDRESS (tcp://host:8786)")
+    p.add_argument("--connect-timeout", type=positive_number, default=CONNECT_TIMEOUT, metavar="SECONDS",
+                   help=f"for the scheduler to answer (default {CONNECT_TIMEOUT:g})")
+    p.add_argument("--max-points", type=whole_number, default=MAX_POINTS, metavar="N",
+                   help=f"refuse a SPEC of more points (default {MAX_POINTS:,})")
     p.set_defaults(run=cmd_sweep)
 
     p = sub.add_parser("plot-sweep", help="heat maps of a sweep's results (failures marked)")

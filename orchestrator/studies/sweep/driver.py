@@ -36,27 +36,35 @@ import json
 import os
 import select
 import shutil
+import socket
 import subprocess
 import sys
 import tempfile
 import threading
 import time
+import tomllib
 from pathlib import Path
 
 from orchestrator.errors import UserError
-from orchestrator.studies.sweep.worker import METRIC_COLUMNS, SCRATCH_PREFIX, failed_row
+from orchestrator.studies.sweep.worker import METRIC_COLUMNS, SCRATCH_PREFIX, failed_row, one_line
 
 FMU_FILES = ("FLMPCController.fmu", "TwoLinkPlant.fmu")
 RESULTS_CSV, RESULTS_PARQUET, SPEC_COPY = "results.csv", "results.parquet", "spec.toml"
+SPEC_KEY, LOCK = "spec.sha256", ".twolink-sweep.lock"
 READY_TIMEOUT = 120.0  # s for a runner to start (import, load the FMUs)
 PARQUET_EVERY = 30.0   # s between rewrites of results.parquet
+PROGRESS_EVERY = 30.0  # s between progress lines at the most (and every 10 % of the points)
+MAX_POINTS = 100_000   # a SPEC of more points is refused unless the caller allows more (--max-points)
+CONNECT_TIMEOUT = 5.0  # s for a Dask scheduler to answer (--connect-timeout)
+RUNNER_MEMORY = 150e6  # bytes a runner takes, about (resident: the interpreter, numpy, FMPy, both FMUs)
+PRIVATE_PREFIX = "twolink-sweep-fmus-"  # + the sweep's pid: the FMU copies of a local sweep
 
 
 def runner_tmpdir(base: str | None = None) -> str:
     """A private folder for a runner's FMU extractions: under `base`, else on tmpfs if there is one (fast rmdir)."""
     if base is None and os.path.isdir("/dev/shm") and os.access("/dev/shm", os.W_OK):
         base = "/dev/shm"
-    return tempfile.mkdtemp(prefix=SCRATCH_PREFIX, dir=base)
+    return tempfile.mkdtemp(prefix=f"{SCRATCH_PREFIX}{os.getpid()}-", dir=base)
 
 
 class Runner:
@@ -133,36 +141,69 @@ class Runner:
 
 
 class ResultTable:
-    """DIR/results.csv, appended one whole line per point; the keys of the points it already holds."""
+    """DIR/results.csv, appended one whole line per point; the keys of the points it already holds.
 
-    def __init__(self, out_dir: Path, settings_columns: tuple[str, ...]):
+    The folder is the SPEC's: DIR/spec.sha256 holds the key of the SPEC as run (spec_hash), and a folder
+    holding another SPEC's results, or a results.csv no sweep wrote, is refused before anything in it is
+    touched. A lock (DIR/.twolink-sweep.lock, held while the table is open) keeps out a second sweep.
+    """
+
+    def __init__(self, out_dir: Path, spec):
         self.path = out_dir / RESULTS_CSV
-        self.settings_columns = settings_columns
-        self.columns = ["point", *settings_columns, *METRIC_COLUMNS]
+        self.settings_columns = spec.columns
+        self.columns = ["point", *spec.columns, *METRIC_COLUMNS]
         self.done: set[str] = set()
-        if self.path.exists() and self.path.stat().st_size:
-            self._resume()
-        else:
-            self._append(self.columns)
+        self._lock = _locked(out_dir)
+        try:
+            self._open(out_dir, spec)
+        except BaseException:
+            self.close()
+            raise
 
-    def _resume(self):
+    def _open(self, out_dir: Path, spec):
+        from orchestrator.cosim.outputs import atomic_output
+
+        if os.path.lexists(self.path):
+            keep = self._resume(out_dir, spec)
+            if keep is not None:  # a line torn by a power cut: cut off, now that the table is known to be ours
+                os.truncate(self.path, keep)
+            if self.path.stat().st_size:
+                return
+        for name, text in ((SPEC_KEY, spec.key + "\n"), (SPEC_COPY, spec.text)):
+            with atomic_output(out_dir / name) as tmp:
+                Path(tmp).write_text(text)
+        self._append(self.columns)
+
+    def _resume(self, out_dir: Path, spec) -> int | None:
+        """Reads the table (changing nothing); the length to cut it to if its last line is torn."""
+        if not self.path.is_file():
+            raise UserError(f"{self.path}: is not a file: use another --out")
+        if _stored_key(out_dir) != spec.key:
+            raise UserError(f"{out_dir} holds the results of another SPEC (or no sweep's: {out_dir}/{SPEC_KEY} "
+                            f"differs or is missing): use another --out")
         data = self.path.read_bytes()
-        if not data.endswith(b"\n"):  # a line torn by a power cut: cut it off
-            with open(self.path, "r+b") as f:
-                f.truncate(data.rfind(b"\n") + 1)
-            data = data[:data.rfind(b"\n") + 1]
-        rows = list(csv.reader(io.StringIO(data.decode())))
-        if not rows or rows[0] != self.columns:
-            raise UserError(f"{self.path}: its columns are not those of this SPEC (another sweep?): "
-                            "use another --out")
+        complete = data[:data.rfind(b"\n") + 1]
+        rows = _parsed_rows(self.path, complete)
+        if rows and rows[0] != self.columns:
+            raise UserError(f"{self.path}: its columns are not those of this SPEC: use another --out")
         self.done = {row[0] for row in rows[1:]}
+        return len(complete) if len(complete) < len(data) else None
 
     def _append(self, values: list):
         buffer = io.StringIO()
         csv.writer(buffer, lineterminator="\n").writerow(values)
+        data = buffer.getvalue().encode()
         fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
         try:
-            os.write(fd, buffer.getvalue().encode())  # one write: the whole line or nothing
+            before = os.fstat(fd).st_size  # the lock keeps other writers out
+            try:
+                written, problem = os.write(fd, data), "the disk is full"  # one write: the whole line or nothing
+            except OSError as error:
+                written, problem = 0, error.strerror
+            if written != len(data):
+                os.ftruncate(fd, before)  # no half row
+                raise UserError(f"{self.path}: cannot write a row ({problem}); the rows before it are kept: "
+                                "make room and rerun the same command to resume")
         finally:
             os.close(fd)
 
@@ -175,17 +216,73 @@ class ResultTable:
         from orchestrator.cosim.outputs import atomic_output
 
         frame = read_results(self.path.parent)
-        with atomic_output(self.path.parent / RESULTS_PARQUET) as tmp:
-            frame.to_parquet(tmp, index=False)
+        try:
+            with atomic_output(self.path.parent / RESULTS_PARQUET) as tmp:
+                frame.to_parquet(tmp, index=False)
+        except OSError as error:
+            raise UserError(f"{self.path.parent / RESULTS_PARQUET}: cannot write it ({error.strerror or error}); "
+                            f"{self.path} holds every result") from None
+
+    def close(self):
+        os.close(self._lock)
+
+
+def _locked(out_dir: Path) -> int:
+    """An exclusive lock on DIR/.twolink-sweep.lock (released when the process ends, however it ends)."""
+    import fcntl
+
+    fd = os.open(out_dir / LOCK, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(fd)
+        raise UserError(f"{out_dir}: another sweep is running into it: wait for it, or use another --out") from None
+    return fd
+
+
+def _stored_key(out_dir: Path) -> str | None:
+    """The SPEC key a sweep folder was made for; a folder of a version before the key: that of its spec.toml."""
+    from orchestrator.studies.sweep.spec import spec_hash
+
+    try:
+        if (out_dir / SPEC_KEY).is_file():
+            return (out_dir / SPEC_KEY).read_text().strip()
+        return spec_hash(tomllib.loads((out_dir / SPEC_COPY).read_text()))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        return None
+
+
+def _parsed_rows(path: Path, data: bytes) -> list[list[str]]:
+    """The rows of a result table, every one complete; a one-line UserError for anything a sweep never writes."""
+    try:
+        text = data.decode()
+    except UnicodeDecodeError as error:
+        raise UserError(f"{path}: not UTF-8 text (byte {error.start}): not a sweep's result table") from None
+    reader = csv.reader(io.StringIO(text), strict=True)
+    rows = []
+    try:
+        for row in reader:
+            if rows and len(row) != len(rows[0]):
+                raise UserError(f"{path}: line {reader.line_num}: {len(row)} fields where the header has "
+                                f"{len(rows[0])} (a blank or damaged line): repair or remove it")
+            rows.append(row)
+    except csv.Error as error:
+        raise UserError(f"{path}: line {reader.line_num}: {error} (an unclosed quote?): repair or remove it") from None
+    return rows
 
 
 def read_results(out_dir: Path):
-    """The result table of a sweep folder as a DataFrame (text columns kept as text)."""
+    """The result table of a sweep folder as a DataFrame (text columns kept as text); a UserError (one line)
+    for a missing, damaged or foreign table."""
     import pandas as pd
 
     path = Path(out_dir) / RESULTS_CSV
     if not path.is_file():
         raise UserError(f"{path}: not found (no sweep in {out_dir}?)")
+    rows = _parsed_rows(path, path.read_bytes())
+    missing = [c for c in ("point", *METRIC_COLUMNS) if not rows or c not in rows[0]]
+    if missing:
+        raise UserError(f"{path}: not a sweep's result table (no column {missing[0]!r})")
     return pd.read_csv(path, dtype={"point": str, "status": str, "worker": str})
 
 
@@ -268,16 +365,65 @@ def dask_point(request: dict, blobs: dict[str, bytes], timeout: float) -> dict:
     return runner.run(request, timeout)
 
 
-def run_dask(points, blobs: dict[str, bytes], scheduler: str, timeout: float, on_row):
-    """Runs `points` on the Dask cluster at `scheduler`; on_row(point, row) as they finish."""
+def scheduler_address(address: str) -> tuple[str, int]:
+    """(host, port) of a --scheduler address tcp://HOST:PORT; a one-line UserError for anything else."""
+    scheme, separator, rest = address.partition("://")
+    host, colon, port = rest.rpartition(":")
+    host = host.removeprefix("[").removesuffix("]")
+    if scheme != "tcp" or not separator or not colon or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise UserError(f"--scheduler {address!r}: must be tcp://HOST:PORT, a Dask scheduler's address "
+                        "(e.g. tcp://10.0.0.5:8786)")
+    return host, int(port)
+
+
+def probe_scheduler(address: str, timeout: float):
+    """A UserError (one line) unless a Dask scheduler answers at `address` within `timeout` s.
+
+    A Dask endpoint sends its handshake (msgpack, naming its pickle protocol) as soon as a connection is
+    accepted: a refused port fails at once, a port that accepts and stays silent (an HTTP server, ...)
+    at the time-out, where distributed's own connect waits for ever."""
+    host, port = scheduler_address(address)
+    data = b""
     try:
-        from distributed import Client, as_completed
+        with socket.create_connection((host, port), timeout=timeout) as connection:
+            deadline = time.monotonic() + timeout
+            while b"pickle-protocol" not in data and time.monotonic() < deadline:
+                connection.settimeout(max(deadline - time.monotonic(), 1e-3))
+                chunk = connection.recv(4096)
+                if not chunk:
+                    break
+                data += chunk
+    except socket.timeout:
+        pass
+    except OSError as error:
+        raise UserError(f"--scheduler {address}: cannot connect ({error.strerror or error})") from None
+    if b"pickle-protocol" not in data:
+        raise UserError(f"--scheduler {address}: no Dask scheduler answered within {timeout:g} s "
+                        "(--connect-timeout)")
+
+
+def dask_client(address: str, timeout: float):
+    """A distributed.Client of the scheduler at `address`, connected within about `timeout` s."""
+    try:
+        from distributed import Client
     except ImportError:
         raise UserError("--scheduler needs dask.distributed: pip install -e '.[cluster]'") from None
+    probe_scheduler(address, timeout)
     try:
-        client = Client(scheduler, timeout=30)
+        return Client(address, timeout=timeout)
     except (OSError, TimeoutError) as error:
-        raise UserError(f"--scheduler {scheduler}: cannot connect ({error})") from None
+        raise UserError(f"--scheduler {address}: cannot connect ({error})") from None
+
+
+def run_dask(points, blobs: dict[str, bytes], client, timeout: float, on_row) -> tuple[int, str]:
+    """Runs `points` on the Dask cluster of `client`; on_row(point, row) as they finish.
+
+    A point the cluster failed (its scheduler or worker lost, ...) is no result of the point: it is left
+    unrecorded, so that a rerun runs it. Returns how many such points there were and the first reason.
+    """
+    from distributed import as_completed
+
+    not_run, reason = 0, ""
     with client:
         shipped = client.scatter(blobs, broadcast=True)
         by_future = {client.submit(dask_point, point.request(), shipped, timeout, pure=False,
@@ -285,54 +431,169 @@ def run_dask(points, blobs: dict[str, bytes], scheduler: str, timeout: float, on
                      for point in points}
         try:
             for future in as_completed(by_future):
-                point = by_future[future]
                 try:
                     row = future.result()
-                except Exception as error:  # the task failed on the cluster (a lost worker, ...)
-                    row = failed_row(f"dask: {type(error).__name__}: {error}")
-                on_row(point, row)
+                except Exception as error:  # dask_point returns every failure of the point itself
+                    not_run, reason = not_run + 1, reason or one_line(f"{type(error).__name__}: {error}")
+                    continue
+                on_row(by_future[future], row)
         finally:
-            client.cancel(list(by_future))
+            try:
+                client.cancel(list(by_future))
+            except Exception:  # the scheduler is gone: nothing to cancel
+                pass
+    return not_run, reason
+
+
+def runner_count(requested: int | None, points: int, say) -> int:
+    """The local runners to start: `requested` (default: one a core), at most one a core and as many as
+    the available memory holds (RUNNER_MEMORY each); a capped request is said in one line."""
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    by_memory = max(1, int(available_memory() // RUNNER_MEMORY))
+    limit = min(cores, by_memory)
+    if requested and requested > limit:
+        say(f"--workers {requested}: using {limit} ({cores} cores, {available_memory() / 1e9:.1f} GB available, "
+            f"about {RUNNER_MEMORY / 1e6:.0f} MB a runner)")
+    return max(1, min(requested or cores, limit, points))
+
+
+def available_memory() -> float:
+    """Bytes of memory available to new processes (MemAvailable), or infinity where it cannot be read."""
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                return float(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return float("inf")
+
+
+def remove_stale_folders():
+    """Removes the FMU copies and runner folders of sweeps whose process is gone (killed: kill -9, a crash)."""
+    bases = {tempfile.gettempdir(), "/dev/shm"}
+    for base in bases:
+        try:
+            entries = list(os.scandir(base))
+        except OSError:
+            continue
+        for entry in entries:
+            for prefix in (PRIVATE_PREFIX, SCRATCH_PREFIX):
+                owner = entry.name.removeprefix(prefix).split("-")[0]
+                if entry.name.startswith(prefix) and owner.isdigit() and not _alive(int(owner)):
+                    shutil.rmtree(entry.path, ignore_errors=True)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+class Progress:
+    """Done, failed, rate and time left on stderr: a bar on a terminal, else a line every 10 % or 30 s."""
+
+    def __init__(self, total: int, bar: bool, quiet: bool = False):
+        self.total, self.done, self.failed = total, 0, 0
+        self.quiet, self.start, self.last_line, self.last_tenth = quiet, time.monotonic(), time.monotonic(), 0
+        self.bar = None
+        if bar and not quiet:
+            from tqdm import tqdm
+            self.bar = tqdm(total=total, desc="sweep", unit="point", file=sys.stderr)
+
+    def update(self, ok: bool):
+        self.done, self.failed = self.done + 1, self.failed + (not ok)
+        if self.bar is not None:
+            self.bar.set_postfix(failed=self.failed, refresh=False)
+            self.bar.update()
+            return
+        tenth, now = self.done * 10 // self.total, time.monotonic()
+        if not self.quiet and (tenth > self.last_tenth or now - self.last_line >= PROGRESS_EVERY):
+            self.last_tenth, self.last_line = tenth, now
+            rate = self.done / max(now - self.start, 1e-9)
+            left = (self.total - self.done) / rate
+            print(f"sweep: {self.done}/{self.total} points ({100 * self.done // self.total} %), {self.failed} failed, "
+                  f"{rate:.3g} points/s, about {left:.0f} s left", file=sys.stderr, flush=True)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
 
 
 def run_sweep(spec_path: Path, out_dir: Path, fmu_dir: Path, workers: int | None = None,
-              scheduler: str | None = None, progress: bool | None = None) -> dict:
-    """Runs the points of the SPEC not yet in out_dir/results.csv; returns counts of the run."""
-    from orchestrator.cosim.outputs import atomic_output
+              scheduler: str | None = None, progress: bool | None = None, max_points: int | None = None,
+              connect_timeout: float = CONNECT_TIMEOUT) -> dict:
+    """Runs the points of the SPEC not yet in out_dir/results.csv; returns counts of the run.
+
+    `progress`: None (default) a bar on a terminal and a line every 10 % or 30 s otherwise; True the bar;
+    False nothing. The counts: points, skipped (already done), ok, failed, not_run (points a lost Dask
+    cluster did not run: left for a rerun) and not_run_reason.
+    """
+    from orchestrator.cosim.outputs import checked_output_folder
     from orchestrator.studies.sweep.spec import load_spec
 
-    spec = load_spec(spec_path)
+    spec = load_spec(spec_path, max_points or MAX_POINTS)
+    if scheduler:
+        scheduler_address(scheduler)
     _, blobs = fmu_snapshot(Path(fmu_dir))
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    table = ResultTable(out_dir, spec.columns)
-    with atomic_output(out_dir / SPEC_COPY) as tmp:
-        Path(tmp).write_text(spec.text)
+    out_dir = checked_output_folder(Path(out_dir), "sweep folder --out")
+    quiet = progress is False
+    say = (lambda line: None) if quiet else (lambda line: print(f"sweep: {line}", file=sys.stderr, flush=True))
+    client = dask_client(scheduler, connect_timeout) if scheduler else None
+    created = not out_dir.exists()
+    try:
+        out_dir.mkdir(exist_ok=True)
+        table = ResultTable(out_dir, spec)
+    except BaseException:
+        if client is not None:
+            client.close()
+        if created:
+            shutil.rmtree(out_dir, ignore_errors=True)
+        raise
+    try:
+        return _run_points(spec, table, blobs, workers, client, progress, say)
+    finally:
+        table.close()
+
+
+def _run_points(spec, table: ResultTable, blobs, workers, client, progress, say) -> dict:
+    out_dir = table.path.parent
     points = [p for p in spec.points if p.key not in table.done]
-    counts = {"points": len(spec.points), "skipped": len(spec.points) - len(points), "ok": 0, "failed": 0}
-    show = sys.stderr.isatty() if progress is None else progress
-    from tqdm import tqdm
-    bar = tqdm(total=len(points), desc="sweep", unit="point", disable=not show, file=sys.stderr)
+    counts = {"points": len(spec.points), "skipped": len(spec.points) - len(points), "ok": 0, "failed": 0,
+              "not_run": 0, "not_run_reason": ""}
+    if counts["skipped"]:
+        say(f"{table.path} already holds {counts['skipped']} of the {counts['points']} points: skipping them, "
+            f"running {len(points)}")
+    bar = Progress(len(points), sys.stderr.isatty() if progress is None else bool(progress), progress is False)
     last_parquet = [time.monotonic()]
 
     def on_row(point, row):
         table.add(point, row)
         counts["ok" if row["status"] == "ok" else "failed"] += 1
-        bar.set_postfix(failed=counts["failed"], refresh=False)
-        bar.update()
+        bar.update(row["status"] == "ok")
         if time.monotonic() - last_parquet[0] > PARQUET_EVERY:
             table.write_parquet()
             last_parquet[0] = time.monotonic()
 
     try:
-        if points and scheduler:
-            run_dask(points, blobs, scheduler, spec.timeout, on_row)
+        if client is not None:
+            counts["not_run"], counts["not_run_reason"] = run_dask(points, blobs, client, spec.timeout, on_row)
         elif points:
-            with tempfile.TemporaryDirectory(prefix="twolink-sweep-fmus-") as private, \
+            remove_stale_folders()
+            with tempfile.TemporaryDirectory(prefix=f"{PRIVATE_PREFIX}{os.getpid()}-") as private, \
                     open(out_dir / "runners.log", "ab") as log:
-                run_local(points, write_fmus(blobs, private), workers or os.cpu_count() or 1, spec.timeout,
-                          on_row, log)
-    finally:
+                run_local(points, write_fmus(blobs, private), runner_count(workers, len(points), say),
+                          spec.timeout, on_row, log)
+    except BaseException:
         bar.close()
-        table.write_parquet()
+        try:
+            table.write_parquet()  # what finished, for an interrupted sweep
+        except UserError:
+            pass  # the error on its way says more
+        raise
+    bar.close()
+    table.write_parquet()
     return counts

@@ -36,12 +36,17 @@ The result records the factor as the column `plant.X.scale`.
 `reference_period`, `reference_offset[i]`), the kind's documented default for what a table leaves out.
 The result also gets a column `reference`, a label such as "square 0.5/1".
 
+Bounded work: the points are counted before any is made; a SPEC of more than `max_points` is refused
+(`twolink sweep`: 100,000 unless `--max-points N` allows more). `stop_time` must be at least
+one communication step (10 ms) and at most 1e5 s (10^7 steps a point); `timeout` at most a day.
+
 Every point is checked against the declarations before anything runs: an unknown name, a value of the
 wrong type or out of range, a broken cross-setting rule (Nu <= N2 ...) is a one-line UserError naming
 the SPEC file and "component.parameter". A point's settings (its columns) are its key for resumption.
 """
 from __future__ import annotations
 
+import functools
 import hashlib
 import itertools
 import json
@@ -62,6 +67,9 @@ DISTRIBUTIONS = {"uniform", "log_uniform", "integers", "choice", "scale_uniform"
 LEAF_KEYS = {"scale", "also"} | DISTRIBUTIONS
 REFERENCE_KEYS = {"kind", "amplitude", "period", "offset"}
 MODEL_OF = {"controller": "FLMPCController", "plant": "TwoLinkPlant"}
+STEP = 0.01                # s, the communication step of every point (closed_loop_system's)
+MAX_STOP_TIME = 1e5        # s: 10^7 steps, a result frame of about 2 GB in the runner
+MAX_TIMEOUT = 86_400.0     # s per point
 
 
 @dataclass(frozen=True)
@@ -93,17 +101,27 @@ class SweepSpec:
     columns: tuple[str, ...]   # the settings columns, in order
     stop_time: float
     timeout: float
+    key: str = ""              # spec_hash: the results of a sweep folder belong to this SPEC
 
 
-def _flatten(table: dict, prefix: str = "") -> dict:
-    """{"controller": {"Nu": [..]}} -> {"controller.Nu": [..]}; distribution/scale tables are leaves."""
+def _flatten(table: dict, spec_path, where: str, prefix: str = "") -> dict:
+    """{"controller": {"Nu": [..]}} -> {"controller.Nu": [..]}; distribution/scale tables are leaves.
+
+    A name given twice (a quoted "controller.Nu" and a [grid.controller] table's Nu) or an empty table is
+    refused."""
     flat = {}
     for key, value in table.items():
         name = f"{prefix}{key}"
+        if isinstance(value, dict) and not value:
+            raise _fail(spec_path, where, f"{name} = {{}}: an empty table sets nothing")
         if isinstance(value, dict) and not (set(value) & LEAF_KEYS) and name != "reference":
-            flat.update(_flatten(value, name + "."))
+            items = _flatten(value, spec_path, where, name + ".").items()
         else:
-            flat[name] = value
+            items = [(name, value)]
+        for flat_name, flat_value in items:
+            if flat_name in flat:
+                raise _fail(spec_path, where, f"{flat_name}: given twice (a quoted key and a table?)")
+            flat[flat_name] = flat_value
     return flat
 
 
@@ -184,6 +202,13 @@ def _scale(spec_path, where, name, factor, also) -> dict:
     return {"scale": float(factor), "parameters": (parameter, *also)}
 
 
+def _axis_length(value) -> int:
+    """How many values the [grid] entry `value` gives (_grid_axis's, before checking them)."""
+    if isinstance(value, dict) and isinstance(value.get("scale"), list):
+        return len(value["scale"])
+    return len(value) if isinstance(value, list) else 1
+
+
 def _grid_axis(spec_path, name, value) -> _Axis:
     where = "[grid] "
     if isinstance(value, dict):  # {scale = [...], also = [...]}
@@ -199,19 +224,25 @@ def _grid_axis(spec_path, name, value) -> _Axis:
     return _Axis(where, name, [_check_value(spec_path, where, name, v) for v in values])
 
 
+def _random_samples(spec_path, table) -> int:
+    samples = table.get("samples")
+    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
+        raise _fail(spec_path, "[random] ", f"samples = {samples!r}: must be an integer >= 1")
+    return samples
+
+
 def _random_axes(spec_path, table) -> list[_Axis]:
     import numpy as np
 
     where = "[random] "
     table = dict(table)
-    samples, seed = table.pop("samples", None), table.pop("seed", None)
-    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
-        raise _fail(spec_path, where, f"samples = {samples!r}: must be an integer >= 1")
-    if isinstance(seed, bool) or not isinstance(seed, int):
-        raise _fail(spec_path, where, f"seed = {seed!r}: must be an integer (the draws are reproducible)")
+    samples, seed = _random_samples(spec_path, table), table.pop("seed", None)
+    table.pop("samples")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise _fail(spec_path, where, f"seed = {seed!r}: must be an integer >= 0 (the draws are reproducible)")
     rng = np.random.default_rng(seed)
     columns = {}
-    for name, dist in _flatten(table).items():
+    for name, dist in _flatten(table, spec_path, where).items():
         if not (isinstance(dist, dict) and len(set(dist) & DISTRIBUTIONS) == 1
                 and set(dist) <= DISTRIBUTIONS | {"also"}):
             raise _fail(spec_path, where, f"{name} = {dist!r}: must be one of {{uniform = [a, b]}}, "
@@ -224,10 +255,12 @@ def _random_axes(spec_path, table) -> list[_Axis]:
                 raise _fail(spec_path, where, f"{name} choice = {arg!r}: must be a non-empty list")
             draws = [arg[int(i)] for i in rng.integers(0, len(arg), samples)]
         else:
-            if not (isinstance(arg, list) and len(arg) == 2 and all(isinstance(a, (int, float))
-                                                                     and not isinstance(a, bool) for a in arg)
+            number = int if kind == "integers" else (int, float)
+            if not (isinstance(arg, list) and len(arg) == 2 and all(isinstance(a, number) and not isinstance(a, bool)
+                                                                     and math.isfinite(a) for a in arg)
                     and arg[0] <= arg[1]):
-                raise _fail(spec_path, where, f"{name} {kind} = {arg!r}: must be [low, high], low <= high")
+                what = "integers" if kind == "integers" else "finite numbers"
+                raise _fail(spec_path, where, f"{name} {kind} = {arg!r}: must be [low, high], {what}, low <= high")
             low, high = arg
             if kind == "integers":
                 draws = [int(v) for v in rng.integers(low, high + 1, samples)]
@@ -243,6 +276,12 @@ def _random_axes(spec_path, table) -> list[_Axis]:
             columns[name] = [_check_value(spec_path, where, name, v) for v in draws]
     # the random part is one axis whose values are the samples (all names drawn together)
     return [_Axis(where, tuple(columns), list(zip(*columns.values())))] if columns else []
+
+
+@functools.lru_cache(maxsize=4096)
+def _checked(component: str, items: tuple):
+    """checked_settings once for each distinct setting of a component (points share most of theirs)."""
+    checked_settings(component, MODEL_OF[component], dict(items))
 
 
 def _settings_of(assignment: dict, spec_path) -> Point:
@@ -275,43 +314,63 @@ def _settings_of(assignment: dict, spec_path) -> Point:
             plant[parameter] = value["scale"] * model
     for component, values in (("controller", controller), ("plant", plant)):
         try:
-            checked_settings(component, MODEL_OF[component], values)
+            _checked(component, tuple(values.items()))
         except UserError as error:
             point = ", ".join(f"{k} = {v!r}" for k, v in settings.items())
             raise _fail(spec_path, "", f"{error} (point {point})") from None
     return Point(settings, controller, plant, master, 0.0)
 
 
-def load_spec(path: Path) -> SweepSpec:
+def load_spec(path: Path, max_points: int | None = None) -> SweepSpec:
     """The SPEC at `path`, every point checked; UserError (one line, naming the file) on any problem."""
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_bytes().decode()
     except OSError as error:
         raise UserError(f"sweep spec {path}: cannot read it ({error.strerror})") from None
+    except UnicodeDecodeError as error:
+        raise UserError(f"sweep spec {path}: not UTF-8 text (byte {error.start})") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise UserError(f"sweep spec {path}: not TOML ({error})") from None
-    return spec_from_dict(data, path, text)
+    return spec_from_dict(data, path, text, max_points)
 
 
-def spec_from_dict(data: dict, path: Path = Path("<spec>"), text: str = "") -> SweepSpec:
+def spec_hash(data: dict) -> str:
+    """The SPEC as run, whatever its layout or comments: the key of a sweep folder's results."""
+    return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()
+
+
+def _bounded(path, name, value, low, high, low_text):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value > 0):
+        raise _fail(path, "", f"{name} = {value!r}: must be a number > 0")
+    if not low <= value <= high:
+        raise _fail(path, "", f"{name} = {value!r}: must be at least {low_text} and at most {high:g} s")
+
+
+def spec_from_dict(data: dict, path: Path = Path("<spec>"), text: str = "",
+                   max_points: int | None = None) -> SweepSpec:
     unknown = set(data) - TOP_LEVEL
     if unknown:
         raise _fail(path, "", f"{sorted(unknown)[0]}: unknown key (known: {', '.join(sorted(TOP_LEVEL))})")
     stop_time, timeout = data.get("stop_time", 10.0), data.get("timeout", 300.0)
-    for name, value in (("stop_time", stop_time), ("timeout", timeout)):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value > 0):
-            raise _fail(path, "", f"{name} = {value!r}: must be a number > 0")
+    _bounded(path, "stop_time", stop_time, STEP, MAX_STOP_TIME, f"the communication step {STEP:g} s")
+    _bounded(path, "timeout", timeout, 0.0, MAX_TIMEOUT, "0")
     grid = data.get("grid", {})
     if not isinstance(grid, dict) or not isinstance(data.get("random", {}), dict):
         raise _fail(path, "", "[grid] and [random] must be tables")
-    grid = _flatten(grid)
+    grid = _flatten(grid, path, "[grid] ")
     if "master" in data:
         if "master" in grid:
             raise _fail(path, "", "master: given both at the top level and in [grid]")
         grid["master"] = data["master"]
+    count = math.prod(_axis_length(value) for value in grid.values())  # before any point is made
+    if "random" in data:
+        count *= _random_samples(path, data["random"])
+    if max_points is not None and count > max_points:
+        raise _fail(path, "", f"{count:,} points, more than {max_points:,}: split the study, or allow it "
+                              f"with --max-points {count}")
     axes = [_grid_axis(path, name, value) for name, value in grid.items()]
     if "random" in data:
         random_axes = _random_axes(path, data["random"])
@@ -334,4 +393,4 @@ def spec_from_dict(data: dict, path: Path = Path("<spec>"), text: str = "") -> S
             seen.add(point.key)
             points.append(point)
     columns = tuple(points[0].settings) if points else ()
-    return SweepSpec(path, text, tuple(points), columns, float(stop_time), float(timeout))
+    return SweepSpec(path, text, tuple(points), columns, float(stop_time), float(timeout), spec_hash(data))
