@@ -277,8 +277,10 @@ def read_results(out_dir: Path):
     import pandas as pd
 
     path = Path(out_dir) / RESULTS_CSV
-    if not path.is_file():
+    if not os.path.lexists(path):
         raise UserError(f"{path}: not found (no sweep in {out_dir}?)")
+    if not path.is_file():
+        raise UserError(f"{path}: is not a file")
     rows = _parsed_rows(path, path.read_bytes())
     missing = [c for c in ("point", *METRIC_COLUMNS) if not rows or c not in rows[0]]
     if missing:

@@ -9,8 +9,12 @@
 - A cell aggregates the points that fall in it (the settings not on an axis, a facet or in --where:
   references, mass scales, ...): `--aggregate`, by default the geometric mean for ratios and the median
   otherwise. A cell with a failed point (its own or its baseline's status not "ok") is hatched and
-  says how many failed; a cell with no successful point is grey.
-- `--table FILE.csv` also writes the cells (facets, x, y, value, points, failed).
+  says how many failed; a cell with no successful point is grey ("no result").
+- A cell whose value is from fewer points than the fullest cell's (failed points, an unfinished sweep) says
+  "n of N"; the figure's key says what grey, hatched and "n of N" mean.
+- `--x`, `--y`, `--facet`, `--where`, `--baseline` take a settings column; a scaled arm parameter by its
+  SPEC key too (`plant.m2` for the column `plant.m2.scale`). An unknown name lists the columns.
+- `--table FILE.csv` also writes the cells (facets, x, y, value, points, used, failed).
 """
 from __future__ import annotations
 
@@ -32,16 +36,27 @@ def _assignment(text: str, option: str) -> tuple[str, str]:
     return name, value
 
 
-def _matches(frame, name: str, text: str):
-    if name not in frame.columns:
-        raise UserError(f"no column {name!r} in the results (columns: {', '.join(frame.columns)})")
+def column_name(frame, name: str, option: str) -> str:
+    """The result column `name` names: itself, or for a scaled arm parameter the SPEC's key (`plant.m2` for
+    the column `plant.m2.scale`); a UserError listing the settings columns otherwise."""
+    for candidate in (name, f"{name}.scale"):
+        if candidate in frame.columns:
+            return candidate
+    raise UserError(f"{option} {name}: no such column in the results (settings: {', '.join(settings_columns(frame))})")
+
+
+def _matches(frame, name: str, text: str, option: str):
     from pandas.api.types import is_bool_dtype, is_numeric_dtype
 
+    name = column_name(frame, name, option)
     column = frame[name]
     if is_bool_dtype(column):
         return column == (text.strip().lower() in ("true", "1"))
     if is_numeric_dtype(column):
-        return np.isclose(column, float(text), rtol=1e-12, atol=0)
+        try:
+            return np.isclose(column, float(text), rtol=1e-12, atol=0)
+        except ValueError:
+            raise UserError(f"{option} {name}={text}: {name} is a number") from None
     return column.astype(str) == text
 
 
@@ -53,17 +68,23 @@ def settings_columns(frame) -> list[str]:
 
 def metric_frame(frame, metric: str, where: list[str], baseline: str | None):
     """The points kept, with columns `value` (the metric or its ratio) and `ok`."""
+    from pandas.api.types import is_numeric_dtype
+
     settings = settings_columns(frame)
     frame = frame.copy()
     if metric == "iae":
         frame["iae"] = frame["iae_q1"] + frame["iae_q2"]
     elif metric not in frame.columns:
         raise UserError(f"--metric {metric!r}: no such column (or 'iae')")
+    if metric in settings or not is_numeric_dtype(frame[metric]):
+        raise UserError(f"--metric {metric!r}: not a number column of the results (a metric: iae, iae_q1, "
+                        "max_violation, ...)")
     frame["ok"] = frame["status"] == "ok"
     frame["value"] = frame[metric].where(frame["ok"])
     if baseline:
         name, text = _assignment(baseline, "--baseline")
-        base = frame[_matches(frame, name, text)]
+        name = column_name(frame, name, "--baseline")
+        base = frame[_matches(frame, name, text, "--baseline")]
         if base.empty:
             raise UserError(f"--baseline {baseline}: no point has it")
         keys = [c for c in settings if c != name]
@@ -72,26 +93,24 @@ def metric_frame(frame, metric: str, where: list[str], baseline: str | None):
         frame["ok"] = frame["ok"] & frame["base_ok"]
         frame["value"] = (frame["value"] / frame["base_value"]).where(frame["ok"])
     for item in where:
-        frame = frame[_matches(frame, *_assignment(item, "--where"))]
+        frame = frame[_matches(frame, *_assignment(item, "--where"), "--where")]
     if frame.empty:
         raise UserError("no point left after --where")
     return frame
 
 
 def cells(frame, x: str, y: str, facets: list[str], aggregate: str):
-    """One row per (facets, x, y): value (aggregated over the successful points), points, failed."""
+    """One row per (facets, x, y): value (aggregated over the successful points), points, used (the points
+    the value is from), failed."""
     import pandas as pd
 
-    for name in [x, y, *facets]:
-        if name not in frame.columns:
-            raise UserError(f"no column {name!r} in the results")
     rows = []
     for keys, group in frame.groupby([*facets, x, y], sort=True, dropna=False):
         values = group["value"].dropna().to_numpy()
         values = values[values > 0] if aggregate == "gmean" else values
         rows.append({**dict(zip([*facets, x, y], keys)),
                      "value": float(AGGREGATES[aggregate](values)) if len(values) else np.nan,
-                     "points": len(group), "failed": int((~group["ok"]).sum())})
+                     "points": len(group), "used": len(values), "failed": int((~group["ok"]).sum())})
     return pd.DataFrame(rows)
 
 
@@ -99,7 +118,33 @@ def _short(name: str) -> str:
     return name.removeprefix("controller.")
 
 
-def plot(table, x: str, y: str, facets: list[str], title: str, ratio: bool):
+def _cell_label(cell, full: int) -> str:
+    """The value, and what makes the cell less than the others: failed points, fewer points used."""
+    if np.isnan(cell["value"]):
+        return "no result"
+    lines = [f"{cell['value']:.3g}"]
+    if cell["failed"]:
+        lines.append(f"{cell['failed']} failed")
+    if cell["used"] < full:
+        lines.append(f"{cell['used']} of {full}")
+    return "\n".join(lines)
+
+
+def _key(fig, table, full: int):
+    """What grey, hatched and 'n of N' cells mean, under the panels."""
+    import matplotlib.patches
+
+    handles = [matplotlib.patches.Patch(facecolor="0.8", edgecolor="0.5", label="no result (every point failed)"),
+               matplotlib.patches.Patch(facecolor="white", edgecolor="k", hatch="xx",
+                                        label="a point failed (its own status or its baseline's)")]
+    text = f"a cell aggregates up to {full} points"
+    if (table["used"] < full).any():
+        text += f"; 'n of {full}': a cell from fewer"
+    handles.append(matplotlib.patches.Patch(facecolor="none", edgecolor="none", label=text))
+    fig.legend(handles=handles, loc="outside lower center", fontsize=7, ncol=2, frameon=False)
+
+
+def plot(table, x: str, y: str, facets: list[str], title: str, metric: str, ratio: bool):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -117,10 +162,12 @@ def plot(table, x: str, y: str, facets: list[str], title: str, ratio: bool):
         spread = max(spread, np.log(1.05))
         norm, cmap = colors.LogNorm(vmin=np.exp(-spread), vmax=np.exp(spread)), "RdBu_r"
     else:
-        norm, cmap = colors.Normalize(vmin=finite.min(), vmax=finite.max()), "viridis"
-    fig, axes = plt.subplots(len(rows), len(columns), figsize=(1.5 + max(2.6, 0.75 * len(xs)) * len(columns),
-                                                              1.0 + max(2.0, 0.5 * len(ys)) * len(rows)),
-                             squeeze=False, constrained_layout=True)
+        low, high = (finite.min(), finite.max()) if len(finite) else (0.0, 1.0)
+        norm, cmap = colors.Normalize(vmin=low, vmax=high if high > low else low + 1), "viridis"
+    full = int(table["points"].max())
+    width = 2.0 + max(3.0, 0.8 * len(xs)) * len(columns)
+    fig, axes = plt.subplots(len(rows), len(columns), figsize=(width, 1.6 + max(2.2, 0.5 * len(ys)) * len(rows)),
+                             squeeze=False, layout="constrained")
     image = None
     for i, row_value in enumerate(rows):
         for j, column_value in enumerate(columns):
@@ -137,10 +184,7 @@ def plot(table, x: str, y: str, facets: list[str], title: str, ratio: bool):
                 if cell["failed"]:
                     ax.add_patch(matplotlib.patches.Rectangle((xi - 0.5, yi - 0.5), 1, 1, fill=False,
                                                               hatch="xx", edgecolor="k", linewidth=0))
-                label = "fail" if np.isnan(cell["value"]) else f"{cell['value']:.3g}"
-                if cell["failed"] and not np.isnan(cell["value"]):
-                    label += f"\n{cell['failed']} failed"
-                ax.text(xi, yi, label, ha="center", va="center", fontsize=7)
+                ax.text(xi, yi, _cell_label(cell, full), ha="center", va="center", fontsize=7)
             ax.set_facecolor("0.8")
             image = ax.imshow(np.ma.masked_invalid(grid), origin="lower", aspect="auto", cmap=cmap, norm=norm)
             ax.set_xticks(range(len(xs)), [f"{v:g}" if isinstance(v, float) else str(v) for v in xs], fontsize=7)
@@ -150,10 +194,14 @@ def plot(table, x: str, y: str, facets: list[str], title: str, ratio: bool):
             parts = [f"{_short(f)}={v}" for f, v in zip(facets, (column_value, row_value)) if v is not None]
             ax.set_title(", ".join(parts), fontsize=8)
     bar = fig.colorbar(image, ax=axes, shrink=0.8)
-    if ratio:
-        bar.ax.yaxis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%.2f"))
-        bar.ax.yaxis.set_minor_formatter(matplotlib.ticker.FormatStrFormatter("%.2f"))
-    fig.suptitle(textwrap.fill(title, 110), fontsize=9)
+    bar.set_label(f"{metric} / {metric} of the baseline (< 1: better)" if ratio else metric, fontsize=8)
+    if ratio:  # ticks across the whole range (a log axis over 0.85-1.18 had two: 0.90 and 1.00)
+        bar.set_ticks(np.exp(np.linspace(-spread, spread, 7)))
+        bar.ax.yaxis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%.3g"))
+        bar.ax.yaxis.set_minor_locator(matplotlib.ticker.NullLocator())
+    bar.ax.tick_params(labelsize=7)
+    _key(fig, table, full)
+    fig.suptitle(textwrap.fill(title, int(width * 72 / (9 * 0.6))), fontsize=9)  # wrapped to the figure's width
     return fig
 
 
@@ -169,12 +217,15 @@ def plot_sweep(out_dir: Path, x: str, y: str, metric: str, facets=(), where=(), 
     if table_path:
         checked_output(Path(table_path), "table file")
     aggregate = aggregate or ("gmean" if baseline else "median")
-    frame = metric_frame(read_results(out_dir), metric, list(where), baseline)
-    table = cells(frame, x, y, list(facets), aggregate)
+    frame = read_results(out_dir)
+    x, y = column_name(frame, x, "--x"), column_name(frame, y, "--y")
+    facets = [column_name(frame, facet, "--facet") for facet in facets]
+    frame = metric_frame(frame, metric, list(where), baseline)
+    table = cells(frame, x, y, facets, aggregate)
     title = f"{metric}{' / ' + metric + ' at ' + baseline if baseline else ''}" \
             f"{' where ' + ', '.join(where) if where else ''}; {aggregate} over the other settings"
     with atomic_output(out) as tmp:  # no half-written figure
-        save_figure(plot(table, x, y, list(facets), title, ratio=bool(baseline)), tmp)
+        save_figure(plot(table, x, y, facets, title, metric, ratio=bool(baseline)), tmp)
     if table_path:
         with atomic_output(Path(table_path)) as tmp:
             table.to_csv(tmp, index=False, float_format="%.6g")
