@@ -120,28 +120,30 @@ def _short(name: str) -> str:
 
 def _cell_label(cell, full: int) -> str:
     """The value, and what makes the cell less than the others: failed points, fewer points used."""
-    if np.isnan(cell["value"]):
-        return "no result"
-    lines = [f"{cell['value']:.3g}"]
+    lines = ["no result" if np.isnan(cell["value"]) else f"{cell['value']:.3g}"]
     if cell["failed"]:
         lines.append(f"{cell['failed']} failed")
-    if cell["used"] < full:
+    if 0 < cell["used"] < full:
         lines.append(f"{cell['used']} of {full}")
     return "\n".join(lines)
+
+
+def _luminance(rgba) -> float:
+    red, green, blue = rgba[:3]
+    return 0.299 * red + 0.587 * green + 0.114 * blue
 
 
 def _key(fig, table, full: int):
     """What grey, hatched and 'n of N' cells mean, under the panels."""
     import matplotlib.patches
 
-    handles = [matplotlib.patches.Patch(facecolor="0.8", edgecolor="0.5", label="no result (every point failed)"),
+    handles = [matplotlib.patches.Patch(facecolor="0.8", edgecolor="0.5", label="grey: no result"),
                matplotlib.patches.Patch(facecolor="white", edgecolor="k", hatch="xx",
-                                        label="a point failed (its own status or its baseline's)")]
-    text = f"a cell aggregates up to {full} points"
-    if (table["used"] < full).any():
-        text += f"; 'n of {full}': a cell from fewer"
-    handles.append(matplotlib.patches.Patch(facecolor="none", edgecolor="none", label=text))
-    fig.legend(handles=handles, loc="outside lower center", fontsize=7, ncol=2, frameon=False)
+                                        label="hatched: a point (or its baseline) failed")]
+    if ((table["used"] > 0) & (table["used"] < full)).any():
+        handles.append(matplotlib.patches.Patch(facecolor="none", edgecolor="none",
+                                                label=f"'n of {full}': from n of the {full} points of a full cell"))
+    fig.legend(handles=handles, loc="outside lower center", fontsize=7, ncol=1, frameon=False)
 
 
 def plot(table, x: str, y: str, facets: list[str], title: str, metric: str, ratio: bool):
@@ -165,6 +167,7 @@ def plot(table, x: str, y: str, facets: list[str], title: str, metric: str, rati
         low, high = (finite.min(), finite.max()) if len(finite) else (0.0, 1.0)
         norm, cmap = colors.Normalize(vmin=low, vmax=high if high > low else low + 1), "viridis"
     full = int(table["points"].max())
+    image_cmap = matplotlib.colormaps[cmap]
     width = 2.0 + max(3.0, 0.8 * len(xs)) * len(columns)
     fig, axes = plt.subplots(len(rows), len(columns), figsize=(width, 1.6 + max(2.2, 0.5 * len(ys)) * len(rows)),
                              squeeze=False, layout="constrained")
@@ -184,7 +187,10 @@ def plot(table, x: str, y: str, facets: list[str], title: str, metric: str, rati
                 if cell["failed"]:
                     ax.add_patch(matplotlib.patches.Rectangle((xi - 0.5, yi - 0.5), 1, 1, fill=False,
                                                               hatch="xx", edgecolor="k", linewidth=0))
-                ax.text(xi, yi, _cell_label(cell, full), ha="center", va="center", fontsize=7)
+                dark = not np.isnan(cell["value"]) and _luminance(image_cmap(norm(cell["value"]))) < 0.45
+                ax.text(xi, yi, _cell_label(cell, full), ha="center", va="center", fontsize=7,
+                        color="white" if dark else "black",  # a box keeps the text readable over hatching
+                        bbox=dict(facecolor="white", edgecolor="none", pad=1) if cell["failed"] else None)
             ax.set_facecolor("0.8")
             image = ax.imshow(np.ma.masked_invalid(grid), origin="lower", aspect="auto", cmap=cmap, norm=norm)
             ax.set_xticks(range(len(xs)), [f"{v:g}" if isinstance(v, float) else str(v) for v in xs], fontsize=7)
