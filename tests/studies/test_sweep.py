@@ -1,6 +1,7 @@
 """`twolink sweep`: the SPEC and its errors, resumption, failing points, local and Dask runs alike."""
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import socket
@@ -106,7 +107,14 @@ def local_small(fmu_dir, tmp_path_factory):
     done = subprocess.run(sweep_args(SMALL, out, fmu_dir, "--workers", "2"), capture_output=True, text=True,
                           timeout=120, cwd=ROOT)
     assert done.returncode == 0, done.stderr
+    (out.parent / "small-local.stderr").write_text(done.stderr)
     return out
+
+
+def test_a_sweep_without_a_terminal_prints_progress_lines(local_small):
+    lines = (local_small.parent / "small-local.stderr").read_text().splitlines()
+    assert [line.split(" points")[0] for line in lines] == [f"sweep: {n}/8" for n in range(1, 9)]  # every 10 %
+    assert all(", 0 failed, " in line and " points/s, about " in line for line in lines)
 
 
 def test_local_sweep_writes_table_parquet_and_spec(local_small):
@@ -142,6 +150,7 @@ def test_killed_sweep_resumes_without_loss_or_duplicates(fmu_dir, local_small, t
                            timeout=120, cwd=ROOT)
     assert rerun.returncode == 0, rerun.stderr
     assert f"{finished} already done" in rerun.stdout
+    assert f"already holds {finished} of the 8 points: skipping them, running {8 - finished}" in rerun.stderr
     text = (out / "results.csv").read_text()
     assert text.startswith(first)  # nothing finished was lost or rewritten
     frame = results(out)
@@ -176,7 +185,9 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def test_dask_cluster_equals_local_run(fmu_dir, local_small, tmp_path):
+@contextlib.contextmanager
+def dask_cluster(tmp_path, workers: int):
+    """A Dask scheduler and `workers` single-thread workers on 127.0.0.1: (address, scheduler process)."""
     pytest.importorskip("distributed")
     dask = str(Path(sys.executable).parent / "dask")
     address = f"tcp://127.0.0.1:{free_port()}"
@@ -190,15 +201,12 @@ def test_dask_cluster_equals_local_run(fmu_dir, local_small, tmp_path):
 
     try:
         start("scheduler", "--host", "127.0.0.1", "--port", address.rsplit(":", 1)[1], "--no-dashboard")
-        for _ in range(2):
+        for _ in range(workers):
             start("worker", address, "--host", "127.0.0.1", "--nthreads", "1", "--no-dashboard", "--no-nanny")
         from distributed import Client
         with Client(address, timeout=60) as client:
-            client.wait_for_workers(2, timeout=60)
-        out = tmp_path / "out"
-        done = subprocess.run(sweep_args(SMALL, out, fmu_dir, "--scheduler", address), capture_output=True,
-                              text=True, timeout=180, cwd=ROOT)
-        assert done.returncode == 0, done.stderr
+            client.wait_for_workers(workers, timeout=60)
+        yield address, started[0]
     finally:
         for process in started:
             try:
@@ -211,10 +219,36 @@ def test_dask_cluster_equals_local_run(fmu_dir, local_small, tmp_path):
             except subprocess.TimeoutExpired:
                 os.killpg(process.pid, signal.SIGKILL)
                 process.wait()
+
+
+def test_dask_cluster_equals_local_run(fmu_dir, local_small, tmp_path):
+    with dask_cluster(tmp_path, 2) as (address, _):
+        out = tmp_path / "out"
+        done = subprocess.run(sweep_args(SMALL, out, fmu_dir, "--scheduler", address), capture_output=True,
+                              text=True, timeout=180, cwd=ROOT)
+        assert done.returncode == 0, done.stderr
     frame, local = results(out), results(local_small)
     assert (frame["status"] == "ok").all()
     same = [c for c in frame.columns if c not in TIMING_COLUMNS]
     pd.testing.assert_frame_equal(frame[same], local[same])
+
+
+def test_points_a_lost_scheduler_did_not_run_are_left_for_a_rerun(fmu_dir, tmp_path):
+    spec = write_spec(tmp_path, 'stop_time = 4.0\n[grid]\n"controller.lambda" = [1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 0.1]\n')
+    out = tmp_path / "out"
+    with dask_cluster(tmp_path, 1) as (address, scheduler):
+        sweep = subprocess.Popen(sweep_args(spec, out, fmu_dir, "--scheduler", address), cwd=ROOT, text=True,
+                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and not (
+                (out / "results.csv").exists() and len((out / "results.csv").read_text().splitlines()) >= 2):
+            time.sleep(0.05)
+        os.killpg(scheduler.pid, signal.SIGKILL)  # the scheduler, mid-sweep
+        stdout, stderr = sweep.communicate(timeout=120)
+    frame = pd.read_csv(out / "results.csv")
+    assert sweep.returncode == 1, stderr
+    assert 1 <= len(frame) < 6 and (frame["status"] == "ok").all()  # no point recorded as failed by the loss
+    assert f"twolink sweep: {6 - len(frame)} points did not run (" in stderr and "rerun the same command" in stderr
 
 
 def test_plot_sweep_ratio_against_a_baseline(local_small, tmp_path):
