@@ -80,9 +80,9 @@ def test_spec_errors_are_one_line(data, message):
     assert message in text and "\n" not in text and text.startswith("sweep spec s.toml: ")
 
 
-def test_cli_spec_error_before_anything_runs(tmp_path):
+def test_cli_spec_error_before_anything_runs(fmu_dir, tmp_path):
     spec = write_spec(tmp_path, '[grid]\n"controller.lambda" = [1e-4, -1.0]\n')
-    result = twolink("sweep", str(spec), "--out", str(tmp_path / "out"), "--fmu-dir", str(tmp_path))
+    result = twolink("sweep", str(spec), "--out", str(tmp_path / "out"), "--fmu-dir", str(fmu_dir))
     assert result.returncode == 2
     assert result.stderr.count("\n") == 1 and "controller.lambda = -1.0: must be >= 0" in result.stderr
     assert not (tmp_path / "out").exists()

@@ -159,9 +159,9 @@ def test_a_full_disk_leaves_no_half_row(tmp_path):
 def test_workers_are_capped_by_cores_and_memory_in_one_line():
     said = []
     cores = len(os.sched_getaffinity(0))
-    assert runner_count(1000, 5000, said.append) <= cores
+    assert runner_count(1000, said.append) <= cores
     assert len(said) == 1 and said[0].startswith("--workers 1000: using ") and "cores" in said[0]
-    assert runner_count(None, 1, said.append) == 1 and len(said) == 1
+    assert runner_count(None, said.append) <= cores and len(said) == 1
 
 
 def test_stale_fmu_copies_of_dead_sweeps_are_removed_live_ones_kept(tmp_path, monkeypatch):

@@ -29,6 +29,7 @@ A progress bar (done, failed, time left) is drawn only when stderr is a terminal
 """
 from __future__ import annotations
 
+import contextlib
 import csv
 import hashlib
 import io
@@ -50,7 +51,7 @@ from orchestrator.studies.sweep.worker import METRIC_COLUMNS, SCRATCH_PREFIX, fa
 
 FMU_FILES = ("FLMPCController.fmu", "TwoLinkPlant.fmu")
 RESULTS_CSV, RESULTS_PARQUET, SPEC_COPY = "results.csv", "results.parquet", "spec.toml"
-SPEC_KEY, LOCK = "spec.sha256", ".twolink-sweep.lock"
+SPEC_KEY, LOCK, RUNNERS_LOG = "spec.sha256", ".twolink-sweep.lock", "runners.log"
 READY_TIMEOUT = 120.0  # s for a runner to start (import, load the FMUs)
 PARQUET_EVERY = 30.0   # s between rewrites of results.parquet
 PROGRESS_EVERY = 30.0  # s between progress lines at the most (and every 10 % of the points)
@@ -77,18 +78,26 @@ class Runner:
         self.fmu_dir, self.stderr, self.scratch_base = Path(fmu_dir), stderr, scratch_base
         self.process = None
         self.tmpdir = None
+        self.ready = False
         self._lock = threading.Lock()  # stop() may come from another thread (an interrupted sweep)
 
-    def _start(self):
+    def launch(self):
+        """Starts the runner process without waiting for it: it imports and loads the FMUs meanwhile."""
         self.tmpdir = runner_tmpdir(self.scratch_base)
         env = {**os.environ, "TMPDIR": self.tmpdir}
         self.process = subprocess.Popen([sys.executable, "-m", "orchestrator.studies.sweep.worker", str(self.fmu_dir)],
                                         stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self.stderr,
                                         env=env, start_new_session=True)
+        self.ready = False
+
+    def _start(self):
+        if self.process is None or self.process.poll() is not None:
+            self.launch()
         ready = self._read(READY_TIMEOUT)
         if not (isinstance(ready, dict) and "ready" in ready):
             reason = self._death()
             raise RuntimeError(f"runner did not start: {reason}")
+        self.ready = True
 
     def _read(self, timeout: float):
         """The next JSON line from the runner, or None at time-out or end of output."""
@@ -107,7 +116,7 @@ class Runner:
         """The result row of one point; a time-out or a dead runner is the point's status."""
         start = time.perf_counter()
         try:
-            if self.process is None or self.process.poll() is not None:
+            if not self.ready or self.process is None or self.process.poll() is not None:
                 self._start()
             self.process.stdin.write((json.dumps(request) + "\n").encode())
             self.process.stdin.flush()
@@ -127,6 +136,7 @@ class Runner:
         with self._lock:
             process, self.process = self.process, None
             tmpdir, self.tmpdir = self.tmpdir, None
+            self.ready = False
         if process is not None:
             if process.poll() is None:
                 process.kill()
@@ -314,14 +324,16 @@ def write_fmus(blobs: dict[str, bytes], base: str | None = None) -> Path:
     return folder
 
 
-def run_local(points, fmu_dir: Path, workers: int, timeout: float, on_row, log):
-    """Runs `points` on `workers` runners (threads driving processes); on_row(point, row) in this thread."""
+def run_local(points, runners: list[Runner], timeout: float, on_row):
+    """Runs `points` on `runners` (threads driving processes); on_row(point, row) in this thread."""
     import queue
 
     todo, results = queue.Queue(), queue.Queue()
     for point in points:
         todo.put(point)
-    runners = [Runner(fmu_dir, log) for _ in range(max(1, min(workers, len(points))))]
+    for runner in runners[len(points):]:  # more runners than points
+        runner.stop()
+    runners = runners[:len(points)]
     stop = threading.Event()
 
     def drive(runner):
@@ -426,28 +438,27 @@ def run_dask(points, blobs: dict[str, bytes], client, timeout: float, on_row) ->
     from distributed import as_completed
 
     not_run, reason = 0, ""
-    with client:
-        shipped = client.scatter(blobs, broadcast=True)
-        by_future = {client.submit(dask_point, point.request(), shipped, timeout, pure=False,
-                                   key=f"twolink-point-{point.key}-{os.getpid()}-{time.time_ns()}"): point
-                     for point in points}
-        try:
-            for future in as_completed(by_future):
-                try:
-                    row = future.result()
-                except Exception as error:  # dask_point returns every failure of the point itself
-                    not_run, reason = not_run + 1, reason or one_line(f"{type(error).__name__}: {error}")
-                    continue
-                on_row(by_future[future], row)
-        finally:
+    shipped = client.scatter(blobs, broadcast=True)
+    by_future = {client.submit(dask_point, point.request(), shipped, timeout, pure=False,
+                               key=f"twolink-point-{point.key}-{os.getpid()}-{time.time_ns()}"): point
+                 for point in points}
+    try:
+        for future in as_completed(by_future):
             try:
-                client.cancel(list(by_future))
-            except Exception:  # the scheduler is gone: nothing to cancel
-                pass
+                row = future.result()
+            except Exception as error:  # dask_point returns every failure of the point itself
+                not_run, reason = not_run + 1, reason or one_line(f"{type(error).__name__}: {error}")
+                continue
+            on_row(by_future[future], row)
+    finally:
+        try:
+            client.cancel(list(by_future))
+        except Exception:  # the scheduler is gone: nothing to cancel
+            pass
     return not_run, reason
 
 
-def runner_count(requested: int | None, points: int, say) -> int:
+def runner_count(requested: int | None, say) -> int:
     """The local runners to start: `requested` (default: one a core), at most one a core and as many as
     the available memory holds (RUNNER_MEMORY each); a capped request is said in one line."""
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
@@ -456,7 +467,7 @@ def runner_count(requested: int | None, points: int, say) -> int:
     if requested and requested > limit:
         say(f"--workers {requested}: using {limit} ({cores} cores, {available_memory() / 1e9:.1f} GB available, "
             f"about {RUNNER_MEMORY / 1e6:.0f} MB a runner)")
-    return max(1, min(requested or cores, limit, points))
+    return max(1, min(requested or cores, limit))
 
 
 def available_memory() -> float:
@@ -537,32 +548,52 @@ def run_sweep(spec_path: Path, out_dir: Path, fmu_dir: Path, workers: int | None
     from orchestrator.cosim.outputs import checked_output_folder
     from orchestrator.studies.sweep.spec import load_spec
 
-    spec = load_spec(spec_path, max_points or MAX_POINTS)
     if scheduler:
         scheduler_address(scheduler)
     _, blobs = fmu_snapshot(Path(fmu_dir))
     out_dir = checked_output_folder(Path(out_dir), "sweep folder --out")
     quiet = progress is False
     say = (lambda line: None) if quiet else (lambda line: print(f"sweep: {line}", file=sys.stderr, flush=True))
-    client = dask_client(scheduler, connect_timeout) if scheduler else None
-    created = not out_dir.exists()
-    try:
-        out_dir.mkdir(exist_ok=True)
-        table = ResultTable(out_dir, spec)
-    except BaseException:
-        if client is not None:
-            client.close()
-        if created:
-            shutil.rmtree(out_dir, ignore_errors=True)
-        raise
-    try:
-        return _run_points(spec, table, blobs, workers, client, progress, say)
-    finally:
-        table.close()
+    with contextlib.ExitStack() as stack:
+        runners, log = ([], None) if scheduler else _launched_runners(stack, blobs, workers, say)
+        spec = load_spec(spec_path, max_points or MAX_POINTS)  # meanwhile the runners import and load the FMUs
+        client = stack.enter_context(dask_client(scheduler, connect_timeout)) if scheduler else None
+        created = not out_dir.exists()
+        try:
+            out_dir.mkdir(exist_ok=True)
+            table = ResultTable(out_dir, spec)
+        except BaseException:
+            if created:
+                shutil.rmtree(out_dir, ignore_errors=True)
+            raise
+        stack.callback(table.close)
+        if log is not None:
+            stack.callback(_keep_log, log, out_dir / RUNNERS_LOG)
+        return _run_points(spec, table, blobs, runners, client, progress, say)
 
 
-def _run_points(spec, table: ResultTable, blobs, workers, client, progress, say) -> dict:
-    out_dir = table.path.parent
+def _launched_runners(stack: contextlib.ExitStack, blobs, workers, say) -> tuple[list[Runner], Path]:
+    """The local runners, started (stopped, and their private FMU copies removed, when `stack` closes), and the
+    file their stderr goes to."""
+    remove_stale_folders()
+    private = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix=f"{PRIVATE_PREFIX}{os.getpid()}-")))
+    fmus = write_fmus(blobs, str(private))
+    log = stack.enter_context(open(private / RUNNERS_LOG, "ab"))
+    runners = [Runner(fmus, log) for _ in range(runner_count(workers, say))]
+    for runner in runners:
+        stack.callback(runner.stop)
+        runner.launch()
+    return runners, private / RUNNERS_LOG
+
+
+def _keep_log(log: Path, kept: Path):
+    """What the runners said (FMU messages, a crash), appended to DIR/runners.log."""
+    if log.is_file() and log.stat().st_size:
+        with open(kept, "ab") as f:
+            f.write(log.read_bytes())
+
+
+def _run_points(spec, table: ResultTable, blobs, runners, client, progress, say) -> dict:
     points = [p for p in spec.points if p.key not in table.done]
     counts = {"points": len(spec.points), "skipped": len(spec.points) - len(points), "ok": 0, "failed": 0,
               "not_run": 0, "not_run_reason": ""}
@@ -584,11 +615,7 @@ def _run_points(spec, table: ResultTable, blobs, workers, client, progress, say)
         if client is not None:
             counts["not_run"], counts["not_run_reason"] = run_dask(points, blobs, client, spec.timeout, on_row)
         elif points:
-            remove_stale_folders()
-            with tempfile.TemporaryDirectory(prefix=f"{PRIVATE_PREFIX}{os.getpid()}-") as private, \
-                    open(out_dir / "runners.log", "ab") as log:
-                run_local(points, write_fmus(blobs, private), runner_count(workers, len(points), say),
-                          spec.timeout, on_row, log)
+            run_local(points, runners, spec.timeout, on_row)
     except BaseException:
         bar.close()
         try:
