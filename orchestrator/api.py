@@ -26,13 +26,10 @@ from orchestrator.studies.inprocess import run_in_process
 from orchestrator.studies.metrics import summary
 from orchestrator.studies.scenario import check_sampling, closed_loop_system, run_closed_loop
 
-__all__ = ["Result", "build_fmus", "simulate", "simulate_in_process", "compare", "export_ssp"]
+__all__ = ["Result", "build_fmus", "simulate", "simulate_in_process", "compare", "sweep", "export_ssp"]
 
 PathLike = str | Path
 Parameters = Mapping[str, Any]
-
-# A `sweep(...)` over parameter grids belongs beside `simulate` here, delegating to orchestrator/studies/sweep/driver.py
-# (the `twolink sweep` command) once that exists.
 
 
 class Result(NamedTuple):
@@ -272,6 +269,59 @@ def compare(fmu_dir: PathLike = "fmus", out_dir: PathLike = "results", *, stop_t
     from orchestrator.studies.compare import write_comparison
 
     return write_comparison(Path(fmu_dir), Path(out_dir), stop_time, master, dict(controller or {}) or None).written
+
+
+def sweep(spec: PathLike, out_dir: PathLike, fmu_dir: PathLike = "fmus", *, workers: int | None = None,
+          scheduler: str | None = None, max_points: int | None = None, connect_timeout: float = 5.0,
+          progress: bool = False) -> pd.DataFrame:
+    """Run the points of a sweep SPEC (TOML) into ``out_dir``, as ``twolink sweep`` does; resumable.
+
+    Parameters
+    ----------
+    spec : str or pathlib.Path
+        The SPEC file (its format: ``orchestrator/studies/sweep/spec.py``; ``examples/sweep-small.toml``).
+    out_dir : str or pathlib.Path
+        The sweep's folder: ``results.csv``, ``results.parquet``, ``spec.toml``. The points already in it
+        (of the same SPEC) are skipped; a folder of another SPEC is refused.
+    fmu_dir : str or pathlib.Path, optional
+        The folder of the built FMUs; default ``fmus``.
+    workers : int, optional
+        Local runner processes; default (and at most) one a core, as many as the memory holds.
+    scheduler : str, optional
+        ``tcp://HOST:PORT`` of a Dask scheduler: the points run on its cluster.
+    max_points : int, optional
+        Refuse a SPEC of more points; default 100,000.
+    connect_timeout : float, optional
+        Seconds for the scheduler to answer.
+    progress : bool, optional
+        Progress on stderr (a bar on a terminal, else a line every 10 % or 30 s); default off.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The folder's result table, a row per point: ``point``, the settings, the metrics, ``status``
+        (``"ok"`` or why the point failed: failed points are results too).
+
+    Raises
+    ------
+    orchestrator.errors.UserError
+        A bad SPEC, FMU or folder; or points a lost Dask cluster did not run (run again to run them).
+
+    Examples
+    --------
+    >>> from orchestrator import sweep
+    >>> sweep("examples/sweep-small.toml", "small")["status"].eq("ok").all()  # doctest: +SKIP
+    True
+    """
+    from orchestrator.errors import UserError
+    from orchestrator.studies.sweep.driver import MAX_POINTS, read_results, run_sweep
+
+    counts = run_sweep(Path(spec), Path(out_dir), Path(fmu_dir), workers, scheduler, progress,
+                       max_points or MAX_POINTS, connect_timeout)
+    if counts["not_run"]:
+        raise UserError(f"sweep {spec}: {counts['not_run']} points did not run ({counts['not_run_reason']}); "
+                        "run it again to run them")
+    return read_results(Path(out_dir))
 
 
 def export_ssp(out: PathLike, fmu_dir: PathLike = "fmus", *, reference: str = "square", master: str = "jacobi",

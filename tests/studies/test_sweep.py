@@ -283,3 +283,17 @@ def test_sweep_refuses_a_worker_count_below_one(tmp_path, workers):
     result = twolink("sweep", str(SMALL), "--out", str(tmp_path / "out"), "--workers", workers)
     assert result.returncode == 2 and f"argument --workers: '{workers}': must be a whole number >= 1" in result.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_the_python_api_sweeps_and_resumes_like_the_command(fmu_dir, local_small, tmp_path):
+    import shutil
+
+    import orchestrator
+
+    out = tmp_path / "small"
+    shutil.copytree(local_small, out)
+    (out / "results.csv").write_text("".join((local_small / "results.csv").read_text().splitlines(True)[:-2]))
+    frame = orchestrator.sweep(SMALL, out, fmu_dir, workers=1)  # the two points removed run again
+    frame = frame.sort_values("point").reset_index(drop=True)
+    same = [c for c in frame.columns if c not in TIMING_COLUMNS]
+    pd.testing.assert_frame_equal(frame[same], results(local_small)[same])
