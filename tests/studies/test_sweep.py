@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import signal
 import socket
@@ -297,3 +298,34 @@ def test_the_python_api_sweeps_and_resumes_like_the_command(fmu_dir, local_small
     frame = frame.sort_values("point").reset_index(drop=True)
     same = [c for c in frame.columns if c not in TIMING_COLUMNS]
     pd.testing.assert_frame_equal(frame[same], results(local_small)[same])
+
+
+REUSE_CHECK = """
+import json, sys
+from pathlib import Path
+from orchestrator.studies.sweep.worker import METRIC_COLUMNS, TIMING_COLUMNS, PointRunner
+requests = json.loads(sys.argv[2])
+reused = PointRunner(Path(sys.argv[1]))
+rows = [reused.run(request) for request in requests]
+fresh = []
+for request in requests:
+    runner = PointRunner(Path(sys.argv[1]))  # a new loop for this point alone
+    fresh.append(runner.run(request))
+    runner.close()
+kept = [c for c in METRIC_COLUMNS if c not in TIMING_COLUMNS]
+print(json.dumps([[{c: row[c] for c in kept} for row in rows], [{c: row[c] for c in kept} for row in fresh]]))
+"""
+
+
+def test_a_reset_loop_gives_each_point_what_fresh_instances_give(fmu_dir):
+    # the previous point's settings, state and failure must not reach the next one
+    requests = [{"controller": c, "plant": p, "master": "gauss-seidel", "stop_time": 1.0} for c, p in (
+        ({"technique": "tech1", "tail": "hold", "lambda": 1e-4}, {"m2": 6.0}), ({}, {}),
+        ({"technique": "variable", "reference": "sine", "Nu": 5}, {"I2": 0.5}),
+        ({"Ts": 0.015}, {}), ({}, {"saturate": False, "qd_start[1]": 1e150}), ({}, {}))]
+    done = subprocess.run([sys.executable, "-c", REUSE_CHECK, str(fmu_dir), json.dumps(requests)],
+                          capture_output=True, text=True, timeout=300, env={**os.environ, "TMPDIR": "/dev/shm"})
+    assert done.returncode == 0, done.stderr
+    reused, fresh = json.loads(done.stdout.splitlines()[-1])
+    assert reused == fresh  # bit for bit (NaN, the metrics of a failed point, equal as JSON's NaN)
+    assert [row["status"] == "ok" for row in reused] == [True, True, True, False, False, True], reused

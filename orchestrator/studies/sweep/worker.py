@@ -9,11 +9,13 @@ rebuilt in a live process, an FMU can hang or crash its process (a C-level fault
 turned fmi2Fatal), and a point must be stoppable at its time-out: the driver (orchestrator.studies.sweep.driver, in
 the `twolink sweep` process or in a Dask worker) kills a runner that overruns and starts another.
 
-What is reused between points: the interpreter with the FMUs' modules imported and the loaded FMU
-libraries (a first, one-step run at start-up loads them). Every point gets fresh FMU instances (no state leaks from
-one point into the next); the FMUs are extracted per instance into TMPDIR, which the driver points at
-a tmpfs (/dev/shm) where there is one: there extraction and removal cost about 2 ms an FMU, on this
-machine's disk 30-40 ms (rmdir).
+What is reused between points: the interpreter with the FMUs' modules imported, the FMUs' model
+descriptions, and the loaded closed loop itself (a first, one-step run at start-up loads it): its
+instances are reset with fmi2Reset, which in pythonfmu builds a new slave object (no state leaks from one
+point into the next: tests/studies/test_sweep.py compares with fresh instances), so a point costs no
+extraction, library loading or instantiation. After a point that failed the loop is freed and the next
+point loads a new one, extracted into TMPDIR, which the driver points at a tmpfs (/dev/shm) where there
+is one.
 """
 from __future__ import annotations
 
@@ -46,15 +48,55 @@ def failed_row(status: str, wall_time: float = float("nan")) -> dict:
     return row
 
 
+def reset(running, system):
+    """The loaded `running` System back to the start with the parameters of `system` (same FMUs, wires, master).
+
+    fmi2Reset: pythonfmu builds a new slave object in the instance (its __init__ runs again, every
+    variable at its start value), so nothing of the previous point remains; the FMU files stay extracted
+    and the libraries loaded. Then as a new instance: setup, initialization mode, parameters, initialize."""
+    by_name = {component.name: component for component in system.components}
+    for instance in running.components:
+        fmu = instance.fmu
+        for call, arguments in ((fmu.slave.reset, {}), (fmu.slave.setupExperiment, {"startTime": 0.0}),
+                                (fmu.slave.enterInitializationMode, {})):
+            fmu._call(call, **arguments)
+        for name, value in by_name[instance.name].parameters.items():
+            fmu.set(name, value)
+    for instance in running.components:
+        instance.fmu.initialize()
+    return running
+
+
 class PointRunner:
-    """Runs points through the FMUs in FMU_DIR with the master of `twolink simulate`."""
+    """Runs points through the FMUs in FMU_DIR with the master of `twolink simulate`.
+
+    The loaded closed loop of one master is kept from point to point and reset (`reset`) for the next;
+    after a point that failed it is freed and the next point loads a new one."""
 
     def __init__(self, fmu_dir: Path):
         self.fmu_dir = Path(fmu_dir)
+        self.loaded: dict = {}  # master -> a System, between points
         self.run({"controller": {}, "plant": {}, "master": "gauss-seidel", "stop_time": 0.01})  # load the FMUs
 
-    def run(self, request: dict) -> dict:
+    def _loop(self, system):
+        """The closed loop of `system`, ready at t = 0: the loaded one reset, or a new one."""
         from orchestrator.cosim.master import System
+
+        running = self.loaded.pop(system.master, None)
+        if running is not None:
+            try:
+                return reset(running, system)
+            except BaseException:
+                running.__exit__(None, None, None)
+                raise
+        return System(system)
+
+    def close(self):
+        for running in self.loaded.values():
+            running.__exit__(None, None, None)
+        self.loaded.clear()
+
+    def run(self, request: dict) -> dict:
         from orchestrator.registry import torque_limits
         from orchestrator.studies.metrics import summary
         from orchestrator.studies.scenario import check_sampling
@@ -63,11 +105,16 @@ class PointRunner:
         try:
             system = self.system(request)
             check_sampling(system)
-            with System(system) as running:
+            running = self._loop(system)
+            try:
                 steps = time.perf_counter()
                 frame = running.run(request["stop_time"])
                 steps = time.perf_counter() - steps
-            setup = time.perf_counter() - start - steps  # describe, extract, instantiate, initialize, free
+            except BaseException:
+                running.__exit__(None, None, None)
+                raise
+            self.loaded[system.master] = running
+            setup = time.perf_counter() - start - steps  # describe, reset or load, initialize
             metrics = summary(frame, *torque_limits(system.component("controller").parameters))
             status = frame["controller.status"].to_numpy()[1:]
             metrics.update(steps_infeasible=int((status == 1).sum()), steps_fallback=int((status == 2).sum()))
@@ -95,6 +142,7 @@ def main(argv=None) -> int:
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # ... and a SIGTERM still cleans up
     protocol = os.fdopen(os.dup(1), "w", buffering=1)
     os.dup2(2, 1)  # whatever the FMUs or libraries print goes to stderr, not into the protocol
+    runner = None
     try:
         runner = PointRunner(Path(argv[0]))
         protocol.write(json.dumps({"ready": time.perf_counter() - started}) + "\n")
@@ -102,6 +150,8 @@ def main(argv=None) -> int:
             if line.strip():
                 protocol.write(json.dumps(runner.run(json.loads(line))) + "\n")
     finally:
+        if runner is not None:
+            runner.close()
         scratch = os.environ.get("TMPDIR", "")
         if Path(scratch).name.startswith(SCRATCH_PREFIX):  # the folder the driver made for this runner
             shutil.rmtree(scratch, ignore_errors=True)
