@@ -298,15 +298,22 @@ def read_results(out_dir: Path):
     return pd.read_csv(path, dtype={"point": str, "status": str, "worker": str})
 
 
-def fmu_snapshot(fmu_dir: Path) -> tuple[Path, dict[str, bytes]]:
-    """The FMU files of `fmu_dir`, checked, and their contents."""
+def fmu_blobs(fmu_dir: Path) -> dict[str, bytes]:
+    """The contents of the FMU files of `fmu_dir` (read only: check_fmus checks them); a missing or unreadable
+    one is checked at once, for its one-line error."""
+    try:
+        return {name: (fmu_dir / name).read_bytes() for name in FMU_FILES}
+    except OSError:
+        check_fmus(fmu_dir)
+        raise
+
+
+def check_fmus(fmu_dir: Path):
+    """A one-line UserError unless `fmu_dir` holds the two FMUs, readable, of their models."""
     from orchestrator.cosim.files import checked_fmu
 
-    blobs = {}
     for name, model in zip(FMU_FILES, ("FLMPCController", "TwoLinkPlant")):
         checked_fmu(fmu_dir / name, model)
-        blobs[name] = (fmu_dir / name).read_bytes()
-    return fmu_dir, blobs
 
 
 def write_fmus(blobs: dict[str, bytes], base: str | None = None) -> Path:
@@ -545,18 +552,21 @@ def run_sweep(spec_path: Path, out_dir: Path, fmu_dir: Path, workers: int | None
     False nothing. The counts: points, skipped (already done), ok, failed, not_run (points a lost Dask
     cluster did not run: left for a rerun) and not_run_reason.
     """
-    from orchestrator.cosim.outputs import checked_output_folder
-    from orchestrator.studies.sweep.spec import load_spec
-
     if scheduler:
         scheduler_address(scheduler)
-    _, blobs = fmu_snapshot(Path(fmu_dir))
-    out_dir = checked_output_folder(Path(out_dir), "sweep folder --out")
+    blobs = fmu_blobs(Path(fmu_dir))
     quiet = progress is False
     say = (lambda line: None) if quiet else (lambda line: print(f"sweep: {line}", file=sys.stderr, flush=True))
     with contextlib.ExitStack() as stack:
+        # First the local runners, on copies of the FMUs: their start (imports, loading the FMUs) is most of
+        # a sweep's start-up, and goes on while this process imports and checks everything else.
         runners, log = ([], None) if scheduler else _launched_runners(stack, blobs, workers, say)
-        spec = load_spec(spec_path, max_points or MAX_POINTS)  # meanwhile the runners import and load the FMUs
+        from orchestrator.cosim.outputs import checked_output_folder
+        from orchestrator.studies.sweep.spec import load_spec
+
+        check_fmus(Path(fmu_dir))
+        out_dir = checked_output_folder(Path(out_dir), "sweep folder --out")
+        spec = load_spec(spec_path, max_points or MAX_POINTS)
         client = stack.enter_context(dask_client(scheduler, connect_timeout)) if scheduler else None
         created = not out_dir.exists()
         try:
