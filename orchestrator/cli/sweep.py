@@ -62,8 +62,9 @@ def add_parsers(sub) -> None:
 
     p = sub.add_parser("plot-sweep", help="heat maps of a sweep's results (failures marked)")
     p.add_argument("dir", help="the sweep's --out folder")
-    p.add_argument("--x", required=True, metavar="PARAM", help="settings column on the x axis")
-    p.add_argument("--y", required=True, metavar="PARAM", help="settings column on the y axis")
+    p.add_argument("--x", required=True, metavar="PARAM",
+                   help="settings column on the x axis (a scaled arm parameter by its SPEC key too: plant.m2)")
+    p.add_argument("--y", required=True, metavar="PARAM", help="settings column on the y axis (as --x)")
     p.add_argument("--metric", required=True, help="a result column, or iae (iae_q1 + iae_q2)")
     p.add_argument("--facet", action="append", default=[], metavar="PARAM",
                    help="one panel per value (first: columns, second: rows)")

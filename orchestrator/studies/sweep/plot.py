@@ -120,11 +120,12 @@ def _short(name: str) -> str:
 
 def _cell_label(cell, full: int) -> str:
     """The value, and what makes the cell less than the others: failed points, fewer points used."""
+    failed, used = int(cell["failed"]), int(cell["used"])  # (iterrows makes a row of numbers floats)
     lines = ["no result" if np.isnan(cell["value"]) else f"{cell['value']:.3g}"]
-    if cell["failed"]:
-        lines.append(f"{cell['failed']} failed")
-    if 0 < cell["used"] < full:
-        lines.append(f"{cell['used']} of {full}")
+    if failed:
+        lines.append(f"{failed} failed")
+    if 0 < used < full:
+        lines.append(f"{used} of {full}")
     return "\n".join(lines)
 
 
