@@ -3,29 +3,34 @@ through both FMUs, run by a local process pool or on a Dask cluster, into one re
 
 Results: DIR/results.csv, a row per point: `point` (the key of its settings), the settings columns, the
 metrics of `compare` (orchestrator.studies.metrics.summary), the controller's step-time median and p99, the
-per-point overhead `setup_s` (the point's system description, FMU extraction, instantiation,
-initialization and freeing: all but the co-simulation steps) and the point's wall time, the `worker` that ran it, and `status`
+per-point overhead `setup_s` (the point's system description, resetting or loading the loop, initialization:
+all but the co-simulation steps) and the point's wall time, the `worker` that ran it, and `status`
 ("ok", or the one-line reason the point failed: an FMU error, "timeout: ...", "runner died: ...").
-DIR/results.parquet holds the same table; DIR/spec.toml is the SPEC as run.
+DIR/results.parquet holds the same table; DIR/spec.toml is the SPEC as run, DIR/spec.sha256 its key.
 
 Resumable and crash-safe: each finished point is appended to results.csv as one complete line in a
-single write(2) (O_APPEND), so a crash or Ctrl-C never loses a finished point nor leaves half a row
-(a line torn by a power cut, the only way to get one, is cut off on the next run). A rerun with the
-same SPEC and --out skips every point already in results.csv (by its key), failed ones included
-(delete their rows to run them again). results.parquet is rewritten from the CSV (to a temporary file,
+single checked write(2) (O_APPEND; a short write, a full disk, is cut back and ends the sweep in one
+line), so a crash, Ctrl-C or a full disk never loses a finished point nor leaves half a row (a line
+torn by a power cut is cut off on the next run). A rerun with the same SPEC and --out skips every point
+already in results.csv (by its key), failed ones included (delete their rows to run them again); a DIR
+of another SPEC, or a results.csv no sweep wrote, is refused before anything in it changes, and
+DIR/.twolink-sweep.lock keeps a second sweep out. Points a lost Dask cluster did not run are not
+recorded: the counts say how many. results.parquet is rewritten from the CSV (to a temporary file,
 then renamed) every 30 s, at the end and on Ctrl-C or SIGTERM.
 
 Where points run: runner processes (orchestrator.studies.sweep.worker), each loading the FMUs once and running
 many points; a runner that overruns the SPEC's per-point `timeout` is killed and replaced.
-- Local (default): `--workers N` runners (default: the CPU count) driven by this process. The FMUs of
-  --fmu-dir are copied first to a private folder, so rebuilding them mid-sweep cannot reach a live runner.
-- Dask (`--scheduler ADDRESS`, e.g. tcp://10.0.0.5:8786): the FMUs are *shipped*: read here, scattered
+- Local (default): `--workers N` runners (default and at most: one a core, as many as the memory holds)
+  driven by this process. The FMUs of --fmu-dir are copied first to a private folder, so rebuilding them
+  mid-sweep cannot reach a live runner; the runners start on them before the SPEC is checked.
+- Dask (`--scheduler tcp://HOST:PORT`, e.g. tcp://10.0.0.5:8786; the scheduler must answer within the
+  connect time-out before anything is written): the FMUs are *shipped*: read here, scattered
   to every worker once (broadcast), written on each worker host under its temporary folder by their
   SHA-256, no shared file system needed. Each Dask worker thread keeps one runner for those FMUs (a
   changed FMU gets a new runner). The workers need this project installed in their environment (same
   version, e.g. `pip install -e '.[cluster]'`); start them with `dask worker ADDRESS --nthreads 1`,
   one process a core (`--nworkers N`).
-A progress bar (done, failed, time left) is drawn only when stderr is a terminal.
+Progress (done, failed, rate, time left): a bar when stderr is a terminal, else a line every 10 % or 30 s.
 """
 from __future__ import annotations
 
