@@ -1,3 +1,4 @@
+import os
 import shutil
 import subprocess
 from pathlib import Path
@@ -5,31 +6,49 @@ from pathlib import Path
 import fmpy
 import pytest
 
-from orchestrator.build import build_fmus, compile_native_step
+from orchestrator.build import NativeBuildError, build_fmus, compile_native_step, find_compiler
 from plant_fmu import native
+
+# Set by .ci/run (CI has a compiler): a test of the compiled steps may not skip for want of one.
+REQUIRE_COMPILED = os.environ.get("TWOLINK_REQUIRE_COMPILED") == "1"
+
+
+def skip_without_compiler():
+    """Skip the calling test (no C compiler); a failure when TWOLINK_REQUIRE_COMPILED=1."""
+    reason = "no C compiler: the compiled steps cannot be built (the FMUs then run the Python steps)"
+    if REQUIRE_COMPILED:
+        pytest.fail(f"{reason}, and TWOLINK_REQUIRE_COMPILED=1 requires them")
+    pytest.skip(reason)
 
 
 @pytest.fixture(scope="session")
 def fmu_dir(tmp_path_factory):
     """Every FMU of the project, built once per test session into a temporary folder."""
     out = tmp_path_factory.mktemp("fmus")
-    build_fmus(out)
+    try:
+        build_fmus(out)
+    except NativeBuildError as error:
+        pytest.exit(f"the project's C: {error}", returncode=1)
     return out
 
 
 @pytest.fixture(scope="session")
 def library_or_none(tmp_path_factory):
     """The project's compiled library (the plant's and the controller's steps), built once per session; None
-    without a C compiler."""
-    path = compile_native_step(tmp_path_factory.mktemp("native"))
+    without a C compiler. C that does not compile ends the session at once, failed, with the compiler's first
+    error line."""
+    try:
+        path = compile_native_step(tmp_path_factory.mktemp("native"))
+    except NativeBuildError as error:
+        pytest.exit(f"the project's C: {error}", returncode=1)
     return None if path is None else native.load(path)
 
 
 @pytest.fixture(scope="session")
 def lib(library_or_none):
-    """The compiled library; the test is skipped without a C compiler."""
+    """The compiled library; the test is skipped without a C compiler (skip_without_compiler)."""
     if library_or_none is None:
-        pytest.skip("no C compiler: the compiled steps cannot be built (the FMUs then run the Python steps)")
+        skip_without_compiler()
     return library_or_none
 
 
@@ -50,9 +69,18 @@ def host_binary(tmp_path_factory) -> Path:
     return binary
 
 
+@pytest.fixture
+def compiler():
+    """The C compiler's command (find_compiler); the test is skipped without one (skip_without_compiler)."""
+    command = find_compiler()
+    if command is None:
+        skip_without_compiler()
+    return command
+
+
 # Markers (declared in pyproject.toml, --strict-markers) from what a test needs, so that subsets are chosen by
 # marker (`-m "not fmu"`, mutmut's selection in setup.cfg) rather than by lists of files.
-FIXTURE_MARKERS = {"fmu_dir": "fmu", "lib": "compiled", "library_or_none": "compiled"}
+FIXTURE_MARKERS = {"fmu_dir": "fmu", "lib": "compiled", "library_or_none": "compiled", "compiler": "compiled"}
 
 
 def pytest_collection_modifyitems(config, items):
