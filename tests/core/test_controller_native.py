@@ -259,9 +259,11 @@ def test_overtime_on_the_compiled_step_sends_the_safe_torque_and_forgets_the_mov
     assert compiled.state()["previous_moves"] == [[0.0, 0.0]] * 2
 
 
-@pytest.mark.parametrize("changes", [{"solver": "daqp"}, {"Nu": controller_native.MAX_MOVES + 1}])
-def test_what_the_compiled_step_does_not_cover_runs_the_python_step(lib, changes):
-    assert not controller(ControllerSettings(**changes), lib).native
+def test_what_the_compiled_step_does_not_cover_runs_the_python_step(lib):
+    assert not controller(ControllerSettings(solver="daqp"), lib).native
+    with pytest.raises(ValueError, match=f"Nu = {controller_native.MAX_MOVES + 1}: must be >= 1 and <= "
+                                         f"{controller_native.MAX_MOVES}$"):  # its buffers bound Nu everywhere
+        ControllerSettings(Nu=controller_native.MAX_MOVES + 1)
 
 
 def test_a_library_without_the_controller_step_means_the_python_step(tmp_path, compiler):

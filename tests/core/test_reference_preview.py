@@ -105,7 +105,7 @@ def test_defaults_are_the_documented_ones():
 
 @pytest.mark.parametrize("args, message", [
     (("ramp",), "reference = 'ramp': must be one of input, step, square, sine"),
-    (("sine", (0.5, 1.0), 0.0), "reference_period = 0.0: must be > 0"),
+    (("sine", (0.5, 1.0), 0.0), "reference_period = 0.0: must be >= 0.001 and <= 1e+06"),
     (("sine", (0.5, 1.0), math.inf), "reference_period = inf: must be a finite number"),
     (("sine", (0.5,)), "reference_amplitude = (0.5,): must be two values (joint 1, joint 2)"),
     (("sine", (0.5, math.nan)), "reference_amplitude[2] = nan: must be a finite number"),
