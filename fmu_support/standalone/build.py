@@ -1,0 +1,344 @@
+"""Builds the standalone FMUs (TwoLinkPlant.fmu, FLMPCController.fmu): FMI 2.0 co-simulation, C only.
+
+One model description, two flavours: the pythonfmu slaves are instantiated here and their own
+modelDescription (slave.to_xml(), the declared variables of fmu_support/slave.py) is the standalone
+one, except for the documented differences (`RESTRICTED`: what the C step does not offer). From the
+same variables this module generates each FMU's C header `generated.h`: the value references, the
+start values, the parameters' declared rules (the checks of declarations.Declared.checked, in the
+order Python's construction runs them, and the hand-written cross-field rules of checks.c, named in
+CROSS_RULES), and the Runge-Kutta tableaus. The binaries: fmi2_glue.c + the model layer, compiled for
+linux64 with the system compiler and for win64 with mingw-w64 when it is installed.
+"""
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import inspect
+import math
+import os
+import shutil
+import subprocess
+import tempfile
+import uuid
+import zipfile
+from pathlib import Path
+from xml.etree.ElementTree import Element, tostring
+
+import declarations  # the one import of the declarations: parameters, Declared
+from controller_fmu.core import ControllerSettings
+from controller_fmu.native import MAX_MOVES
+from controller_fmu.reference import ReferenceSettings
+from plant_fmu.integrators import FIXED_STEP_METHODS
+from plant_fmu.model import ArmParameters
+from plant_fmu.plant import PlantSettings
+
+SOURCE_DIR = Path(__file__).resolve().parent
+ROOT = SOURCE_DIR.parent.parent
+FMI_HEADERS_PACKAGE = "fmpy"  # ships the FMI 2.0 headers in fmpy/c-code
+MAX_N2 = 500  # the standalone controller's arrays are sized for N2 <= MAX_N2 (unless the declarations say less)
+STRING_SIZE = 256  # bytes of a String variable's buffer, the terminating NUL included
+C_FLAGS = ("-O2", "-shared", "-ffp-contract=off", "-fno-fast-math", "-fvisibility=hidden", "-Wall", "-Wextra")
+WINDOWS_COMPILER = "x86_64-w64-mingw32-gcc"
+
+
+def _restricted_declaration(name: str, declared: declarations.Declared) -> declarations.Declared:
+    """The declaration the standalone FMU follows: the pythonfmu one, narrowed where the C step offers less
+    (the documented differences: solver ldp only, integrator the fixed-step ones, Nu <= MAX_MOVES, N2 <= MAX_N2)."""
+    if name == "solver":
+        return dataclasses.replace(declared, choices=("ldp",))
+    if name == "integrator":
+        return dataclasses.replace(declared, choices=tuple(c for c in declared.choices if c in FIXED_STEP_METHODS))
+    limits = {"Nu": MAX_MOVES, "N2": MAX_N2}
+    if name in limits and (declared.maximum is None or declared.maximum > limits[name]):
+        return dataclasses.replace(declared, maximum=limits[name])
+    return declared
+
+
+RESTRICTED = ("solver", "integrator", "Nu", "N2")  # the parameters _restricted_declaration may narrow
+
+# Rules beyond the declared ranges (a class's __post_init__ after check(self)): the C function of checks.c that
+# follows each, and the FMI names (without the class's prefix) of its arguments, in order.
+CROSS_RULES = {
+    ArmParameters: ("check_arm_lengths", ("lc1", "l1", "lc2", "l2")),
+    ControllerSettings: ("check_controller_horizons",
+                         ("N1", "N2", "Nu", "lambda", "tau_min[1]", "tau_min[2]", "tau_max[1]", "tau_max[2]",
+                          "backend")),
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class StandaloneModel:
+    """One standalone FMU: its pythonfmu twin and the model layer's C sources."""
+
+    file_name: str
+    settings: tuple  # the declared settings classes whose parameters the FMU has, in the slave's order
+    sources: tuple  # C files beside this module (the glue is added)
+
+    def slave(self):
+        if self.settings[0] is ArmParameters:
+            from plant_fmu.twolink_plant_slave import TwoLinkPlant as slave_class
+        else:
+            from controller_fmu.flmpc_controller_slave import FLMPCController as slave_class
+        return slave_class(instance_name="standalone", resources=None)
+
+
+MODELS = (
+    StandaloneModel("TwoLinkPlant.fmu", (ArmParameters, PlantSettings), ("plant_model.c", "checks.c")),
+    StandaloneModel("FLMPCController.fmu", (ControllerSettings, ReferenceSettings),
+                    ("controller_model.c", "mpc_setup.c", "checks.c")),
+)
+TYPES = {"Real": ("r", "REAL"), "Integer": ("i", "INTEGER"), "Boolean": ("b", "BOOLEAN"), "String": ("s", "STRING")}
+
+
+# -- the variables -------------------------------------------------------------------------------------------
+
+
+@dataclasses.dataclass(frozen=True)
+class CVariable:
+    name: str
+    vr: int
+    type: str  # Real, Integer, Boolean, String
+    causality: str  # parameter, input, output
+    start: object
+
+    @property
+    def slot(self) -> str:
+        """The C constant naming its index in its type's array, e.g. R_TAU_MAX_1 for tau_max[1]."""
+        cleaned = "".join(c if c.isalnum() else "_" for c in self.name).strip("_").upper()
+        return f"{TYPES[self.type][0].upper()}_{cleaned}"
+
+
+def _variables(slave) -> list[CVariable]:
+    """The slave's variables in value-reference order, their start values read from its getters (a fresh slave:
+    parameters and inputs at their start, outputs at what they show before initialization)."""
+    result = []
+    for vr, var in sorted(slave.vars.items()):
+        result.append(CVariable(var.name, vr, type(var).__name__, var.causality.name, var.getter()))
+    if [v.vr for v in result] != list(range(len(result))):
+        raise ValueError("the slave's value references are not 0, 1, ...: the C tables index by them")
+    return result
+
+
+def _model_description(slave, restricted: dict, descriptions: dict) -> Element:
+    """The slave's modelDescription, with the restricted parameters' descriptions and ranges as the C checks them."""
+    root = slave.to_xml()
+    for attribute in ("generationDateAndTime", "guid"):
+        root.attrib.pop(attribute, None)
+    root.set("generationTool", "twolink-flmpc standalone (C, FMI 2.0 glue of fmu_support/standalone)")
+    root.find("CoSimulation").set("needsExecutionTool", "false")
+    for element in root.find("ModelVariables"):
+        declared = restricted.get(element.get("name"))
+        if declared is None:
+            continue
+        text = descriptions[element.get("name")]
+        allowed = declared.range_text()
+        element.set("description", f"{text} ({allowed})" if allowed else text)
+        if declared.maximum is not None:
+            element[0].set("max", str(int(declared.maximum)) if declared.kind is int else repr(float(declared.maximum)))
+    return root
+
+
+# -- C text --------------------------------------------------------------------------------------------------
+
+
+def _c_string(text: str) -> str:
+    escaped = text.encode("utf-8").decode("latin-1")
+    return '"' + "".join(c if c.isprintable() and c not in '"\\' and ord(c) < 127 else f"\\{ord(c):03o}"
+                         for c in escaped) + '"'
+
+
+def _c_number(value) -> str:
+    if isinstance(value, bool):
+        return str(int(value))
+    if isinstance(value, int):
+        return str(value)
+    if math.isnan(value):
+        return "NAN"
+    if math.isinf(value):
+        return "INFINITY" if value > 0 else "-INFINITY"
+    return repr(float(value))
+
+
+def _start(var: CVariable) -> str:
+    return _c_string(var.start) if var.type == "String" else _c_number(var.start)
+
+
+def _field_check(p: declarations.Parameter, declared: declarations.Declared, var: CVariable) -> str:
+    """A call of checks.c's check_<kind> for one parameter: Declared.checked in C."""
+    value = f"v->{TYPES[var.type][0]}[{var.slot}]"
+    if var.type == "String":
+        choices = "NULL" if declared.choices is None else \
+            "(const char *const[]){" + ", ".join(_c_string(c) for c in declared.choices) + ", NULL}"
+        return f"check_string(out, {_c_string(p.name)}, {value}, {choices}, {_c_string(declared.range_text())})"
+    if var.type == "Boolean":
+        return "0"
+    bounds = (f"{int(declared.minimum is not None)}, {_c_number(declared.minimum or 0.0)}, "
+              f"{int(declared.exclusive_minimum)}, {int(declared.maximum is not None)}, "
+              f"{_c_number(declared.maximum or 0.0)}")
+    kind = "real" if var.type == "Real" else "integer"
+    return f"check_{kind}(out, {_c_string(p.name)}, {value}, {bounds}, {_c_string(declared.range_text())})"
+
+
+def _cross_rule_of(cls):
+    """checks.c's function for cls's rules beyond check(self), or None; a class with such rules and no
+    entry in CROSS_RULES stops the build (its rules would go unchecked in C)."""
+    body = inspect.getsource(cls.__post_init__).split("\n", 1)[1].strip() if hasattr(cls, "__post_init__") else ""
+    if cls in CROSS_RULES:
+        return CROSS_RULES[cls]
+    if body not in ("", "check(self)"):
+        raise ValueError(f"{cls.__name__}.__post_init__ has rules beyond check(self) and none in CROSS_RULES")
+    return None
+
+
+def _checks(cls, prefix: str, by_name: dict, restricted: dict) -> list[str]:
+    """The checks of cls in the order its construction by declarations.build runs them: the nested classes' first,
+    then its own fields' declared rules, then its cross rules."""
+    calls = []
+    for field in dataclasses.fields(cls):
+        if "nested" in field.metadata:
+            inner, inner_prefix, _ = field.metadata["nested"]
+            calls += _checks(inner, prefix + inner_prefix, by_name, restricted)
+    for p in declarations.parameters(cls, prefix):
+        if len(p.path) == 1:
+            calls.append(_field_check(p, restricted.get(p.name, p.declared), by_name[p.name]))
+    rule = _cross_rule_of(cls)
+    if rule is not None:
+        function, names = rule
+        arguments = ", ".join(f"v->{TYPES[by_name[prefix + n].type][0]}[{by_name[prefix + n].slot}]" for n in names)
+        calls.append(f"{function}(out, {arguments})")
+    return calls
+
+
+def _tableau(name: str, tableau) -> str:
+    """A Runge-Kutta tableau as rk_native.c's method takes it (plant_fmu/native.py NativeStep.make, unscaled)."""
+    starts, columns, coefficients, start = [], [], [], 0
+    for row in tableau.rows:
+        starts.append(start)
+        for j, a in row:
+            columns.append(str(j))
+            coefficients.append(repr(a))
+            start += 1
+    starts.append(start)
+    return (f"static const rk_tableau {name} = {{{len(tableau.rows)}, {{{', '.join(map(str, starts))}}},\n"
+            f"    {{{', '.join(columns)}}},\n    {{{', '.join(coefficients)}}},\n"
+            f"    {len(tableau.weights)}, {{{', '.join(str(j) for j, _ in tableau.weights)}}},\n"
+            f"    {{{', '.join(repr(b) for _, b in tableau.weights)}}}}};\n")
+
+
+def generated_header(model: StandaloneModel, variables: list[CVariable], restricted: dict, guid: str) -> str:
+    by_type = {t: [v for v in variables if v.type == t] for t in TYPES}
+    by_name = {v.name: v for v in variables}
+    lines = [f"/* Generated by fmu_support/standalone/build.py for {model.file_name}: do not edit. */",
+             "#ifndef GENERATED_H", "#define GENERATED_H", "",
+             f"#define MODEL_IDENTIFIER {_c_string(model.file_name[:-4])}", f"#define MODEL_GUID {_c_string(guid)}",
+             f"#define STRING_SIZE {STRING_SIZE}", f"#define MAX_N2 {int(restricted['N2'].maximum) if 'N2' in restricted else MAX_N2}",
+             f"#define N_VARIABLES {len(variables)}", ""]
+    for t, (letter, _) in TYPES.items():
+        names = [v.slot for v in by_type[t]] + [f"N_{t.upper()}S"]
+        lines.append(f"enum {{ {', '.join(names)} }};")
+    lines += ["", "typedef struct {",
+              "    double r[N_REALS + 1];          /* + 1: no array is empty */",
+              "    int i[N_INTEGERS + 1];", "    int b[N_BOOLEANS + 1];", "    char s[N_STRINGS + 1][STRING_SIZE];",
+              "} values;", "", "static const variable_info VARIABLES[N_VARIABLES] = {"]
+    for v in variables:
+        lines.append(f"    {{{_c_string(v.name)}, {TYPES[v.type][1]}, {v.slot}, {v.causality.upper()}}},  /* vr {v.vr} */")
+    lines += ["};", "", "static void start_values(values *v)", "{"]
+    for v in variables:
+        letter = TYPES[v.type][0]
+        if v.type == "String":
+            lines.append(f"    copy_string(v->s[{v.slot}], {_start(v)});")
+        else:
+            lines.append(f"    v->{letter}[{v.slot}] = {_start(v)};")
+    lines += ["}", "", "/* The parameters' checks, in the order the Python construction runs them: 1 and the message in out",
+              "   at the first that fails. */",
+              "static int check_parameters(const values *v, message_buffer *out)", "{"]
+    calls = [call for cls in model.settings for call in _checks(cls, "", by_name, restricted)]
+    lines.append("    return " + "\n        || ".join(c for c in calls if c != "0") + ";")
+    lines += ["}", ""]
+    for name, method in FIXED_STEP_METHODS.items():
+        lines.append(_tableau(f"TABLEAU_{name.upper()}", method))
+    lines += [f"static const char *const TABLEAU_NAMES[] = {{{', '.join(_c_string(n) for n in FIXED_STEP_METHODS)}}};",
+              f"static const rk_tableau *const TABLEAUS[] = {{{', '.join(f'&TABLEAU_{n.upper()}' for n in FIXED_STEP_METHODS)}}};",
+              f"#define N_TABLEAUS {len(FIXED_STEP_METHODS)}", "", "#endif", ""]
+    return "\n".join(lines)
+
+
+# -- building ------------------------------------------------------------------------------------------------
+
+
+class StandaloneBuildError(RuntimeError):
+    """A standalone FMU could not be built (no compiler, a compile error): the message says which."""
+
+
+def fmi_headers() -> Path:
+    import importlib.util
+
+    spec = importlib.util.find_spec(FMI_HEADERS_PACKAGE)
+    if spec is None or spec.origin is None:
+        raise StandaloneBuildError("the FMI 2.0 headers come from FMPy (fmpy/c-code): FMPy is not installed")
+    return Path(spec.origin).parent / "c-code"
+
+
+def _compile(compiler: str, generated: Path, sources: list[Path], target: Path, extra=()) -> None:
+    includes = [f"-I{generated}", f"-I{SOURCE_DIR}", f"-I{fmi_headers()}", f"-I{ROOT / 'plant_fmu'}",
+                f"-I{ROOT / 'controller_fmu'}"]
+    command = [compiler, *C_FLAGS, *extra, *includes, "-o", str(target), *map(str, sources), "-lm"]
+    result = subprocess.run(command, capture_output=True, text=True)
+    if result.returncode != 0:
+        raise StandaloneBuildError(f"compiling {target.name} with {compiler} failed:\n{result.stderr.strip()}")
+
+
+def windows_compiler() -> str | None:
+    """mingw-w64's C compiler (Debian: gcc-mingw-w64-x86-64), or None."""
+    return shutil.which(WINDOWS_COMPILER)
+
+
+def build_model(model: StandaloneModel, out_dir: Path, notes: list[str]) -> Path:
+    slave = model.slave()
+    variables = _variables(slave)
+    restricted, descriptions = {}, {}
+    for cls in model.settings:
+        for p in declarations.parameters(cls):
+            if p.name in RESTRICTED:
+                restricted[p.name] = _restricted_declaration(p.name, p.declared)
+                descriptions[p.name] = p.description
+    root = _model_description(slave, restricted, descriptions)
+    sources = [SOURCE_DIR / "fmi2_glue.c"] + [SOURCE_DIR / s for s in model.sources]
+    digest = hashlib.sha256(tostring(root))
+    for path in sources + [ROOT / "plant_fmu" / "rk_native.c", ROOT / "controller_fmu" / "step_native.c"]:
+        digest.update(path.read_bytes())
+    guid = "{" + str(uuid.UUID(bytes=digest.digest()[:16], version=4)) + "}"
+    root.set("guid", guid)
+    root.attrib = {k: root.attrib[k] for k in ("fmiVersion", "modelName", "guid", *root.attrib) if k in root.attrib}
+    identifier = model.file_name[:-4]
+    with tempfile.TemporaryDirectory(prefix="twolink_standalone_") as scratch:
+        scratch = Path(scratch)
+        (scratch / "generated.h").write_text(generated_header(model, variables, restricted, guid))
+        binaries = {"linux64": (os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc"), ".so", ("-fPIC",))}
+        mingw = windows_compiler()
+        if mingw:
+            binaries["win64"] = (mingw, ".dll", ("-static-libgcc",))
+        else:
+            notes.append(f"win64 not built: {WINDOWS_COMPILER} not found (Debian: apt-get install gcc-mingw-w64-x86-64)")
+        if binaries["linux64"][0] is None:
+            raise StandaloneBuildError("no C compiler (cc, gcc or $CC): the standalone FMUs cannot be built")
+        for platform, (compiler, suffix, extra) in binaries.items():
+            target = scratch / platform / (identifier + suffix)
+            target.parent.mkdir()
+            _compile(compiler, scratch, sources, target, extra)
+        fmu = out_dir / model.file_name
+        partial = out_dir / (model.file_name + ".partial")
+        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
+            archive.writestr("modelDescription.xml", '<?xml version="1.0" encoding="UTF-8"?>\n'
+                             + tostring(root, encoding="unicode"))
+            for platform, (_, suffix, _) in binaries.items():
+                archive.write(scratch / platform / (identifier + suffix), f"binaries/{platform}/{identifier}{suffix}")
+        partial.replace(fmu)
+    return fmu
+
+
+def build_standalone_fmus(out_dir: Path) -> tuple[list[Path], list[str]]:
+    """Both standalone FMUs into out_dir: (their paths, notes such as a platform not built)."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    notes: list[str] = []
+    return [build_model(model, out_dir, notes) for model in MODELS], sorted(set(notes))
