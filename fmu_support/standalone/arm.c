@@ -48,7 +48,7 @@ static void rk_prepare(rk_method *m, const double c[6], const rk_tableau *t, dou
 }
 
 /* plant_fmu.model.total_energy: kinetic plus potential, J (zero with both links horizontal). */
-static double arm_energy(const double c[6], const double *x)
+static inline double arm_energy(const double c[6], const double *x)
 {
     double H12 = c[2] * cos(x[0] - x[2]);
     double kinetic = 0.5 * (c[0] * x[1] * x[1] + 2.0 * H12 * x[1] * x[3] + c[1] * x[3] * x[3]);

@@ -25,6 +25,7 @@ from pathlib import Path
 from xml.etree.ElementTree import Element, tostring
 
 import declarations  # the one import of the declarations: parameters, Declared
+from controller_fmu import core, native
 from controller_fmu.core import ControllerSettings
 from controller_fmu.native import MAX_MOVES
 from controller_fmu.reference import ReferenceSettings
@@ -85,9 +86,10 @@ class StandaloneModel:
 MODELS = (
     StandaloneModel("TwoLinkPlant.fmu", (ArmParameters, PlantSettings), ("plant_model.c", "checks.c")),
     StandaloneModel("FLMPCController.fmu", (ControllerSettings, ReferenceSettings),
-                    ("controller_model.c", "mpc_setup.c", "checks.c")),
+                    ("controller_model.c", "mpc_setup.c", "checks.c", "clock.c")),
 )
-TYPES = {"Real": ("r", "REAL"), "Integer": ("i", "INTEGER"), "Boolean": ("b", "BOOLEAN"), "String": ("s", "STRING")}
+TYPES = {"Real": ("r", "TYPE_REAL"), "Integer": ("i", "TYPE_INTEGER"), "Boolean": ("b", "TYPE_BOOLEAN"),
+         "String": ("s", "TYPE_STRING")}
 
 
 # -- the variables -------------------------------------------------------------------------------------------
@@ -225,6 +227,35 @@ def _tableau(name: str, tableau) -> str:
             f"    {{{', '.join(repr(b) for _, b in tableau.weights)}}}}};\n")
 
 
+def _names_by_code(codes: dict, name: str) -> list[str]:
+    ordered = sorted(codes, key=codes.get)
+    if [codes[n] for n in ordered] != list(range(len(ordered))):
+        raise ValueError(f"{name}: the codes are not 0, 1, ...")
+    return [f"static const char *const {name}_NAMES[] = {{{', '.join(map(_c_string, ordered))}}};",
+            f"#define N_{name}S {len(ordered)}"]
+
+
+def _controller_constants() -> list[str]:
+    """What controller_model.c takes from the Python: the compiled step's codes and failures (controller_fmu.native,
+    core.COMPILED_FAILURES), the status codes, the delay compensation's predictor (PlantSettings' defaults)."""
+    failures = core.COMPILED_FAILURES
+    if sorted(failures) != list(range(-len(failures), 0)):
+        raise ValueError("core.COMPILED_FAILURES: the codes are not -1, -2, ...")
+    ordered = [failures[-k] for k in range(1, len(failures) + 1)]
+    predictor = PlantSettings()
+    return [*_names_by_code(native.TECHNIQUE_CODES, "TECHNIQUE"), *_names_by_code(native.MAPPING_CODES, "MAPPING"),
+            *_names_by_code(native.REFERENCE_CODES, "REFERENCE"),
+            "/* core.COMPILED_FAILURES: index -code (0 unused) */",
+            f"static const int FAILURE_STATUS[] = {{0, {', '.join(str(int(s)) for s, _ in ordered)}}};",
+            f"static const char *const FAILURE_REASON[] = {{\"\", {', '.join(_c_string(r) for _, r in ordered)}}};",
+            f"#define PREDICTION_DIVERGED_STATUS {int(core.PREDICTION_DIVERGED[0])}",
+            f"#define PREDICTION_DIVERGED_REASON {_c_string(core.PREDICTION_DIVERGED[1])}",
+            *(f"#define {status.name}_STATUS {int(status)}" for status in core.Status),
+            f"#define OUTPUTS_OF_STEP {native.OUTPUTS}", f"#define MAX_MOVES_DECLARED {MAX_MOVES}",
+            f"#define PREDICTOR_INTEGRATOR {_c_string(predictor.integrator)}",
+            f"#define PREDICTOR_SUBSTEPS {predictor.substeps}", ""]
+
+
 def generated_header(model: StandaloneModel, variables: list[CVariable], restricted: dict, guid: str) -> str:
     by_type = {t: [v for v in variables if v.type == t] for t in TYPES}
     by_name = {v.name: v for v in variables}
@@ -241,8 +272,8 @@ def generated_header(model: StandaloneModel, variables: list[CVariable], restric
               "    int i[N_INTEGERS + 1];", "    int b[N_BOOLEANS + 1];", "    char s[N_STRINGS + 1][STRING_SIZE];",
               "} values;", "", "static const variable_info VARIABLES[N_VARIABLES] = {"]
     for v in variables:
-        lines.append(f"    {{{_c_string(v.name)}, {TYPES[v.type][1]}, {v.slot}, {v.causality.upper()}}},  /* vr {v.vr} */")
-    lines += ["};", "", "static void start_values(values *v)", "{"]
+        lines.append(f"    {{{_c_string(v.name)}, {TYPES[v.type][1]}, {v.slot}, CAUSALITY_{v.causality.upper()}}},  /* vr {v.vr} */")
+    lines += ["};", "", "static inline void start_values(values *v)", "{"]
     for v in variables:
         letter = TYPES[v.type][0]
         if v.type == "String":
@@ -251,12 +282,13 @@ def generated_header(model: StandaloneModel, variables: list[CVariable], restric
             lines.append(f"    v->{letter}[{v.slot}] = {_start(v)};")
     lines += ["}", "", "/* The parameters' checks, in the order the Python construction runs them: 1 and the message in out",
               "   at the first that fails. */",
-              "static int check_parameters(const values *v, message_buffer *out)", "{"]
+              "static inline int check_parameters(const values *v, message_buffer *out)", "{"]
     calls = [call for cls in model.settings for call in _checks(cls, "", by_name, restricted)]
     lines.append("    return " + "\n        || ".join(c for c in calls if c != "0") + ";")
     lines += ["}", ""]
     for name, method in FIXED_STEP_METHODS.items():
         lines.append(_tableau(f"TABLEAU_{name.upper()}", method))
+    lines += _controller_constants()
     lines += [f"static const char *const TABLEAU_NAMES[] = {{{', '.join(_c_string(n) for n in FIXED_STEP_METHODS)}}};",
               f"static const rk_tableau *const TABLEAUS[] = {{{', '.join(f'&TABLEAU_{n.upper()}' for n in FIXED_STEP_METHODS)}}};",
               f"#define N_TABLEAUS {len(FIXED_STEP_METHODS)}", "", "#endif", ""]

@@ -221,12 +221,12 @@ static const variable_info *variable(const instance *c, fmi2ValueReference vr, i
 /* Parameters are fixed: set before initialization ends; inputs any time; outputs never. */
 static int settable(const instance *c, const variable_info *v, const char *call)
 {
-    int ok = v->causality == INPUT ? c->phase != FAILED
-           : v->causality == PARAMETER && (c->phase == INSTANTIATED || c->phase == INITIALIZATION);
+    int ok = v->causality == CAUSALITY_INPUT ? c->phase != FAILED
+           : v->causality == CAUSALITY_PARAMETER && (c->phase == INSTANTIATED || c->phase == INITIALIZATION);
     if (!ok) {
         char text[200];
         snprintf(text, sizeof text, "%s: %s cannot be set %s", call, v->name,
-                 v->causality == OUTPUT ? "(an output)" : "now (a fixed parameter: before initialization only)");
+                 v->causality == CAUSALITY_OUTPUT ? "(an output)" : "now (a fixed parameter: before initialization only)");
         log_text(c, fmi2Error, text);
     }
     return ok;
@@ -262,19 +262,19 @@ static int settable(const instance *c, const variable_info *v, const char *call)
 #define AS_IS(x) (x)
 #define AS_BOOLEAN(x) ((x) != fmi2False)
 
-GETTER(fmi2GetReal, fmi2Real, REAL, r)
-GETTER(fmi2GetInteger, fmi2Integer, INTEGER, i)
-GETTER(fmi2GetBoolean, fmi2Boolean, BOOLEAN, b)
-SETTER(fmi2SetReal, fmi2Real, REAL, r, AS_IS)
-SETTER(fmi2SetInteger, fmi2Integer, INTEGER, i, AS_IS)
-SETTER(fmi2SetBoolean, fmi2Boolean, BOOLEAN, b, AS_BOOLEAN)
+GETTER(fmi2GetReal, fmi2Real, TYPE_REAL, r)
+GETTER(fmi2GetInteger, fmi2Integer, TYPE_INTEGER, i)
+GETTER(fmi2GetBoolean, fmi2Boolean, TYPE_BOOLEAN, b)
+SETTER(fmi2SetReal, fmi2Real, TYPE_REAL, r, AS_IS)
+SETTER(fmi2SetInteger, fmi2Integer, TYPE_INTEGER, i, AS_IS)
+SETTER(fmi2SetBoolean, fmi2Boolean, TYPE_BOOLEAN, b, AS_BOOLEAN)
 
 fmi2Status fmi2GetString(fmi2Component component, const fmi2ValueReference vr[], size_t n, fmi2String value[])
 {
     instance *c = checked(component);
     values *v = model_values(c->model);
     for (size_t k = 0; k < n; k++) {
-        const variable_info *info = variable(c, vr[k], STRING, "fmi2GetString");
+        const variable_info *info = variable(c, vr[k], TYPE_STRING, "fmi2GetString");
         if (info == NULL) return fmi2Error;
         value[k] = v->s[info->slot];
     }
@@ -286,7 +286,7 @@ fmi2Status fmi2SetString(fmi2Component component, const fmi2ValueReference vr[],
     instance *c = checked(component);
     values *v = model_values(c->model);
     for (size_t k = 0; k < n; k++) {
-        const variable_info *info = variable(c, vr[k], STRING, "fmi2SetString");
+        const variable_info *info = variable(c, vr[k], TYPE_STRING, "fmi2SetString");
         if (info == NULL || !settable(c, info, "fmi2SetString")) return fmi2Error;
         const char *text = value[k] ? value[k] : "";
         if (strlen(text) >= STRING_SIZE) {

@@ -10,8 +10,8 @@
 
 #include <stddef.h>
 
-enum variable_type { REAL, INTEGER, BOOLEAN, STRING };
-enum causality { PARAMETER, INPUT, OUTPUT };
+enum variable_type { TYPE_REAL, TYPE_INTEGER, TYPE_BOOLEAN, TYPE_STRING };
+enum causality { CAUSALITY_PARAMETER, CAUSALITY_INPUT, CAUSALITY_OUTPUT };
 
 typedef struct {
     const char *name;
