@@ -73,13 +73,15 @@ class Result(NamedTuple):
         return Path(path)
 
 
-def build_fmus(out_dir: PathLike = "fmus") -> list[Path]:
+def build_fmus(out_dir: PathLike = "fmus", standalone: bool = False) -> list[Path]:
     """Build both FMUs, ``TwoLinkPlant.fmu`` and ``FLMPCController.fmu``, as ``twolink build`` does.
 
     Parameters
     ----------
     out_dir : str or pathlib.Path, optional
         The folder for the FMUs (created if missing); default ``fmus``.
+    standalone : bool, optional
+        The C-only twins (``twolink build --standalone``): no Python inside, linux64 and win64 binaries.
 
     Returns
     -------
@@ -93,7 +95,7 @@ def build_fmus(out_dir: PathLike = "fmus") -> list[Path]:
     >>> sorted(path.name for path in build_fmus(tempfile.mkdtemp()))  # doctest: +SKIP
     ['FLMPCController.fmu', 'TwoLinkPlant.fmu']
     """
-    return _build_fmus(Path(out_dir))
+    return _build_fmus(Path(out_dir), standalone=standalone)
 
 
 def _description(system: SystemDescription | PathLike | None, fmu_dir: PathLike, reference: str, master: str,

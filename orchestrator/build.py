@@ -43,11 +43,19 @@ def compile_native_step(out_dir: Path) -> Path | None:
     return target
 
 
-def build_fmus(out_dir: Path, compiled: bool = True) -> list[Path]:
+def build_fmus(out_dir: Path, compiled: bool = True, standalone: bool = False, notes: list | None = None) -> list[Path]:
     """Build every FMU of the project into out_dir; returns their paths.
 
     compiled: bundle the compiled steps (the plant's Runge-Kutta step, bit-identical to the Python one, and the
-    controller's) if they compile."""
+    controller's) if they compile. standalone: the C-only twins instead (fmu_support/standalone/build.py; raises
+    its StandaloneBuildError without a compiler), what was not built (win64 without mingw-w64) appended to notes."""
+    if standalone:
+        from fmu_support.standalone.build import build_standalone_fmus
+
+        built, skipped = build_standalone_fmus(out_dir)
+        if notes is not None:
+            notes.extend(skipped)
+        return built
     out_dir.mkdir(parents=True, exist_ok=True)
     built = []
     with tempfile.TemporaryDirectory(prefix="twolink_native_") as scratch:

@@ -15,10 +15,18 @@ DEFAULT_FMU_DIR = Path("fmus")
 
 
 def cmd_build(args) -> int:
+    from fmu_support.standalone.build import StandaloneBuildError
     from orchestrator.build import build_fmus
 
-    for path in build_fmus(Path(args.out)):
+    notes: list[str] = []
+    try:
+        built = build_fmus(Path(args.out), standalone=args.standalone, notes=notes)
+    except StandaloneBuildError as error:
+        raise UserError(f"twolink build --standalone: {error}") from None
+    for path in built:
         print(f"built {path}")
+    for note in notes:
+        print(note)
     return 0
 
 
@@ -248,6 +256,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("build", help="build every FMU of the project")
     p.add_argument("--out", default=str(DEFAULT_FMU_DIR), help="folder for the FMUs (default: fmus)")
+    p.add_argument("--standalone", action="store_true",
+                   help="the C-only twins (no Python inside; linux64, and win64 with mingw-w64) instead of pythonfmu's")
     p.set_defaults(run=cmd_build)
 
     p = sub.add_parser("validate", help="validate FMUs with FMPy; non-zero exit on any problem")

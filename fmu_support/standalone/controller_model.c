@@ -66,10 +66,7 @@ static int derive(model *m, const model_log *log)
 {
     const values *v = &m->state.v;
     message_buffer message = {"initialization failed: "};
-    if (check_parameters(v, &message)) {
-        log->write(log->context, MODEL_ERROR, message.text);
-        return MODEL_ERROR;
-    }
+    if (!parameters_valid(v, &message, log)) return MODEL_ERROR;
     controller *c = &m->c;
     int N1 = v->i[I_N1], N2 = v->i[I_N2], Nu = v->i[I_NU], outputs = N2 - N1 + 1;
     int delay = v->b[B_DELAY_COMPENSATION];

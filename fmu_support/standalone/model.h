@@ -46,6 +46,14 @@ typedef struct {
 #include "checks.h"
 #include "generated.h"
 
+/* DeclaredSlave.exit_initialization_mode's message: 0 and the first failed check logged, else 1. */
+static inline int parameters_valid(const values *v, message_buffer *message, const model_log *log)
+{
+    if (!check_parameters(v, message)) return 1;
+    log->write(log->context, MODEL_ERROR, message->text);
+    return 0;
+}
+
 typedef struct model model;
 
 size_t model_size(void);

@@ -62,10 +62,7 @@ static int derive(model *m, const model_log *log)
 {
     const values *v = &m->state.v;
     message_buffer message = {"initialization failed: "};
-    if (check_parameters(v, &message)) {
-        log->write(log->context, MODEL_ERROR, message.text);
-        return MODEL_ERROR;
-    }
+    if (!parameters_valid(v, &message, log)) return MODEL_ERROR;
     arm_coefficients(v->r[R_M1], v->r[R_M2], v->r[R_L1], v->r[R_L2], v->r[R_LC1], v->r[R_LC2], v->r[R_I1],
                      v->r[R_I2], v->r[R_G], m->coefficients);
     m->method_step = 0.0;
