@@ -165,20 +165,22 @@ def _start(var: CVariable) -> str:
     return _c_string(var.start) if var.type == "String" else _c_number(var.start)
 
 
-def _field_check(p: declarations.Parameter, declared: declarations.Declared, var: CVariable) -> str:
-    """A call of checks.c's check_<kind> for one parameter: Declared.checked in C."""
+def _field_check(p: declarations.Parameter, declared: declarations.Declared, var: CVariable, prefix: str) -> str:
+    """A call of checks.c's check_<kind> for one parameter: Declared.checked in C. Its message names the parameter
+    as check(instance) does, without the prefix of a nested class ("m2", not "arm.m2")."""
     value = f"v->{TYPES[var.type][0]}[{var.slot}]"
+    name = p.name[len(prefix):]
     if var.type == "String":
         choices = "NULL" if declared.choices is None else \
             "(const char *const[]){" + ", ".join(_c_string(c) for c in declared.choices) + ", NULL}"
-        return f"check_string(out, {_c_string(p.name)}, {value}, {choices}, {_c_string(declared.range_text())})"
+        return f"check_string(out, {_c_string(name)}, {value}, {choices}, {_c_string(declared.range_text())})"
     if var.type == "Boolean":
         return "0"
     bounds = (f"{int(declared.minimum is not None)}, {_c_number(declared.minimum or 0.0)}, "
               f"{int(declared.exclusive_minimum)}, {int(declared.maximum is not None)}, "
               f"{_c_number(declared.maximum or 0.0)}")
     kind = "real" if var.type == "Real" else "integer"
-    return f"check_{kind}(out, {_c_string(p.name)}, {value}, {bounds}, {_c_string(declared.range_text())})"
+    return f"check_{kind}(out, {_c_string(name)}, {value}, {bounds}, {_c_string(declared.range_text())})"
 
 
 def _cross_rule_of(cls):
@@ -202,7 +204,7 @@ def _checks(cls, prefix: str, by_name: dict, restricted: dict) -> list[str]:
             calls += _checks(inner, prefix + inner_prefix, by_name, restricted)
     for p in declarations.parameters(cls, prefix):
         if len(p.path) == 1:
-            calls.append(_field_check(p, restricted.get(p.name, p.declared), by_name[p.name]))
+            calls.append(_field_check(p, restricted.get(p.name, p.declared), by_name[p.name], prefix))
     rule = _cross_rule_of(cls)
     if rule is not None:
         function, names = rule

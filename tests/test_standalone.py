@@ -1,0 +1,340 @@
+"""The standalone FMUs (`twolink build --standalone`, fmu_support/standalone): C only, the pythonfmu FMUs' twins.
+
+One model description for both flavours (differences only where documented), the same parameter checks
+and messages, the same numbers in closed loops, the same answers to bad input, and FMU states that resume
+bit-identically and refuse what is not theirs.
+"""
+from __future__ import annotations
+
+import ctypes
+import math
+import os
+import random
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+from xml.etree import ElementTree
+
+import numpy as np
+import pytest
+from fmpy.fmi2 import fmi2Error, fmi2FMUstate, fmi2OK
+
+import declarations
+import test_fmu_state
+from controller_fmu.core import ControllerSettings
+from controller_fmu.reference import ReferenceSettings
+from orchestrator.build import CONTROLLER_FMU, PLANT_FMU, build_fmus
+from orchestrator.compare import run_cases
+from orchestrator.fmu_instance import FmuInstance, FmuStepRefused
+from plant_fmu.model import ArmParameters
+from plant_fmu.plant import PlantSettings
+
+STEP = 0.01
+# The documented differences of the standalone model description (docs/other_tools.md): what the C step offers.
+DIFFERENCES = {"solver": {"description"}, "integrator": {"description"}, "Nu": {"description", "max"},
+               "N2": {"description", "max"}}
+ROOT_DIFFERENCES = {"guid", "generationTool", "generationDateAndTime"}
+
+
+@pytest.fixture(scope="session")
+def standalone_dir(tmp_path_factory):
+    from fmu_support.standalone.build import StandaloneBuildError
+
+    out = tmp_path_factory.mktemp("standalone")
+    try:
+        build_fmus(out, standalone=True)
+    except StandaloneBuildError as error:
+        if "no C compiler" in str(error):
+            pytest.skip(str(error))
+        raise
+    return out
+
+
+def description(fmu: Path) -> ElementTree.Element:
+    with zipfile.ZipFile(fmu) as archive:
+        return ElementTree.fromstring(archive.read("modelDescription.xml"))
+
+
+def tree(element) -> tuple:
+    """An element's tag, attributes and children, whitespace aside."""
+    return element.tag, element.attrib, [tree(child) for child in element]
+
+
+def scalar(element) -> dict:
+    """A ScalarVariable's attributes and its type element's, as one dict."""
+    return {**element.attrib, "type": element[0].tag, **{f"type.{k}": v for k, v in element[0].attrib.items()}}
+
+
+# -- one model description -----------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", [PLANT_FMU, CONTROLLER_FMU])
+def test_the_model_descriptions_differ_only_where_documented(fmu_dir, standalone_dir, name):
+    python, c = description(fmu_dir / name), description(standalone_dir / name)
+    assert {k: v for k, v in python.attrib.items() if k not in ROOT_DIFFERENCES} == \
+        {k: v for k, v in c.attrib.items() if k not in ROOT_DIFFERENCES}
+    python_cosim, c_cosim = dict(python.find("CoSimulation").attrib), dict(c.find("CoSimulation").attrib)
+    assert (python_cosim.pop("needsExecutionTool"), c_cosim.pop("needsExecutionTool")) == ("true", "false")
+    assert python_cosim == c_cosim
+    for part in ("UnitDefinitions", "DefaultExperiment", "ModelStructure"):
+        assert tree(python.find(part)) == tree(c.find(part)), part
+    python_vars, c_vars = list(python.find("ModelVariables")), list(c.find("ModelVariables"))
+    assert [v.get("name") for v in python_vars] == [v.get("name") for v in c_vars]
+    for p, s in zip(python_vars, c_vars):
+        a, b = scalar(p), scalar(s)
+        differing = {k for k in a.keys() | b.keys() if a.get(k) != b.get(k)}
+        allowed = {k if k == "description" else f"type.{k}" for k in DIFFERENCES.get(a["name"], ())}
+        assert differing <= allowed, (a["name"], {k: (a.get(k), b.get(k)) for k in differing})
+    if name == CONTROLLER_FMU:
+        by_name = {v.get("name"): v for v in c_vars}
+        assert by_name["solver"].get("description").endswith("(one of ldp)")
+        assert by_name["Nu"][0].get("max") == "16"
+
+
+def test_the_binaries_hold_no_python(standalone_dir):
+    for name in (PLANT_FMU, CONTROLLER_FMU):
+        with zipfile.ZipFile(standalone_dir / name) as archive:
+            names = archive.namelist()
+            assert not [n for n in names if n.endswith(".py")], names
+            binary = archive.read(f"binaries/linux64/{name[:-4]}.so")
+        assert b"libpython" not in binary and b"Py_Initialize" not in binary
+
+
+# -- parameters ------------------------------------------------------------------------------------------------
+
+CONTROLLER_CASES = [{"N2": 1}, {"Nu": 0}, {"Nu": 17}, {"Nu": 25}, {"lambda": -1.0}, {"lambda": math.nan},
+                    {"Ts": 0.0}, {"technique": "tech3"}, {"tail": "it's"}, {"arm.lc1": 2.0},
+                    {"tau_min[2]": 300.0}, {"backend": "osqp"}, {"solver": "cvxpy"},
+                    {"lambda": 0.0, "N1": 19, "Nu": 3}, {"reference_period": -1e-05}, {"reference": "ramp"},
+                    {"arm.lc2": 1e16}, {"arm.lc1": 1.0000000000000002}, {"arm.m2": -0.00123}]
+PLANT_CASES = [{"lc2": 3.0}, {"m1": -1.0}, {"g": math.inf}, {"integrator": "dop853"}, {"substeps": 0},
+               {"tau_max[1]": 0.0}]
+
+
+def python_message(classes, values: dict) -> str:
+    """What the pythonfmu FMU logs: the first ValueError of building the declared settings, the standalone's
+    narrower declarations (solver, integrator, Nu) applied as the C applies them."""
+    from fmu_support.standalone.build import RESTRICTED, _restricted_declaration
+
+    for cls in classes:
+        names = {p.name for p in declarations.parameters(cls)}
+        given = {k: v for k, v in values.items() if k in names}
+        for p in declarations.parameters(cls):
+            if p.name in RESTRICTED and p.name in given:
+                try:
+                    _restricted_declaration(p.name, p.declared).checked(p.name, given[p.name])
+                except ValueError as error:
+                    nested = {k: v for k, v in given.items() if k.startswith("arm.")}
+                    if nested:  # the nested arm is built (and checked) first
+                        declarations.build(cls, nested)
+                    return f"initialization failed: {error}"
+        try:
+            declarations.build(cls, given)
+        except ValueError as error:
+            return f"initialization failed: {error}"
+    raise AssertionError(f"{values}: valid in Python")
+
+
+def initialization_error(fmu: Path, values: dict) -> str:
+    instance = FmuInstance(fmu, "checked")
+    try:
+        for name, value in values.items():
+            instance.set(name, value)
+        with pytest.raises(FmuStepRefused) as refused:
+            instance.initialize()
+        errors = [m for _, status, m in instance.log.messages if status == "error"]
+        assert len(errors) == 1 and errors[0] in str(refused.value)
+        with pytest.raises(FmuStepRefused, match="initialization failed"):
+            instance.do_step(0.0, STEP)
+        return errors[0]
+    finally:
+        instance.close()
+
+
+@pytest.mark.parametrize("values", CONTROLLER_CASES)
+def test_invalid_controller_parameters_fail_initialization_with_the_python_message(standalone_dir, values):
+    expected = python_message((ControllerSettings, ReferenceSettings), values)
+    assert initialization_error(standalone_dir / CONTROLLER_FMU, values) == expected
+
+
+@pytest.mark.parametrize("values", PLANT_CASES)
+def test_invalid_plant_parameters_fail_initialization_with_the_python_message(standalone_dir, values):
+    expected = python_message((ArmParameters, PlantSettings), values)
+    assert initialization_error(standalone_dir / PLANT_FMU, values) == expected
+
+
+# -- the same numbers --------------------------------------------------------------------------------------------
+
+
+def test_closed_loops_equal_the_pythonfmu_ones(fmu_dir, standalone_dir):
+    """Every technique x mapping x tail x reference of `compare`, Nu = 5 and the controller's link 2 20 % heavier
+    than the plant's, 10 s: q within 1e-9 rad, tau within 1e-6 N.m."""
+    controller = {"Nu": 5, "arm.m2": 6.0, "arm.I2": 0.5}
+    for tail in ("zero", "hold"):
+        python = run_cases(fmu_dir, tail, 10.0, "gauss-seidel", controller)
+        c = run_cases(standalone_dir, tail, 10.0, "gauss-seidel", controller)
+        for case, frame in python.items():
+            for column, tolerance in (("plant.q[1]", 1e-9), ("plant.q[2]", 1e-9), ("controller.tau[1]", 1e-6),
+                                      ("controller.tau[2]", 1e-6)):
+                difference = np.max(np.abs(frame[column].to_numpy() - c[case][column].to_numpy()))
+                assert difference <= tolerance, (tail, case, column, difference)
+            assert (frame["controller.status"] == c[case]["controller.status"]).all(), (tail, case)
+
+
+# Bad input, one step each: (parameters, [(inputs, step size)]), run through both flavours.
+HOSTILE_CONTROLLER = (
+    {"reference": "input", "max_step_time_us": 0.0, "delay_compensation": True, "technique": "tech1"},
+    [({"q[1]": 0.1, "r[1]": 0.5}, STEP), ({"q[1]": math.nan}, STEP), ({"q[1]": math.nan}, STEP),
+     ({"q[1]": 0.2}, STEP), ({"r[2]": math.inf}, STEP), ({"r[2]": 1.0, "qd[2]": 1e200}, STEP),
+     ({"qd[2]": 0.0}, 0.003), ({"qd[2]": 0.5}, 0.005), ({}, 0.005), ({"q[2]": -1e9}, STEP), ({"q[2]": 0.0}, STEP)])
+HOSTILE_PLANT = (
+    {"q_start[1]": 0.3, "saturate": False, "integrator": "rk4", "substeps": 3},
+    [({"tau[1]": 10.0}, STEP), ({"tau[1]": math.nan}, STEP), ({"tau[1]": 0.0, "tau[2]": -math.inf}, STEP),
+     ({"tau[2]": 1e300}, STEP), ({"tau[2]": 0.0}, -STEP), ({}, math.nan), ({}, STEP)])
+
+
+def hostile_run(fmu: Path, parameters: dict, script) -> tuple[list, list]:
+    """(the outputs after each step, the messages logged), each refused step's exception text included."""
+    rows = []
+    with FmuInstance(fmu, "hostile") as instance:
+        for name, value in parameters.items():
+            instance.set(name, value)
+        instance.initialize()
+        outputs = [v.name for v in instance.description.modelVariables
+                   if v.causality == "output" and v.name != "step_time_us"]
+        t = 0.0
+        for inputs, step in script:
+            for name, value in inputs.items():
+                instance.set(name, value)
+            try:
+                instance.do_step(t, step)
+                t += step
+                refused = ""
+            except FmuStepRefused as error:
+                refused = str(error)
+            rows.append(([instance.get(name) for name in outputs], refused))
+        return rows, [(status, message) for _, status, message in instance.log.messages]
+
+
+@pytest.mark.parametrize("name, case", [(CONTROLLER_FMU, HOSTILE_CONTROLLER), (PLANT_FMU, HOSTILE_PLANT)])
+def test_bad_input_gets_the_pythonfmu_answers(fmu_dir, standalone_dir, name, case):
+    python_rows, python_log = hostile_run(fmu_dir / name, *case)
+    c_rows, c_log = hostile_run(standalone_dir / name, *case)
+    assert c_log == python_log
+    for k, ((python_out, python_refused), (c_out, c_refused)) in enumerate(zip(python_rows, c_rows)):
+        assert c_refused == python_refused, k
+        np.testing.assert_allclose(c_out, python_out, rtol=1e-12, atol=1e-9, err_msg=f"step {k}")
+
+
+def test_the_time_budget_sends_the_safe_torque_and_logs_once(standalone_dir):
+    with FmuInstance(standalone_dir / CONTROLLER_FMU, "budget") as instance:
+        instance.set("reference", "sine")
+        instance.set("max_step_time_us", 1e-3)
+        instance.initialize()
+        for k in range(5):
+            instance.do_step(k * STEP, STEP)
+            assert instance.get("status") == 4 and instance.get("v[1]") == 0.0
+        warnings = [m for _, status, m in instance.log.messages if status == "warning"]
+        assert warnings == ["t = 0 s: safe torque sent (status 4): the step took longer than max_step_time_us = 0.001"]
+
+
+# -- FMU state ---------------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("fmu_name", [PLANT_FMU, CONTROLLER_FMU])
+def test_each_fmu_restores_its_whole_state_bit_identically(standalone_dir, fmu_name):
+    test_fmu_state.test_each_fmu_restores_its_whole_state_bit_identically(standalone_dir, fmu_name)
+
+
+@pytest.mark.parametrize("master", ["gauss-seidel", "jacobi"])
+def test_closed_loop_restores_bit_identically_through_the_master(standalone_dir, master):
+    test_fmu_state.test_closed_loop_restores_bit_identically_through_the_master(standalone_dir, master)
+
+
+def corrupted_states(good: bytes, other_model: bytes) -> dict:
+    rng = random.Random(17)
+    flipped = bytearray(good)
+    flipped[len(good) // 2] ^= 0x10
+    other_format = bytearray(good)
+    other_format[8] += 1  # the header's format number
+    return {"empty": b"", "truncated": good[:-1], "one byte more": good + b"\0", "header only": good[:64],
+            "random bytes": bytes(rng.randrange(256) for _ in range(len(good))), "a bit flipped": bytes(flipped),
+            "another format": bytes(other_format), "the other model's": other_model}
+
+
+def test_states_that_are_not_this_fmus_are_refused(standalone_dir):
+    with FmuInstance(standalone_dir / PLANT_FMU, "plant") as plant, \
+            FmuInstance(standalone_dir / CONTROLLER_FMU, "controller") as controller:
+        for instance in (plant, controller):
+            instance.initialize()
+            instance.do_step(0.0, STEP)
+        plant_state = plant.get_state()
+        plant_bytes = plant.serialize_state(plant_state)
+        state = controller.get_state()
+        good = controller.serialize_state(state)
+        for what, data in corrupted_states(good, plant_bytes).items():
+            with pytest.raises(FmuStepRefused, match="fmi2DeSerializeFMUstate: refused"):
+                controller.deserialize_state(data)
+        restored = controller.deserialize_state(good)
+        controller.set_state(restored)
+        controller.do_step(STEP, STEP)
+        for handle in (restored, state):
+            controller.free_state(handle)
+        plant.free_state(plant_state)
+
+
+def test_freed_null_and_foreign_states_are_errors_not_crashes(standalone_dir):
+    with FmuInstance(standalone_dir / CONTROLLER_FMU, "one") as one, \
+            FmuInstance(standalone_dir / CONTROLLER_FMU, "two") as two:
+        for instance in (one, two):
+            instance.initialize()
+        set_state = one.slave._functions["fmi2SetFMUstate"]
+        state = one.get_state()
+        foreign = two.get_state()
+        freed = fmi2FMUstate(state.value)
+        one.free_state(state)
+        assert set_state(one.slave.component, freed) == fmi2Error
+        assert set_state(one.slave.component, fmi2FMUstate()) == fmi2Error
+        assert set_state(one.slave.component, foreign) == fmi2Error
+        size = ctypes.c_size_t()
+        assert one.slave._functions["fmi2SerializedFMUstateSize"](one.slave.component, freed,
+                                                                   ctypes.byref(size)) == fmi2Error
+        assert one.slave._functions["fmi2FreeFMUstate"](one.slave.component, ctypes.byref(freed)) == fmi2Error
+        one.do_step(0.0, STEP)  # still running
+        messages = [m for _, status, m in one.log.messages if status == "error"]
+        assert "fmi2SetFMUstate: not a live FMU state of this instance (freed, or another instance's)" in messages
+        assert "fmi2SetFMUstate: the FMU state is NULL" in messages
+        assert two.slave._functions["fmi2SetFMUstate"](two.slave.component, foreign) == fmi2OK
+        two.free_state(foreign)
+
+
+def test_ten_thousand_instances_do_not_grow_the_memory(standalone_dir):
+    """Instantiate, initialize and free the controller 10,000 times in a fresh process: the resident size after
+    the first 1,000 and after all differ by less than a few instances' worth."""
+    script = f"""
+import resource, sys
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+fmu = {str(standalone_dir / CONTROLLER_FMU)!r}
+md = read_model_description(fmu)
+slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(fmu), modelIdentifier=md.coSimulation.modelIdentifier,
+                  instanceName="many")
+def rss():
+    return int(open("/proc/self/statm").read().split()[1]) * resource.getpagesize()
+for k in range(10000):
+    if k == 1000:
+        before = rss()
+    slave.instantiate()
+    slave.setupExperiment(startTime=0.0)
+    slave.enterInitializationMode()
+    slave.exitInitializationMode()
+    slave.doStep(0.0, 0.01)
+    slave.freeInstance()
+print(rss() - before)
+"""
+    if not Path("/proc/self/statm").exists():
+        pytest.skip("no /proc: the resident size is read from /proc/self/statm")
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    assert int(result.stdout) < 2 * 2**20
