@@ -330,7 +330,7 @@ for k in range(10000):
     slave.enterInitializationMode()
     slave.exitInitializationMode()
     slave.doStep(0.0, 0.01)
-    slave.freeInstance()
+    slave.fmi2FreeInstance(slave.component)  # FMU2Slave.freeInstance also unloads the library
 print(rss() - before)
 """
     if not Path("/proc/self/statm").exists():
