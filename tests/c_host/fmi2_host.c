@@ -12,16 +12,34 @@
  * Exit status: 0 on success, 1 on a usage or loading error, 2 when the FMU returns fmi2Discard,
  * fmi2Error, fmi2Fatal or fmi2Pending (the message names the call, the status and the time).
  * Build: cc -std=c99 -Wall -I <fmpy>/c-code -o fmi2_host fmi2_host.c -ldl
+ * Windows (the FMU's binaries/win64 DLL): x86_64-w64-mingw32-gcc -std=c99 -Wall -I <fmpy>/c-code -o fmi2_host.exe fmi2_host.c
  */
 #define _XOPEN_SOURCE 700 /* realpath, getopt */
 
-#include <dlfcn.h>
 #include <limits.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
+
+#ifdef _WIN32
+#include <windows.h>
+#define PLATFORM "win64"
+#define LIBRARY_SUFFIX ".dll"
+static void *open_library(const char *path) { return (void *)LoadLibraryA(path); }
+static void *library_symbol(void *library, const char *name) { return (void *)GetProcAddress((HMODULE)library, name); }
+static const char *library_error(void) { return "LoadLibrary or GetProcAddress failed"; }
+static char *absolute_path(const char *path, char *out) { return _fullpath(out, path, PATH_MAX); }
+#else
+#include <dlfcn.h>
+#define PLATFORM "linux64"
+#define LIBRARY_SUFFIX ".so"
+static void *open_library(const char *path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
+static void *library_symbol(void *library, const char *name) { return dlsym(library, name); }
+static const char *library_error(void) { return dlerror(); }
+static char *absolute_path(const char *path, char *out) { return realpath(path, out); }
+#endif
 
 #include "fmi2FunctionTypes.h"
 
@@ -101,19 +119,19 @@ static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status
 
 static void *symbol(void *library, const char *name)
 {
-    void *address = dlsym(library, name);
+    void *address = library_symbol(library, name);
     if (address == NULL)
-        fail("the FMU binary has no function %s: %s", name, dlerror());
+        fail("the FMU binary has no function %s: %s", name, library_error());
     return address;
 }
 
 static void load_api(const char *fmu_dir, const char *model_id)
 {
     char path[PATH_MAX];
-    snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", fmu_dir, model_id);
-    void *library = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    snprintf(path, sizeof path, "%s/binaries/" PLATFORM "/%s" LIBRARY_SUFFIX, fmu_dir, model_id);
+    void *library = open_library(path);
     if (library == NULL)
-        fail("cannot load %s: %s", path, dlerror());
+        fail("cannot load %s: %s", path, library_error());
     api.Instantiate = symbol(library, "fmi2Instantiate");
     api.FreeInstance = symbol(library, "fmi2FreeInstance");
     api.SetupExperiment = symbol(library, "fmi2SetupExperiment");
@@ -126,14 +144,14 @@ static void load_api(const char *fmu_dir, const char *model_id)
     api.SetString = symbol(library, "fmi2SetString");
     api.GetReal = symbol(library, "fmi2GetReal");
     api.DoStep = symbol(library, "fmi2DoStep");
-    *(void **)&api.finalize_python = dlsym(library, "finalizePythonInterpreter");
+    *(void **)&api.finalize_python = library_symbol(library, "finalizePythonInterpreter");
 }
 
 /* file:// URI of FMU_DIR/resources. pythonfmu 0.7 decodes only %20, so only spaces are escaped. */
 static void resource_uri(const char *fmu_dir, char *uri, size_t size)
 {
     char absolute[PATH_MAX];
-    if (realpath(fmu_dir, absolute) == NULL)
+    if (absolute_path(fmu_dir, absolute) == NULL)
         fail("cannot resolve the FMU folder %s", fmu_dir);
     strcpy(uri, "file://");
     char *end = uri + strlen(uri);

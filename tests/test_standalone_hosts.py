@@ -1,0 +1,151 @@
+"""The standalone FMUs in hosts other than FMPy: the project's C hosts (tests/c_host) with an empty environment
+and under valgrind's memcheck over a hostile script, and the win64 binaries in a Windows host under wine.
+
+valgrind, mingw-w64 (x86_64-w64-mingw32-gcc) and wine are optional here: a test skips with one line without
+them (CI installs them: Debian packages valgrind, gcc-mingw-w64-x86-64, wine64).
+"""
+from __future__ import annotations
+
+import csv
+import io
+import math
+import shutil
+import subprocess
+import zipfile
+from pathlib import Path
+
+import fmpy
+import numpy as np
+import pytest
+from fmpy import read_model_description
+
+from controller_fmu.core import TECHNIQUES
+from controller_fmu.mappings import MAPPINGS
+from orchestrator.build import CONTROLLER_FMU, PLANT_FMU
+from test_standalone import standalone_dir  # noqa: F401 (the session fixture)
+
+C_HOST = Path(__file__).parent / "c_host"
+HEADERS = Path(fmpy.__file__).parent / "c-code"
+STEP = 0.01
+
+
+def compiled(compiler: str | None, source: str, target: Path, libraries=()) -> Path:
+    if compiler is None:
+        pytest.skip(f"no C compiler for {source}")
+    build = subprocess.run([compiler, "-std=c99", "-Wall", "-Wextra", "-Werror", f"-I{HEADERS}", "-o", str(target),
+                            str(C_HOST / source), *libraries], capture_output=True, text=True)
+    assert build.returncode == 0, f"compiling {source} failed:\n{build.stderr}"
+    return target
+
+
+class Extracted:
+    """A standalone FMU unzipped, its variables' value references by name."""
+
+    def __init__(self, fmu: Path, folder: Path):
+        with zipfile.ZipFile(fmu) as archive:
+            archive.extractall(folder)
+        self.folder = folder
+        self.description = read_model_description(str(fmu))
+        self.identifier = self.description.coSimulation.modelIdentifier
+        self.vars = {v.name: v for v in self.description.modelVariables}
+
+    def assignment(self, name: str, value) -> str:
+        var = self.vars[name]
+        text = repr(float(value)) if var.type == "Real" else str(int(value)) if var.type != "String" else value
+        return f"{var.type[0].lower()}:{var.valueReference}={text}"
+
+    def host_command(self, host: Path, steps: int, outputs: list[str], values: dict) -> list[str]:
+        """tests/c_host/fmi2_host.c's command line."""
+        return [str(host), "-m", self.identifier, "-g", self.description.guid, "-s", repr(STEP), "-n", str(steps),
+                "-o", ",".join(str(self.vars[n].valueReference) for n in outputs), str(self.folder),
+                *(self.assignment(name, value) for name, value in values.items())]
+
+
+def rows_of(stdout: str) -> np.ndarray:
+    return np.array([[float(v) for v in row] for row in list(csv.reader(io.StringIO(stdout)))[1:]])
+
+
+@pytest.fixture(scope="module")
+def host(tmp_path_factory) -> Path:
+    return compiled(shutil.which("cc") or shutil.which("gcc"), "fmi2_host.c",
+                    tmp_path_factory.mktemp("host") / "fmi2_host", ["-ldl"])
+
+
+CONTROLLER_RUN = (["tau[1]", "tau[2]", "tau_mpc[1]", "v[1]", "v_ub[2]", "r_used[2]"],
+                  {"reference": "sine", "Nu": 4, "tail": "hold", "q[1]": 0.2, "qd[2]": -1.5})
+
+
+@pytest.mark.parametrize("name, outputs, values", [
+    (PLANT_FMU, ["q[1]", "qd[2]", "energy"], {"q_start[1]": 0.5, "tau[1]": 250.0, "integrator": "rk4"}),
+    (CONTROLLER_FMU, *CONTROLLER_RUN)])
+def test_the_c_host_runs_them_with_an_empty_environment(standalone_dir, host, tmp_path, name, outputs, values):  # noqa: F811
+    fmu = Extracted(standalone_dir / name, tmp_path / "extracted fmü")
+    result = subprocess.run(fmu.host_command(host, 100, outputs, values), env={}, capture_output=True, text=True,
+                            timeout=60)
+    assert result.returncode == 0, result.stderr
+    rows = rows_of(result.stdout)
+    assert rows.shape == (101, len(outputs) + 1) and np.isfinite(rows).all()
+    assert not np.array_equal(rows[1, 1:], rows[-1, 1:])
+
+
+def hostile_script(fmu: Extracted, technique: str, mapping: str) -> list[str]:
+    """Invalid parameters; then every kind of bad input and state the standalone FMUs must survive."""
+    a = fmu.assignment
+    if fmu.identifier == "TwoLinkPlant":
+        bad, setting = [a("lc1", 2.0)], [a("q_start[1]", 0.3), a("saturate", 0), a("substeps", 2)]
+        inputs = [[a("tau[1]", math.nan)], [a("tau[1]", 0.0), a("tau[2]", 1e300)], [a("tau[2]", 5.0)]]
+    else:
+        bad, setting = [a("Nu", 17)], [a("technique", technique), a("mapping", mapping), a("Nu", 3),
+                                       a("tail", "hold"), a("delay_compensation", 1), a("reference", "input")]
+        inputs = [[a("q[1]", math.nan)], [a("q[1]", 0.1), a("r[2]", math.inf)], [a("r[2]", 1.0), a("qd[1]", 1e200)],
+                  [a("qd[1]", 0.0), a("q[2]", -1e9)], [a("q[2]", 0.3)]]
+    script = ["badguid", "new", *bad, "init", "step:0.01", "delete", "new", *setting, "init", "step:0.01", "get:0"]
+    for step_inputs in inputs:
+        script += [*step_inputs, "step:0.01", "step:0.003", "step:-1", "step:nan"]
+    script += ["get:1", "ser:1", "des:2", "set:2", "free:1", "setfreed:1", "setnull", "set:0", "step:0.01",
+               "ser:0", "flip:70", "des:3", "ser:0", "cut:63", "des:3", "noise", "des:3", "free:2", "reset",
+               a("Nu" if fmu.identifier != "TwoLinkPlant" else "substeps", 2), "init", "step:0.01", "delete"]
+    return script
+
+
+@pytest.mark.parametrize("name", [CONTROLLER_FMU, PLANT_FMU])
+def test_valgrind_finds_no_error_or_leak_over_a_hostile_run(standalone_dir, tmp_path, name):  # noqa: F811
+    """One valgrind run per FMU: the hostile script for every technique x mapping (the controller) in turn."""
+    valgrind = shutil.which("valgrind")
+    if valgrind is None:
+        pytest.skip("valgrind is not installed (Debian: apt-get install valgrind)")
+    script_host = compiled(shutil.which("cc") or shutil.which("gcc"), "fmi2_script.c", tmp_path / "fmi2_script",
+                           ["-ldl"])
+    fmu = Extracted(standalone_dir / name, tmp_path / "extracted")
+    cases = [(t, m) for t in TECHNIQUES for m in MAPPINGS] if name == CONTROLLER_FMU else [(None, None)]
+    script = [command for technique, mapping in cases for command in hostile_script(fmu, technique, mapping)]
+    result = subprocess.run([valgrind, "--tool=memcheck", "-q", "--error-exitcode=99", "--leak-check=full",
+                             str(script_host), str(fmu.folder), fmu.identifier, fmu.description.guid, *script],
+                            capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr[-3000:]
+    lines = result.stdout.splitlines()
+    assert len(lines) == len(script)
+    for k in range(len(cases)):  # each case's statuses, as the script's last session of it
+        statuses = dict(line.rsplit(" ", 1) for line in lines[k * len(script) // len(cases):
+                                                               (k + 1) * len(script) // len(cases)])
+        assert statuses["badguid"] == "NULL" and statuses["init"] == "0"  # the last init: valid parameters
+        assert statuses["setfreed:1"] == statuses["setnull"] == "3" and statuses["set:2"] == "0"
+        assert statuses["des:3"] == "3" and statuses["step:-1"] == statuses["step:nan"] == "2"
+        assert statuses["step:0.003"] == ("0" if name == PLANT_FMU else "2")  # does not divide Ts
+    assert "step refused" in result.stderr and "initialization failed" in result.stderr
+
+
+def test_the_win64_controller_under_wine_equals_the_linux64_one(standalone_dir, host, tmp_path):  # noqa: F811
+    mingw, wine = shutil.which("x86_64-w64-mingw32-gcc"), shutil.which("wine64") or shutil.which("wine")
+    if mingw is None or wine is None:
+        pytest.skip("mingw-w64 or wine is not installed (Debian: gcc-mingw-w64-x86-64, wine64)")
+    windows_host = compiled(mingw, "fmi2_host.c", tmp_path / "fmi2_host.exe")
+    fmu = Extracted(standalone_dir / CONTROLLER_FMU, tmp_path / "controller")
+    assert (fmu.folder / "binaries" / "win64" / "FLMPCController.dll").is_file()
+    outputs, values = CONTROLLER_RUN
+    linux = subprocess.run(fmu.host_command(host, 200, outputs, values), capture_output=True, text=True, timeout=60)
+    windows = subprocess.run([wine, *fmu.host_command(windows_host, 200, outputs, values)], capture_output=True,
+                             text=True, timeout=300, env={"WINEDEBUG": "-all", "HOME": str(Path.home()),
+                                                          "PATH": "/usr/bin:/bin"})
+    assert linux.returncode == 0 and windows.returncode == 0, windows.stderr[-2000:]
+    np.testing.assert_allclose(rows_of(windows.stdout), rows_of(linux.stdout), rtol=0, atol=1e-9)
