@@ -17,9 +17,9 @@ CONTROLLER_FMU = "FLMPCController.fmu"
 
 # FMU file name -> (slave script, packages bundled into the FMU's resources)
 FMU_SOURCES = {
-    PLANT_FMU: ("plant_fmu/twolink_plant_slave.py", ("plant_fmu", "fmu_support", "declarations")),
+    PLANT_FMU: ("plant_fmu/twolink_plant_slave.py", ("plant_fmu", "twolink_shared")),
     # The controller's FL uses the arm's equations: it bundles plant_fmu too.
-    CONTROLLER_FMU: ("controller_fmu/flmpc_controller_slave.py", ("controller_fmu", "plant_fmu", "fmu_support", "declarations")),
+    CONTROLLER_FMU: ("controller_fmu/flmpc_controller_slave.py", ("controller_fmu", "plant_fmu", "twolink_shared")),
 }
 # The compiled steps, one library (plant_fmu/native.py, controller_fmu/native.py).
 NATIVE_SOURCES = (ROOT / "plant_fmu" / "rk_native.c", ROOT / "controller_fmu" / "step_native.c")
@@ -47,10 +47,10 @@ def build_fmus(out_dir: Path, compiled: bool = True, standalone: bool = False, n
     """Build every FMU of the project into out_dir; returns their paths.
 
     compiled: bundle the compiled steps (the plant's Runge-Kutta step, bit-identical to the Python one, and the
-    controller's) if they compile. standalone: the C-only twins instead (fmu_support/standalone/build.py; raises
+    controller's) if they compile. standalone: the C-only twins instead (orchestrator/standalone/build.py; raises
     its StandaloneBuildError without a compiler), what was not built (win64 without mingw-w64) appended to notes."""
     if standalone:
-        from fmu_support.standalone.build import build_standalone_fmus
+        from orchestrator.standalone.build import build_standalone_fmus
 
         built, skipped = build_standalone_fmus(out_dir)
         if notes is not None:

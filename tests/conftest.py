@@ -1,6 +1,3 @@
-import subprocess
-import sys
-
 import pytest
 
 from orchestrator.build import build_fmus, compile_native_step
@@ -12,6 +9,21 @@ def fmu_dir(tmp_path_factory):
     """Every FMU of the project, built once per test session into a temporary folder."""
     out = tmp_path_factory.mktemp("fmus")
     build_fmus(out)
+    return out
+
+
+@pytest.fixture(scope="session")
+def standalone_dir(tmp_path_factory):
+    """The standalone FMUs (`twolink build --standalone`), built once per session; skipped without a C compiler."""
+    from orchestrator.standalone.build import StandaloneBuildError
+
+    out = tmp_path_factory.mktemp("standalone")
+    try:
+        build_fmus(out, standalone=True)
+    except StandaloneBuildError as error:
+        if "no C compiler" not in str(error):
+            raise
+        pytest.skip(str(error))
     return out
 
 
@@ -31,7 +43,15 @@ def lib(library_or_none):
     return library_or_none
 
 
-def twolink(*args, cwd=None, timeout=600):
-    """The `twolink` command in a subprocess (a fresh interpreter, as a user runs it)."""
-    return subprocess.run([sys.executable, "-m", "orchestrator.cli", *args], capture_output=True,
-                          text=True, cwd=cwd, timeout=timeout)
+# Markers (declared in pyproject.toml, --strict-markers) from what a test needs, so that subsets are chosen by
+# marker (`-m "not fmu"`, mutmut's selection in setup.cfg) rather than by lists of files.
+FIXTURE_MARKERS = {"fmu_dir": "fmu", "standalone_dir": "fmu", "lib": "compiled", "library_or_none": "compiled"}
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        for fixture, marker in FIXTURE_MARKERS.items():
+            if fixture in item.fixturenames:
+                item.add_marker(marker)
+        if item.path.parent.name == "cli":
+            item.add_marker("cli")
