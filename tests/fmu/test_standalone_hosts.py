@@ -1,5 +1,6 @@
-"""The standalone FMUs in hosts other than FMPy: the project's C hosts (tests/c_host) with an empty environment
-and under valgrind's memcheck over a hostile script, and the win64 binaries in a Windows host under wine.
+"""The standalone FMUs in hosts other than the project's master: FMPy's SSP runner and libcosim through an SSP,
+the project's C hosts (tests/fmu/c_host) with an empty environment and under valgrind's memcheck over a hostile
+script, and the win64 binaries in a Windows host under wine.
 
 valgrind, mingw-w64 (x86_64-w64-mingw32-gcc) and wine are optional here: a test skips with one line without
 them (CI installs them: Debian packages valgrind, gcc-mingw-w64-x86-64, wine64).
@@ -22,6 +23,11 @@ from fmpy import read_model_description
 from controller_fmu.core import TECHNIQUES
 from controller_fmu.mappings import MAPPINGS
 from orchestrator.build import CONTROLLER_FMU, PLANT_FMU
+from orchestrator.cosim.master import System
+from orchestrator.ssp.fmpy_runner import run_ssp_fmpy
+from orchestrator.ssp.libcosim_runner import run_ssp_libcosim
+from orchestrator.ssp.writer import write_ssp
+from orchestrator.studies.scenario import closed_loop_system
 
 C_HOST = Path(__file__).parent / "c_host"
 HEADERS = Path(fmpy.__file__).parent / "c-code"
@@ -148,3 +154,15 @@ def test_the_win64_controller_under_wine_equals_the_linux64_one(standalone_dir, 
                                                           "PATH": "/usr/bin:/bin"})
     assert linux.returncode == 0 and windows.returncode == 0, windows.stderr[-2000:]
     np.testing.assert_allclose(rows_of(windows.stdout), rows_of(linux.stdout), rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("runner", [run_ssp_fmpy, run_ssp_libcosim])
+def test_an_ssp_of_them_runs_like_the_jacobi_master(standalone_dir, tmp_path, runner):
+    description = closed_loop_system(standalone_dir, reference="sine", master="jacobi")  # what export-ssp writes
+    frame = runner(write_ssp(description, tmp_path / "loop.ssp"), 1.0, STEP)
+    with System(description) as system:
+        reference = system.run(1.0).iloc[1:].reset_index(drop=True)  # the SSP runners' frames start at t = step
+    assert np.array_equal(frame["time"], reference["time"])
+    q = [c for c in reference.columns if ".q[" in c]
+    assert float((frame[q] - reference[q]).abs().to_numpy().max()) <= 1e-9
+    assert frame["controller.tau[1]"].abs().max() == 200.0  # driven hard, not at rest
