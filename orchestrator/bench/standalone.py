@@ -1,0 +1,67 @@
+"""Speed of the standalone FMUs (orchestrator/standalone): figures for `twolink bench`, each against a floor
+measured in the same run, interleaved in rounds.
+
+- the paper scenario (10 s, Gauss-Seidel) through the standalone FMUs with the project's master, per step, and
+  the floor: two do-nothing C FMUs with the same variables and the same FMI glue (floor_model.c) exchanged by the
+  bare FMPy loop of suite.floor_loop;
+- `simulate` end to end with its result file (the API `twolink simulate` runs: the FMUs loaded, the loop, the CSV
+  written), per step, against the same floor;
+- the same loop under libcosim through an SSP, as its real-time factor (wall clock).
+"""
+from __future__ import annotations
+
+import tempfile
+import time
+from pathlib import Path
+
+from orchestrator.bench.suite import CLOCK, STOP_TIME, floor_loop, stats, timed_cosim
+
+STEP = 0.01
+
+
+def _simulate_end_to_end(fmu_dir: Path, out: Path) -> float:
+    from orchestrator.api import simulate
+
+    start = CLOCK()
+    simulate(fmu_dir, stop_time=STOP_TIME).save(out)
+    return CLOCK() - start
+
+
+def _libcosim_wall(fmu_dir: Path, scratch: Path) -> float:
+    from orchestrator.ssp.libcosim_runner import run_ssp_libcosim
+    from orchestrator.ssp.writer import write_ssp
+    from orchestrator.studies.scenario import closed_loop_system
+
+    archive = write_ssp(closed_loop_system(fmu_dir, reference="square", master="jacobi"), scratch / "loop.ssp")
+    start = time.perf_counter()
+    run_ssp_libcosim(archive, STOP_TIME, STEP)
+    return time.perf_counter() - start
+
+
+def bench_standalone(rounds: int = 5, scratch: Path | None = None) -> dict:
+    """The figures (module docstring) as a dict: per-step medians in us, their ratios to the floor, libcosim's
+    real-time factor; each with its rounds."""
+    import numpy as np
+
+    from orchestrator.build import build_fmus
+    from orchestrator.standalone.build import build_floor_fmus
+
+    with tempfile.TemporaryDirectory(prefix="twolink_bench_standalone_") as own:
+        scratch = Path(scratch or own)
+        fmu_dir = scratch / "standalone"
+        build_fmus(fmu_dir, standalone=True)
+        floor_dir = build_floor_fmus(scratch / "floor")
+        steps = int(round(STOP_TIME / STEP))
+        rounds_us: dict = {"loop": [], "simulate": [], "floor": []}
+        walls = []
+        for k in range(rounds):
+            rounds_us["loop"].append(timed_cosim(fmu_dir, {}, STOP_TIME)["loop_s"] / steps * 1e6)
+            rounds_us["simulate"].append(_simulate_end_to_end(fmu_dir, scratch / f"run{k}.csv") / steps * 1e6)
+            rounds_us["floor"].append(floor_loop(floor_dir, steps) / steps * 1e6)
+            walls.append(_libcosim_wall(fmu_dir, scratch))
+    figures = {name: {"per_step_us": float(np.median(v)), "rounds": v} for name, v in rounds_us.items()}
+    for name in ("loop", "simulate"):
+        figures[f"ratio_{name}_floor"] = figures[name]["per_step_us"] / figures["floor"]["per_step_us"]
+    figures["libcosim"] = {"real_time_factor": STOP_TIME / float(np.median(walls)),
+                           "wall": stats([wall * 1e6 for wall in walls])}
+    return figures
