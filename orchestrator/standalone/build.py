@@ -266,7 +266,7 @@ def generated_header(model: StandaloneModel, variables: list[CVariable], restric
              f"#define MODEL_IDENTIFIER {_c_string(model.file_name[:-4])}", f"#define MODEL_GUID {_c_string(guid)}",
              f"#define STRING_SIZE {STRING_SIZE}", f"#define MAX_N2 {int(restricted['N2'].maximum) if 'N2' in restricted else MAX_N2}",
              f"#define N_VARIABLES {len(variables)}", ""]
-    for t, (letter, _) in TYPES.items():
+    for t in TYPES:
         names = [v.slot for v in by_type[t]] + [f"N_{t.upper()}S"]
         lines.append(f"enum {{ {', '.join(names)} }};")
     lines += ["", "typedef struct {",

@@ -97,11 +97,6 @@ static model_log logger_of(instance *c)
 
 /* -- instances ------------------------------------------------------------------------------------------ */
 
-static instance *checked(fmi2Component component)
-{
-    return component;  /* the FMI standard's contract: a component from fmi2Instantiate */
-}
-
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }
 
@@ -152,7 +147,7 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
 
 void fmi2FreeInstance(fmi2Component component)
 {
-    instance *c = checked(component);
+    instance *c = (instance *)component;
     if (c == NULL) return;
     for (size_t i = 0; i < c->n_states; i++) free_memory(c, c->states[i]);
     free_memory(c, c->states);
@@ -165,12 +160,12 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
                                fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime)
 {
     (void)toleranceDefined; (void)tolerance; (void)startTime; (void)stopTimeDefined; (void)stopTime;
-    return checked(c)->phase == INSTANTIATED ? fmi2OK : fmi2Error;
+    return ((instance *)c)->phase == INSTANTIATED ? fmi2OK : fmi2Error;
 }
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component component)
 {
-    instance *c = checked(component);
+    instance *c = (instance *)component;
     if (c->phase != INSTANTIATED) return fmi2Error;
     c->phase = INITIALIZATION;
     return fmi2OK;
@@ -179,7 +174,7 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component component)
 /* DeclaredSlave.exit_initialization_mode: the model checks its parameters; invalid ones are an error. */
 fmi2Status fmi2ExitInitializationMode(fmi2Component component)
 {
-    instance *c = checked(component);
+    instance *c = (instance *)component;
     if (c->phase != INITIALIZATION) return fmi2Error;
     model_log log = logger_of(c);
     if (model_initialize(c->model, &log) != MODEL_OK) {
@@ -192,7 +187,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component component)
 
 fmi2Status fmi2Terminate(fmi2Component component)
 {
-    instance *c = checked(component);
+    instance *c = (instance *)component;
     if (c->phase != STEPPING && c->phase != FAILED) return fmi2Error;
     c->phase = TERMINATED;
     return fmi2OK;
@@ -200,7 +195,7 @@ fmi2Status fmi2Terminate(fmi2Component component)
 
 fmi2Status fmi2Reset(fmi2Component component)
 {
-    instance *c = checked(component);
+    instance *c = (instance *)component;
     memset(c->model, 0, model_size());
     model_reset(c->model);
     c->phase = INSTANTIATED;
@@ -235,7 +230,7 @@ static int settable(const instance *c, const variable_info *v, const char *call)
 #define GETTER(NAME, FMI_TYPE, TYPE_CODE, FIELD)                                                               \
     fmi2Status NAME(fmi2Component component, const fmi2ValueReference vr[], size_t n, FMI_TYPE value[])        \
     {                                                                                                          \
-        instance *c = checked(component);                                                                      \
+        instance *c = (instance *)component;                                                                      \
         values *v = model_values(c->model);                                                                    \
         for (size_t k = 0; k < n; k++) {                                                                       \
             const variable_info *info = variable(c, vr[k], TYPE_CODE, #NAME);                                  \
@@ -248,7 +243,7 @@ static int settable(const instance *c, const variable_info *v, const char *call)
 #define SETTER(NAME, FMI_TYPE, TYPE_CODE, FIELD, CONVERT)                                                      \
     fmi2Status NAME(fmi2Component component, const fmi2ValueReference vr[], size_t n, const FMI_TYPE value[])  \
     {                                                                                                          \
-        instance *c = checked(component);                                                                      \
+        instance *c = (instance *)component;                                                                      \
         values *v = model_values(c->model);                                                                    \
         for (size_t k = 0; k < n; k++) {                                                                       \
             const variable_info *info = variable(c, vr[k], TYPE_CODE, #NAME);                                  \
@@ -271,7 +266,7 @@ SETTER(fmi2SetBoolean, fmi2Boolean, TYPE_BOOLEAN, b, AS_BOOLEAN)
 
 fmi2Status fmi2GetString(fmi2Component component, const fmi2ValueReference vr[], size_t n, fmi2String value[])
 {
-    instance *c = checked(component);
+    instance *c = (instance *)component;
     values *v = model_values(c->model);
     for (size_t k = 0; k < n; k++) {
         const variable_info *info = variable(c, vr[k], TYPE_STRING, "fmi2GetString");
@@ -283,7 +278,7 @@ fmi2Status fmi2GetString(fmi2Component component, const fmi2ValueReference vr[],
 
 fmi2Status fmi2SetString(fmi2Component component, const fmi2ValueReference vr[], size_t n, const fmi2String value[])
 {
-    instance *c = checked(component);
+    instance *c = (instance *)component;
     values *v = model_values(c->model);
     for (size_t k = 0; k < n; k++) {
         const variable_info *info = variable(c, vr[k], TYPE_STRING, "fmi2SetString");
@@ -307,7 +302,7 @@ fmi2Status fmi2SetString(fmi2Component component, const fmi2ValueReference vr[],
 /* DeclaredSlave.do_step: refused (fmi2Discard, logged) for a step size that is not finite and > 0. */
 fmi2Status fmi2DoStep(fmi2Component component, fmi2Real t, fmi2Real h, fmi2Boolean noSetFMUStatePriorToCurrentPoint)
 {
-    instance *c = checked(component);
+    instance *c = (instance *)component;
     (void)noSetFMUStatePriorToCurrentPoint;
     if (c->phase == FAILED) {
         log_printf(c, fmi2Error, "t = %g s: step refused: initialization failed", t);
@@ -332,7 +327,7 @@ fmi2Status fmi2CancelStep(fmi2Component c) { (void)c; return fmi2Error; }
 
 static fmi2Status no_status(fmi2Component component)
 {
-    log_text(checked(component), fmi2Discard, "the step is never asynchronous: no status to ask");
+    log_text((instance *)component, fmi2Discard, "the step is never asynchronous: no status to ask");
     return fmi2Discard;
 }
 
@@ -351,7 +346,7 @@ static fmi2Status unsupported(fmi2Component component, const char *call)
 {
     char text[120];
     snprintf(text, sizeof text, "%s: not supported by this FMU", call);
-    log_text(checked(component), fmi2Error, text);
+    log_text((instance *)component, fmi2Error, text);
     return fmi2Error;
 }
 
@@ -417,7 +412,7 @@ static int initialized(const instance *c, const char *call)
 
 fmi2Status fmi2GetFMUstate(fmi2Component component, fmi2FMUstate *state)
 {
-    instance *c = checked(component);
+    instance *c = (instance *)component;
     size_t size;
     const void *block = model_state(c->model, &size);
     if (state == NULL || !initialized(c, "fmi2GetFMUstate")) return fmi2Error;
@@ -433,7 +428,7 @@ fmi2Status fmi2GetFMUstate(fmi2Component component, fmi2FMUstate *state)
 
 fmi2Status fmi2SetFMUstate(fmi2Component component, fmi2FMUstate state)
 {
-    instance *c = checked(component);
+    instance *c = (instance *)component;
     saved_state *s = live_state(c, state, "fmi2SetFMUstate");
     if (s == NULL || !initialized(c, "fmi2SetFMUstate")) return fmi2Error;
     size_t size;
@@ -457,7 +452,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component component, fmi2FMUstate state)
 
 fmi2Status fmi2FreeFMUstate(fmi2Component component, fmi2FMUstate *state)
 {
-    instance *c = checked(component);
+    instance *c = (instance *)component;
     if (state == NULL || *state == NULL) return fmi2OK;
     size_t i = registry_index(c, *state);
     if (i == (size_t)-1) return live_state(c, *state, "fmi2FreeFMUstate") ? fmi2OK : fmi2Error;
@@ -483,7 +478,7 @@ static size_t serialized_size(const instance *c)
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component component, fmi2FMUstate state, size_t *size)
 {
-    instance *c = checked(component);
+    instance *c = (instance *)component;
     if (live_state(c, state, "fmi2SerializedFMUstateSize") == NULL || size == NULL) return fmi2Error;
     *size = serialized_size(c);
     return fmi2OK;
@@ -491,7 +486,7 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component component, fmi2FMUstate stat
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component component, fmi2FMUstate state, fmi2Byte bytes[], size_t size)
 {
-    instance *c = checked(component);
+    instance *c = (instance *)component;
     saved_state *s = live_state(c, state, "fmi2SerializeFMUstate");
     if (s == NULL) return fmi2Error;
     if (bytes == NULL || size < serialized_size(c)) {
@@ -509,7 +504,7 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component component, fmi2FMUstate state, fm
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component component, const fmi2Byte bytes[], size_t size, fmi2FMUstate *state)
 {
-    instance *c = checked(component);
+    instance *c = (instance *)component;
     size_t payload;
     model_state(c->model, &payload);
     state_header header, expected = {STATE_MAGIC, STATE_FORMAT, (uint32_t)payload, MODEL_GUID};

@@ -78,6 +78,14 @@ def test_the_model_descriptions_differ_only_where_documented(fmu_dir, standalone
         assert by_name["Nu"][0].get("max") == "16"
 
 
+def test_fmpy_and_the_probe_find_no_problem(standalone_dir):
+    from orchestrator.cosim.files import validation_problems
+    from orchestrator.cosim.probe import probe_problems
+
+    for name in (PLANT_FMU, CONTROLLER_FMU):
+        assert validation_problems(standalone_dir / name) + probe_problems(standalone_dir / name) == []
+
+
 def test_the_binaries_hold_no_python(standalone_dir):
     for name in (PLANT_FMU, CONTROLLER_FMU):
         with zipfile.ZipFile(standalone_dir / name) as archive:
