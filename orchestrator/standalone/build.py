@@ -327,7 +327,30 @@ def windows_compiler() -> str | None:
     return shutil.which(WINDOWS_COMPILER)
 
 
+def _binaries(windows: bool, notes: list[str]) -> dict:
+    """platform -> (compiler, library suffix, extra flags): linux64 always, win64 where mingw-w64 is installed."""
+    compiler = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    if compiler is None:
+        raise StandaloneBuildError("no C compiler (cc, gcc or $CC): the standalone FMUs cannot be built")
+    binaries = {"linux64": (compiler, ".so", ("-fPIC",))}
+    mingw = windows_compiler() if windows else None
+    if mingw:
+        binaries["win64"] = (mingw, ".dll", ("-static-libgcc",))
+    elif windows:
+        notes.append(f"win64 not built: {WINDOWS_COMPILER} not found (Debian: apt-get install gcc-mingw-w64-x86-64)")
+    return binaries
+
+
+def _guid(root: Element, sources: list[Path]) -> str:
+    """A GUID from the description and every C source: the same build gives the same GUID."""
+    digest = hashlib.sha256(tostring(root))
+    for path in sources + [ROOT / "plant_fmu" / "rk_native.c", ROOT / "controller_fmu" / "step_native.c"]:
+        digest.update(path.read_bytes())
+    return "{" + str(uuid.UUID(bytes=digest.digest()[:16], version=4)) + "}"
+
+
 def build_model(model: StandaloneModel, out_dir: Path, notes: list[str], windows: bool = True) -> Path:
+    """One standalone FMU into out_dir (written whole or not at all)."""
     slave = model.slave()
     variables = _variables(slave)
     restricted, descriptions = {}, {}
@@ -336,38 +359,32 @@ def build_model(model: StandaloneModel, out_dir: Path, notes: list[str], windows
             if p.name in RESTRICTED:
                 restricted[p.name] = _restricted_declaration(p.name, p.declared)
                 descriptions[p.name] = p.description
+    binaries = _binaries(windows, notes)
     root = _model_description(slave, restricted, descriptions)
+    root.set("description", f"{root.get('description')} Standalone build (C only, no Python): binaries for "
+                            f"{', '.join(binaries)}.")
     sources = [SOURCE_DIR / "fmi2_glue.c"] + [SOURCE_DIR / s for s in model.sources]
-    digest = hashlib.sha256(tostring(root))
-    for path in sources + [ROOT / "plant_fmu" / "rk_native.c", ROOT / "controller_fmu" / "step_native.c"]:
-        digest.update(path.read_bytes())
-    guid = "{" + str(uuid.UUID(bytes=digest.digest()[:16], version=4)) + "}"
+    guid = _guid(root, sources)
     root.set("guid", guid)
     root.attrib = {k: root.attrib[k] for k in ("fmiVersion", "modelName", "guid", *root.attrib) if k in root.attrib}
     identifier = model.file_name[:-4]
+    fmu, partial = out_dir / model.file_name, out_dir / (model.file_name + ".partial")
     with tempfile.TemporaryDirectory(prefix="twolink_standalone_") as scratch:
         scratch = Path(scratch)
         (scratch / "generated.h").write_text(generated_header(model, variables, restricted, guid))
-        binaries = {"linux64": (os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc"), ".so", ("-fPIC",))}
-        mingw = windows_compiler() if windows else None
-        if mingw:
-            binaries["win64"] = (mingw, ".dll", ("-static-libgcc",))
-        elif windows:
-            notes.append(f"win64 not built: {WINDOWS_COMPILER} not found (Debian: apt-get install gcc-mingw-w64-x86-64)")
-        if binaries["linux64"][0] is None:
-            raise StandaloneBuildError("no C compiler (cc, gcc or $CC): the standalone FMUs cannot be built")
         for platform, (compiler, suffix, extra) in binaries.items():
             target = scratch / platform / (identifier + suffix)
             target.parent.mkdir()
             _compile(compiler, scratch, sources, target, extra)
-        fmu = out_dir / model.file_name
-        partial = out_dir / (model.file_name + ".partial")
-        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
-            archive.writestr("modelDescription.xml", '<?xml version="1.0" encoding="UTF-8"?>\n'
-                             + tostring(root, encoding="unicode"))
-            for platform, (_, suffix, _) in binaries.items():
-                archive.write(scratch / platform / (identifier + suffix), f"binaries/{platform}/{identifier}{suffix}")
-        partial.replace(fmu)
+        try:
+            with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
+                archive.writestr("modelDescription.xml", '<?xml version="1.0" encoding="UTF-8"?>\n'
+                                 + tostring(root, encoding="unicode"))
+                for platform, (_, suffix, _) in binaries.items():
+                    archive.write(scratch / platform / (identifier + suffix), f"binaries/{platform}/{identifier}{suffix}")
+            partial.replace(fmu)
+        finally:
+            partial.unlink(missing_ok=True)
     return fmu
 
 

@@ -34,7 +34,7 @@ STEP = 0.01
 # The documented differences of the standalone model description (docs/other_tools.md): what the C step offers.
 DIFFERENCES = {"solver": {"description"}, "integrator": {"description"}, "Nu": {"description", "max"},
                "N2": {"description", "max"}}
-ROOT_DIFFERENCES = {"guid", "generationTool", "generationDateAndTime"}
+ROOT_DIFFERENCES = {"guid", "generationTool", "generationDateAndTime", "description"}  # + the platforms
 
 
 def description(fmu: Path) -> ElementTree.Element:
@@ -60,6 +60,10 @@ def test_the_model_descriptions_differ_only_where_documented(fmu_dir, standalone
     python, c = description(fmu_dir / name), description(standalone_dir / name)
     assert {k: v for k, v in python.attrib.items() if k not in ROOT_DIFFERENCES} == \
         {k: v for k, v in c.attrib.items() if k not in ROOT_DIFFERENCES}
+    with zipfile.ZipFile(standalone_dir / name) as archive:
+        platforms = [n.split("/")[1] for n in archive.namelist() if n.startswith("binaries/")]
+    assert c.get("description") == f"{python.get('description')} Standalone build (C only, no Python): binaries " \
+                                   f"for {', '.join(platforms)}."
     python_cosim, c_cosim = dict(python.find("CoSimulation").attrib), dict(c.find("CoSimulation").attrib)
     assert (python_cosim.pop("needsExecutionTool"), c_cosim.pop("needsExecutionTool")) == ("true", "false")
     assert python_cosim == c_cosim
