@@ -1,6 +1,11 @@
-"""The standalone FMUs: the plant and the controller as FMI 2.0 co-simulation FMUs whose binaries are C only.
+"""The standalone FMUs (`twolink build --standalone`): the plant and the controller as FMI 2.0 co-simulation FMUs
+whose binaries are C only.
 
-`build.py` generates each FMU's modelDescription.xml and C tables from the pythonfmu slaves' declared
-variables and builds the binaries; the C sources beside it are the model layers (plant_model.c,
-controller_model.c, mpc_setup.c, checks.c: no FMI in them) and the FMI 2.0 glue (fmi2_glue.c).
+- `build.py` (the one Python module): generates each FMU's modelDescription.xml and C header (generated.h) from
+  the pythonfmu slaves' declared variables and builds the binaries (linux64; win64 with mingw-w64).
+- The model layers, no FMI in them, behind model.h: plant_model.c and controller_model.c (around the compiled
+  steps plant_fmu/rk_native.c and controller_fmu/step_native.c, through arm.c), mpc_setup.c (the controller's
+  matrices), checks.c (the declared parameter rules and Python's messages), clock.c; floor_model.c (the
+  benchmark's do-nothing twin).
+- The FMI 2.0 glue: fmi2_glue.c, one file for both models. Another FMI version is another glue over model.h.
 """

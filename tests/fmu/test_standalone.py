@@ -26,6 +26,7 @@ from controller_fmu.reference import ReferenceSettings
 from orchestrator.build import CONTROLLER_FMU, PLANT_FMU
 from orchestrator.cosim.instance import FmuInstance, FmuStepRefused
 from orchestrator.studies.compare import run_cases
+from orchestrator.studies.scenario import closed_loop_system, run_closed_loop
 from plant_fmu.model import ArmParameters
 from plant_fmu.plant import PlantSettings
 from twolink_shared import declarations
@@ -167,7 +168,8 @@ def test_invalid_plant_parameters_fail_initialization_with_the_python_message(st
 
 def test_closed_loops_equal_the_pythonfmu_ones(fmu_dir, standalone_dir):
     """Every technique x mapping x tail x reference of `compare`, Nu = 5 and the controller's link 2 20 % heavier
-    than the plant's, 10 s: q within 1e-9 rad, tau within 1e-6 N.m."""
+    than the plant's, 10 s: q within 1e-9 rad, tau within 1e-6 N.m; and one loop of the Jacobi master with the
+    delay compensation."""
     controller = {"Nu": 5, "arm.m2": 6.0, "arm.I2": 0.5}
     for tail in ("zero", "hold"):
         python = run_cases(fmu_dir, tail, 10.0, "gauss-seidel", controller)
@@ -178,6 +180,10 @@ def test_closed_loops_equal_the_pythonfmu_ones(fmu_dir, standalone_dir):
                 difference = np.max(np.abs(frame[column].to_numpy() - c[case][column].to_numpy()))
                 assert difference <= tolerance, (tail, case, column, difference)
             assert (frame["controller.status"] == c[case]["controller.status"]).all(), (tail, case)
+    jacobi = [run_closed_loop(closed_loop_system(fmus, reference="sine", master="jacobi", controller=controller), 10.0)
+              for fmus in (fmu_dir, standalone_dir)]  # delay compensation on
+    for column, tolerance in (("plant.q[1]", 1e-9), ("plant.q[2]", 1e-9), ("controller.tau[1]", 1e-6)):
+        assert np.max(np.abs(jacobi[0][column].to_numpy() - jacobi[1][column].to_numpy())) <= tolerance, column
 
 
 # Bad input, one step each: (parameters, [(inputs, step size)]), run through both flavours.
