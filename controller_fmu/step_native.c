@@ -4,9 +4,9 @@
    A transcription of the pure-Python step, which stays the reference and the fallback: core.py
    (FlMpcController.step with solver ldp), mappings.py, prediction.py, qp.py (LdpSolver) and nnls.py
    (nnls_gram). Each function below names the Python function it follows, in the same order of
-   operations, so that the results agree to round-off (tests/core/test_controller_native.py: 1e-12
-   relative); they are not bit-identical because numpy's BLAS (the unconstrained minimum, W A^T)
-   fuses multiply-adds and math.hypot is not the C library's. Build without -ffast-math.
+   operations, so that the results agree to round-off (tests/core/test_controller_native.py: within
+   a bound it derives); they are not bit-identical because numpy's BLAS (the unconstrained minimum,
+   W A^T) sums in another order, per CPU, and math.hypot is not the C library's. Build without -ffast-math.
 
    The caller (native.py) owns the matrices: the controller struct points at them. */
 #include <math.h>

@@ -72,15 +72,26 @@ class Result(NamedTuple):
         return Path(path)
 
 
+<<<<<<< HEAD
 def build_fmus(out_dir: PathLike = "fmus", standalone: bool = False) -> list[Path]:
+=======
+def build_fmus(out_dir: PathLike = "fmus", compiled: bool = True) -> list[Path]:
+>>>>>>> main
     """Build both FMUs, ``TwoLinkPlant.fmu`` and ``FLMPCController.fmu``, as ``twolink build`` does.
 
     Parameters
     ----------
     out_dir : str or pathlib.Path, optional
         The folder for the FMUs (created if missing); default ``fmus``.
+<<<<<<< HEAD
     standalone : bool, optional
         The C-only twins (``twolink build --standalone``): no Python inside, linux64 and win64 binaries.
+=======
+    compiled : bool, optional
+        Bundle the compiled steps (default): without a C compiler they are left out with a
+        ``NoCompilerWarning``; C that does not compile raises ``NativeBuildError``. False: the FMUs
+        run the Python steps (``twolink build --python-steps``).
+>>>>>>> main
 
     Returns
     -------
@@ -94,7 +105,11 @@ def build_fmus(out_dir: PathLike = "fmus", standalone: bool = False) -> list[Pat
     >>> sorted(path.name for path in build_fmus(tempfile.mkdtemp()))  # doctest: +SKIP
     ['FLMPCController.fmu', 'TwoLinkPlant.fmu']
     """
+<<<<<<< HEAD
     return _build_fmus(Path(out_dir), standalone=standalone)
+=======
+    return _build_fmus(Path(out_dir), compiled)
+>>>>>>> main
 
 
 def _description(system: SystemDescription | PathLike | None, fmu_dir: PathLike, reference: str, master: str,
@@ -176,7 +191,8 @@ def simulate_in_process(*, reference: str = "square", master: str = "gauss-seide
 
     Takes the arguments of :func:`simulate` (less the FMUs and the step: the loop steps at the
     controller's ``Ts``). Row k holds the state at t = k Ts and the controller's output computed
-    from it; the reference is in ``reference.r[1]``, ``reference.r[2]``.
+    from it; the reference is in ``controller.r_used[1]``, ``controller.r_used[2]`` as in :func:`simulate`
+    (the old names ``reference.r[1]``, ``reference.r[2]`` still read them, with a DeprecationWarning).
 
     Parameters
     ----------
@@ -216,9 +232,7 @@ def simulate_in_process(*, reference: str = "square", master: str = "gauss-seide
     settings, generator, plant_settings, arm = _loop_settings(reference, delay_compensation, controller, plant)
     frame = run_in_process(settings, generator, stop_time, plant=plant_settings, arm=arm,
                                  delay_steps=int(master == "jacobi"), preview=preview)
-    as_recorded = frame.rename(columns={"reference.r[1]": "controller.r_used[1]",
-                                        "reference.r[2]": "controller.r_used[2]"})
-    as_recorded["controller.step_time_us"] = float("nan")
+    as_recorded = frame.assign(**{"controller.step_time_us": float("nan")})
     return Result(frame, summary(as_recorded, settings.tau_min, settings.tau_max))
 
 

@@ -16,6 +16,7 @@ import hashlib
 import inspect
 import math
 import os
+import shlex
 import shutil
 import subprocess
 import tempfile
@@ -313,13 +314,13 @@ def fmi_headers() -> Path:
     return Path(spec.origin).parent / "c-code"
 
 
-def _compile(compiler: str, generated: Path, sources: list[Path], target: Path, extra=()) -> None:
+def _compile(compiler: list[str], generated: Path, sources: list[Path], target: Path, extra=()) -> None:
     includes = [f"-I{generated}", f"-I{SOURCE_DIR}", f"-I{fmi_headers()}", f"-I{ROOT / 'plant_fmu'}",
                 f"-I{ROOT / 'controller_fmu'}"]
-    command = [compiler, *C_FLAGS, *extra, *includes, "-o", str(target), *map(str, sources), "-lm"]
+    command = [*compiler, *C_FLAGS, *extra, *includes, "-o", str(target), *map(str, sources), "-lm"]
     result = subprocess.run(command, capture_output=True, text=True)
     if result.returncode != 0:
-        raise StandaloneBuildError(f"compiling {target.name} with {compiler} failed:\n{result.stderr.strip()}")
+        raise StandaloneBuildError(f"compiling {target.name} with {' '.join(compiler)} failed:\n{result.stderr.strip()}")
 
 
 def windows_compiler() -> str | None:
@@ -329,13 +330,13 @@ def windows_compiler() -> str | None:
 
 def _binaries(windows: bool, notes: list[str]) -> dict:
     """platform -> (compiler, library suffix, extra flags): linux64 always, win64 where mingw-w64 is installed."""
-    compiler = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
-    if compiler is None:
+    compiler = shlex.split(os.environ.get("CC", "")) or [shutil.which("cc") or shutil.which("gcc") or ""]
+    if not shutil.which(compiler[0]):
         raise StandaloneBuildError("no C compiler (cc, gcc or $CC): the standalone FMUs cannot be built")
     binaries = {"linux64": (compiler, ".so", ("-fPIC",))}
     mingw = windows_compiler() if windows else None
     if mingw:
-        binaries["win64"] = (mingw, ".dll", ("-static-libgcc",))
+        binaries["win64"] = ([mingw], ".dll", ("-static-libgcc",))
     elif windows:
         notes.append(f"win64 not built: {WINDOWS_COMPILER} not found (Debian: apt-get install gcc-mingw-w64-x86-64)")
     return binaries
