@@ -72,26 +72,19 @@ class Result(NamedTuple):
         return Path(path)
 
 
-<<<<<<< HEAD
-def build_fmus(out_dir: PathLike = "fmus", standalone: bool = False) -> list[Path]:
-=======
-def build_fmus(out_dir: PathLike = "fmus", compiled: bool = True) -> list[Path]:
->>>>>>> main
+def build_fmus(out_dir: PathLike = "fmus", compiled: bool = True, standalone: bool = False) -> list[Path]:
     """Build both FMUs, ``TwoLinkPlant.fmu`` and ``FLMPCController.fmu``, as ``twolink build`` does.
 
     Parameters
     ----------
     out_dir : str or pathlib.Path, optional
         The folder for the FMUs (created if missing); default ``fmus``.
-<<<<<<< HEAD
-    standalone : bool, optional
-        The C-only twins (``twolink build --standalone``): no Python inside, linux64 and win64 binaries.
-=======
     compiled : bool, optional
         Bundle the compiled steps (default): without a C compiler they are left out with a
         ``NoCompilerWarning``; C that does not compile raises ``NativeBuildError``. False: the FMUs
         run the Python steps (``twolink build --python-steps``).
->>>>>>> main
+    standalone : bool, optional
+        The C-only twins (``twolink build --standalone``): no Python inside, linux64 and win64 binaries.
 
     Returns
     -------
@@ -105,11 +98,7 @@ def build_fmus(out_dir: PathLike = "fmus", compiled: bool = True) -> list[Path]:
     >>> sorted(path.name for path in build_fmus(tempfile.mkdtemp()))  # doctest: +SKIP
     ['FLMPCController.fmu', 'TwoLinkPlant.fmu']
     """
-<<<<<<< HEAD
-    return _build_fmus(Path(out_dir), standalone=standalone)
-=======
-    return _build_fmus(Path(out_dir), compiled)
->>>>>>> main
+    return _build_fmus(Path(out_dir), compiled, standalone=standalone)
 
 
 def _description(system: SystemDescription | PathLike | None, fmu_dir: PathLike, reference: str, master: str,

@@ -77,9 +77,10 @@ def build_fmus(out_dir: Path, compiled: bool = True, standalone: bool = False, n
     """Build every FMU of the project into out_dir; returns their paths.
 
     compiled: bundle the compiled steps (the plant's Runge-Kutta step, bit-identical to the Python one, and the
-<<<<<<< HEAD
-    controller's) if they compile. standalone: the C-only twins instead (orchestrator/standalone/build.py; raises
-    its StandaloneBuildError without a compiler), what was not built (win64 without mingw-w64) appended to notes."""
+    controller's); without a C compiler they are left out, with a warning (NO_COMPILER). NativeBuildError if the
+    project's C does not compile (compiled=False builds without it). standalone: the C-only twins instead
+    (orchestrator/standalone/build.py; raises its StandaloneBuildError without a compiler), what was not built
+    (win64 without mingw-w64) appended to notes."""
     if standalone:
         from orchestrator.standalone.build import build_standalone_fmus
 
@@ -87,10 +88,6 @@ def build_fmus(out_dir: Path, compiled: bool = True, standalone: bool = False, n
         if notes is not None:
             notes.extend(skipped)
         return built
-=======
-    controller's); without a C compiler they are left out, with a warning (NO_COMPILER). NativeBuildError if the
-    project's C does not compile (compiled=False builds without it)."""
->>>>>>> main
     out_dir.mkdir(parents=True, exist_ok=True)
     built = []
     with tempfile.TemporaryDirectory(prefix="twolink_native_") as scratch:

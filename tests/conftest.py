@@ -95,7 +95,8 @@ def compiler():
 
 # Markers (declared in pyproject.toml, --strict-markers) from what a test needs, so that subsets are chosen by
 # marker (`-m "not fmu"`, mutmut's selection in setup.cfg) rather than by lists of files.
-FIXTURE_MARKERS = {"fmu_dir": "fmu", "standalone_dir": "fmu", "lib": "compiled", "library_or_none": "compiled", "compiler": "compiled"}
+FIXTURE_MARKERS = {"fmu_dir": "fmu", "standalone_dir": "fmu", "lib": "compiled", "library_or_none": "compiled",
+                   "compiler": "compiled"}
 
 
 def pytest_collection_modifyitems(config, items):

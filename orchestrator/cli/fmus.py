@@ -8,29 +8,24 @@ from orchestrator.errors import UserError
 
 
 def cmd_build(args) -> int:
-<<<<<<< HEAD
-    from orchestrator.build import build_fmus
-    from orchestrator.standalone.build import StandaloneBuildError
-
-    notes: list[str] = []
-    try:
-        built = build_fmus(Path(args.out), standalone=args.standalone, notes=notes)
-    except StandaloneBuildError as error:
-        raise UserError(f"twolink build --standalone: {error}") from None
-=======
     import warnings
 
     from orchestrator.build import NoCompilerWarning, build_fmus
+    from orchestrator.standalone.build import StandaloneBuildError
 
+    notes: list[str] = []
     with warnings.catch_warnings(record=True) as caught:  # no compiler: said in one line, not as a warning
         warnings.simplefilter("always", NoCompilerWarning)
-        built = build_fmus(Path(args.out), compiled=not args.python_steps)
+        try:
+            built = build_fmus(Path(args.out), compiled=not args.python_steps, standalone=args.standalone,
+                               notes=notes)
+        except StandaloneBuildError as error:
+            raise UserError(f"twolink build --standalone: {error}") from None
     for warning in caught:
         if issubclass(warning.category, NoCompilerWarning):
             print(f"twolink build: {warning.message}")
         else:
             warnings.showwarning(warning.message, warning.category, warning.filename, warning.lineno)
->>>>>>> main
     for path in built:
         print(f"built {path}")
     for note in notes:
@@ -77,14 +72,11 @@ def cmd_host_env(args) -> int:
 def add_parsers(sub) -> None:
     p = sub.add_parser("build", help="build every FMU of the project")
     p.add_argument("--out", default=str(DEFAULT_FMU_DIR), help="folder for the FMUs (default: fmus)")
-<<<<<<< HEAD
-    p.add_argument("--standalone", action="store_true",
-                   help="the C-only twins (no Python inside; linux64, and win64 with mingw-w64) instead of pythonfmu's")
-=======
     p.add_argument("--python-steps", action="store_true",
                    help="leave the compiled steps out: the FMUs run the Python steps (else a C file that does not "
                         "compile is an error)")
->>>>>>> main
+    p.add_argument("--standalone", action="store_true",
+                   help="the C-only twins (no Python inside; linux64, and win64 with mingw-w64) instead of pythonfmu's")
     p.set_defaults(run=cmd_build)
 
     p = sub.add_parser("validate", help="validate FMUs with FMPy; non-zero exit on any problem")
