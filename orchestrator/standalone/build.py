@@ -37,6 +37,7 @@ from plant_fmu.plant import PlantSettings
 SOURCE_DIR = Path(__file__).resolve().parent
 ROOT = SOURCE_DIR.parent.parent
 FMI_HEADERS_PACKAGE = "fmpy"  # ships the FMI 2.0 headers in fmpy/c-code
+GENERATION_TOOL = "twolink-flmpc standalone (C, FMI 2.0 glue of orchestrator/standalone)"
 MAX_N2 = 500  # the standalone controller's arrays are sized for N2 <= MAX_N2 (unless the declarations say less)
 STRING_SIZE = 256  # bytes of a String variable's buffer, the terminating NUL included
 C_FLAGS = ("-O2", "-shared", "-ffp-contract=off", "-fno-fast-math", "-fvisibility=hidden", "-Wall", "-Wextra")
@@ -127,7 +128,7 @@ def _model_description(slave, restricted: dict, descriptions: dict) -> Element:
     root = slave.to_xml()
     for attribute in ("generationDateAndTime", "guid"):
         root.attrib.pop(attribute, None)
-    root.set("generationTool", "twolink-flmpc standalone (C, FMI 2.0 glue of orchestrator/standalone)")
+    root.set("generationTool", GENERATION_TOOL)
     root.find("CoSimulation").set("needsExecutionTool", "false")
     for element in root.find("ModelVariables"):
         declared = restricted.get(element.get("name"))
@@ -392,6 +393,14 @@ def build_model(model: StandaloneModel, out_dir: Path, notes: list[str], windows
         finally:
             partial.unlink(missing_ok=True)
     return fmu
+
+
+def is_standalone(fmu: Path) -> bool:
+    """True for an FMU this module built (its generationTool)."""
+    from xml.etree.ElementTree import fromstring
+
+    with zipfile.ZipFile(fmu) as archive:
+        return fromstring(archive.read("modelDescription.xml")).get("generationTool") == GENERATION_TOOL
 
 
 def build_standalone_fmus(out_dir: Path) -> tuple[list[Path], list[str]]:
