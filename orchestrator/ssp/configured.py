@@ -61,11 +61,14 @@ def write_configured_copy(fmu: Path, values: dict, archive: zipfile.ZipFile, nam
     validated against the FMU already)."""
     with zipfile.ZipFile(fmu) as original, archive.open(name, "w") as member:
         with zipfile.ZipFile(member, "w", zipfile.ZIP_DEFLATED) as copy:
+            original_guid = ""
             for info in original.infolist():
                 data = original.read(info)
                 if info.filename == MODEL_DESCRIPTION:
+                    original_guid = ET.fromstring(data).get("guid", "")
                     data = configured_description(data, values)
                 if info.filename != f"resources/{CONFIGURATION_FILE}":
                     copy.writestr(info, data)
-            copy.writestr(f"resources/{CONFIGURATION_FILE}",
-                          json.dumps({"parameters": values}, indent=1, sort_keys=True))
+            copy.writestr(f"resources/{CONFIGURATION_FILE}",  # configured_from: the standalone FMUs check it
+                          json.dumps({"parameters": values, "configured_from": original_guid}, indent=1,
+                                     sort_keys=True))

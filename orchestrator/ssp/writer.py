@@ -57,19 +57,11 @@ def write_ssp(system: SystemDescription, path: Path, stop_time: float | None = N
             archive.writestr(SSD_NAME, ET.tostring(ssd, encoding="UTF-8", xml_declaration=True))
             for component in system.components:
                 resource = resources[component.name]
-                if _configured(component):
+                if component.parameters:
                     write_configured_copy(component.fmu, component.parameters, archive, resource)
                 elif resource not in archive.namelist():
                     archive.write(component.fmu, resource)
     return Path(path)
-
-
-def _configured(component) -> bool:
-    """A component that gets a configured copy: one with parameters, unless its FMU is a standalone one
-    (orchestrator/standalone), whose C reads no configuration file: its parameters are the SSD's bindings only."""
-    from orchestrator.standalone.build import is_standalone
-
-    return bool(component.parameters) and not is_standalone(component.fmu)
 
 
 def _resource_names(system: SystemDescription) -> dict[str, str]:
@@ -78,14 +70,14 @@ def _resource_names(system: SystemDescription) -> dict[str, str]:
     resources, files = {}, {}
     for component in system.components:
         fmu = component.fmu.resolve()
-        if _configured(component):
+        if component.parameters:
             resources[component.name] = f"resources/{component.name}_{fmu.name}"
             continue
         resource = f"resources/{fmu.name}"
         if files.setdefault(resource, fmu) != fmu:
             raise UserError(f"FMU {component.fmu}: another FMU of the same file name is in the system")
         resources[component.name] = resource
-    configured = [resources[c.name] for c in system.components if _configured(c)]
+    configured = [resources[c.name] for c in system.components if c.parameters]
     shared = [r for r in configured if list(resources.values()).count(r) > 1]
     if shared:
         raise UserError(f"SSP: two components would share the archive's {shared[0]}")

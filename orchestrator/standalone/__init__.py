@@ -7,5 +7,7 @@ whose binaries are C only.
   steps plant_fmu/rk_native.c and controller_fmu/step_native.c, through arm.c), mpc_setup.c (the controller's
   matrices), checks.c (the declared parameter rules and Python's messages), clock.c; floor_model.c (the
   benchmark's do-nothing twin).
+- configuration.c: a configured copy's defaults (resources/twolink_configuration.json of the SSP writer's copies),
+  for any glue.
 - The FMI 2.0 glue: fmi2_glue.c, one file for both models. Another FMI version is another glue over model.h.
 """

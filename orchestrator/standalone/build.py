@@ -29,7 +29,7 @@ from twolink_shared import declarations  # the one import of the declarations: p
 from controller_fmu import core, native
 from controller_fmu.core import ControllerSettings
 from controller_fmu.native import MAX_MOVES
-from controller_fmu.reference import ReferenceSettings
+from controller_fmu.reference import REFERENCE_KINDS, ReferenceSettings
 from plant_fmu.integrators import FIXED_STEP_METHODS
 from plant_fmu.model import ArmParameters
 from plant_fmu.plant import PlantSettings
@@ -86,9 +86,10 @@ class StandaloneModel:
 
 
 MODELS = (
-    StandaloneModel("TwoLinkPlant.fmu", (ArmParameters, PlantSettings), ("plant_model.c", "checks.c")),
+    StandaloneModel("TwoLinkPlant.fmu", (ArmParameters, PlantSettings),
+                    ("plant_model.c", "checks.c", "configuration.c")),
     StandaloneModel("FLMPCController.fmu", (ControllerSettings, ReferenceSettings),
-                    ("controller_model.c", "mpc_setup.c", "checks.c", "clock.c")),
+                    ("controller_model.c", "mpc_setup.c", "checks.c", "clock.c", "configuration.c")),
 )
 TYPES = {"Real": ("r", "TYPE_REAL"), "Integer": ("i", "TYPE_INTEGER"), "Boolean": ("b", "TYPE_BOOLEAN"),
          "String": ("s", "TYPE_STRING")}
@@ -260,6 +261,21 @@ def _controller_constants() -> list[str]:
             f"#define PREDICTOR_SUBSTEPS {predictor.substeps}", ""]
 
 
+def _reference_defaults(model: StandaloneModel, by_name: dict) -> list[str]:
+    """ReferenceSettings.from_parameters' table: per built-in kind, the values a parameter not given takes."""
+    rows = []
+    if ReferenceSettings in model.settings:
+        for kind in REFERENCE_KINDS:
+            for name, value in declarations.values(ReferenceSettings.default(kind)).items():
+                var = by_name[name]
+                if var.type == "Real":
+                    rows.append(f"    {{{_c_string(kind)}, {var.vr}, {var.slot}, {_c_number(value)}}},")
+    return ["/* ReferenceSettings.from_parameters: a built-in kind's value for each parameter not given */",
+            "typedef struct { const char *kind; int vr, slot; double value; } reference_default;",
+            "static const reference_default REFERENCE_DEFAULTS[] = {", *(rows or ["    {\"\", 0, 0, 0.0},"]), "};",
+            f"#define N_REFERENCE_DEFAULTS {len(rows)}", ""]
+
+
 def generated_header(model: StandaloneModel, variables: list[CVariable], restricted: dict, guid: str) -> str:
     by_type = {t: [v for v in variables if v.type == t] for t in TYPES}
     by_name = {v.name: v for v in variables}
@@ -275,6 +291,7 @@ def generated_header(model: StandaloneModel, variables: list[CVariable], restric
     lines += ["", "typedef struct {",
               "    double r[N_REALS + 1];          /* + 1: no array is empty */",
               "    int i[N_INTEGERS + 1];", "    int b[N_BOOLEANS + 1];", "    char s[N_STRINGS + 1][STRING_SIZE];",
+              "    unsigned char given[N_VARIABLES];  /* by value reference: set by the host or the configuration */",
               "} values;", "", "static const variable_info VARIABLES[N_VARIABLES] = {"]
     for v in variables:
         lines.append(f"    {{{_c_string(v.name)}, {TYPES[v.type][1]}, {v.slot}, CAUSALITY_{v.causality.upper()}}},"
@@ -294,7 +311,7 @@ def generated_header(model: StandaloneModel, variables: list[CVariable], restric
     lines += ["}", ""]
     for name, method in FIXED_STEP_METHODS.items():
         lines.append(_tableau(f"TABLEAU_{name.upper()}", method))
-    lines += _controller_constants()
+    lines += _controller_constants() + _reference_defaults(model, by_name)
     lines += [f"static const char *const TABLEAU_NAMES[] = {{{', '.join(_c_string(n) for n in FIXED_STEP_METHODS)}}};",
               "static const rk_tableau *const TABLEAUS[] = "
               f"{{{', '.join(f'&TABLEAU_{n.upper()}' for n in FIXED_STEP_METHODS)}}};",
@@ -395,14 +412,6 @@ def build_model(model: StandaloneModel, out_dir: Path, notes: list[str], windows
     return fmu
 
 
-def is_standalone(fmu: Path) -> bool:
-    """True for an FMU this module built (its generationTool)."""
-    from xml.etree.ElementTree import fromstring
-
-    with zipfile.ZipFile(fmu) as archive:
-        return fromstring(archive.read("modelDescription.xml")).get("generationTool") == GENERATION_TOOL
-
-
 def build_standalone_fmus(out_dir: Path) -> tuple[list[Path], list[str]]:
     """Both standalone FMUs into out_dir: (their paths, notes such as a platform not built)."""
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -414,5 +423,6 @@ def build_floor_fmus(out_dir: Path) -> Path:
     """Two do-nothing C FMUs (floor_model.c) with the standalone FMUs' variables, linux64 only: the bench's floor."""
     out_dir.mkdir(parents=True, exist_ok=True)
     for model in MODELS:
-        build_model(dataclasses.replace(model, sources=("floor_model.c", "checks.c")), out_dir, [], windows=False)
+        floor = dataclasses.replace(model, sources=("floor_model.c", "checks.c", "configuration.c"))
+        build_model(floor, out_dir, [], windows=False)
     return out_dir

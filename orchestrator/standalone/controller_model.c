@@ -60,13 +60,26 @@ static int code_of(const char *const *names, int n, const char *name)
     return -1;
 }
 
-/* FlMpcController.__init__ (and FLMPCController.initialize's reference): everything derived from the
-   parameters, the memory untouched. */
+/* ReferenceSettings.from_parameters: with a built-in kind, a parameter the host did not set takes the kind's
+   documented default, not its start value (the square's). */
+static void resolve_reference(values *v)
+{
+    for (int k = 0; k < N_REFERENCE_DEFAULTS; k++) {
+        const reference_default *d = &REFERENCE_DEFAULTS[k];
+        if (!v->given[d->vr] && strcmp(d->kind, v->s[S_REFERENCE]) == 0) v->r[d->slot] = d->value;
+    }
+}
+
+/* FlMpcController.__init__ (and FLMPCController.initialize's reference, its values in force written back as
+   the slave does): everything derived from the parameters, the memory untouched. */
 static int derive(model *m, const model_log *log)
 {
-    const values *v = &m->state.v;
+    values resolved = m->state.v;
     message_buffer message = {"initialization failed: "};
-    if (!parameters_valid(v, &message, log)) return MODEL_ERROR;
+    resolve_reference(&resolved);
+    if (!parameters_valid(&resolved, &message, log)) return MODEL_ERROR;
+    m->state.v = resolved;
+    const values *v = &m->state.v;
     controller *c = &m->c;
     int N1 = v->i[I_N1], N2 = v->i[I_N2], Nu = v->i[I_NU], outputs = N2 - N1 + 1;
     int delay = v->b[B_DELAY_COMPENSATION];

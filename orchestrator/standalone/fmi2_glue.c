@@ -15,6 +15,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "configuration.h"
 #include "fmi2Functions.h"
 #include "model.h"
 
@@ -32,7 +33,8 @@ typedef struct saved_state {
 
 typedef struct instance {
     fmi2CallbackFunctions callbacks;
-    char *name;
+    char *name, *resources;         /* resources: its URI, for a configured copy's defaults (configuration.c) */
+    char configuration_error[512];  /* why the configuration cannot be used: initialization fails with it */
     int phase;
     saved_state **states;           /* the live states this instance handed out */
     size_t n_states, capacity;
@@ -111,6 +113,23 @@ static void free_memory(const instance *c, void *memory)
     if (memory) c->callbacks.freeMemory(memory);
 }
 
+static char *copied(const instance *c, const char *text)
+{
+    size_t length = strlen(text) + 1;
+    char *copy = c->callbacks.allocateMemory(length, 1);
+    if (copy) memcpy(copy, text, length);
+    return copy;
+}
+
+/* The start values, then a configured copy's (DeclaredSlave.__init__ with read_configuration). */
+static void start(instance *c, configuration *configured)
+{
+    model_reset(c->model);
+    read_configuration(c->resources, model_values(c->model), configured);
+    snprintf(c->configuration_error, sizeof c->configuration_error, "%s", configured->error);
+    model_values_changed(c->model);
+}
+
 fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String resources,
                               const fmi2CallbackFunctions *callbacks, fmi2Boolean visible, fmi2Boolean loggingOn)
 {
@@ -122,25 +141,25 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
         log_text(&probe, fmi2Error, "fmi2Instantiate: " MODEL_IDENTIFIER " is a co-simulation FMU only");
         return NULL;
     }
-    if (guid == NULL || strcmp(guid, MODEL_GUID) != 0) {
-        log_printf(&probe, fmi2Error, "fmi2Instantiate: GUID %s is not this FMU's (%s)", guid ? guid : "(null)",
-                   MODEL_GUID);
-        return NULL;
-    }
     instance *c = callbacks->allocateMemory(1, sizeof *c);
     if (c == NULL) return NULL;
     c->callbacks = *callbacks;
-    size_t length = strlen(probe.name) + 1;
-    c->name = callbacks->allocateMemory(length, 1);
+    c->name = copied(c, probe.name);
+    c->resources = copied(c, resources ? resources : "");
     c->model = callbacks->allocateMemory(1, model_size());
-    if (c->name == NULL || c->model == NULL) {
-        free_memory(c, c->name);
-        free_memory(c, c->model);
-        callbacks->freeMemory(c);
+    if (c->name == NULL || c->resources == NULL || c->model == NULL) {
+        fmi2FreeInstance(c);
         return NULL;
     }
-    memcpy(c->name, probe.name, length);
-    model_reset(c->model);
+    configuration configured;
+    start(c, &configured);
+    int copy_of_this = configured.present && strcmp(configured.configured_from, MODEL_GUID) == 0;
+    if (guid == NULL || (strcmp(guid, MODEL_GUID) != 0 && !copy_of_this)) {
+        log_printf(&probe, fmi2Error, "fmi2Instantiate: GUID %s is not this FMU's (%s)", guid ? guid : "(null)",
+                   MODEL_GUID);
+        fmi2FreeInstance(c);
+        return NULL;
+    }
     c->phase = INSTANTIATED;
     return c;
 }
@@ -152,6 +171,7 @@ void fmi2FreeInstance(fmi2Component component)
     for (size_t i = 0; i < c->n_states; i++) free_memory(c, c->states[i]);
     free_memory(c, c->states);
     free_memory(c, c->model);
+    free_memory(c, c->resources);
     free_memory(c, c->name);
     c->callbacks.freeMemory(c);
 }
@@ -177,6 +197,11 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component component)
     instance *c = (instance *)component;
     if (c->phase != INITIALIZATION) return fmi2Error;
     model_log log = logger_of(c);
+    if (c->configuration_error[0]) {
+        log_printf(c, fmi2Error, "initialization failed: %s", c->configuration_error);
+        c->phase = FAILED;
+        return fmi2Error;
+    }
     if (model_initialize(c->model, &log) != MODEL_OK) {
         c->phase = FAILED;
         return fmi2Error;
@@ -196,8 +221,9 @@ fmi2Status fmi2Terminate(fmi2Component component)
 fmi2Status fmi2Reset(fmi2Component component)
 {
     instance *c = (instance *)component;
+    configuration configured;
     memset(c->model, 0, model_size());
-    model_reset(c->model);
+    start(c, &configured);
     c->phase = INSTANTIATED;
     return fmi2OK;
 }
@@ -249,6 +275,7 @@ static int settable(const instance *c, const variable_info *v, const char *call)
             const variable_info *info = variable(c, vr[k], TYPE_CODE, #NAME);                                  \
             if (info == NULL || !settable(c, info, #NAME)) return fmi2Error;                                   \
             v->FIELD[info->slot] = CONVERT(value[k]);                                                          \
+            v->given[vr[k]] = 1;                                                                               \
         }                                                                                                      \
         model_values_changed(c->model);                                                                        \
         return fmi2OK;                                                                                         \
@@ -292,6 +319,7 @@ fmi2Status fmi2SetString(fmi2Component component, const fmi2ValueReference vr[],
             return fmi2Error;
         }
         copy_string(v->s[info->slot], text);
+        v->given[vr[k]] = 1;
     }
     model_values_changed(c->model);
     return fmi2OK;

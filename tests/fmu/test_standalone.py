@@ -243,6 +243,55 @@ def test_the_time_budget_sends_the_safe_torque_and_logs_once(standalone_dir):
         assert warnings == ["t = 0 s: safe torque sent (status 4): the step took longer than max_step_time_us = 0.001"]
 
 
+# -- configured copies (orchestrator/ssp/configured.py) ------------------------------------------------------
+
+
+def configured_copy(fmu: Path, values: dict, out: Path, extra: dict | None = None) -> Path:
+    """The SSP writer's configured copy of `fmu` as a file; `extra`: names added to its configuration file only."""
+    from orchestrator.ssp.configured import write_configured_copy
+    from twolink_shared.slave import CONFIGURATION_FILE
+
+    holder = out.with_suffix(".holder.zip")
+    with zipfile.ZipFile(holder, "w") as archive:
+        write_configured_copy(fmu, values, archive, "copy.fmu")
+    with zipfile.ZipFile(holder) as archive, zipfile.ZipFile(archive.open("copy.fmu")) as copy, \
+            zipfile.ZipFile(out, "w") as target:
+        for info in copy.infolist():
+            data = copy.read(info)
+            if info.filename == f"resources/{CONFIGURATION_FILE}" and extra:
+                import json
+
+                configuration = json.loads(data)
+                configuration["parameters"].update(extra)
+                data = json.dumps(configuration).encode()
+            target.writestr(info, data)
+    return out
+
+
+CONFIGURED = {"Nu": 3, "technique": "tech1", "tail": "hold", "reference": "sine", "delay_compensation": True,
+              "reference_amplitude[2]": 0.75}
+STEADY = ({}, [({"q[1]": 0.1 * k, "qd[2]": -0.2 * k}, STEP) for k in range(20)])
+
+
+def test_a_configured_copy_runs_as_the_pythonfmu_copy_and_as_the_values_set(fmu_dir, standalone_dir, tmp_path):
+    python = hostile_run(configured_copy(fmu_dir / CONTROLLER_FMU, CONFIGURED, tmp_path / "p.fmu"), *STEADY)
+    c = hostile_run(configured_copy(standalone_dir / CONTROLLER_FMU, CONFIGURED, tmp_path / "c.fmu"), *STEADY)
+    given = hostile_run(standalone_dir / CONTROLLER_FMU, CONFIGURED, STEADY[1])
+    assert c[1] == python[1] == given[1]
+    for (python_out, _), (c_out, _), (given_out, _) in zip(python[0], c[0], given[0]):
+        np.testing.assert_allclose(c_out, python_out, rtol=1e-12, atol=1e-9)
+        assert c_out == given_out
+
+
+def test_a_configured_unknown_parameter_fails_initialization_as_in_python(fmu_dir, standalone_dir, tmp_path):
+    extra = {"zeta": 1.0, "bogus": "x"}
+    messages = []
+    for name, folder in (("p", fmu_dir), ("c", standalone_dir)):
+        copy = configured_copy(folder / PLANT_FMU, {"q_start[1]": 0.2}, tmp_path / f"{name}.fmu", extra)
+        messages.append(initialization_error(copy, {}))
+    assert messages[0] == messages[1] == "initialization failed: twolink_configuration.json: bogus: no such parameter"
+
+
 # -- FMU state ---------------------------------------------------------------------------------------------------
 
 

@@ -113,19 +113,24 @@ def hostile_script(fmu: Extracted, technique: str, mapping: str) -> list[str]:
     return script
 
 
-@pytest.mark.parametrize("name", [CONTROLLER_FMU, PLANT_FMU])
-def test_valgrind_finds_no_error_or_leak_over_a_hostile_run(standalone_dir, tmp_path, name):
-    """One valgrind run per FMU: the hostile script for every technique x mapping (the controller) in turn."""
+@pytest.fixture(scope="module")
+def memcheck(tmp_path_factory) -> list[str]:
+    """valgrind's memcheck (errors and leaks: exit 99) running tests/fmu/c_host/fmi2_script.c; skipped without it."""
     valgrind = shutil.which("valgrind")
     if valgrind is None:
         pytest.skip("valgrind is not installed (Debian: apt-get install valgrind)")
-    script_host = compiled(shutil.which("cc") or shutil.which("gcc"), "fmi2_script.c", tmp_path / "fmi2_script",
-                           ["-ldl"])
+    script_host = compiled(shutil.which("cc") or shutil.which("gcc"), "fmi2_script.c",
+                           tmp_path_factory.mktemp("script") / "fmi2_script", ["-ldl"])
+    return [valgrind, "--tool=memcheck", "-q", "--error-exitcode=99", "--leak-check=full", str(script_host)]
+
+
+@pytest.mark.parametrize("name", [CONTROLLER_FMU, PLANT_FMU])
+def test_valgrind_finds_no_error_or_leak_over_a_hostile_run(standalone_dir, tmp_path, memcheck, name):
+    """One valgrind run per FMU: the hostile script for every technique x mapping (the controller) in turn."""
     fmu = Extracted(standalone_dir / name, tmp_path / "extracted")
     cases = [(t, m) for t in TECHNIQUES for m in MAPPINGS] if name == CONTROLLER_FMU else [(None, None)]
     script = [command for technique, mapping in cases for command in hostile_script(fmu, technique, mapping)]
-    result = subprocess.run([valgrind, "--tool=memcheck", "-q", "--error-exitcode=99", "--leak-check=full",
-                             str(script_host), str(fmu.folder), fmu.identifier, fmu.description.guid, *script],
+    result = subprocess.run([*memcheck, str(fmu.folder), fmu.identifier, fmu.description.guid, *script],
                             capture_output=True, text=True, timeout=600)
     assert result.returncode == 0, result.stderr[-3000:]
     lines = result.stdout.splitlines()
@@ -166,3 +171,27 @@ def test_an_ssp_of_them_runs_like_the_jacobi_master(standalone_dir, tmp_path, ru
     q = [c for c in reference.columns if ".q[" in c]
     assert float((frame[q] - reference[q]).abs().to_numpy().max()) <= 1e-9
     assert frame["controller.tau[1]"].abs().max() == 200.0  # driven hard, not at rest
+
+
+@pytest.mark.parametrize("configuration, init", [
+    ('{"configured_from": "GUID", "parameters": {"q_start[1]": 0.25, "integrator": "rk4", "saturate": false,'
+     ' "substeps": 3}}', "0"),
+    ('{"configured_from": "GUID", "parameters": {"substeps": 2.5}}', "3"),
+    ('{"configured_from": "GUID", "parameters": {"b\\u00e9gus": 1, "integrator": "r\\"k\\\\4"}}', "3"),
+    ('{"configured_from": "GUID", "parameters": {"m1": ', "3"),
+    ('[1, 2]', "3")])
+def test_valgrind_finds_no_error_reading_a_configuration(standalone_dir, tmp_path, memcheck, configuration, init):
+    """A configured copy's resources/twolink_configuration.json, well formed or not: read within bounds, its GUID
+    accepted only through configured_from, a bad file an initialization error."""
+    fmu = Extracted(standalone_dir / PLANT_FMU, tmp_path / "extracted")
+    (fmu.folder / "resources").mkdir(exist_ok=True)
+    text = configuration.replace("GUID", fmu.description.guid)
+    (fmu.folder / "resources" / "twolink_configuration.json").write_text(text)
+    script = ["badguid", "delete", "new", "init", "step:0.01", "delete"]
+    result = subprocess.run([*memcheck, str(fmu.folder), fmu.identifier, fmu.description.guid, *script],
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr[-3000:]
+    statuses = dict(line.rsplit(" ", 1) for line in result.stdout.splitlines())
+    configured_from = "configured_from" in configuration and configuration.count("{") > 1
+    assert statuses["badguid"] == ("0" if configured_from else "NULL")
+    assert statuses["init"] == init

@@ -105,7 +105,7 @@ def test_configured_copy_has_the_values_as_start_values_and_in_its_resources(fmu
     assert configured.guid != original.guid
     with zipfile.ZipFile(copy) as archive:
         assert json.loads(archive.read(f"resources/{CONFIGURATION_FILE}")) == {
-            "parameters": description.components[0].parameters}
+            "parameters": description.components[0].parameters, "configured_from": original.guid}
 
 
 def plain_fmpy(path):
