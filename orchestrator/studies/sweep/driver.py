@@ -3,32 +3,38 @@ through both FMUs, run by a local process pool or on a Dask cluster, into one re
 
 Results: DIR/results.csv, a row per point: `point` (the key of its settings), the settings columns, the
 metrics of `compare` (orchestrator.studies.metrics.summary), the controller's step-time median and p99, the
-per-point overhead `setup_s` (the point's system description, FMU extraction, instantiation,
-initialization and freeing: all but the co-simulation steps) and the point's wall time, the `worker` that ran it, and `status`
+per-point overhead `setup_s` (the point's system description, resetting or loading the loop, initialization:
+all but the co-simulation steps) and the point's wall time, the `worker` that ran it, and `status`
 ("ok", or the one-line reason the point failed: an FMU error, "timeout: ...", "runner died: ...").
-DIR/results.parquet holds the same table; DIR/spec.toml is the SPEC as run.
+DIR/results.parquet holds the same table; DIR/spec.toml is the SPEC as run, DIR/spec.sha256 its key.
 
 Resumable and crash-safe: each finished point is appended to results.csv as one complete line in a
-single write(2) (O_APPEND), so a crash or Ctrl-C never loses a finished point nor leaves half a row
-(a line torn by a power cut, the only way to get one, is cut off on the next run). A rerun with the
-same SPEC and --out skips every point already in results.csv (by its key), failed ones included
-(delete their rows to run them again). results.parquet is rewritten from the CSV (to a temporary file,
+single checked write(2) (O_APPEND; a short write, a full disk, is cut back and ends the sweep in one
+line), so a crash, Ctrl-C or a full disk never loses a finished point nor leaves half a row (a line
+torn by a power cut is cut off on the next run). A rerun with the same SPEC and --out skips every point
+already in results.csv (by its key), failed ones included (delete their rows to run them again); a DIR
+of another SPEC, or a results.csv no sweep wrote, is refused before anything in it changes, and
+DIR/.twolink-sweep.lock keeps a second sweep out. Points a lost Dask cluster did not run are not
+recorded: the counts say how many. results.parquet is rewritten from the CSV (to a temporary file,
 then renamed) every 30 s, at the end and on Ctrl-C or SIGTERM.
 
 Where points run: runner processes (orchestrator.studies.sweep.worker), each loading the FMUs once and running
 many points; a runner that overruns the SPEC's per-point `timeout` is killed and replaced.
-- Local (default): `--workers N` runners (default: the CPU count) driven by this process. The FMUs of
-  --fmu-dir are copied first to a private folder, so rebuilding them mid-sweep cannot reach a live runner.
-- Dask (`--scheduler ADDRESS`, e.g. tcp://10.0.0.5:8786): the FMUs are *shipped*: read here, scattered
+- Local (default): `--workers N` runners (default and at most: one a core, as many as the memory holds)
+  driven by this process. The FMUs of --fmu-dir are copied first to a private folder, so rebuilding them
+  mid-sweep cannot reach a live runner; the runners start on them before the SPEC is checked.
+- Dask (`--scheduler tcp://HOST:PORT`, e.g. tcp://10.0.0.5:8786; the scheduler must answer within the
+  connect time-out before anything is written): the FMUs are *shipped*: read here, scattered
   to every worker once (broadcast), written on each worker host under its temporary folder by their
   SHA-256, no shared file system needed. Each Dask worker thread keeps one runner for those FMUs (a
   changed FMU gets a new runner). The workers need this project installed in their environment (same
   version, e.g. `pip install -e '.[cluster]'`); start them with `dask worker ADDRESS --nthreads 1`,
   one process a core (`--nworkers N`).
-A progress bar (done, failed, time left) is drawn only when stderr is a terminal.
+Progress (done, failed, rate, time left): a bar when stderr is a terminal, else a line every 10 % or 30 s.
 """
 from __future__ import annotations
 
+import contextlib
 import csv
 import hashlib
 import io
@@ -36,27 +42,35 @@ import json
 import os
 import select
 import shutil
+import socket
 import subprocess
 import sys
 import tempfile
 import threading
 import time
+import tomllib
 from pathlib import Path
 
 from orchestrator.errors import UserError
-from orchestrator.studies.sweep.worker import METRIC_COLUMNS, SCRATCH_PREFIX, failed_row
+from orchestrator.studies.sweep.worker import METRIC_COLUMNS, SCRATCH_PREFIX, failed_row, one_line
 
 FMU_FILES = ("FLMPCController.fmu", "TwoLinkPlant.fmu")
 RESULTS_CSV, RESULTS_PARQUET, SPEC_COPY = "results.csv", "results.parquet", "spec.toml"
+SPEC_KEY, LOCK, RUNNERS_LOG = "spec.sha256", ".twolink-sweep.lock", "runners.log"
 READY_TIMEOUT = 120.0  # s for a runner to start (import, load the FMUs)
 PARQUET_EVERY = 30.0   # s between rewrites of results.parquet
+PROGRESS_EVERY = 30.0  # s between progress lines at the most (and every 10 % of the points)
+MAX_POINTS = 100_000   # a SPEC of more points is refused unless the caller allows more (--max-points)
+CONNECT_TIMEOUT = 5.0  # s for a Dask scheduler to answer (--connect-timeout)
+RUNNER_MEMORY = 150e6  # bytes a runner takes, about (resident: the interpreter, numpy, FMPy, both FMUs)
+PRIVATE_PREFIX = "twolink-sweep-fmus-"  # + the sweep's pid: the FMU copies of a local sweep
 
 
 def runner_tmpdir(base: str | None = None) -> str:
     """A private folder for a runner's FMU extractions: under `base`, else on tmpfs if there is one (fast rmdir)."""
     if base is None and os.path.isdir("/dev/shm") and os.access("/dev/shm", os.W_OK):
         base = "/dev/shm"
-    return tempfile.mkdtemp(prefix=SCRATCH_PREFIX, dir=base)
+    return tempfile.mkdtemp(prefix=f"{SCRATCH_PREFIX}{os.getpid()}-", dir=base)
 
 
 class Runner:
@@ -69,18 +83,26 @@ class Runner:
         self.fmu_dir, self.stderr, self.scratch_base = Path(fmu_dir), stderr, scratch_base
         self.process = None
         self.tmpdir = None
+        self.ready = False
         self._lock = threading.Lock()  # stop() may come from another thread (an interrupted sweep)
 
-    def _start(self):
+    def launch(self):
+        """Starts the runner process without waiting for it: it imports and loads the FMUs meanwhile."""
         self.tmpdir = runner_tmpdir(self.scratch_base)
         env = {**os.environ, "TMPDIR": self.tmpdir}
         self.process = subprocess.Popen([sys.executable, "-m", "orchestrator.studies.sweep.worker", str(self.fmu_dir)],
                                         stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self.stderr,
                                         env=env, start_new_session=True)
+        self.ready = False
+
+    def _start(self):
+        if self.process is None or self.process.poll() is not None:
+            self.launch()
         ready = self._read(READY_TIMEOUT)
         if not (isinstance(ready, dict) and "ready" in ready):
             reason = self._death()
             raise RuntimeError(f"runner did not start: {reason}")
+        self.ready = True
 
     def _read(self, timeout: float):
         """The next JSON line from the runner, or None at time-out or end of output."""
@@ -99,7 +121,7 @@ class Runner:
         """The result row of one point; a time-out or a dead runner is the point's status."""
         start = time.perf_counter()
         try:
-            if self.process is None or self.process.poll() is not None:
+            if not self.ready or self.process is None or self.process.poll() is not None:
                 self._start()
             self.process.stdin.write((json.dumps(request) + "\n").encode())
             self.process.stdin.flush()
@@ -119,6 +141,7 @@ class Runner:
         with self._lock:
             process, self.process = self.process, None
             tmpdir, self.tmpdir = self.tmpdir, None
+            self.ready = False
         if process is not None:
             if process.poll() is None:
                 process.kill()
@@ -133,36 +156,69 @@ class Runner:
 
 
 class ResultTable:
-    """DIR/results.csv, appended one whole line per point; the keys of the points it already holds."""
+    """DIR/results.csv, appended one whole line per point; the keys of the points it already holds.
 
-    def __init__(self, out_dir: Path, settings_columns: tuple[str, ...]):
+    The folder is the SPEC's: DIR/spec.sha256 holds the key of the SPEC as run (spec_hash), and a folder
+    holding another SPEC's results, or a results.csv no sweep wrote, is refused before anything in it is
+    touched. A lock (DIR/.twolink-sweep.lock, held while the table is open) keeps out a second sweep.
+    """
+
+    def __init__(self, out_dir: Path, spec):
         self.path = out_dir / RESULTS_CSV
-        self.settings_columns = settings_columns
-        self.columns = ["point", *settings_columns, *METRIC_COLUMNS]
+        self.settings_columns = spec.columns
+        self.columns = ["point", *spec.columns, *METRIC_COLUMNS]
         self.done: set[str] = set()
-        if self.path.exists() and self.path.stat().st_size:
-            self._resume()
-        else:
-            self._append(self.columns)
+        self._lock = _locked(out_dir)
+        try:
+            self._open(out_dir, spec)
+        except BaseException:
+            self.close()
+            raise
 
-    def _resume(self):
+    def _open(self, out_dir: Path, spec):
+        from orchestrator.cosim.outputs import atomic_output
+
+        if os.path.lexists(self.path):
+            keep = self._resume(out_dir, spec)
+            if keep is not None:  # a line torn by a power cut: cut off, now that the table is known to be ours
+                os.truncate(self.path, keep)
+            if self.path.stat().st_size:
+                return
+        for name, text in ((SPEC_KEY, spec.key + "\n"), (SPEC_COPY, spec.text)):
+            with atomic_output(out_dir / name) as tmp:
+                Path(tmp).write_text(text)
+        self._append(self.columns)
+
+    def _resume(self, out_dir: Path, spec) -> int | None:
+        """Reads the table (changing nothing); the length to cut it to if its last line is torn."""
+        if not self.path.is_file():
+            raise UserError(f"{self.path}: is not a file: use another --out")
+        if _stored_key(out_dir) != spec.key:
+            raise UserError(f"{out_dir} holds the results of another SPEC (or no sweep's: {out_dir}/{SPEC_KEY} "
+                            f"differs or is missing): use another --out")
         data = self.path.read_bytes()
-        if not data.endswith(b"\n"):  # a line torn by a power cut: cut it off
-            with open(self.path, "r+b") as f:
-                f.truncate(data.rfind(b"\n") + 1)
-            data = data[:data.rfind(b"\n") + 1]
-        rows = list(csv.reader(io.StringIO(data.decode())))
-        if not rows or rows[0] != self.columns:
-            raise UserError(f"{self.path}: its columns are not those of this SPEC (another sweep?): "
-                            "use another --out")
+        complete = data[:data.rfind(b"\n") + 1]
+        rows = _parsed_rows(self.path, complete)
+        if rows and rows[0] != self.columns:
+            raise UserError(f"{self.path}: its columns are not those of this SPEC: use another --out")
         self.done = {row[0] for row in rows[1:]}
+        return len(complete) if len(complete) < len(data) else None
 
     def _append(self, values: list):
         buffer = io.StringIO()
         csv.writer(buffer, lineterminator="\n").writerow(values)
+        data = buffer.getvalue().encode()
         fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
         try:
-            os.write(fd, buffer.getvalue().encode())  # one write: the whole line or nothing
+            before = os.fstat(fd).st_size  # the lock keeps other writers out
+            try:
+                written, problem = os.write(fd, data), "the disk is full"  # one write: the whole line or nothing
+            except OSError as error:
+                written, problem = 0, error.strerror
+            if written != len(data):
+                os.ftruncate(fd, before)  # no half row
+                raise UserError(f"{self.path}: cannot write a row ({problem}); the rows before it are kept: "
+                                "make room and rerun the same command to resume")
         finally:
             os.close(fd)
 
@@ -175,29 +231,94 @@ class ResultTable:
         from orchestrator.cosim.outputs import atomic_output
 
         frame = read_results(self.path.parent)
-        with atomic_output(self.path.parent / RESULTS_PARQUET) as tmp:
-            frame.to_parquet(tmp, index=False)
+        try:
+            with atomic_output(self.path.parent / RESULTS_PARQUET) as tmp:
+                frame.to_parquet(tmp, index=False)
+        except OSError as error:
+            raise UserError(f"{self.path.parent / RESULTS_PARQUET}: cannot write it ({error.strerror or error}); "
+                            f"{self.path} holds every result") from None
+
+    def close(self):
+        os.close(self._lock)
+
+
+def _locked(out_dir: Path) -> int:
+    """An exclusive lock on DIR/.twolink-sweep.lock (released when the process ends, however it ends)."""
+    import fcntl
+
+    fd = os.open(out_dir / LOCK, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(fd)
+        raise UserError(f"{out_dir}: another sweep is running into it: wait for it, or use another --out") from None
+    return fd
+
+
+def _stored_key(out_dir: Path) -> str | None:
+    """The SPEC key a sweep folder was made for; a folder of a version before the key: that of its spec.toml."""
+    from orchestrator.studies.sweep.spec import spec_hash
+
+    try:
+        if (out_dir / SPEC_KEY).is_file():
+            return (out_dir / SPEC_KEY).read_text().strip()
+        return spec_hash(tomllib.loads((out_dir / SPEC_COPY).read_text()))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        return None
+
+
+def _parsed_rows(path: Path, data: bytes) -> list[list[str]]:
+    """The rows of a result table, every one complete; a one-line UserError for anything a sweep never writes."""
+    try:
+        text = data.decode()
+    except UnicodeDecodeError as error:
+        raise UserError(f"{path}: not UTF-8 text (byte {error.start}): not a sweep's result table") from None
+    reader = csv.reader(io.StringIO(text), strict=True)
+    rows = []
+    try:
+        for row in reader:
+            if rows and len(row) != len(rows[0]):
+                raise UserError(f"{path}: line {reader.line_num}: {len(row)} fields where the header has "
+                                f"{len(rows[0])} (a blank or damaged line): repair or remove it")
+            rows.append(row)
+    except csv.Error as error:
+        raise UserError(f"{path}: line {reader.line_num}: {error} (an unclosed quote?): repair or remove it") from None
+    return rows
 
 
 def read_results(out_dir: Path):
-    """The result table of a sweep folder as a DataFrame (text columns kept as text)."""
+    """The result table of a sweep folder as a DataFrame (text columns kept as text); a UserError (one line)
+    for a missing, damaged or foreign table."""
     import pandas as pd
 
     path = Path(out_dir) / RESULTS_CSV
-    if not path.is_file():
+    if not os.path.lexists(path):
         raise UserError(f"{path}: not found (no sweep in {out_dir}?)")
+    if not path.is_file():
+        raise UserError(f"{path}: is not a file")
+    rows = _parsed_rows(path, path.read_bytes())
+    missing = [c for c in ("point", *METRIC_COLUMNS) if not rows or c not in rows[0]]
+    if missing:
+        raise UserError(f"{path}: not a sweep's result table (no column {missing[0]!r})")
     return pd.read_csv(path, dtype={"point": str, "status": str, "worker": str})
 
 
-def fmu_snapshot(fmu_dir: Path) -> tuple[Path, dict[str, bytes]]:
-    """The FMU files of `fmu_dir`, checked, and their contents."""
+def fmu_blobs(fmu_dir: Path) -> dict[str, bytes]:
+    """The contents of the FMU files of `fmu_dir` (read only: check_fmus checks them); a missing or unreadable
+    one is checked at once, for its one-line error."""
+    try:
+        return {name: (fmu_dir / name).read_bytes() for name in FMU_FILES}
+    except OSError:
+        check_fmus(fmu_dir)
+        raise
+
+
+def check_fmus(fmu_dir: Path):
+    """A one-line UserError unless `fmu_dir` holds the two FMUs, readable, of their models."""
     from orchestrator.cosim.files import checked_fmu
 
-    blobs = {}
     for name, model in zip(FMU_FILES, ("FLMPCController", "TwoLinkPlant")):
         checked_fmu(fmu_dir / name, model)
-        blobs[name] = (fmu_dir / name).read_bytes()
-    return fmu_dir, blobs
 
 
 def write_fmus(blobs: dict[str, bytes], base: str | None = None) -> Path:
@@ -215,14 +336,16 @@ def write_fmus(blobs: dict[str, bytes], base: str | None = None) -> Path:
     return folder
 
 
-def run_local(points, fmu_dir: Path, workers: int, timeout: float, on_row, log):
-    """Runs `points` on `workers` runners (threads driving processes); on_row(point, row) in this thread."""
+def run_local(points, runners: list[Runner], timeout: float, on_row):
+    """Runs `points` on `runners` (threads driving processes); on_row(point, row) in this thread."""
     import queue
 
     todo, results = queue.Queue(), queue.Queue()
     for point in points:
         todo.put(point)
-    runners = [Runner(fmu_dir, log) for _ in range(max(1, min(workers, len(points))))]
+    for runner in runners[len(points):]:  # more runners than points
+        runner.stop()
+    runners = runners[:len(points)]
     stop = threading.Event()
 
     def drive(runner):
@@ -268,71 +391,253 @@ def dask_point(request: dict, blobs: dict[str, bytes], timeout: float) -> dict:
     return runner.run(request, timeout)
 
 
-def run_dask(points, blobs: dict[str, bytes], scheduler: str, timeout: float, on_row):
-    """Runs `points` on the Dask cluster at `scheduler`; on_row(point, row) as they finish."""
+def scheduler_address(address: str) -> tuple[str, int]:
+    """(host, port) of a --scheduler address tcp://HOST:PORT; a one-line UserError for anything else."""
+    scheme, separator, rest = address.partition("://")
+    host, colon, port = rest.rpartition(":")
+    host = host.removeprefix("[").removesuffix("]")
+    if scheme != "tcp" or not separator or not colon or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise UserError(f"--scheduler {address!r}: must be tcp://HOST:PORT, a Dask scheduler's address "
+                        "(e.g. tcp://10.0.0.5:8786)")
+    return host, int(port)
+
+
+def probe_scheduler(address: str, timeout: float):
+    """A UserError (one line) unless a Dask scheduler answers at `address` within `timeout` s.
+
+    A Dask endpoint sends its handshake (msgpack, naming its pickle protocol) as soon as a connection is
+    accepted: a refused port fails at once, a port that accepts and stays silent (an HTTP server, ...)
+    at the time-out, where distributed's own connect waits for ever."""
+    host, port = scheduler_address(address)
+    data = b""
     try:
-        from distributed import Client, as_completed
+        with socket.create_connection((host, port), timeout=timeout) as connection:
+            deadline = time.monotonic() + timeout
+            while b"pickle-protocol" not in data and time.monotonic() < deadline:
+                connection.settimeout(max(deadline - time.monotonic(), 1e-3))
+                chunk = connection.recv(4096)
+                if not chunk:
+                    break
+                data += chunk
+    except socket.timeout:
+        pass
+    except OSError as error:
+        raise UserError(f"--scheduler {address}: cannot connect ({error.strerror or error})") from None
+    if b"pickle-protocol" not in data:
+        raise UserError(f"--scheduler {address}: no Dask scheduler answered within {timeout:g} s "
+                        "(--connect-timeout)")
+
+
+def dask_client(address: str, timeout: float):
+    """A distributed.Client of the scheduler at `address`, connected within about `timeout` s."""
+    try:
+        from distributed import Client
     except ImportError:
         raise UserError("--scheduler needs dask.distributed: pip install -e '.[cluster]'") from None
+    probe_scheduler(address, timeout)
     try:
-        client = Client(scheduler, timeout=30)
+        return Client(address, timeout=timeout)
     except (OSError, TimeoutError) as error:
-        raise UserError(f"--scheduler {scheduler}: cannot connect ({error})") from None
-    with client:
-        shipped = client.scatter(blobs, broadcast=True)
-        by_future = {client.submit(dask_point, point.request(), shipped, timeout, pure=False,
-                                   key=f"twolink-point-{point.key}-{os.getpid()}-{time.time_ns()}"): point
-                     for point in points}
+        raise UserError(f"--scheduler {address}: cannot connect ({error})") from None
+
+
+def run_dask(points, blobs: dict[str, bytes], client, timeout: float, on_row) -> tuple[int, str]:
+    """Runs `points` on the Dask cluster of `client`; on_row(point, row) as they finish.
+
+    A point the cluster failed (its scheduler or worker lost, ...) is no result of the point: it is left
+    unrecorded, so that a rerun runs it. Returns how many such points there were and the first reason.
+    """
+    from distributed import as_completed
+
+    not_run, reason = 0, ""
+    shipped = client.scatter(blobs, broadcast=True)
+    by_future = {client.submit(dask_point, point.request(), shipped, timeout, pure=False,
+                               key=f"twolink-point-{point.key}-{os.getpid()}-{time.time_ns()}"): point
+                 for point in points}
+    try:
+        for future in as_completed(by_future):
+            try:
+                row = future.result()
+            except Exception as error:  # dask_point returns every failure of the point itself
+                not_run, reason = not_run + 1, reason or one_line(f"{type(error).__name__}: {error}")
+                continue
+            on_row(by_future[future], row)
+    finally:
         try:
-            for future in as_completed(by_future):
-                point = by_future[future]
-                try:
-                    row = future.result()
-                except Exception as error:  # the task failed on the cluster (a lost worker, ...)
-                    row = failed_row(f"dask: {type(error).__name__}: {error}")
-                on_row(point, row)
-        finally:
             client.cancel(list(by_future))
+        except Exception:  # the scheduler is gone: nothing to cancel
+            pass
+    return not_run, reason
+
+
+def runner_count(requested: int | None, say) -> int:
+    """The local runners to start: `requested` (default: one a core), at most one a core and as many as
+    the available memory holds (RUNNER_MEMORY each); a capped request is said in one line."""
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    by_memory = max(1, int(available_memory() // RUNNER_MEMORY))
+    limit = min(cores, by_memory)
+    if requested and requested > limit:
+        say(f"--workers {requested}: using {limit} ({cores} cores, {available_memory() / 1e9:.1f} GB available, "
+            f"about {RUNNER_MEMORY / 1e6:.0f} MB a runner)")
+    return max(1, min(requested or cores, limit))
+
+
+def available_memory() -> float:
+    """Bytes of memory available to new processes (MemAvailable), or infinity where it cannot be read."""
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                return float(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return float("inf")
+
+
+def remove_stale_folders():
+    """Removes the FMU copies and runner folders of sweeps whose process is gone (killed: kill -9, a crash)."""
+    bases = {tempfile.gettempdir(), "/dev/shm"}
+    for base in bases:
+        try:
+            entries = list(os.scandir(base))
+        except OSError:
+            continue
+        for entry in entries:
+            for prefix in (PRIVATE_PREFIX, SCRATCH_PREFIX):
+                owner = entry.name.removeprefix(prefix).split("-")[0]
+                if entry.name.startswith(prefix) and owner.isdigit() and not _alive(int(owner)):
+                    shutil.rmtree(entry.path, ignore_errors=True)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+class Progress:
+    """Done, failed, rate and time left on stderr: a bar on a terminal, else a line every 10 % or 30 s."""
+
+    def __init__(self, total: int, bar: bool, quiet: bool = False):
+        self.total, self.done, self.failed = total, 0, 0
+        self.quiet, self.start, self.last_line, self.last_tenth = quiet, time.monotonic(), time.monotonic(), 0
+        self.bar = None
+        if bar and not quiet:
+            from tqdm import tqdm
+            self.bar = tqdm(total=total, desc="sweep", unit="point", file=sys.stderr)
+
+    def update(self, ok: bool):
+        self.done, self.failed = self.done + 1, self.failed + (not ok)
+        if self.bar is not None:
+            self.bar.set_postfix(failed=self.failed, refresh=False)
+            self.bar.update()
+            return
+        tenth, now = self.done * 10 // self.total, time.monotonic()
+        if not self.quiet and (tenth > self.last_tenth or now - self.last_line >= PROGRESS_EVERY):
+            self.last_tenth, self.last_line = tenth, now
+            rate = self.done / max(now - self.start, 1e-9)
+            left = (self.total - self.done) / rate
+            print(f"sweep: {self.done}/{self.total} points ({100 * self.done // self.total} %), {self.failed} failed, "
+                  f"{rate:.3g} points/s, about {left:.0f} s left", file=sys.stderr, flush=True)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
 
 
 def run_sweep(spec_path: Path, out_dir: Path, fmu_dir: Path, workers: int | None = None,
-              scheduler: str | None = None, progress: bool | None = None) -> dict:
-    """Runs the points of the SPEC not yet in out_dir/results.csv; returns counts of the run."""
-    from orchestrator.cosim.outputs import atomic_output
-    from orchestrator.studies.sweep.spec import load_spec
+              scheduler: str | None = None, progress: bool | None = None, max_points: int | None = None,
+              connect_timeout: float = CONNECT_TIMEOUT) -> dict:
+    """Runs the points of the SPEC not yet in out_dir/results.csv; returns counts of the run.
 
-    spec = load_spec(spec_path)
-    _, blobs = fmu_snapshot(Path(fmu_dir))
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    table = ResultTable(out_dir, spec.columns)
-    with atomic_output(out_dir / SPEC_COPY) as tmp:
-        Path(tmp).write_text(spec.text)
+    `progress`: None (default) a bar on a terminal and a line every 10 % or 30 s otherwise; True the bar;
+    False nothing. The counts: points, skipped (already done), ok, failed, not_run (points a lost Dask
+    cluster did not run: left for a rerun) and not_run_reason.
+    """
+    if scheduler:
+        scheduler_address(scheduler)
+    blobs = fmu_blobs(Path(fmu_dir))
+    quiet = progress is False
+    say = (lambda line: None) if quiet else (lambda line: print(f"sweep: {line}", file=sys.stderr, flush=True))
+    with contextlib.ExitStack() as stack:
+        # First the local runners, on copies of the FMUs: their start (imports, loading the FMUs) is most of
+        # a sweep's start-up, and goes on while this process imports and checks everything else.
+        runners, log = ([], None) if scheduler else _launched_runners(stack, blobs, workers, say)
+        from orchestrator.cosim.outputs import checked_output_folder
+        from orchestrator.studies.sweep.spec import load_spec
+
+        check_fmus(Path(fmu_dir))
+        out_dir = checked_output_folder(Path(out_dir), "sweep folder --out")
+        spec = load_spec(spec_path, max_points or MAX_POINTS)
+        client = stack.enter_context(dask_client(scheduler, connect_timeout)) if scheduler else None
+        created = not out_dir.exists()
+        try:
+            out_dir.mkdir(exist_ok=True)
+            table = ResultTable(out_dir, spec)
+        except BaseException:
+            if created:
+                shutil.rmtree(out_dir, ignore_errors=True)
+            raise
+        stack.callback(table.close)
+        if log is not None:
+            stack.callback(_keep_log, log, out_dir / RUNNERS_LOG)
+        return _run_points(spec, table, blobs, runners, client, progress, say)
+
+
+def _launched_runners(stack: contextlib.ExitStack, blobs, workers, say) -> tuple[list[Runner], Path]:
+    """The local runners, started (stopped, and their private FMU copies removed, when `stack` closes), and the
+    file their stderr goes to."""
+    remove_stale_folders()
+    private = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix=f"{PRIVATE_PREFIX}{os.getpid()}-")))
+    fmus = write_fmus(blobs, str(private))
+    log = stack.enter_context(open(private / RUNNERS_LOG, "ab"))
+    runners = [Runner(fmus, log) for _ in range(runner_count(workers, say))]
+    for runner in runners:
+        stack.callback(runner.stop)
+        runner.launch()
+    return runners, private / RUNNERS_LOG
+
+
+def _keep_log(log: Path, kept: Path):
+    """What the runners said (FMU messages, a crash), appended to DIR/runners.log."""
+    if log.is_file() and log.stat().st_size:
+        with open(kept, "ab") as f:
+            f.write(log.read_bytes())
+
+
+def _run_points(spec, table: ResultTable, blobs, runners, client, progress, say) -> dict:
     points = [p for p in spec.points if p.key not in table.done]
-    counts = {"points": len(spec.points), "skipped": len(spec.points) - len(points), "ok": 0, "failed": 0}
-    show = sys.stderr.isatty() if progress is None else progress
-    from tqdm import tqdm
-    bar = tqdm(total=len(points), desc="sweep", unit="point", disable=not show, file=sys.stderr)
+    counts = {"points": len(spec.points), "skipped": len(spec.points) - len(points), "ok": 0, "failed": 0,
+              "not_run": 0, "not_run_reason": ""}
+    if counts["skipped"]:
+        say(f"{table.path} already holds {counts['skipped']} of the {counts['points']} points: skipping them, "
+            f"running {len(points)}")
+    bar = Progress(len(points), sys.stderr.isatty() if progress is None else bool(progress), progress is False)
     last_parquet = [time.monotonic()]
 
     def on_row(point, row):
         table.add(point, row)
         counts["ok" if row["status"] == "ok" else "failed"] += 1
-        bar.set_postfix(failed=counts["failed"], refresh=False)
-        bar.update()
+        bar.update(row["status"] == "ok")
         if time.monotonic() - last_parquet[0] > PARQUET_EVERY:
             table.write_parquet()
             last_parquet[0] = time.monotonic()
 
     try:
-        if points and scheduler:
-            run_dask(points, blobs, scheduler, spec.timeout, on_row)
+        if client is not None:
+            counts["not_run"], counts["not_run_reason"] = run_dask(points, blobs, client, spec.timeout, on_row)
         elif points:
-            with tempfile.TemporaryDirectory(prefix="twolink-sweep-fmus-") as private, \
-                    open(out_dir / "runners.log", "ab") as log:
-                run_local(points, write_fmus(blobs, private), workers or os.cpu_count() or 1, spec.timeout,
-                          on_row, log)
-    finally:
+            run_local(points, runners, spec.timeout, on_row)
+    except BaseException:
         bar.close()
-        table.write_parquet()
+        try:
+            table.write_parquet()  # what finished, for an interrupted sweep
+        except UserError:
+            pass  # the error on its way says more
+        raise
+    bar.close()
+    table.write_parquet()
     return counts
