@@ -1,6 +1,7 @@
 """What several test files share (fixtures are in conftest.py)."""
 import csv
 import math
+import os
 import subprocess
 import sys
 import zipfile
@@ -13,6 +14,16 @@ from orchestrator.host_env import host_environment
 
 TYPE_CODES = {"Real": "r", "Integer": "i", "Boolean": "b", "String": "s"}  # the C host's T:VR=VALUE
 EPS = float(np.finfo(float).eps)
+
+
+def missing_tool(reason: str):
+    """Skip the calling test for want of an optional tool (valgrind, mingw-w64, wine); a failure where CI, which
+    installs them, sets TWOLINK_REQUIRE_TOOLS=1, so that a broken install cannot pass as a skip."""
+    import pytest
+
+    if os.environ.get("TWOLINK_REQUIRE_TOOLS") == "1":
+        pytest.fail(f"{reason}, and TWOLINK_REQUIRE_TOOLS=1 requires it")
+    pytest.skip(reason)
 
 
 def twolink(*args, cwd=None, timeout=600):

@@ -19,6 +19,7 @@ import fmpy
 import numpy as np
 import pytest
 from fmpy import read_model_description
+from helpers import missing_tool
 
 from controller_fmu.core import TECHNIQUES
 from controller_fmu.mappings import MAPPINGS
@@ -118,7 +119,7 @@ def memcheck(tmp_path_factory) -> list[str]:
     """valgrind's memcheck (errors and leaks: exit 99) running tests/fmu/c_host/fmi2_script.c; skipped without it."""
     valgrind = shutil.which("valgrind")
     if valgrind is None:
-        pytest.skip("valgrind is not installed (Debian: apt-get install valgrind)")
+        missing_tool("valgrind is not installed (Debian: apt-get install valgrind)")
     script_host = compiled(shutil.which("cc") or shutil.which("gcc"), "fmi2_script.c",
                            tmp_path_factory.mktemp("script") / "fmi2_script", ["-ldl"])
     return [valgrind, "--tool=memcheck", "-q", "--error-exitcode=99", "--leak-check=full", str(script_host)]
@@ -148,7 +149,7 @@ def test_valgrind_finds_no_error_or_leak_over_a_hostile_run(standalone_dir, tmp_
 def test_the_win64_controller_under_wine_equals_the_linux64_one(standalone_dir, host, tmp_path):
     mingw, wine = shutil.which("x86_64-w64-mingw32-gcc"), shutil.which("wine64") or shutil.which("wine")
     if mingw is None or wine is None:
-        pytest.skip("mingw-w64 or wine is not installed (Debian: gcc-mingw-w64-x86-64, wine64)")
+        missing_tool("mingw-w64 or wine is not installed (Debian: gcc-mingw-w64-x86-64, wine64)")
     windows_host = compiled(mingw, "fmi2_host.c", tmp_path / "fmi2_host.exe")
     fmu = Extracted(standalone_dir / CONTROLLER_FMU, tmp_path / "controller")
     assert (fmu.folder / "binaries" / "win64" / "FLMPCController.dll").is_file()
