@@ -26,16 +26,16 @@ def build_parser() -> OneLineErrors:
 
 
 def interrupted_message(interrupt: BaseException, written: list) -> str:
-    """'interrupted at t = ... s (where); wrote ... / nothing written'."""
+    """'interrupted [by SIGTERM] at t = ... s (where); wrote ... / nothing written'."""
     time, where = getattr(interrupt, "time", None), getattr(interrupt, "where", "")
-    at = f"interrupted at t = {time:g} s" if time is not None else "interrupted"
+    at = f"interrupted{interrupts.signal_name()}" + (f" at t = {time:g} s" if time is not None else "")
     files = f"wrote {', '.join(map(str, written))}" if written else "nothing written"
     return f"{at}{f' ({where})' if where else ''}; {files}"
 
 
 def main(argv=None) -> int:
     command = "twolink"
-    with interrupts.installed():  # Ctrl-C: a flag beside the KeyboardInterrupt, which may get lost
+    with interrupts.installed():  # Ctrl-C, SIGTERM, SIGHUP: a flag beside the KeyboardInterrupt, which may get lost
         try:
             with interrupts.deferred():  # the start-up's imports run to their end, the interrupt taken after
                 parser = build_parser()
@@ -63,6 +63,10 @@ def main(argv=None) -> int:
 
 
 def _report_interrupt(command: str, interrupt: BaseException) -> int:
+    """One line on stderr (if it is still there: a SIGHUP may have closed the terminal); 128 + the signal."""
     output = sys.modules.get("orchestrator.cosim.outputs")  # not imported yet: nothing written
-    print(f"{command}: {interrupted_message(interrupt, output.WRITTEN if output else [])}", file=sys.stderr)
-    return EXIT_INTERRUPTED
+    try:
+        print(f"{command}: {interrupted_message(interrupt, output.WRITTEN if output else [])}", file=sys.stderr)
+    except OSError:
+        pass
+    return interrupts.exit_status()
