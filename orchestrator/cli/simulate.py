@@ -29,7 +29,7 @@ def cmd_simulate(args) -> int:
     write_results(frame, Path(args.out))
     print(f"wrote {args.out}: {len(frame)} rows")
     if {"controller", "plant"} <= set(system.order):  # the metrics' instance names
-        metrics = summary(frame, *torque_limits(system.component("controller").parameters))
+        metrics = summary(frame, *torque_limits(system.parameter_values("controller")))
         print(format_summary(metrics))
         if args.metrics:
             write_json(metrics, Path(args.metrics))

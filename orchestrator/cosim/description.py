@@ -28,6 +28,7 @@ from orchestrator.errors import UserError
 from orchestrator.registry import MODELS, checked_settings, declared_parameters
 
 MASTERS = ("gauss-seidel", "jacobi")
+SMALLEST_STEP = 1e-9  # s: libcosim counts time in nanoseconds, and FMI times of smaller steps lose their digits
 CONNECTED_TYPES = ("Real", "Integer")  # what the master exchanges and records
 
 
@@ -79,6 +80,8 @@ class SystemDescription:
         object.__setattr__(self, "order", tuple(names if self.order is None else self.order))
         if not (_is_number(self.step) and math.isfinite(self.step) and self.step > 0):
             raise UserError(f"system step = {self.step!r}: must be a number > 0")
+        if self.step < SMALLEST_STEP:
+            raise UserError(f"system step = {self.step!r}: must be >= {SMALLEST_STEP:g} s (a nanosecond)")
         object.__setattr__(self, "step", float(self.step))
         if self.master not in MASTERS:
             raise UserError(f"master {self.master!r}: must be one of {', '.join(MASTERS)}")
@@ -105,6 +108,7 @@ class SystemDescription:
         if sorted(self.order) != sorted(names):
             raise UserError(f"order {list(self.order)}: must name each component once ({', '.join(names)})")
         object.__setattr__(self, "wires", self._wires())
+        self._check_inputs_set()
 
     def model(self, component: str):
         """The FMPy ModelDescription of the component's FMU."""
@@ -156,6 +160,20 @@ class SystemDescription:
         if not FITS.get(v.type, lambda _: False)(value):
             raise UserError(f"{where}: not a valid {v.type} value")
 
+    def _check_inputs_set(self):
+        """An input given a value must be one no connection sets (a constant input): else the value is lost."""
+        sources = {(wire.target, wire.input.name): f"{wire.source}.{wire.output.name}" for wire in self.wires}
+        for component in self.components:
+            for name, value in component.parameters.items():
+                if (component.name, name) in sources:
+                    raise UserError(f"{component.name}.{name} = {value!r}: {name} is an input set by the connection "
+                                    f"from {sources[component.name, name]}, not a parameter")
+
+    def parameter_values(self, component: str) -> dict:
+        """The values `component` is given for its parameters (without those for its unconnected inputs)."""
+        return {name: value for name, value in self.component(component).parameters.items()
+                if self.variable(component, name).causality == "parameter"}
+
     def _wires(self) -> tuple[Wire, ...]:
         wires, connected = [], set()
         for source, target in self.connections:
@@ -202,13 +220,20 @@ class SystemDescription:
         """The system in the JSON file at `path`; every problem is a UserError naming the file (and the key)."""
         path = Path(path)
         try:
-            data = json.loads(path.read_text(), object_pairs_hook=_unique_keys)
+            data = json.loads(path.read_bytes().decode("utf-8"), object_pairs_hook=_unique_keys)
             return cls.from_dict(data, path.parent)
         except OSError as error:
             raise UserError(f"system file {path}: cannot read it ({error.strerror})") from None
+        except UnicodeDecodeError as error:
+            raise UserError(f"system file {path}: not UTF-8 text (byte {error.object[error.start]:#04x} at "
+                            f"offset {error.start})") from None
         except json.JSONDecodeError as error:
             raise UserError(f"system file {path}: not JSON ({error.msg}, line {error.lineno} "
                             f"column {error.colno})") from None
+        except RecursionError:
+            raise UserError(f"system file {path}: nested too deeply") from None
+        except ValueError as error:  # e.g. an integer of more digits than Python converts
+            raise UserError(f"system file {path}: not JSON ({error})") from None
         except UserError as error:
             raise UserError(f"system file {path}: {error}") from None
 

@@ -11,6 +11,8 @@ Orderings, per communication step [t, t + step]:
 from __future__ import annotations
 
 import contextlib
+import math
+import os
 import sys
 
 import numpy as np
@@ -24,10 +26,56 @@ from orchestrator.errors import UserError
 
 def communication_steps(stop_time: float, step: float) -> int:
     """How many steps of `step` make `stop_time`, which must be a positive multiple of it."""
-    steps = int(round(stop_time / step))
+    ratio = stop_time / step
+    if not math.isfinite(ratio):
+        raise UserError(f"stop time {stop_time!r}: {ratio} steps of {step!r}")
+    steps = int(round(ratio))
     if steps < 1 or abs(steps * step - stop_time) > 1e-9 * max(1.0, stop_time):
         raise UserError(f"stop time {stop_time!r}: must be a positive multiple of the step {step}")
     return steps
+
+
+def recorded_rows(steps: int, record_every: int) -> int:
+    """The rows of a run of `steps` steps: the start, then every `record_every` steps and the end."""
+    if not (isinstance(record_every, int) and record_every >= 1):
+        raise UserError(f"record every {record_every!r} steps: must be a whole number >= 1")
+    return 1 + -(-steps // record_every)
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available to a new allocation (Linux's MemAvailable, else physical memory); None unknown."""
+    try:
+        for line in open("/proc/meminfo"):
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def check_result_size(rows: int, columns: int, stop_time: float):
+    """A one-line UserError if a result of `rows` x `columns` floats would take more than half the memory
+    available (the frame and the file's writer need it about twice)."""
+    size, available = rows * columns * 8, available_memory()
+    if available is not None and size > available // 2:
+        raise UserError(f"stop time {stop_time:g} s: the result would hold {rows:,} rows x {columns} columns "
+                        f"({size / 2**30:.3g} GiB), more than half the memory available ({available / 2**30:.3g} "
+                        "GiB): record fewer rows (--record-every N) or run shorter")
+
+
+def result_columns(system: SystemDescription) -> int:
+    """The columns of a run's frame: time, then every Real and Integer output of every component."""
+    return 1 + sum(1 for name in system.order for v in system.model(name).modelVariables
+                   if v.causality == "output" and v.type in CONNECTED_TYPES)
+
+
+def check_run_size(system: SystemDescription, stop_time: float, record_every: int = 1, start_time: float = 0.0):
+    """Before any FMU is loaded: a one-line UserError if the run's result would not fit in memory."""
+    steps = communication_steps(stop_time - start_time, system.step)
+    check_result_size(recorded_rows(steps, record_every), result_columns(system), stop_time)
 
 
 class Instance:
@@ -151,10 +199,10 @@ class System:
 
         record_every: a row every that many steps (and at stop_time); between rows only the outputs
         wired to an input are read."""
-        if not (isinstance(record_every, int) and record_every >= 1):
-            raise UserError(f"record every {record_every!r} steps: must be a whole number >= 1")
         steps = communication_steps(stop_time - start_time, self.step)
-        rows = np.empty((1 + -(-steps // record_every), len(self.columns) + 1))  # start, then every N (and the end)
+        shape = (recorded_rows(steps, record_every), len(self.columns) + 1)
+        check_result_size(*shape, stop_time)
+        rows = np.empty(shape)
         row = 1
         values = self._read_all()
         rows[0] = [start_time] + values

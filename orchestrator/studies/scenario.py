@@ -10,7 +10,7 @@ from controller_fmu.core import step_divides
 from controller_fmu.reference import ReferenceSettings
 from orchestrator.build import CONTROLLER_FMU, PLANT_FMU
 from orchestrator.cosim.description import Component, SystemDescription
-from orchestrator.cosim.master import System
+from orchestrator.cosim.master import System, check_run_size
 from orchestrator.errors import UserError
 from twolink_shared.declarations import values
 
@@ -56,5 +56,6 @@ def check_sampling(system: SystemDescription):
 def run_closed_loop(system: SystemDescription, stop_time: float, progress: bool = False,
                     record_every: int = 1) -> pd.DataFrame:
     check_sampling(system)
+    check_run_size(system, stop_time, record_every)
     with System(system) as running:
         return running.run(stop_time, progress=progress, record_every=record_every)

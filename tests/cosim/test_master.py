@@ -1,4 +1,6 @@
 """The co-simulation master on plant-only systems: orderings exactly as documented."""
+import re
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -82,3 +84,23 @@ def test_overshoot_of_a_sine_is_relative_to_its_band():
 def test_iae_integrates_the_absolute_error():
     r = np.ones(101)
     assert iae(frame_of(r, np.zeros(101)), 1) == pytest.approx(1.0)
+
+
+def test_a_result_too_large_for_memory_is_refused_before_any_fmu_loads(fmu_dir, monkeypatch):
+    from orchestrator.cosim import master
+    from orchestrator.studies.scenario import closed_loop_system, run_closed_loop
+
+    def no_fmu(*args, **kwargs):
+        raise AssertionError("an FMU was loaded")
+    monkeypatch.setattr(master, "FmuInstance", no_fmu)
+    for stop_time in (1e7, 1e9):
+        with pytest.raises(UserError, match=rf"stop time {re.escape(f'{stop_time:g}')} s: the result would hold [\d,]+ rows x 24 "
+                                            r"columns \(.* GiB\), more than half the memory available"):
+            run_closed_loop(closed_loop_system(fmu_dir), stop_time)
+
+
+def test_a_loaded_system_refuses_a_run_too_large_for_memory(fmu_dir):
+    with System(coupled(fmu_dir, "jacobi")) as system:
+        with pytest.raises(UserError, match="rows x 17 columns"):
+            system.run(1e9)
+        assert len(system.run(0.05)) == 6  # and runs on

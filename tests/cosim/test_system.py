@@ -51,6 +51,11 @@ BAD = {
     "unknown parameter": (lambda d: b(d)["parameters"].update(m9=1.0), r"\(b\): no variable named 'm9'"),
     "output as parameter": (lambda d: b(d)["parameters"].update({"q[1]": 1.0}),
                             r"b\.q\[1\] = 1\.0: q\[1\] is not a parameter or input \(causality output\)"),
+    "connected input as parameter": (lambda d: b(d)["parameters"].update({"tau[1]": 1.0}),
+                                     r"b\.tau\[1\] = 1\.0: tau\[1\] is an input set by the connection from a\.qd\[1\], "
+                                     "not a parameter"),
+    "tiny step": (lambda d: d.update(step=1e-300), r"system step = 1e-300: must be >= 1e-09 s \(a nanosecond\)"),
+    "denormal step": (lambda d: d.update(step=5e-324), r"system step = 5e-324: must be >= 1e-09 s"),
     "fractional Integer": (lambda d: b(d)["parameters"].update(substeps=2.5), r"b\.substeps = 2\.5: not a valid Integer"),
     "Boolean as Integer": (lambda d: b(d)["parameters"].update(substeps=True), r"b\.substeps = True: not a valid Integer"),
     "non-finite Real": (lambda d: b(d)["parameters"].update(m1=float("nan")), r"b\.m1 = nan: not a valid Real value"),
@@ -131,6 +136,24 @@ BAD_JSON = {
 }
 
 
+BAD_BYTES = {
+    "not UTF-8": (b'{"components": [], "master": "gau\xdfss"}', r": not UTF-8 text \(byte 0xdf at offset 33\)"),
+    "nested 100,000 deep": (b"[" * 100_000 + b"]" * 100_000, r": nested too deeply$"),
+    "5000-digit step": (b'{"components": [], "step": 1' + b"0" * 5000 + b"}",
+                        r": not JSON \(Exceeds the limit \(4300 digits\) for integer string conversion"),
+}
+
+
+@pytest.mark.parametrize("case", BAD_BYTES)
+def test_hostile_json_is_one_line(tmp_path, case):
+    data, message = BAD_BYTES[case]
+    path = tmp_path / "bad.json"
+    path.write_bytes(data)
+    with pytest.raises(UserError, match=rf"^system file {re.escape(str(path))}{message}") as error:
+        SystemDescription.from_json(path)
+    assert "\n" not in str(error.value)
+
+
 @pytest.mark.parametrize("case", BAD_JSON)
 def test_bad_json_names_the_file_and_the_key(tmp_path, case):
     text, message = BAD_JSON[case]
@@ -208,3 +231,25 @@ def test_cli_export_ssp_writes_the_system_of_a_json_file(fmu_dir, tmp_path):
     result = twolink("export-ssp", "--system", str(two_pairs(fmu_dir, tmp_path)), "--out", str(out), cwd=tmp_path)
     assert result.returncode == 2 and "master 'gauss-seidel': SSP tools step Jacobi" in result.stderr
 
+
+
+def test_cli_an_input_set_as_a_parameter_is_refused_before_the_run(fmu_dir, tmp_path):
+    data = json.loads(closed_loop_system(fmu_dir).to_json())
+    next(c for c in data["components"] if c["name"] == "controller")["parameters"]["q[1]"] = 0.0
+    path = tmp_path / "loop.json"
+    path.write_text(json.dumps(data))
+    result = twolink("simulate", "--system", str(path), "--stop-time", "0.2", "--out", str(tmp_path / "x.csv"),
+                     cwd=tmp_path)
+    assert result.returncode == 2 and "controller.q[1] = 0.0: q[1] is an input set by the connection from plant.q[1]" \
+        in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1 and not (tmp_path / "x.csv").exists()
+
+
+def test_cli_an_unconnected_input_is_a_constant_and_the_metrics_follow(fmu_dir, tmp_path):
+    data = json.loads(closed_loop_system(fmu_dir).to_json())
+    next(c for c in data["components"] if c["name"] == "controller")["parameters"]["r[1]"] = 0.25
+    path = tmp_path / "loop.json"
+    path.write_text(json.dumps(data))
+    result = twolink("simulate", "--system", str(path), "--stop-time", "0.2", "--out", str(tmp_path / "x.csv"),
+                     cwd=tmp_path)
+    assert result.returncode == 0 and "IAE q1, q2" in result.stdout, result.stderr
