@@ -144,21 +144,11 @@ BAD_BYTES = {
 }
 
 
-@pytest.mark.parametrize("case", BAD_BYTES)
-def test_hostile_json_is_one_line(tmp_path, case):
-    data, message = BAD_BYTES[case]
-    path = tmp_path / "bad.json"
-    path.write_bytes(data)
-    with pytest.raises(UserError, match=rf"^system file {re.escape(str(path))}{message}") as error:
-        SystemDescription.from_json(path)
-    assert "\n" not in str(error.value)
-
-
-@pytest.mark.parametrize("case", BAD_JSON)
+@pytest.mark.parametrize("case", {**BAD_JSON, **BAD_BYTES})
 def test_bad_json_names_the_file_and_the_key(tmp_path, case):
-    text, message = BAD_JSON[case]
+    text, message = {**BAD_JSON, **BAD_BYTES}[case]
     path = tmp_path / "bad.json"
-    path.write_text(text)
+    path.write_bytes(text if isinstance(text, bytes) else text.encode())
     with pytest.raises(UserError, match=rf"^system file {re.escape(str(path))}{message}") as error:
         SystemDescription.from_json(path)
     assert "\n" not in str(error.value)
