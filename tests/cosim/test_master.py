@@ -104,3 +104,53 @@ def test_a_loaded_system_refuses_a_run_too_large_for_memory(fmu_dir):
         with pytest.raises(UserError, match="rows x 17 columns"):
             system.run(1e9)
         assert len(system.run(0.05)) == 6  # and runs on
+
+
+def fmpy_loop(system, steps):
+    """The closed loop stepped by FMPy's own calls (getReal/getInteger/setReal/doStep, lists in and out),
+    Gauss-Seidel in the system's order: the rows System.run must give, bit for bit."""
+    import contextlib
+
+    from orchestrator.cosim.instance import FmuInstance
+
+    with contextlib.ExitStack() as stack:
+        fmus = {}
+        for component in (system.component(name) for name in system.order):
+            fmu = stack.enter_context(FmuInstance(component.fmu, component.name, system.model(component.name)))
+            for name, value in component.parameters.items():
+                fmu.set(name, value)
+            fmus[component.name] = fmu
+        for fmu in fmus.values():
+            fmu.initialize()
+        outputs = {name: [v for kind in ("Real", "Integer") for v in system.model(name).modelVariables
+                          if v.causality == "output" and v.type == kind] for name in system.order}
+
+        def read(name):
+            slave = fmus[name].slave
+            reals = [v.valueReference for v in outputs[name] if v.type == "Real"]
+            integers = [v.valueReference for v in outputs[name] if v.type == "Integer"]
+            return dict(zip([v.name for v in outputs[name]],
+                            slave.getReal(reals) + (slave.getInteger(integers) if integers else [])))
+
+        values = {name: read(name) for name in system.order}
+        rows = [[0.0] + [values[n][v.name] for n in system.order for v in outputs[n]]]
+        for k in range(steps):
+            for name in system.order:
+                wires = [w for w in system.wires if w.target == name]
+                fmus[name].slave.setReal([w.input.valueReference for w in wires],
+                                         [values[w.source][w.output.name] for w in wires])
+                fmus[name].slave.doStep(k * system.step, system.step)
+                values[name] = read(name)
+            rows.append([(k + 1) * system.step] + [values[n][v.name] for n in system.order for v in outputs[n]])
+    return rows
+
+
+def test_the_closed_loop_frame_is_fmpys_own_loop_bit_for_bit(fmu_dir):
+    from orchestrator.studies.scenario import closed_loop_system, run_closed_loop
+
+    system = closed_loop_system(fmu_dir, reference="square", controller={"technique": "variable"})
+    frame = run_closed_loop(system, 1.0)
+    expected = pd.DataFrame(np.array(fmpy_loop(system, 100), dtype=float), columns=frame.columns)
+    assert frame["controller.tau[1]"].abs().max() > 100  # the torque saturates: a loop that does something
+    wall_time = ["controller.step_time_us"]
+    pd.testing.assert_frame_equal(frame.drop(columns=wall_time), expected.drop(columns=wall_time), check_exact=True)
