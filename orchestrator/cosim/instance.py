@@ -10,6 +10,7 @@ import zlib
 from pathlib import Path
 
 import fmpy
+import numpy as np
 from fmpy import extract
 from fmpy.fmi2 import (
     FMU2Slave,
@@ -85,32 +86,41 @@ def binary_path(path: Path, unzip_dir: Path, model_identifier: str) -> Path:
 class ValueBlock:
     """A fixed set of Real or Integer variables, got or set in one FMI call through preallocated buffers.
 
-    The master's hot path: FMPy's getReal/setReal build new ctypes arrays each call.
+    The master's hot path: FMPy's getReal/setReal build new ctypes arrays each call. `array` is a
+    numpy view of the buffer: `fetch()` fills it from the FMU, `send()` sends what it holds. `into`: a
+    float64 numpy array of the block's size for a Real block to read into directly (no copy).
     """
 
-    C_TYPES = {"Real": (fmi2Real, "fmi2GetReal", "fmi2SetReal"),
-               "Integer": (fmi2Integer, "fmi2GetInteger", "fmi2SetInteger")}
+    C_TYPES = {"Real": (fmi2Real, np.float64, "fmi2GetReal", "fmi2SetReal"),
+               "Integer": (fmi2Integer, np.int32, "fmi2GetInteger", "fmi2SetInteger")}
 
-    def __init__(self, instance: "FmuInstance", refs: list[int], kind: str = "Real"):
-        c_type, get_name, set_name = self.C_TYPES[kind]
+    def __init__(self, instance: "FmuInstance", refs: list[int], kind: str = "Real", into: np.ndarray | None = None):
+        c_type, dtype, get_name, set_name = self.C_TYPES[kind]
         self.size = len(refs)
         self.refs = (fmi2ValueReference * self.size)(*refs)
-        self.values = (c_type * self.size)()
+        self.values = (c_type * self.size)() if into is None else (c_type * self.size).from_buffer(into)
+        self.array = np.frombuffer(self.values, dtype=dtype) if self.size else np.empty(0, dtype)
         functions = instance.slave._functions
         self._get, self._set = functions[get_name], functions[set_name]
         self._instance, self._names = instance, (get_name, set_name)
 
-    def get(self) -> list:
+    def fetch(self):
         status = self._get(self._instance.slave.component, self.refs, self.size, self.values)
         if status > fmi2Warning:
             self._instance.refused(self._names[0], status)
+
+    def send(self):
+        status = self._set(self._instance.slave.component, self.refs, self.size, self.values)
+        if status > fmi2Warning:
+            self._instance.refused(self._names[1], status)
+
+    def get(self) -> list:
+        self.fetch()
         return self.values[:]
 
     def set(self, values):
         self.values[:] = values
-        status = self._set(self._instance.slave.component, self.refs, self.size, self.values)
-        if status > fmi2Warning:
-            self._instance.refused(self._names[1], status)
+        self.send()
 
 
 class FmuInstance:
@@ -180,8 +190,8 @@ class FmuInstance:
         value = self._call(getter, [v.valueReference])[0]
         return value.decode() if isinstance(value, bytes) else value
 
-    def block(self, refs: list[int], kind: str = "Real") -> ValueBlock:
-        return ValueBlock(self, refs, kind)
+    def block(self, refs: list[int], kind: str = "Real", into=None) -> ValueBlock:
+        return ValueBlock(self, refs, kind, into)
 
     def refused(self, function: str, status: int):
         """Raise for a call that returned discard, error or fatal, with the FMU's last logged problem."""

@@ -79,7 +79,9 @@ def check_run_size(system: SystemDescription, stop_time: float, record_every: in
 
 
 class Instance:
-    """A component's FMU instance, its parameters set, with vectorized access to its outputs and connected inputs."""
+    """A component's FMU instance, its parameters set. Once bound to its part of the system's value vector
+    (`outputs`, a numpy view), it reads its outputs into it (Reals straight from the FMU, Integers converted),
+    all of them or only the connected ones, and sends its connected inputs from the vector."""
 
     def __init__(self, component: Component, model, exit_stack: contextlib.ExitStack):
         self.name = component.name
@@ -87,46 +89,59 @@ class Instance:
         for variable, value in component.parameters.items():
             self.fmu.set(variable, value)
         outputs = [v for v in model.modelVariables if v.causality == "output"]
-        by_type = {kind: [v for v in outputs if v.type == kind] for kind in CONNECTED_TYPES}
-        self._output_blocks = [self.fmu.block([v.valueReference for v in variables], kind)
-                               for kind, variables in by_type.items() if variables]
-        self._refs = [v.valueReference for variables in by_type.values() for v in variables]  # of the columns
-        self.columns = [f"{self.name}.{v.name}" for variables in by_type.values() for v in variables]
-        self._types = [v.type for variables in by_type.values() for v in variables]  # of the columns
-        self._connected_blocks: list = []
-        self.connected: list[int] = []  # positions in `columns` of the outputs wired to an input
-        self.input_refs: list[int] = []
-        self.input_sources: list[int] = []  # indices into the system's value vector
-        self._input_block = None
+        self._variables = [v for kind in CONNECTED_TYPES for v in outputs if v.type == kind]  # of the columns
+        self.columns = [f"{self.name}.{v.name}" for v in self._variables]
+        self.outputs = np.empty(0)
+        self._all: list = []  # (block, positions in `outputs`: None if the block reads into them directly)
+        self._connected: list = []
+        self._inputs: list = []  # (block, indices into the system's value vector)
 
-    def read_outputs(self) -> list:
-        values = []
-        for block in self._output_blocks:
-            values += block.get()
-        return values
-
-    def connect_outputs(self, positions):
-        """Read only the outputs at these positions of `columns` in read_connected (set once, by System)."""
-        self.connected = sorted(set(positions))
-        self._connected_blocks = []
+    def _blocks(self, positions: list[int], direct: bool) -> list:
+        """A block per type of the outputs at `positions` of `columns`; a Real block of consecutive
+        positions reads straight into `outputs` if `direct`."""
+        blocks = []
         for kind in CONNECTED_TYPES:
-            refs = [self._refs[i] for i in self.connected if self._types[i] == kind]
-            if refs:
-                self._connected_blocks.append(self.fmu.block(refs, kind))
-        self.connected = [i for kind in CONNECTED_TYPES for i in self.connected if self._types[i] == kind]
+            chosen = [i for i in positions if self._variables[i].type == kind]
+            if not chosen:
+                continue
+            refs = [self._variables[i].valueReference for i in chosen]
+            if direct and kind == "Real" and chosen == list(range(chosen[0], chosen[-1] + 1)):
+                blocks.append((self.fmu.block(refs, kind, into=self.outputs[chosen[0]:chosen[-1] + 1]), None))
+            else:
+                blocks.append((self.fmu.block(refs, kind), np.array(chosen, dtype=np.intp)))
+        return blocks
 
-    def read_connected(self) -> list:
-        """The outputs at `connected`, in that order."""
-        values = []
-        for block in self._connected_blocks:
-            values += block.get()
-        return values
+    def bind(self, outputs: np.ndarray, connected: list[int], inputs: list[tuple]):
+        """Read into `outputs` (a view of the system's vector, one element per column); `connected`: the
+        positions in `columns` of the outputs wired to an input; `inputs`: (input variable, index of its
+        source in the system's vector) of every wire into this component."""
+        self.outputs = outputs
+        self._all = self._blocks(list(range(len(self.columns))), direct=True)
+        self._connected = self._blocks(sorted(set(connected)), direct=False)
+        self._inputs = []
+        for kind in CONNECTED_TYPES:
+            wired = [(variable, source) for variable, source in inputs if variable.type == kind]
+            if wired:
+                self._inputs.append((self.fmu.block([v.valueReference for v, _ in wired], kind),
+                                     np.array([source for _, source in wired], dtype=np.intp)))
 
-    def write_inputs(self, values):
-        if self.input_refs:
-            if self._input_block is None:
-                self._input_block = self.fmu.block(self.input_refs)
-            self._input_block.set([values[i] for i in self.input_sources])
+    def read_outputs(self):
+        self._read(self._all)
+
+    def read_connected(self):
+        """Only the outputs wired to an input."""
+        self._read(self._connected)
+
+    def _read(self, blocks):
+        for block, positions in blocks:
+            block.fetch()
+            if positions is not None:
+                self.outputs[positions] = block.array
+
+    def write_inputs(self, values: np.ndarray):
+        for block, sources in self._inputs:
+            block.array[:] = values[sources]
+            block.send()
 
 
 class System:
@@ -175,16 +190,15 @@ class System:
             raise
 
     def _connect(self, wires):
+        """The value vector (one element per column, each component's outputs a view of it) and the wires."""
         index = {column: i for i, column in enumerate(self.columns)}
-        by_name = {c.name: c for c in self.components}
-        for wire in wires:
-            by_name[wire.target].input_refs.append(wire.input.valueReference)
-            by_name[wire.target].input_sources.append(index[f"{wire.source}.{wire.output.name}"])
-        sources = {wire.source: [] for wire in wires}
-        for wire in wires:
-            sources[wire.source].append(by_name[wire.source].columns.index(f"{wire.source}.{wire.output.name}"))
+        self.values = np.zeros(len(self.columns))
+        offset = 0
         for comp in self.components:
-            comp.connect_outputs(sources.get(comp.name, []))
+            connected = [comp.columns.index(f"{w.source}.{w.output.name}") for w in wires if w.source == comp.name]
+            inputs = [(w.input, index[f"{w.source}.{w.output.name}"]) for w in wires if w.target == comp.name]
+            comp.bind(self.values[offset:offset + len(comp.columns)], connected, inputs)
+            offset += len(comp.columns)
 
     def __enter__(self):
         return self
@@ -204,8 +218,9 @@ class System:
         check_result_size(*shape, stop_time)
         rows = np.empty(shape)
         row = 1
-        values = self._read_all()
-        rows[0] = [start_time] + values
+        self._read_all()
+        rows[0, 0], rows[0, 1:] = start_time, self.values
+        step = self._gauss_seidel if self.master == "gauss-seidel" else self._jacobi
         # A progress bar only on a terminal: elsewhere (logs, CI, pipes) its carriage-return frames are noise.
         show = progress and sys.stderr.isatty()
         with contextlib.ExitStack() as bar_stack:
@@ -217,12 +232,9 @@ class System:
                 t = start_time + k * self.step
                 interrupts.check(t)
                 record = (k + 1) % record_every == 0 or k + 1 == steps
-                if self.master == "gauss-seidel":
-                    values = self._gauss_seidel(t, values, record)
-                else:
-                    values = self._jacobi(t, values, record)
+                step(t, record)
                 if record:
-                    rows[row] = [start_time + (k + 1) * self.step] + values
+                    rows[row, 0], rows[row, 1:] = start_time + (k + 1) * self.step, self.values
                     row += 1
         return pd.DataFrame(rows, columns=["time"] + self.columns)
 
@@ -240,38 +252,22 @@ class System:
         for comp, state in zip(self.components, states):
             comp.fmu.free_state(state)
 
-    def _read_all(self) -> list:
-        return [v for comp in self.components for v in comp.read_outputs()]
-
-    def _jacobi(self, t, values, record=True):
+    def _read_all(self):
         for comp in self.components:
-            comp.write_inputs(values)
+            comp.read_outputs()
+
+    def _jacobi(self, t, record=True):
+        """Every component's inputs from the values at t, then every component steps, then the outputs are read."""
+        for comp in self.components:
+            comp.write_inputs(self.values)
         for comp in self.components:
             comp.fmu.do_step(t, self.step)
-        if record:
-            return self._read_all()
-        values = list(values)
-        offset = 0
         for comp in self.components:
-            self._update_connected(comp, values, offset)
-            offset += len(comp.columns)
-        return values
+            comp.read_outputs() if record else comp.read_connected()
 
-    def _gauss_seidel(self, t, values, record=True):
-        values = list(values)
-        offset = 0
+    def _gauss_seidel(self, t, record=True):
+        """Each component in turn: its inputs from the freshest values, its step, its outputs read."""
         for comp in self.components:
-            comp.write_inputs(values)
+            comp.write_inputs(self.values)
             comp.fmu.do_step(t, self.step)
-            if record:
-                fresh = comp.read_outputs()
-                values[offset:offset + len(fresh)] = fresh
-            else:
-                self._update_connected(comp, values, offset)
-            offset += len(comp.columns)
-        return values
-
-    @staticmethod
-    def _update_connected(comp, values, offset):
-        for position, value in zip(comp.connected, comp.read_connected()):
-            values[offset + position] = value
+            comp.read_outputs() if record else comp.read_connected()
