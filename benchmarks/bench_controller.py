@@ -1,26 +1,23 @@
 """Controller step benchmark: one FlMpcController.step (FL, mapping, QP), in-process (no FMI).
 
-Target: median <= 40 us with the `ldp` solver on this 2-core machine, and
-cvxpy / ldp >= 25, both measured in the same run, interleaved; the `daqp`
-solver (DAQP called directly) beside them, with the ratios ldp / daqp. The steps
+The `ldp`, `daqp` (DAQP called directly) and `cvxpy` solvers, measured in the same run, interleaved,
+with the ratios ldp / daqp and cvxpy / ldp. No targets here: the speed targets are ratios to floors
+measured in `twolink bench`. (Retired: "median <= 40 us", a time on one machine rather than a ratio;
+"cvxpy / ldp >= 25", which became a measure of cvxpy once its parametric fast path made it 67 us.) The steps
 replay the states and reference previews of closed loops of the default
 controller on the default square and sine, so the constraints are active
 about as often as in use (the fraction is printed).
 Run: /tmp/venv/bin/python benchmarks/bench_controller.py   (about 30 s)
 """
 import itertools
-import sys
-from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).parent))
-from timing import interleaved, report  # noqa: E402
-
-from controller_fmu.core import ControllerSettings, FlMpcController  # noqa: E402
-from controller_fmu.qp import DEFAULT_CVXPY_BACKEND  # noqa: E402
-from controller_fmu.reference import ReferenceGenerator  # noqa: E402
-from orchestrator.studies.inprocess import run_in_process  # noqa: E402
+from controller_fmu.core import ControllerSettings, FlMpcController
+from controller_fmu.qp import DEFAULT_CVXPY_BACKEND
+from controller_fmu.reference import ReferenceGenerator
+from orchestrator.bench.timing import interleaved, report
+from orchestrator.studies.inprocess import run_in_process
 
 CVXPY_LABEL = f"cvxpy ({DEFAULT_CVXPY_BACKEND}, DPP)"
 STATE = ["plant.q[1]", "plant.qd[1]", "plant.q[2]", "plant.qd[2]"]
@@ -83,8 +80,6 @@ def main():
     for name, statistic in (("medians", np.median), ("p99", lambda t: np.percentile(t, 99))):
         ratio_daqp = statistic(samples["ldp (default: variable, exact)"]) / statistic(samples["daqp (variable, exact)"])
         print(f"  ratio ldp / daqp ({name}): {ratio_daqp:.2f}")
-    print(f"target median <= 40 us: {'met' if ldp_median <= 40 else 'NOT met'} ({ldp_median:.1f} us); "
-          f"target ratio >= 25: {'met' if ratio >= 25 else 'NOT met'} ({ratio:.1f})")
 
 
 if __name__ == "__main__":

@@ -1,19 +1,16 @@
 """Plant step benchmark: one 10 ms communication step of the arm, in-process (no FMI).
 
-Target (issue 2): median <= 30 us with the default integrator on this 2-core machine.
+The integrators side by side, as ratios to the default. No target here (retired: "median <= 30 us", a
+time on one machine rather than a ratio; `twolink bench` holds the compiled / Python ratio).
 Run: .venv/bin/python benchmarks/bench_plant.py
 """
 import itertools
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).parent))
-from timing import interleaved, report, sample  # noqa: E402
-
-from plant_fmu.plant import Plant, PlantSettings  # noqa: E402
+from orchestrator.bench.timing import interleaved, report, sample
+from plant_fmu.plant import Plant, PlantSettings
 
 
 def stepper(**settings):
@@ -31,7 +28,6 @@ def main():
     default = np.median(samples["rk8, 1 substep (default)"])
     for name, times in samples.items():
         print(f"  ratio {name} / default: {np.median(times) / default:.2f}")
-    print(f"target median <= 30 us: {'met' if default <= 30 else 'NOT met'} ({default:.1f} us)")
 
 
 if __name__ == "__main__":

@@ -5,7 +5,9 @@ Problems of the MPC (N1=2, N2=20, Nu=2, lambda=1e-4, exact torque polytope, 8 ro
 warm start from the previous active set rarely helps) where constraints bind, and
 "active, drifting", a slowly varying closed-loop-like sequence. Prints medians and
 p99 (interleaved), the ratios ldp / daqp and cvxpy / ldp.
-Targets: ldp median <= 20 us with active constraints, <= 5 us when free.
+No targets here (retired: "ldp median <= 20 us active, <= 5 us free", times on one machine rather than
+ratios, set for the Python LDP before the compiled step took its place in the FMU; `twolink bench` holds
+the targets, ratios to floors measured in the same run).
 Run: .venv/bin/python benchmarks/bench_qp.py [--repeats 5000] [--cvxpy-repeats 300]
 """
 from __future__ import annotations
@@ -19,7 +21,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
 from qp_agreement import make_inactive, mpc_gamma, mpc_v0, torque_moves, torque_moves_at  # noqa: E402
-from timing import interleaved, report  # noqa: E402
+from orchestrator.bench.timing import interleaved, report  # noqa: E402
 
 from controller_fmu.qp import cvxpy_backends, make_qp_solver  # noqa: E402
 
@@ -80,9 +82,6 @@ def main(argv=None) -> None:
                   f"{statistic(ldp_times[f'ldp, {kind}']) / statistic(ldp_times[f'daqp, {kind}']):.2f}")
         for name, times in cvxpy_times.items():
             print(f"  ratio {name} / ldp: {np.median(times) / medians[kind]:.0f}")
-    for kind, target in (("free", 5.0), ("active", 20.0)):
-        print(f"target ldp {kind} median <= {target:g} us: {'met' if medians[kind] <= target else 'NOT met'}"
-              f" ({medians[kind]:.1f} us)")
 
 if __name__ == "__main__":
     main()

@@ -1,23 +1,25 @@
 """`twolink bench`: the speed figures of the README, every target a ratio to a floor measured in the same run.
 
 In one run, interleaved in rounds so that machine noise hits a figure and its floor alike:
-- plant step (rk8, 10 ms): the compiled step and the Python step in-process, and inside the
-  co-simulation loop (the plant FMU's fmi2DoStep timed; the Python step by TWOLINK_NATIVE=0);
+- plant step (rk8, 10 ms): the compiled step and the Python step, in-process;
 - controller step (FL, mapping, QP) with ldp (compiled, as the FMUs run it, and in Python), daqp
   and cvxpy, replaying the states of closed loops on the default square and sine; the floor: the
   same step on DAQP called directly (numpy assembly + daqp.solve: solver daqp);
-- the paper scenario (10 s, both FMUs, ldp and cvxpy) and the pythonfmu floor: two do-nothing
-  pythonfmu FMUs with the same inputs and outputs, exchanged by a bare FMPy loop with the same
-  seven FMI calls a step; both as the loop's marginal cost per step (instantiation excluded);
-- start-up: `twolink simulate --stop-time 0.1` in a fresh process, beside `python -c pass`.
-Times are the thread's CPU time (CLOCK), medians and p99 over every sample of every round;
-start-up is wall time and the child's CPU time.
-Other benchmarks (e.g. sweep throughput) register in EXTRA_BENCHMARKS: name -> function(context)
-returning {"figures": {...}, "rows": [table rows]}; they run after these and land in the JSON.
+- the paper scenario's loop (10 s, both FMUs, ldp and cvxpy) and the pythonfmu floor (orchestrator.bench.floors),
+  as the loop's marginal cost per step (instantiation excluded);
+- `twolink simulate` end to end (a fresh process writing its CSV or Parquet file): the marginal cost
+  per step between a 20 s and a 200 s run, against the same floor; the share of writing the CSV in a
+  200 s run;
+- start-up: `twolink simulate --stop-time 0.1` in a fresh process, beside `python -c pass` and
+  `python -c "import pandas"`.
+Times are the thread's CPU time (orchestrator.bench.timing), medians and p99 over every sample of every
+round; processes are timed by their CPU time (and start-up by wall time too). Targets:
+orchestrator.bench.targets. Other benchmarks (e.g. sweep throughput) register in EXTRA_BENCHMARKS:
+name -> function(context) returning {"figures": {...}, "rows": [table rows]}; they run after these and
+land in the JSON.
 """
 from __future__ import annotations
 
-import contextlib
 import itertools
 import math
 import os
@@ -29,22 +31,17 @@ import time
 from importlib import metadata
 from pathlib import Path
 
+from orchestrator.bench.floors import build_floor_fmus, floor_loop
+from orchestrator.bench.targets import met, verdicts
+from orchestrator.bench.timing import CLOCK, interleaved, stats
+
 STOP_TIME = 10.0
+END_TO_END_TIMES = (20.0, 200.0)  # s: the marginal cost per step is their difference
 STATE = ("plant.q[1]", "plant.qd[1]", "plant.q[2]", "plant.qd[2]")
 VERSIONS = ("numpy", "pythonfmu", "fmpy", "cvxpy", "daqp", "pandas")
 
-# Targets (issue 10): name -> (figure key, limit, what)
-TARGETS = {
-    "plant": ("plant.in_loop.ratio_compiled_python", 1 / 3, "compiled / Python plant step inside the loop <= 1/3"),
-    "controller_median": ("controller.ratio_ldp_daqp_median", 1.5, "ldp / DAQP-direct step, median <= 1.5"),
-    "controller_p99": ("controller.ratio_ldp_daqp_p99", 2.0, "ldp / DAQP-direct step, p99 <= 2"),
-    # Set when ldp ran in Python; against the compiled ldp the ratio is printed beside it (no target).
-    "cvxpy": ("controller.ratio_cvxpy_ldp_python_median", 10.0, "cvxpy / ldp (Python) step, median <= 10"),
-    "cosim": ("cosim.ratio_ldp_floor", 2.5, "co-simulation / pythonfmu floor, per step <= 2.5"),
-}
-
 EXTRA_BENCHMARKS: dict = {}  # name -> function(BenchContext) -> {"figures": dict, "rows": list}
-SWEEP_TARGET = 1.7  # issue 9: 2 local workers >= 1.7x the throughput of 1 on this 2-core machine
+SWEEP_TARGET = 1.7  # 2 local workers >= 1.7x the throughput of 1 on this 2-core machine
 
 SWEEP_SPEC = """stop_time = {stop_time}
 timeout = 300
@@ -53,39 +50,6 @@ timeout = 300
 "controller.technique" = ["tech1", "variable"]
 reference = [{{kind = "square"}}, {{kind = "sine"}}]
 """
-
-
-def stats(times_us) -> dict:
-    import numpy as np  # here and below: `twolink --help` and every other command stay free of it
-
-    times = np.asarray(times_us, dtype=float)
-    return {"median_us": float(np.median(times)), "p99_us": float(np.percentile(times, 99)), "samples": len(times)}
-
-
-# Per-call and per-loop times are the thread's CPU time: on a shared machine, time spent descheduled
-# (a 4 ms quantum under load) would otherwise make every p99. Everything timed runs in this thread.
-CLOCK = time.thread_time
-
-
-def sample(call, repeats: int, warmup: int = 20) -> list:
-    """CPU times of `repeats` calls of `call()`, us."""
-    for _ in range(warmup):
-        call()
-    clock, times = CLOCK, []
-    for _ in range(repeats):
-        start = clock()
-        call()
-        times.append((clock() - start) * 1e6)
-    return times
-
-
-def interleaved(calls: dict, repeats: int, rounds: int) -> dict:
-    """Every call sampled in turn, `rounds` times."""
-    samples = {name: [] for name in calls}
-    for _ in range(rounds):
-        for name, call in calls.items():
-            samples[name] += sample(call, max(1, repeats // rounds))
-    return samples
 
 
 class BenchContext:
@@ -104,32 +68,21 @@ class BenchContext:
 # ---------------------------------------------------------------- plant
 
 def bench_plant(ctx: BenchContext) -> dict:
-    from plant_fmu import native
+    from plant_fmu.native import setting as native_setting
     from plant_fmu.plant import Plant, PlantSettings
 
     def stepper(compiled: bool):
-        plant = Plant(settings=PlantSettings.from_state((0.5, 0.0, -0.3, 0.0)))
-        if not compiled:
-            plant.integrator = type(plant.integrator)(plant.integrator.qdd, "rk8", 1)
-        elif ctx.native_library:
-            plant.integrator = type(plant.integrator)(plant.integrator.qdd, "rk8", 1, plant.coefficients,
-                                                      native.load(ctx.native_library))
+        with native_setting(str(ctx.native_library) if compiled and ctx.native_library else "0"):
+            plant = Plant(settings=PlantSettings.from_state((0.5, 0.0, -0.3, 0.0)))
         torques = itertools.cycle([(150.0 * math.sin(0.01 * k), -80.0 * math.cos(0.013 * k)) for k in range(1000)])
-        return lambda: plant.step(*next(torques), 0.01)
+        return lambda: plant.step(*next(torques), 0.01), plant.integrator.native
 
+    (python, _), (compiled, native) = stepper(False), stepper(True)
     repeats = 4000 if ctx.quick else 20000
-    hot = interleaved({"python": stepper(False), "compiled": stepper(True)}, repeats, ctx.rounds)
-    in_loop = {"python": [], "compiled": []}
-    for _ in range(ctx.rounds):
-        for name in in_loop:
-            in_loop[name] += timed_cosim(ctx.fmu_dir, {"solver": "ldp"}, STOP_TIME, native=name == "compiled",
-                                         time_plant=True)["plant_step_us"]
-    figures = {"in_process": {k: stats(v) for k, v in hot.items()},
-               "in_loop": {k: stats(v) for k, v in in_loop.items()},
-               "compiled_available": ctx.native_library is not None}
-    for where in ("in_process", "in_loop"):
-        figures[where]["ratio_compiled_python"] = (figures[where]["compiled"]["median_us"]
-                                                   / figures[where]["python"]["median_us"])
+    hot = interleaved({"python": python, "compiled": compiled}, repeats, ctx.rounds)
+    figures = {"in_process": {k: stats(v) for k, v in hot.items()}, "compiled_available": native}
+    figures["in_process"]["ratio_compiled_python"] = (figures["in_process"]["compiled"]["median_us"]
+                                                      / figures["in_process"]["python"]["median_us"])
     return figures
 
 
@@ -183,119 +136,20 @@ def bench_controller(ctx: BenchContext) -> dict:
 
 # ---------------------------------------------------------------- co-simulation and its floor
 
-FLOOR_SCRIPT = '''"""A do-nothing pythonfmu FMU with the interface of {model}: the floor of `twolink bench`."""
-from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
-
-VARIABLES = {variables!r}
-
-
-class {cls}(Fmi2Slave):
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        self.values = {{}}
-        for name, kind, causality in VARIABLES:
-            self.values[name] = 0 if kind == "Integer" else 0.0
-            options = dict(causality=getattr(Fmi2Causality, causality),
-                           getter=lambda n=name: self.values[n])
-            if causality == "input":
-                options.update(start=self.values[name], setter=lambda v, n=name: self.values.__setitem__(n, v))
-            if kind == "Integer":
-                options["variability"] = Fmi2Variability.discrete
-            self.register_variable((Integer if kind == "Integer" else Real)(name, **options))
-
-    def do_step(self, current_time, step_size):
-        return True
-'''
-
-
-def build_floor_fmus(fmu_dir: Path, out_dir: Path) -> Path:
-    """Two do-nothing pythonfmu FMUs with the inputs and outputs of the project's FMUs (unique module names)."""
-    from fmpy import read_model_description
-    from pythonfmu import FmuBuilder
-
-    from orchestrator.build import FMU_SOURCES
-
-    out_dir.mkdir(parents=True, exist_ok=True)
-    for name in FMU_SOURCES:
-        model = read_model_description(str(fmu_dir / name))
-        variables = [(v.name, v.type, v.causality) for v in model.modelVariables if v.causality in ("input", "output")]
-        cls = model.modelName  # the model name the system checks; the module name is unique
-        script = out_dir / f"bench_floor_{model.modelName.lower()}.py"
-        script.write_text(FLOOR_SCRIPT.format(model=model.modelName, variables=variables, cls=cls))
-        FmuBuilder.build_FMU(script, dest=out_dir / name)
-    return out_dir
-
-
-def floor_loop(floor_dir: Path, steps: int) -> float:
-    """CPU seconds of `steps` exchanges of the floor FMUs: the master's seven FMI calls a step, nothing else."""
-    from orchestrator.build import CONTROLLER_FMU, PLANT_FMU
-    from orchestrator.cosim.instance import FmuInstance
-    from orchestrator.studies.scenario import CONNECTIONS
-
-    step = 0.01
-    with contextlib.ExitStack() as stack:
-        fmus = {name: stack.enter_context(FmuInstance(floor_dir / file, name))
-                for name, file in (("controller", CONTROLLER_FMU), ("plant", PLANT_FMU))}
-        for fmu in fmus.values():
-            fmu.initialize()
-        blocks = {}
-        for name, fmu in fmus.items():
-            outputs = [v for v in fmu.description.modelVariables if v.causality == "output"]
-            blocks[name] = [fmu.block([v.valueReference for v in outputs if v.type == kind], kind)
-                            for kind in ("Real", "Integer") if any(v.type == kind for v in outputs)]
-        inputs = {name: fmu.block([fmu.variable(target.partition(".")[2]).valueReference
-                                   for _, target in CONNECTIONS if target.startswith(name + ".")])
-                  for name, fmu in fmus.items()}
-        controller, plant = fmus["controller"], fmus["plant"]
-        state, tau = [0.0] * 4, [0.0, 0.0]
-        start = CLOCK()
-        for k in range(steps):
-            t = k * step
-            inputs["controller"].set(state)
-            controller.do_step(t, step)
-            tau = blocks["controller"][0].get()[:2]
-            blocks["controller"][1].get()
-            inputs["plant"].set(tau)
-            plant.do_step(t, step)
-            state = blocks["plant"][0].get()[:4]
-        return CLOCK() - start
-
-
-def timed_cosim(fmu_dir: Path, controller: dict, stop_time: float, native: bool = True, time_plant: bool = False) -> dict:
+def timed_cosim(fmu_dir: Path, controller: dict, stop_time: float) -> dict:
     """The paper scenario through both FMUs: CPU seconds of setup and of the loop (run), the FMU's step_time_us (wall)."""
     from orchestrator.cosim.master import System
     from orchestrator.studies.scenario import check_sampling, closed_loop_system
-    from plant_fmu.native import setting as native_setting
-    from plant_fmu.plant import Plant
 
     system = closed_loop_system(fmu_dir, reference="square", controller=controller)
     check_sampling(system)
-    plant_step = Plant.step
-    try:
-        with native_setting("1" if native else "0"):
-            start = CLOCK()
-            with System(system) as running:
-                setup = CLOCK() - start
-                plant_times, compiled = [], set()
-                if time_plant:  # Plant.step of the plant FMU, which runs this process's plant_fmu (no delay compensation)
-                    clock = CLOCK
-
-                    def timed_step(self, *args):
-                        compiled.add(getattr(self.integrator, "native", False))
-                        begin = clock()
-                        result = plant_step(self, *args)
-                        plant_times.append((clock() - begin) * 1e6)
-                        return result
-                    Plant.step = timed_step
-                start = CLOCK()
-                frame = running.run(stop_time)
-                loop = CLOCK() - start
-    finally:
-        Plant.step = plant_step
-    if time_plant and compiled != {native}:
-        raise RuntimeError(f"the plant FMU ran {'no' if not compiled else 'another'} step than asked (native = {native})")
-    return {"setup_s": setup, "loop_s": loop, "plant_step_us": plant_times,
-            "step_time_us": frame["controller.step_time_us"].to_numpy()[1:].tolist()}
+    start = CLOCK()
+    with System(system) as running:
+        setup = CLOCK() - start
+        start = CLOCK()
+        frame = running.run(stop_time)
+        loop = CLOCK() - start
+    return {"setup_s": setup, "loop_s": loop, "step_time_us": frame["controller.step_time_us"].to_numpy()[1:].tolist()}
 
 
 def bench_cosim(ctx: BenchContext) -> dict:
@@ -324,32 +178,81 @@ def bench_cosim(ctx: BenchContext) -> dict:
     return figures
 
 
+# ---------------------------------------------------------------- twolink simulate, end to end
+
+def child_cpu(command: list, cwd: Path) -> tuple[float, float]:
+    """Wall and CPU seconds (user + system) of `command` run to its end in a new process."""
+    import resource
+
+    before, start = resource.getrusage(resource.RUSAGE_CHILDREN), time.perf_counter()
+    subprocess.run(command, capture_output=True, check=True, cwd=cwd)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return (time.perf_counter() - start,
+            after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime)
+
+
+def simulate_command(ctx: BenchContext, stop_time: float, out: Path) -> list:
+    return [sys.executable, "-m", "orchestrator.cli", "simulate", "--fmu-dir", str(ctx.fmu_dir),
+            "--stop-time", f"{stop_time:g}", "--out", str(out)]
+
+
+def write_share(ctx: BenchContext, stop_time: float) -> dict:
+    """CPU seconds of a `stop_time` closed loop in this process (set-up and loop) and of writing its frame."""
+    from orchestrator.cosim.outputs import write_results
+    from orchestrator.studies.scenario import closed_loop_system, run_closed_loop
+
+    start = CLOCK()
+    frame = run_closed_loop(closed_loop_system(ctx.fmu_dir, reference="square"), stop_time)
+    figures = {"run_s": CLOCK() - start}
+    for suffix in ("csv", "parquet"):
+        start = CLOCK()
+        write_results(frame, ctx.scratch / f"write.{suffix}")
+        figures[f"{suffix}_s"] = CLOCK() - start
+    return figures
+
+
+def bench_end_to_end(ctx: BenchContext) -> dict:
+    """`twolink simulate` as a user runs it: the marginal CPU cost per step of a longer run, by result format."""
+    import numpy as np
+
+    short, long = (2.0, 20.0) if ctx.quick else END_TO_END_TIMES
+    steps = int(round((long - short) / 0.01))
+    cpu = {(suffix, t): [] for suffix in ("csv", "parquet") for t in (short, long)}
+    floor, shares = [], []
+    for _ in range(ctx.rounds):
+        for suffix, t in cpu:
+            cpu[suffix, t].append(child_cpu(simulate_command(ctx, t, ctx.scratch / f"e2e.{suffix}"), ctx.scratch)[1])
+        floor.append(floor_loop(ctx.floor_dir, 1000) / 1000 * 1e6)
+        shares.append(write_share(ctx, long))
+    figures = {"floor_per_step_us": float(np.median(floor)), "stop_times_s": [short, long]}
+    for suffix in ("csv", "parquet"):
+        per_step = (np.median(cpu[suffix, long]) - np.median(cpu[suffix, short])) / steps * 1e6
+        written = [share[f"{suffix}_s"] / (share["run_s"] + share[f"{suffix}_s"]) for share in shares]
+        figures[suffix] = {"per_step_us": float(per_step), "ratio_floor": float(per_step / figures["floor_per_step_us"]),
+                           "cpu_s": {f"{t:g}": cpu[suffix, t] for t in (short, long)},
+                           "write_s": float(np.median([share[f"{suffix}_s"] for share in shares])),
+                           "write_share": float(np.median(written))}
+    return figures
+
+
 # ---------------------------------------------------------------- start-up
 
 def bench_startup(ctx: BenchContext) -> dict:
     import numpy as np
 
-    out = ctx.scratch / "startup.csv"
     commands = {"python -c pass": [sys.executable, "-c", "pass"],
-                "twolink simulate --stop-time 0.1": [sys.executable, "-m", "orchestrator.cli", "simulate",
-                                                     "--fmu-dir", str(ctx.fmu_dir), "--stop-time", "0.1",
-                                                     "--out", str(out)]}
-    import resource
-
-    seconds = {name: [] for name in commands}
+                "python -c 'import pandas'": [sys.executable, "-c", "import pandas"],
+                "twolink simulate --stop-time 0.1": simulate_command(ctx, 0.1, ctx.scratch / "startup.csv")}
+    wall = {name: [] for name in commands}
     cpu = {name: [] for name in commands}
     for _ in range(ctx.rounds):
         for name, command in commands.items():
-            before, start = resource.getrusage(resource.RUSAGE_CHILDREN), time.perf_counter()
-            subprocess.run(command, capture_output=True, check=True, cwd=ctx.scratch)
-            after = resource.getrusage(resource.RUSAGE_CHILDREN)
-            seconds[name].append(time.perf_counter() - start)
-            cpu[name].append(after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime)
+            seconds, cpu_seconds = child_cpu(command, ctx.scratch)
+            wall[name].append(seconds)
+            cpu[name].append(cpu_seconds)
     return {name: {"median_s": float(np.median(v)), "cpu_s": float(np.median(cpu[name])), "rounds": v}
-            for name, v in seconds.items()}
+            for name, v in wall.items()}
 
-
-# ---------------------------------------------------------------- report
 
 # ---------------------------------------------------------------- sweep
 
@@ -391,53 +294,45 @@ def bench_sweep(ctx: BenchContext) -> dict:
 EXTRA_BENCHMARKS["sweep"] = bench_sweep
 
 
-def figure(figures: dict, key: str):
-    value = figures
-    for part in key.split("."):
-        value = value[part]
-    return value
-
-
-def verdicts(figures: dict) -> dict:
-    return {name: {"value": figure(figures, key), "limit": limit, "met": bool(figure(figures, key) <= limit), "what": what}
-            for name, (key, limit, what) in TARGETS.items()}
-
-
 def table(figures: dict, targets: dict, extra_rows=()) -> str:
     """The README's speed table."""
-    p, c, s, u = figures["plant"], figures["controller"], figures["cosim"], figures["startup"]
+    p, c, s, e, u = (figures[name] for name in ("plant", "controller", "cosim", "end_to_end", "startup"))
     f = s["fmu_step_time_us"]
-
-    def met(name):
-        t = targets[name]
-        return f"{t['value']:.2f}: {'met' if t['met'] else '**not met**'}"
-
+    simulate, python, pandas = (u[name] for name in ("twolink simulate --stop-time 0.1", "python -c pass",
+                                                     "python -c 'import pandas'"))
     rows = [
-        ("plant step (rk8, 10 ms: `Plant.step` in the plant FMU) inside the co-simulation loop, compiled / Python",
-         f"{p['in_loop']['compiled']['median_us']:.1f} / {p['in_loop']['python']['median_us']:.1f} us "
-         f"(in-process: {p['in_process']['compiled']['median_us']:.1f} / {p['in_process']['python']['median_us']:.1f} us)",
-         f"<= 1/3: {met('plant')}"),
+        ("plant step (rk8, 10 ms: `Plant.step`, in-process), compiled / Python",
+         f"{p['in_process']['compiled']['median_us']:.1f} / {p['in_process']['python']['median_us']:.1f} us",
+         f"<= 1/3: {met(targets['plant'])}"),
         ("controller step `ldp` (compiled, as in the FMU) / DAQP-direct floor (median)",
          f"{c['ldp']['median_us']:.1f} / {c['daqp']['median_us']:.1f} us (`ldp` in Python: "
-         f"{c['ldp_python']['median_us']:.1f} us)", f"<= 1.5: {met('controller_median')}"),
+         f"{c['ldp_python']['median_us']:.1f} us)", f"<= 1.5: {met(targets['controller_median'])}"),
         ("controller step `ldp` (compiled) / DAQP-direct floor (p99)",
          f"{c['ldp']['p99_us']:.0f} / {c['daqp']['p99_us']:.0f} us (Python: {c['ldp_python']['p99_us']:.0f} us)",
-         f"<= 2: {met('controller_p99')}"),
+         f"<= 2: {met(targets['controller_p99'])}"),
         ("controller step `cvxpy` (parametric fast path) / `ldp` in Python (median)",
          f"{c['cvxpy']['median_us']:.0f} us (p99 {c['cvxpy']['p99_us']:.0f}); {c['ratio_cvxpy_ldp_median']:.0f}x "
-         "the compiled `ldp`", f"<= 10: {met('cvxpy')}"),
+         "the compiled `ldp`", f"<= 10: {met(targets['cvxpy'])}"),
         ("controller step inside the loop (the FMU's `step_time_us`, wall), `ldp` / `daqp` (median; p99)",
          f"{f['ldp']['median_us']:.1f} / {f['daqp']['median_us']:.1f} us; {f['ldp']['p99_us']:.0f} / "
          f"{f['daqp']['p99_us']:.0f} us", f"{f['ldp']['median_us'] / f['daqp']['median_us']:.2f}; "
          f"{f['ldp']['p99_us'] / f['daqp']['p99_us']:.2f}"),
-        ("paper scenario through both FMUs, `ldp`, per step / pythonfmu floor",
+        ("paper scenario's loop through both FMUs, `ldp`, per step / pythonfmu floor",
          f"{s['ldp']['per_step_us']:.0f} / {s['floor']['per_step_us']:.0f} us; "
-         f"{s['ldp']['real_time_factor']:.0f}x real time with set-up", f"<= 2.5: {met('cosim')}"),
+         f"{s['ldp']['real_time_factor']:.0f}x real time with set-up", f"<= 2.5: {met(targets['cosim'])}"),
         ("same, `cvxpy`, per step / pythonfmu floor",
          f"{s['cvxpy']['per_step_us']:.0f} us ({s['ratio_cvxpy_floor']:.1f}x the floor)", "-"),
-        ("start-up: `twolink simulate --stop-time 0.1` / `python -c pass`",
-         f"{u['twolink simulate --stop-time 0.1']['median_s']:.2f} / {u['python -c pass']['median_s']:.2f} s wall "
-         f"({u['twolink simulate --stop-time 0.1']['cpu_s']:.2f} / {u['python -c pass']['cpu_s']:.2f} s CPU)", "-"),
+        (f"`twolink simulate --out r.csv` end to end, per step ({e['stop_times_s'][1]:g} s against "
+         f"{e['stop_times_s'][0]:g} s, CPU) / pythonfmu floor",
+         f"{e['csv']['per_step_us']:.0f} / {e['floor_per_step_us']:.0f} us", f"<= 1.5: {met(targets['simulate_csv'])}"),
+        ("same, `--out r.parquet`", f"{e['parquet']['per_step_us']:.0f} / {e['floor_per_step_us']:.0f} us",
+         f"<= 1.3: {met(targets['simulate_parquet'])}"),
+        (f"writing the result of a {e['stop_times_s'][1]:g} s run / the run (CPU), CSV; Parquet",
+         f"{e['csv']['write_s']:.2f} s; {e['parquet']['write_s']:.2f} s",
+         f"<= 0.10: {met(targets['csv_write'])}; {e['parquet']['write_share']:.2f}"),
+        ("start-up: `twolink simulate --stop-time 0.1` / `python -c pass` / `python -c 'import pandas'`",
+         f"{simulate['median_s']:.2f} / {python['median_s']:.2f} / {pandas['median_s']:.2f} s wall "
+         f"({simulate['cpu_s']:.2f} / {python['cpu_s']:.2f} / {pandas['cpu_s']:.2f} s CPU)", "-"),
     ] + list(extra_rows)
     lines = ["| what | figure | target (ratio in the same run) |", "| --- | --- | --- |"]
     lines += [f"| {a} | {b} | {t} |" for a, b, t in rows]
@@ -456,7 +351,8 @@ def environment() -> dict:
             "python": platform.python_version(), "platform": platform.platform(), "versions": versions}
 
 
-BENCHMARKS = {"plant": bench_plant, "controller": bench_controller, "cosim": bench_cosim, "startup": bench_startup}
+BENCHMARKS = {"plant": bench_plant, "controller": bench_controller, "cosim": bench_cosim,
+              "end_to_end": bench_end_to_end, "startup": bench_startup}
 
 
 def run_bench(rounds: int = 5, quick: bool = False, progress=print) -> dict:

@@ -1,0 +1,45 @@
+"""Timing for the benchmarks: CPU-time samples of repeated calls, interleaved in rounds so that machine noise
+hits a figure and its floor alike; their medians and p99."""
+from __future__ import annotations
+
+import time
+
+# Per-call and per-loop times are the thread's CPU time: on a shared machine, time spent descheduled
+# (a 4 ms quantum under load) would otherwise make every p99. Everything timed runs in this thread.
+CLOCK = time.thread_time
+
+
+def stats(times_us) -> dict:
+    import numpy as np  # here and below: `twolink --help` and every other command stay free of it
+
+    times = np.asarray(times_us, dtype=float)
+    return {"median_us": float(np.median(times)), "p99_us": float(np.percentile(times, 99)), "samples": len(times)}
+
+
+def sample(call, repeats: int, warmup: int = 20) -> list:
+    """CPU times of `repeats` calls of `call()`, us."""
+    for _ in range(warmup):
+        call()
+    clock, times = CLOCK, []
+    for _ in range(repeats):
+        start = clock()
+        call()
+        times.append((clock() - start) * 1e6)
+    return times
+
+
+def interleaved(calls: dict, repeats: int, rounds: int = 5) -> dict:
+    """Every call sampled in turn, `rounds` times: {name: repeats CPU times, us}."""
+    samples = {name: [] for name in calls}
+    for _ in range(rounds):
+        for name, call in calls.items():
+            samples[name] += sample(call, max(1, repeats // rounds))
+    return samples
+
+
+def report(samples: dict, unit: str = "us") -> None:
+    """A line per call: median and p99."""
+    for name, times in samples.items():
+        figures = stats(times)
+        print(f"  {name:<28} median {figures['median_us']:9.1f} {unit}   p99 {figures['p99_us']:9.1f} {unit}"
+              f"   ({figures['samples']} samples)")
