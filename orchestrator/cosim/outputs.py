@@ -45,8 +45,8 @@ REFUSED_KINDS = {stat.S_IFBLK: "block device", stat.S_IFSOCK: "socket"}
 
 
 def _target(path: Path) -> Path:
-    """Where writing to `path` lands: a symlink's final target (the link itself is kept), else `path`."""
-    return Path(os.path.realpath(path))
+    """Where writing to `path` lands: a symlink's final target (the link itself is kept), else `path` as given."""
+    return Path(os.path.realpath(path)) if os.path.islink(path) else Path(path)
 
 
 def _kind(path: Path) -> int | None:
