@@ -60,7 +60,7 @@ class Component:
         its declarations (range, cross-setting rules such as ``N2 >= N1``) before the FMU is loaded.
     parameters : dict
         Values set before initialization, by FMI variable name (``{"lambda": 1e-3, "tau_max[1]": 150.0}``):
-        parameters, or inputs' start values. A value must fit the variable's FMI type without conversion
+        parameters, or the start values of inputs no connection sets. A value must fit the variable's FMI type without conversion
         (a JSON ``2.0`` is no Integer, ``"1"`` no Real; true/false for a Boolean). Default: none, the
         FMU's own start values.
     """
@@ -98,7 +98,7 @@ class SystemDescription:
         input to the output's value. Both ends Real, or both Integer; each input connected once; an input
         left unconnected keeps its start value. Default: none.
     step : float
-        The communication step in s, > 0 (default 0.01). It must divide the controller's sampling time
+        The communication step in s, >= 1e-9 (a nanosecond; default 0.01). It must divide the controller's sampling time
         ``Ts`` when a controller is in the system.
     master : str
         How the master orders a communication step: ``"gauss-seidel"`` (default) steps the components one
