@@ -1,4 +1,5 @@
-"""Writing results without leaving half-written files behind, checked before the run, with the user's umask."""
+"""Writing results without leaving half-written files behind, checked before the run, with the user's umask,
+never over what is not a regular file (a FIFO or device is written through, a symlink's target written)."""
 from __future__ import annotations
 
 import io
@@ -10,10 +11,12 @@ import stat
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
-
-import pandas as pd
+from typing import TYPE_CHECKING
 
 from orchestrator.errors import UserError
+
+if TYPE_CHECKING:  # the frame's type only: export-ssp, bench and plot-sweep write their files without pandas
+    import pandas as pd
 
 # Every result file this process has put in place, in order (the CLI reports them on an interrupt).
 WRITTEN: list[Path] = []
