@@ -108,3 +108,12 @@ def test_bench(tmp_path, temp_dir):
     assert stderr.startswith("building the FMUs")
     assert_one_line(status, stderr, signal.SIGTERM, "nothing written")
     assert list(tmp_path.iterdir()) == [temp_dir] and list(temp_dir.iterdir()) == []
+
+
+def test_sweep_keeps_its_own_handler(fmu_dir, tmp_path, temp_dir):
+    spec = Path(__file__).parents[2] / "examples" / "sweep-small.toml"
+    first_point = lambda pid, tmp_path: (tmp_path / "out" / "results.csv").is_file()  # noqa: E731
+    status, stdout, stderr = signalled(["sweep", str(spec), "--out", "out", "--fmu-dir", str(fmu_dir),
+                                        "--workers", "1"], first_point, signal.SIGTERM, tmp_path, temp_dir)
+    assert status == 130 and "Traceback" not in stderr, stderr
+    assert stderr.strip().splitlines()[-1].startswith("twolink sweep: interrupted; the finished points are in")
