@@ -15,11 +15,12 @@ from pathlib import Path
 
 import pytest
 import scipy
-from helpers import HostedFmu
+from helpers import Bound, HostedFmu
 
 from orchestrator.build import CONTROLLER_FMU, PLANT_FMU
 from orchestrator.host_env import format_host_environment, host_environment
 from plant_fmu.plant import Plant, PlantSettings
+
 
 STEP = 0.01
 STATE = ["q[1]", "qd[1]", "q[2]", "qd[2]"]
@@ -116,7 +117,10 @@ def test_controller_in_c_host_equals_in_process_controller(fmu_dir, host_binary,
     result, rows = controller.run(3, ["tau[1]", "tau[2]"], inputs)
     assert result.returncode == 0, result.stderr
     in_process = core.FlMpcController()
+    bound = Bound(in_process)  # the FMU may run the compiled step, here the Python one: their round-off bound
     for row in rows[1:]:
         expected = in_process.step(x, reference).tau
         assert abs(row["tau[1]"]) <= 200 and abs(row["tau[2]"]) <= 100
-        assert (row["tau[1]"], row["tau[2]"]) == pytest.approx(expected, abs=1e-9), f"t = {row['time']}"
+        moves = bound.moves()
+        for got, value in zip((row["tau[1]"], row["tau[2]"]), expected):
+            assert abs(got - value) <= bound.of("tau", value, moves), f"t = {row['time']}"
