@@ -63,7 +63,7 @@ def check_result_size(rows: int, columns: int, stop_time: float):
     if available is not None and size > available // 2:
         raise UserError(f"stop time {stop_time:g} s: the result would hold {rows:,} rows x {columns} columns "
                         f"({size / 2**30:.3g} GiB), more than half the memory available ({available / 2**30:.3g} "
-                        "GiB): record fewer rows (--record-every N) or run shorter")
+                        "GiB): record fewer rows (record_every, --record-every N) or run shorter")
 
 
 def result_columns(system: SystemDescription) -> int:
