@@ -69,7 +69,7 @@ class Result(NamedTuple):
         return Path(path)
 
 
-def build_fmus(out_dir: PathLike = "fmus", compiled: bool = True) -> list[Path]:
+def build_fmus(out_dir: PathLike = "fmus", compiled: bool = True, standalone: bool = False) -> list[Path]:
     """Build both FMUs, ``TwoLinkPlant.fmu`` and ``FLMPCController.fmu``, as ``twolink build`` does.
 
     Parameters
@@ -80,6 +80,8 @@ def build_fmus(out_dir: PathLike = "fmus", compiled: bool = True) -> list[Path]:
         Bundle the compiled steps (default): without a C compiler they are left out with a
         ``NoCompilerWarning``; C that does not compile raises ``NativeBuildError``. False: the FMUs
         run the Python steps (``twolink build --python-steps``).
+    standalone : bool, optional
+        The C-only twins (``twolink build --standalone``): no Python inside, linux64 and win64 binaries.
 
     Returns
     -------
@@ -93,7 +95,7 @@ def build_fmus(out_dir: PathLike = "fmus", compiled: bool = True) -> list[Path]:
     >>> sorted(path.name for path in build_fmus(tempfile.mkdtemp()))  # doctest: +SKIP
     ['FLMPCController.fmu', 'TwoLinkPlant.fmu']
     """
-    return _build_fmus(Path(out_dir), compiled)
+    return _build_fmus(Path(out_dir), compiled, standalone=standalone)
 
 
 def _description(system: SystemDescription | PathLike | None, fmu_dir: PathLike, reference: str, master: str,
