@@ -14,9 +14,11 @@ import tempfile
 import time
 from pathlib import Path
 
-from orchestrator.bench.suite import CLOCK, STOP_TIME, floor_loop, stats, timed_cosim
+from orchestrator.bench.floors import floor_loop
+from orchestrator.bench.timing import CLOCK, STOP_TIME, stats, timed_cosim
 
 STEP = 0.01
+STANDALONE_TARGET = 2.0  # `simulate` end to end through the standalone FMUs / the C floor, per step
 
 
 def _simulate_end_to_end(fmu_dir: Path, out: Path) -> float:

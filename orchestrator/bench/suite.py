@@ -33,9 +33,8 @@ from pathlib import Path
 
 from orchestrator.bench.floors import build_floor_fmus, floor_loop
 from orchestrator.bench.targets import met, verdicts
-from orchestrator.bench.timing import CLOCK, interleaved, stats
+from orchestrator.bench.timing import CLOCK, STOP_TIME, interleaved, stats, timed_cosim
 
-STOP_TIME = 10.0
 END_TO_END_TIMES = (20.0, 200.0)  # s: the marginal cost per step is their difference
 STATE = ("plant.q[1]", "plant.qd[1]", "plant.q[2]", "plant.qd[2]")
 VERSIONS = ("numpy", "pythonfmu", "fmpy", "cvxpy", "daqp", "pandas")
@@ -135,22 +134,6 @@ def bench_controller(ctx: BenchContext) -> dict:
 
 
 # ---------------------------------------------------------------- co-simulation and its floor
-
-def timed_cosim(fmu_dir: Path, controller: dict, stop_time: float) -> dict:
-    """The paper scenario through both FMUs: CPU seconds of setup and of the loop (run), the FMU's step_time_us (wall)."""
-    from orchestrator.cosim.master import System
-    from orchestrator.studies.scenario import check_sampling, closed_loop_system
-
-    system = closed_loop_system(fmu_dir, reference="square", controller=controller)
-    check_sampling(system)
-    start = CLOCK()
-    with System(system) as running:
-        setup = CLOCK() - start
-        start = CLOCK()
-        frame = running.run(stop_time)
-        loop = CLOCK() - start
-    return {"setup_s": setup, "loop_s": loop, "step_time_us": frame["controller.step_time_us"].to_numpy()[1:].tolist()}
-
 
 def bench_cosim(ctx: BenchContext) -> dict:
     import numpy as np
@@ -308,6 +291,25 @@ def bench_sweep(ctx: BenchContext) -> dict:
 
 
 EXTRA_BENCHMARKS["sweep"] = bench_sweep
+
+
+def bench_standalone_fmus(ctx: BenchContext) -> dict:
+    from orchestrator.bench.standalone import STANDALONE_TARGET, bench_standalone
+
+    figures = bench_standalone(ctx.rounds, ctx.scratch / "standalone")
+    ratio = figures["ratio_simulate_floor"]
+    rows = [("standalone FMUs: the paper scenario's loop / C floor (two do-nothing C FMUs, same glue), per step",
+             f"{figures['loop']['per_step_us']:.1f} / {figures['floor']['per_step_us"]:.1f} us",
+             f"{figures['ratio_loop_floor']:.2f}"),
+            ("standalone FMUs: `simulate` end to end with its CSV (the API, in-process) / C floor, per step",
+             f"{figures['simulate']['per_step_us']:.0f} / {figures['floor']['per_step_us']:.1f} us",
+             f"<= {STANDALONE_TARGET:g}: {ratio:.2f}: {'met' if ratio <= STANDALONE_TARGET else '**not met**'}"),
+            ("standalone FMUs under libcosim (SSP, Jacobi), wall", f"{figures['libcosim']['real_time_factor']:.0f}x "
+             "real time", "-")]
+    return {"figures": figures, "rows": rows}
+
+
+EXTRA_BENCHMARKS["standalone"] = bench_standalone_fmus
 
 
 def table(figures: dict, targets: dict, extra_rows=()) -> str:

@@ -3,10 +3,12 @@ hits a figure and its floor alike; their medians and p99."""
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 # Per-call and per-loop times are the thread's CPU time: on a shared machine, time spent descheduled
 # (a 4 ms quantum under load) would otherwise make every p99. Everything timed runs in this thread.
 CLOCK = time.thread_time
+STOP_TIME = 10.0  # s: the paper scenario's runs
 
 
 def stats(times_us) -> dict:
@@ -43,3 +45,19 @@ def report(samples: dict, unit: str = "us") -> None:
         figures = stats(times)
         print(f"  {name:<28} median {figures['median_us']:9.1f} {unit}   p99 {figures['p99_us']:9.1f} {unit}"
               f"   ({figures['samples']} samples)")
+
+
+def timed_cosim(fmu_dir: Path, controller: dict, stop_time: float) -> dict:
+    """The paper scenario through both FMUs: CPU seconds of setup and of the loop (run), the FMU's step_time_us (wall)."""
+    from orchestrator.cosim.master import System
+    from orchestrator.studies.scenario import check_sampling, closed_loop_system
+
+    system = closed_loop_system(fmu_dir, reference="square", controller=controller)
+    check_sampling(system)
+    start = CLOCK()
+    with System(system) as running:
+        setup = CLOCK() - start
+        start = CLOCK()
+        frame = running.run(stop_time)
+        loop = CLOCK() - start
+    return {"setup_s": setup, "loop_s": loop, "step_time_us": frame["controller.step_time_us"].to_numpy()[1:].tolist()}
