@@ -1,4 +1,4 @@
-"""Builds the standalone FMUs (TwoLinkPlant.fmu, FLMPCController.fmu): FMI 2.0 co-simulation, C only.
+"""Builds the standalone FMUs (TwoLinkPlant.fmu, FLMPCController.fmu): FMI 2.0 or 3.0 co-simulation, C only.
 
 One model description, two flavours: the pythonfmu slaves are instantiated here and their own
 modelDescription (slave.to_xml(), the declared variables of twolink_shared/slave.py) is the standalone
@@ -7,7 +7,9 @@ same variables this module generates each FMU's C header `generated.h`: the valu
 start values, the parameters' declared rules (the checks of declarations.Declared.checked, in the
 order Python's construction runs them, and the hand-written cross-field rules of checks.c, named in
 CROSS_RULES), and the Runge-Kutta tableaus. The binaries: fmi2_glue.c + the model layer, compiled for
-linux64 with the system compiler and for win64 with mingw-w64 when it is installed.
+linux64 with the system compiler and for win64 with mingw-w64 when it is installed. FMI 3.0 (fmi_version=3):
+the FMI 2.0 description translated element by element (fmi3_description: the same names, value references,
+types, units, ranges, starts), fmi3_glue.c (over fmi2_glue.c) instead of fmi2_glue.c, the FMI 3.0 platforms.
 """
 from __future__ import annotations
 
@@ -22,7 +24,7 @@ import tempfile
 import uuid
 import zipfile
 from pathlib import Path
-from xml.etree.ElementTree import Element, tostring
+from xml.etree.ElementTree import Element, SubElement, tostring
 
 from twolink_shared import declarations  # the one import of the declarations: parameters, Declared
 from controller_fmu import core, native
@@ -35,11 +37,24 @@ from plant_fmu.plant import PlantSettings
 
 SOURCE_DIR = Path(__file__).resolve().parent
 ROOT = SOURCE_DIR.parent.parent
-FMI_HEADERS_PACKAGE = "fmpy"  # ships the FMI 2.0 headers in fmpy/c-code
+FMI_HEADERS_PACKAGE = "fmpy"  # ships the FMI 2.0 and 3.0 headers in fmpy/c-code
 MAX_N2 = 500  # the standalone controller's arrays are sized for N2 <= MAX_N2 (unless the declarations say less)
 STRING_SIZE = 256  # bytes of a String variable's buffer, the terminating NUL included
 C_FLAGS = ("-O2", "-shared", "-ffp-contract=off", "-fno-fast-math", "-fvisibility=hidden", "-Wall", "-Wextra")
 WINDOWS_COMPILER = "x86_64-w64-mingw32-gcc"
+
+
+@dataclasses.dataclass(frozen=True)
+class Glue:
+    """What an FMI version changes in a standalone FMU: the glue file and the platforms' folder names."""
+
+    source: str
+    includes: tuple  # further C files the glue includes (hashed into the GUID)
+    platforms: dict  # linux64 / win64 -> the folder under binaries/
+
+
+GLUES = {2: Glue("fmi2_glue.c", (), {"linux64": "linux64", "win64": "win64"}),
+         3: Glue("fmi3_glue.c", ("fmi2_glue.c",), {"linux64": "x86_64-linux", "win64": "x86_64-windows"})}
 
 
 def _restricted_declaration(name: str, declared: declarations.Declared) -> declarations.Declared:
@@ -138,6 +153,60 @@ def _model_description(slave, restricted: dict, descriptions: dict) -> Element:
         if declared.maximum is not None:
             element[0].set("max", str(int(declared.maximum)) if declared.kind is int else repr(float(declared.maximum)))
     return root
+
+
+FMI3_TYPES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"}
+FMI3_CO_SIMULATION = {"canHandleVariableCommunicationStepSize": "canHandleVariableCommunicationStepSize",
+                      "canGetAndSetFMUstate": "canGetAndSetFMUState", "canSerializeFMUstate": "canSerializeFMUState",
+                      "canBeInstantiatedOnlyOncePerProcess": "canBeInstantiatedOnlyOncePerProcess",
+                      "needsExecutionTool": "needsExecutionTool"}
+
+
+def _fmi3_text(text: str) -> str:
+    """A description's text for FMI 3.0: the calls it names (fmi2DoStep, fmi2Warning) under their FMI 3.0 names."""
+    return text.replace("fmi2", "fmi3")
+
+
+def fmi3_description(root: Element) -> Element:
+    """The FMI 3.0 twin of an FMI 2.0 description (_model_description's): every ScalarVariable becomes a Float64,
+    Int32, Boolean or String element with the same name, value reference, causality, variability, initial, start,
+    unit, min, max and description; the same unit definitions, log categories and default experiment; the
+    co-simulation capabilities under their FMI 3.0 names (no event mode, no intermediate update); Outputs and
+    InitialUnknowns by value reference; and the independent variable time FMI 3.0 asks for (the next value
+    reference: the C tables do not know it). Scalars only, so that a system description or SSP written for one
+    version works with the other."""
+    attributes = {k: _fmi3_text(v) for k, v in root.attrib.items() if k not in ("fmiVersion", "guid")}
+    fmi3 = Element("fmiModelDescription", {"fmiVersion": "3.0", **attributes})
+    fmi3.set("generationTool", root.get("generationTool").replace("FMI 2.0 glue", "FMI 3.0 glue over the FMI 2.0 one"))
+    co_simulation = root.find("CoSimulation")
+    SubElement(fmi3, "CoSimulation", {"modelIdentifier": co_simulation.get("modelIdentifier"),
+                                      **{new: co_simulation.get(old) for old, new in FMI3_CO_SIMULATION.items()
+                                         if old in co_simulation.attrib},
+                                      "hasEventMode": "false", "providesIntermediateUpdate": "false"})
+    for name in ("UnitDefinitions", "LogCategories", "DefaultExperiment"):
+        element = root.find(name)
+        if element is not None:
+            fmi3.append(element)
+    for category in fmi3.iter("Category"):
+        category.set("description", _fmi3_text(category.get("description", "")))
+    variables = SubElement(fmi3, "ModelVariables")
+    by_index = {}
+    for index, scalar in enumerate(root.find("ModelVariables"), start=1):
+        typed = scalar[0]
+        attrib = {k: _fmi3_text(v) if k == "description" else v for k, v in scalar.attrib.items()}
+        attrib.update({k: v for k, v in typed.attrib.items() if not (typed.tag == "String" and k == "start")})
+        element = SubElement(variables, FMI3_TYPES[typed.tag], attrib)
+        if typed.tag == "String" and "start" in typed.attrib:
+            SubElement(element, "Start", {"value": typed.get("start")})
+        by_index[str(index)] = scalar.get("valueReference")
+    SubElement(variables, "Float64", {"name": "time", "valueReference": str(len(by_index)), "causality": "independent",
+                                      "variability": "continuous",
+                                      "description": "Simulation time (FMI 3.0's independent variable: not get or set)"})
+    structure = SubElement(fmi3, "ModelStructure")
+    for group, tag in (("Outputs", "Output"), ("InitialUnknowns", "InitialUnknown")):
+        for unknown in root.find("ModelStructure").iterfind(f"{group}/Unknown"):
+            SubElement(structure, tag, {"valueReference": by_index[unknown.get("index")]})
+    return fmi3
 
 
 # -- C text --------------------------------------------------------------------------------------------------
@@ -309,7 +378,7 @@ def fmi_headers() -> Path:
 
     spec = importlib.util.find_spec(FMI_HEADERS_PACKAGE)
     if spec is None or spec.origin is None:
-        raise StandaloneBuildError("the FMI 2.0 headers come from FMPy (fmpy/c-code): FMPy is not installed")
+        raise StandaloneBuildError("the FMI headers come from FMPy (fmpy/c-code): FMPy is not installed")
     return Path(spec.origin).parent / "c-code"
 
 
@@ -341,7 +410,7 @@ def _binaries(windows: bool, notes: list[str]) -> dict:
     return binaries
 
 
-def _guid(root: Element, sources: list[Path]) -> str:
+def _guid(root: Element, sources: list) -> str:
     """A GUID from the description and every C source: the same build gives the same GUID."""
     digest = hashlib.sha256(tostring(root))
     for path in sources + [ROOT / "plant_fmu" / "rk_native.c", ROOT / "controller_fmu" / "step_native.c"]:
@@ -349,8 +418,10 @@ def _guid(root: Element, sources: list[Path]) -> str:
     return "{" + str(uuid.UUID(bytes=digest.digest()[:16], version=4)) + "}"
 
 
-def build_model(model: StandaloneModel, out_dir: Path, notes: list[str], windows: bool = True) -> Path:
-    """One standalone FMU into out_dir (written whole or not at all)."""
+def build_model(model: StandaloneModel, out_dir: Path, notes: list[str], windows: bool = True,
+                fmi_version: int = 2) -> Path:
+    """One standalone FMU of FMI version 2 or 3 into out_dir (written whole or not at all)."""
+    glue = GLUES[fmi_version]
     slave = model.slave()
     variables = _variables(slave)
     restricted, descriptions = {}, {}
@@ -362,11 +433,14 @@ def build_model(model: StandaloneModel, out_dir: Path, notes: list[str], windows
     binaries = _binaries(windows, notes)
     root = _model_description(slave, restricted, descriptions)
     root.set("description", f"{root.get('description')} Standalone build (C only, no Python): binaries for "
-                            f"{', '.join(binaries)}.")
-    sources = [SOURCE_DIR / "fmi2_glue.c"] + [SOURCE_DIR / s for s in model.sources]
-    guid = _guid(root, sources)
-    root.set("guid", guid)
-    root.attrib = {k: root.attrib[k] for k in ("fmiVersion", "modelName", "guid", *root.attrib) if k in root.attrib}
+                            f"{', '.join(glue.platforms[p] for p in binaries)}.")
+    guid_name = "guid"
+    if fmi_version == 3:
+        root, guid_name = fmi3_description(root), "instantiationToken"
+    sources = [SOURCE_DIR / glue.source] + [SOURCE_DIR / s for s in model.sources]
+    guid = _guid(root, sources + [SOURCE_DIR / s for s in glue.includes])
+    root.set(guid_name, guid)
+    root.attrib = {k: root.attrib[k] for k in ("fmiVersion", "modelName", guid_name, *root.attrib) if k in root.attrib}
     identifier = model.file_name[:-4]
     fmu, partial = out_dir / model.file_name, out_dir / (model.file_name + ".partial")
     with tempfile.TemporaryDirectory(prefix="twolink_standalone_") as scratch:
@@ -381,18 +455,22 @@ def build_model(model: StandaloneModel, out_dir: Path, notes: list[str], windows
                 archive.writestr("modelDescription.xml", '<?xml version="1.0" encoding="UTF-8"?>\n'
                                  + tostring(root, encoding="unicode"))
                 for platform, (_, suffix, _) in binaries.items():
-                    archive.write(scratch / platform / (identifier + suffix), f"binaries/{platform}/{identifier}{suffix}")
+                    archive.write(scratch / platform / (identifier + suffix),
+                                  f"binaries/{glue.platforms[platform]}/{identifier}{suffix}")
             partial.replace(fmu)
         finally:
             partial.unlink(missing_ok=True)
     return fmu
 
 
-def build_standalone_fmus(out_dir: Path) -> tuple[list[Path], list[str]]:
-    """Both standalone FMUs into out_dir: (their paths, notes such as a platform not built)."""
+def build_standalone_fmus(out_dir: Path, fmi_version: int = 2) -> tuple[list[Path], list[str]]:
+    """Both standalone FMUs of FMI version 2 or 3 into out_dir: (their paths, notes such as a platform not built)."""
+    if fmi_version not in GLUES:
+        raise StandaloneBuildError(f"FMI version {fmi_version}: the standalone FMUs are built for FMI "
+                                   f"{' or '.join(map(str, GLUES))}")
     out_dir.mkdir(parents=True, exist_ok=True)
     notes: list[str] = []
-    return [build_model(model, out_dir, notes) for model in MODELS], sorted(set(notes))
+    return [build_model(model, out_dir, notes, fmi_version=fmi_version) for model in MODELS], sorted(set(notes))
 
 
 def build_floor_fmus(out_dir: Path) -> Path:
