@@ -43,19 +43,23 @@ def compile_native_step(out_dir: Path) -> Path | None:
     return target
 
 
-def build_fmus(out_dir: Path, compiled: bool = True, standalone: bool = False, notes: list | None = None) -> list[Path]:
+def build_fmus(out_dir: Path, compiled: bool = True, standalone: bool = False, notes: list | None = None,
+               fmi_version: int = 2) -> list[Path]:
     """Build every FMU of the project into out_dir; returns their paths.
 
     compiled: bundle the compiled steps (the plant's Runge-Kutta step, bit-identical to the Python one, and the
     controller's) if they compile. standalone: the C-only twins instead (orchestrator/standalone/build.py; raises
-    its StandaloneBuildError without a compiler), what was not built (win64 without mingw-w64) appended to notes."""
+    its StandaloneBuildError without a compiler), what was not built (win64 without mingw-w64) appended to notes.
+    fmi_version: 2, or 3 for the standalone FMUs as FMI 3.0 co-simulation FMUs (the pythonfmu ones are FMI 2.0)."""
     if standalone:
         from orchestrator.standalone.build import build_standalone_fmus
 
-        built, skipped = build_standalone_fmus(out_dir)
+        built, skipped = build_standalone_fmus(out_dir, fmi_version)
         if notes is not None:
             notes.extend(skipped)
         return built
+    if fmi_version != 2:
+        raise ValueError("the pythonfmu FMUs are FMI 2.0 only: fmi_version=3 needs standalone=True")
     out_dir.mkdir(parents=True, exist_ok=True)
     built = []
     with tempfile.TemporaryDirectory(prefix="twolink_native_") as scratch:

@@ -11,9 +11,12 @@ def cmd_build(args) -> int:
     from orchestrator.build import build_fmus
     from orchestrator.standalone.build import StandaloneBuildError
 
+    if args.fmi_version != 2 and not args.standalone:
+        raise UserError(f"twolink build --fmi-version {args.fmi_version}: only the standalone FMUs are built for FMI 3.0 "
+                        "(add --standalone)")
     notes: list[str] = []
     try:
-        built = build_fmus(Path(args.out), standalone=args.standalone, notes=notes)
+        built = build_fmus(Path(args.out), standalone=args.standalone, notes=notes, fmi_version=args.fmi_version)
     except StandaloneBuildError as error:
         raise UserError(f"twolink build --standalone: {error}") from None
     for path in built:
@@ -64,6 +67,8 @@ def add_parsers(sub) -> None:
     p.add_argument("--out", default=str(DEFAULT_FMU_DIR), help="folder for the FMUs (default: fmus)")
     p.add_argument("--standalone", action="store_true",
                    help="the C-only twins (no Python inside; linux64, and win64 with mingw-w64) instead of pythonfmu's")
+    p.add_argument("--fmi-version", type=int, choices=(2, 3), default=2,
+                   help="FMI version of the standalone FMUs: 2 (default) or 3 (FMI 3.0 co-simulation)")
     p.set_defaults(run=cmd_build)
 
     p = sub.add_parser("validate", help="validate FMUs with FMPy; non-zero exit on any problem")
