@@ -12,19 +12,29 @@ def fmu_dir(tmp_path_factory):
     return out
 
 
-@pytest.fixture(scope="session")
-def standalone_dir(tmp_path_factory):
-    """The standalone FMUs (`twolink build --standalone`), built once per session; skipped without a C compiler."""
+def _standalone_fmus(tmp_path_factory, fmi_version: int):
     from orchestrator.standalone.build import StandaloneBuildError
 
-    out = tmp_path_factory.mktemp("standalone")
+    out = tmp_path_factory.mktemp(f"standalone{fmi_version}")
     try:
-        build_fmus(out, standalone=True)
+        build_fmus(out, standalone=True, fmi_version=fmi_version)
     except StandaloneBuildError as error:
         if "no C compiler" not in str(error):
             raise
         pytest.skip(str(error))
     return out
+
+
+@pytest.fixture(scope="session")
+def standalone_dir(tmp_path_factory):
+    """The standalone FMUs (`twolink build --standalone`), built once per session; skipped without a C compiler."""
+    return _standalone_fmus(tmp_path_factory, 2)
+
+
+@pytest.fixture(scope="session")
+def standalone3_dir(tmp_path_factory):
+    """The standalone FMUs as FMI 3.0 FMUs (`twolink build --standalone --fmi-version 3`), built once per session."""
+    return _standalone_fmus(tmp_path_factory, 3)
 
 
 @pytest.fixture(scope="session")
@@ -45,7 +55,8 @@ def lib(library_or_none):
 
 # Markers (declared in pyproject.toml, --strict-markers) from what a test needs, so that subsets are chosen by
 # marker (`-m "not fmu"`, mutmut's selection in setup.cfg) rather than by lists of files.
-FIXTURE_MARKERS = {"fmu_dir": "fmu", "standalone_dir": "fmu", "lib": "compiled", "library_or_none": "compiled"}
+FIXTURE_MARKERS = {"fmu_dir": "fmu", "standalone_dir": "fmu", "standalone3_dir": "fmu", "lib": "compiled",
+                   "library_or_none": "compiled"}
 
 
 def pytest_collection_modifyitems(config, items):

@@ -1,0 +1,274 @@
+/* A small, generic FMI 3.0 co-simulation host, fmi2_host.c's sibling (the same command line, FMI 3.0 calls):
+ * proves an FMI 3.0 FMU runs outside any Python process.
+ *
+ * usage: fmi3_host -m MODEL_IDENTIFIER -g INSTANTIATION_TOKEN -s STEP_SIZE -n STEPS -o VR[,VR...] FMU_DIR [T:VR=VALUE ...]
+ *
+ *   -o        value references of the Float64 variables printed as CSV after initialization and after every step
+ *   T:VR=V    a start value set before initialization; T is r (Float64), i (Int32), b (Boolean, 0 or 1) or s (String)
+ *
+ * Exit status: 0 on success, 1 on a usage or loading error, 2 when the FMU returns fmi3Discard, fmi3Error or
+ * fmi3Fatal, or when fmi3DoStep asks for event handling, returns early, asks to terminate or reports a last
+ * successful time other than the step's end (the message names the call and the time).
+ * Build: cc -std=c99 -Wall -I <fmpy>/c-code -o fmi3_host fmi3_host.c -ldl
+ * Windows (binaries/x86_64-windows): x86_64-w64-mingw32-gcc -std=c99 -Wall -I <fmpy>/c-code -o fmi3_host.exe fmi3_host.c
+ */
+#define _XOPEN_SOURCE 700 /* realpath, getopt */
+
+#include <limits.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#ifdef _WIN32
+#include <windows.h>
+#define PLATFORM "x86_64-windows"
+#define LIBRARY_SUFFIX ".dll"
+#define SEPARATOR "\\"
+static void *open_library(const char *path) { return (void *)LoadLibraryA(path); }
+static void *library_symbol(void *library, const char *name) { return (void *)GetProcAddress((HMODULE)library, name); }
+static const char *library_error(void) { return "LoadLibrary or GetProcAddress failed"; }
+static char *absolute_path(const char *path, char *out) { return _fullpath(out, path, PATH_MAX); }
+#else
+#include <dlfcn.h>
+#define PLATFORM "x86_64-linux"
+#define LIBRARY_SUFFIX ".so"
+#define SEPARATOR "/"
+static void *open_library(const char *path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
+static void *library_symbol(void *library, const char *name) { return dlsym(library, name); }
+static const char *library_error(void) { return dlerror(); }
+static char *absolute_path(const char *path, char *out) { return realpath(path, out); }
+#endif
+
+#include "fmi3FunctionTypes.h"
+
+#define MAX_OUTPUTS 64
+#define MAX_ASSIGNMENTS 64
+
+typedef struct {
+    fmi3InstantiateCoSimulationTYPE *Instantiate;
+    fmi3FreeInstanceTYPE *FreeInstance;
+    fmi3EnterInitializationModeTYPE *EnterInitializationMode;
+    fmi3ExitInitializationModeTYPE *ExitInitializationMode;
+    fmi3TerminateTYPE *Terminate;
+    fmi3SetFloat64TYPE *SetFloat64;
+    fmi3SetInt32TYPE *SetInt32;
+    fmi3SetBooleanTYPE *SetBoolean;
+    fmi3SetStringTYPE *SetString;
+    fmi3GetFloat64TYPE *GetFloat64;
+    fmi3DoStepTYPE *DoStep;
+} Fmi3Api;
+
+typedef struct {
+    const char *arg;  /* as given, for messages */
+    char type;        /* r, i, b or s */
+    fmi3ValueReference vr;
+    const char *text; /* the value as given */
+    double number;    /* the value for r, i, b */
+} Assignment;
+
+typedef struct {
+    const char *model_id, *token, *fmu_dir;
+    double step_size;
+    long steps;
+    fmi3ValueReference outputs[MAX_OUTPUTS];
+    size_t n_outputs;
+    Assignment assignments[MAX_ASSIGNMENTS];
+    int n_assignments;
+} Options;
+
+static const char *USAGE =
+    "usage: fmi3_host -m MODEL_IDENTIFIER -g INSTANTIATION_TOKEN -s STEP_SIZE -n STEPS -o VR[,VR...] FMU_DIR [T:VR=VALUE ...]";
+
+/* Prints "fmi3_host: <message>" and exits with status 1. */
+static void fail(const char *format, ...)
+{
+    va_list args;
+    va_start(args, format);
+    fputs("fmi3_host: ", stderr);
+    vfprintf(stderr, format, args);
+    fputc('\n', stderr);
+    va_end(args);
+    exit(1);
+}
+
+static const char *status_name(fmi3Status status)
+{
+    static const char *names[] = {"fmi3OK", "fmi3Warning", "fmi3Discard", "fmi3Error", "fmi3Fatal"};
+    return status <= fmi3Fatal ? names[status] : "an unknown status";
+}
+
+/* FMI 3.0's logger: the message is plain text, not a format. */
+static void logger(fmi3InstanceEnvironment env, fmi3Status status, fmi3String category, fmi3String message)
+{
+    (void)env;
+    fprintf(stderr, "%s %s: %s\n", status_name(status), category ? category : "", message);
+}
+
+static void *symbol(void *library, const char *name)
+{
+    void *address = library_symbol(library, name);
+    if (address == NULL)
+        fail("the FMU binary has no function %s: %s", name, library_error());
+    return address;
+}
+
+static Fmi3Api load_api(const char *fmu_dir, const char *model_id)
+{
+    char path[PATH_MAX];
+    snprintf(path, sizeof path, "%s/binaries/" PLATFORM "/%s" LIBRARY_SUFFIX, fmu_dir, model_id);
+    void *library = open_library(path);
+    if (library == NULL)
+        fail("cannot load %s: %s", path, library_error());
+    Fmi3Api api;
+    api.Instantiate = symbol(library, "fmi3InstantiateCoSimulation");
+    api.FreeInstance = symbol(library, "fmi3FreeInstance");
+    api.EnterInitializationMode = symbol(library, "fmi3EnterInitializationMode");
+    api.ExitInitializationMode = symbol(library, "fmi3ExitInitializationMode");
+    api.Terminate = symbol(library, "fmi3Terminate");
+    api.SetFloat64 = symbol(library, "fmi3SetFloat64");
+    api.SetInt32 = symbol(library, "fmi3SetInt32");
+    api.SetBoolean = symbol(library, "fmi3SetBoolean");
+    api.SetString = symbol(library, "fmi3SetString");
+    api.GetFloat64 = symbol(library, "fmi3GetFloat64");
+    api.DoStep = symbol(library, "fmi3DoStep");
+    return api;
+}
+
+/* Exits with status 2 unless status is fmi3OK or fmi3Warning; frees the instance unless fmi3Fatal. */
+static void check(const Fmi3Api *api, fmi3Status status, const char *call, double time, fmi3Instance c)
+{
+    if (status == fmi3OK || status == fmi3Warning)
+        return;
+    fprintf(stderr, "fmi3_host: %s at t = %g s returned %s\n", call, time, status_name(status));
+    if (status != fmi3Fatal)
+        api->FreeInstance(c);
+    exit(2);
+}
+
+static double parse_number(const char *text, const char *what)
+{
+    char *end;
+    double value = strtod(text, &end);
+    if (end == text || *end != '\0')
+        fail("%s: '%s' is not a number", what, text);
+    return value;
+}
+
+/* A T:VR=VALUE argument, checked before the FMU is loaded. */
+static Assignment parse_assignment(const char *arg)
+{
+    Assignment a = {.arg = arg};
+    unsigned vr;
+    int offset = 0;
+    if (sscanf(arg, "%c:%u=%n", &a.type, &vr, &offset) != 2 || offset == 0 || !strchr("ribs", a.type))
+        fail("bad assignment '%s': expected T:VR=VALUE with T one of r i b s", arg);
+    a.vr = vr;
+    a.text = arg + offset;
+    if (a.type != 's')
+        a.number = parse_number(a.text, arg);
+    return a;
+}
+
+static fmi3Status assign(const Fmi3Api *api, fmi3Instance c, const Assignment *a)
+{
+    fmi3Int32 integer = (fmi3Int32)a->number;
+    fmi3Boolean boolean = a->number != 0;
+    switch (a->type) {
+    case 'r': return api->SetFloat64(c, &a->vr, 1, &a->number, 1);
+    case 'i': return api->SetInt32(c, &a->vr, 1, &integer, 1);
+    case 'b': return api->SetBoolean(c, &a->vr, 1, &boolean, 1);
+    default: return api->SetString(c, &a->vr, 1, &a->text, 1);
+    }
+}
+
+static Options parse_options(int argc, char **argv)
+{
+    Options options = {0};
+    int flag;
+    while ((flag = getopt(argc, argv, "m:g:s:n:o:")) != -1) {
+        switch (flag) {
+        case 'm': options.model_id = optarg; break;
+        case 'g': options.token = optarg; break;
+        case 's': options.step_size = parse_number(optarg, "-s"); break;
+        case 'n': options.steps = (long)parse_number(optarg, "-n"); break;
+        case 'o':
+            for (char *item = strtok(optarg, ","); item; item = strtok(NULL, ",")) {
+                if (options.n_outputs == MAX_OUTPUTS)
+                    fail("at most %d outputs", MAX_OUTPUTS);
+                options.outputs[options.n_outputs++] = (fmi3ValueReference)parse_number(item, "-o");
+            }
+            break;
+        default: fail("%s", USAGE);
+        }
+    }
+    if (!options.model_id || !options.token || options.step_size <= 0 || options.steps < 0
+        || options.n_outputs == 0 || optind >= argc)
+        fail("%s", USAGE);
+    options.fmu_dir = argv[optind];
+    if (argc - optind - 1 > MAX_ASSIGNMENTS)
+        fail("at most %d assignments", MAX_ASSIGNMENTS);
+    for (int k = optind + 1; k < argc; k++)
+        options.assignments[options.n_assignments++] = parse_assignment(argv[k]);
+    return options;
+}
+
+static void print_row(const Fmi3Api *api, fmi3Instance c, const Options *options, double time)
+{
+    fmi3Float64 values[MAX_OUTPUTS];
+    check(api, api->GetFloat64(c, options->outputs, options->n_outputs, values, options->n_outputs),
+          "fmi3GetFloat64", time, c);
+    printf("%.17g", time);
+    for (size_t k = 0; k < options->n_outputs; k++)
+        printf(",%.17g", values[k]);
+    putchar('\n');
+}
+
+/* fmi3DoStep, its flags checked: this host handles no events, no early return, no termination request. */
+static void step(const Fmi3Api *api, fmi3Instance c, double time, double size)
+{
+    fmi3Boolean event = 1, terminate = 1, early = 1;
+    fmi3Float64 last = -1.0;
+    check(api, api->DoStep(c, time, size, 1, &event, &terminate, &early, &last), "fmi3DoStep", time, c);
+    if (event || terminate || early || last != time + size) {
+        fprintf(stderr, "fmi3_host: fmi3DoStep at t = %g s: eventHandlingNeeded %d, terminateSimulation %d, "
+                "earlyReturn %d, lastSuccessfulTime %.17g\n", time, event, terminate, early, last);
+        api->FreeInstance(c);
+        exit(2);
+    }
+}
+
+int main(int argc, char **argv)
+{
+    Options options = parse_options(argc, argv);
+    setvbuf(stdout, NULL, _IOLBF, 0); /* every row is out even if the FMU crashes the process later */
+    Fmi3Api api = load_api(options.fmu_dir, options.model_id);
+
+    char resources[PATH_MAX + 32];
+    if (absolute_path(options.fmu_dir, resources) == NULL)
+        fail("cannot resolve the FMU folder %s", options.fmu_dir);
+    strcat(resources, SEPARATOR "resources" SEPARATOR); /* FMI 3.0: a native path ending in a separator */
+    fmi3Instance c = api.Instantiate("host", options.token, resources, 0, 1, 0, 0, NULL, 0, NULL, logger, NULL);
+    if (c == NULL)
+        fail("fmi3InstantiateCoSimulation failed for %s (resources %s)", options.model_id, resources);
+
+    for (int k = 0; k < options.n_assignments; k++)
+        check(&api, assign(&api, c, &options.assignments[k]), options.assignments[k].arg, 0.0, c);
+    check(&api, api.EnterInitializationMode(c, 0, 0.0, 0.0, 0, 0.0), "fmi3EnterInitializationMode", 0.0, c);
+    check(&api, api.ExitInitializationMode(c), "fmi3ExitInitializationMode", 0.0, c);
+
+    printf("time");
+    for (size_t k = 0; k < options.n_outputs; k++)
+        printf(",vr%u", (unsigned)options.outputs[k]);
+    putchar('\n');
+    print_row(&api, c, &options, 0.0);
+    for (long k = 0; k < options.steps; k++) {
+        double time = k * options.step_size;
+        step(&api, c, time, options.step_size);
+        print_row(&api, c, &options, (k + 1) * options.step_size);
+    }
+    check(&api, api.Terminate(c), "fmi3Terminate", options.steps * options.step_size, c);
+    api.FreeInstance(c);
+    return 0;
+}
