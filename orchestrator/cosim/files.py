@@ -23,6 +23,25 @@ def checked_fmu(path: Path, model_name: str | None = None):
         raise UserError(f"FMU file {path}: unreadable modelDescription.xml ({error})") from None
     if model_name is not None and description.modelName != model_name:
         raise UserError(f"FMU file {path}: model {description.modelName!r}, expected {model_name!r}")
+    if description.coSimulation is None:
+        kinds = [kind for kind, present in (("Model Exchange", description.modelExchange),
+                                            ("Scheduled Execution", getattr(description, "scheduledExecution", None)))
+                 if present]
+        raise UserError(f"FMU file {path}: a {' and '.join(kinds) or 'non'} FMU (FMI {description.fmiVersion}): the "
+                        "master runs co-simulation FMUs only")
+    return _fmi2_type_names(description)
+
+
+FMI2_TYPE_NAMES = {"Float64": "Real", "Int32": "Integer"}  # FMI 3.0 -> 2.0; Boolean and String keep their names
+
+
+def _fmi2_type_names(description):
+    """The description with an FMI 3.0 FMU's Float64 and Int32 variables under FMI 2.0's names (Real, Integer), the
+    ones the orchestrator speaks (cosim/fmi3.py maps them back onto FMI 3.0 calls); its other types are kept, and
+    no connection, parameter or recorded output takes them."""
+    if description.fmiVersion.startswith("3"):
+        for v in description.modelVariables:
+            v.type = FMI2_TYPE_NAMES.get(v.type, v.type)
     return description
 
 

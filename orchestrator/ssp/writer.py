@@ -44,6 +44,7 @@ def write_ssp(system: SystemDescription, path: Path, stop_time: float | None = N
         raise UserError(f"master {system.master!r}: SSP tools step Jacobi-fashion; export a system with master 'jacobi'")
     if stop_time is not None and not (math.isfinite(stop_time) and stop_time > 0):
         raise UserError(f"stop time {stop_time!r}: must be a number > 0")
+    _check_fmi2_only(system)
     resources = _resource_names(system)
     ssd = _ssd(system, resources, stop_time)
     with atomic_output(path) as tmp:
@@ -53,6 +54,16 @@ def write_ssp(system: SystemDescription, path: Path, stop_time: float | None = N
             for fmu, resource in resources.items():
                 archive.write(fmu, resource)
     return Path(path)
+
+
+def _check_fmi2_only(system: SystemDescription):
+    """An SSP of FMI 3.0 components is refused: neither SSP runner at hand runs them (checked with FMPy 0.3.32 and
+    libcosimpy 0.0.6; docs/other_tools.md)."""
+    for component in system.components:
+        if system.model(component.name).fmiVersion.startswith("3"):
+            raise UserError(f"component {component.name} ({component.fmu}): an FMI 3.0 FMU; SSP export takes FMI 2.0 "
+                            "FMUs only: FMPy's SSP runner loads every FMU as FMI 2.0 and libcosim 0.0.6 crashes "
+                            "loading an FMI 3.0 one (use the FMI 2.0 build for SSP tools)")
 
 
 def _ssv_text(kind: str, value) -> str:
