@@ -1,4 +1,5 @@
-"""One FMI 2.0 co-simulation instance over FMPy, addressed by variable name, with its log kept."""
+"""One FMI 2.0 co-simulation instance over FMPy, addressed by variable name, with its log kept (FMI 3.0: fmi3.py's
+Fmu3Instance, the same interface)."""
 from __future__ import annotations
 
 import os
@@ -74,9 +75,9 @@ def extracted(path: Path) -> Path:
     return folder
 
 
-def binary_path(path: Path, unzip_dir: Path, model_identifier: str) -> Path:
-    """The FMU's shared library for this platform in `unzip_dir`, which must be there."""
-    relative = f"binaries/{fmpy.platform}/{model_identifier}{fmpy.sharedLibraryExtension}"
+def binary_path(path: Path, unzip_dir: Path, model_identifier: str, platform: str = fmpy.platform) -> Path:
+    """The FMU's shared library for this platform (its FMI version's folder name) in `unzip_dir`, which must be there."""
+    relative = f"binaries/{platform}/{model_identifier}{fmpy.sharedLibraryExtension}"
     if not (unzip_dir / relative).is_file():
         raise UserError(f"FMU file {path}: no binary for this platform ({relative} is missing)")
     return unzip_dir / relative
@@ -88,12 +89,13 @@ class ValueBlock:
     The master's hot path: FMPy's getReal/setReal build new ctypes arrays each call.
     """
 
-    C_TYPES = {"Real": (fmi2Real, "fmi2GetReal", "fmi2SetReal"),
-               "Integer": (fmi2Integer, "fmi2GetInteger", "fmi2SetInteger")}
+    C_TYPES = {"Real": fmi2Real, "Integer": fmi2Integer}  # fmi3Float64 and fmi3Int32 alike
 
     def __init__(self, instance: "FmuInstance", refs: list[int], kind: str = "Real"):
-        c_type, get_name, set_name = self.C_TYPES[kind]
+        c_type = self.C_TYPES[kind]
+        get_name, set_name = instance.VALUE_CALLS[kind]
         self.size = len(refs)
+        self._sizes = (self.size,) if instance.SIZED_VALUE_CALLS else ()
         self.refs = (fmi2ValueReference * self.size)(*refs)
         self.values = (c_type * self.size)()
         functions = instance.slave._functions
@@ -101,14 +103,14 @@ class ValueBlock:
         self._instance, self._names = instance, (get_name, set_name)
 
     def get(self) -> list:
-        status = self._get(self._instance.slave.component, self.refs, self.size, self.values)
+        status = self._get(self._instance.slave.component, self.refs, self.size, self.values, *self._sizes)
         if status > fmi2Warning:
             self._instance.refused(self._names[0], status)
         return self.values[:]
 
     def set(self, values):
         self.values[:] = values
-        status = self._set(self._instance.slave.component, self.refs, self.size, self.values)
+        status = self._set(self._instance.slave.component, self.refs, self.size, self.values, *self._sizes)
         if status > fmi2Warning:
             self._instance.refused(self._names[1], status)
 
@@ -117,39 +119,51 @@ class FmuInstance:
     """Instantiates the FMU at `path` and enters initialization mode; `initialize()` leaves it.
 
     `description`: its FMPy ModelDescription, if already read (a SystemDescription keeps it); else it is read here.
+    The class attributes are what an FMI version changes (fmi3.py's Fmu3Instance sets FMI 3.0's).
     """
+
+    SLAVE = FMU2Slave
+    PLATFORM = fmpy.platform  # the binaries' folder
+    ACCESSORS = {"Real": ("getReal", "setReal"), "Integer": ("getInteger", "setInteger"),
+                 "Boolean": ("getBoolean", "setBoolean"), "String": ("getString", "setString")}
+    VALUE_CALLS = {"Real": ("fmi2GetReal", "fmi2SetReal"), "Integer": ("fmi2GetInteger", "fmi2SetInteger")}  # raw
+    SIZED_VALUE_CALLS = False  # FMI 3.0's raw getters and setters take nValues too
 
     def __init__(self, path: Path, instance_name: str, description=None):
         self.path, self.name = Path(path), instance_name
         self.description = description or checked_fmu(self.path)
         self.vars = {v.name: v for v in self.description.modelVariables}
         self.log = FmuLog()
-        self._callbacks = fmi2CallbackFunctions()
-        self._callbacks.logger = fmi2CallbackLoggerTYPE(self.log)
-        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         self._fatal = self._instantiated = False
         self.unzip_dir = None
         self._closed = False
         try:
             self.unzip_dir = extracted(self.path)
             self.slave = self._loaded_slave()
-            self._call(self.slave.instantiate, callbacks=self._callbacks, loggingOn=True)
-            self._instantiated = True
-            self._call(self.slave.setupExperiment, startTime=0.0)
-            self._call(self.slave.enterInitializationMode)
+            self._start()
         except BaseException:
             self.close()
             raise
+
+    def _start(self):
+        """Instantiate and enter initialization mode."""
+        self._callbacks = fmi2CallbackFunctions()
+        self._callbacks.logger = fmi2CallbackLoggerTYPE(self.log)
+        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        self._call(self.slave.instantiate, callbacks=self._callbacks, loggingOn=True)
+        self._instantiated = True
+        self._call(self.slave.setupExperiment, startTime=0.0)
+        self._call(self.slave.enterInitializationMode)
         self._do_step = self.slave._functions["fmi2DoStep"]
 
-    def _loaded_slave(self) -> FMU2Slave:
+    def _loaded_slave(self):
         identifier = self.description.coSimulation.modelIdentifier
-        library = binary_path(self.path, self.unzip_dir, identifier)
+        library = binary_path(self.path, self.unzip_dir, identifier, self.PLATFORM)
         work_dir = os.getcwd()
         try:
-            return FMU2Slave(guid=self.description.guid, unzipDirectory=str(self.unzip_dir),
-                             modelIdentifier=identifier, instanceName=self.name)
+            return self.SLAVE(guid=self.description.guid, unzipDirectory=str(self.unzip_dir),
+                              modelIdentifier=identifier, instanceName=self.name)
         except Exception as error:
             reason = str(error).replace(f"Failed to load shared library {library}. ", "").replace(f"{library}: ", "")
             raise UserError(f"FMU file {self.path}: {library.relative_to(self.unzip_dir)} is not a loadable "
@@ -164,20 +178,12 @@ class FmuInstance:
 
     def set(self, name: str, value):
         v = self.variable(name)
-        if v.type == "Real":
-            self._call(self.slave.setReal, [v.valueReference], [float(value)])
-        elif v.type == "Integer":
-            self._call(self.slave.setInteger, [v.valueReference], [int(value)])
-        elif v.type == "Boolean":
-            self._call(self.slave.setBoolean, [v.valueReference], [bool(value)])
-        else:
-            self._call(self.slave.setString, [v.valueReference], [str(value)])
+        convert = {"Real": float, "Integer": int, "Boolean": bool, "String": str}[v.type]
+        self._call(getattr(self.slave, self.ACCESSORS[v.type][1]), [v.valueReference], [convert(value)])
 
     def get(self, name: str):
         v = self.variable(name)
-        getter = {"Real": self.slave.getReal, "Integer": self.slave.getInteger,
-                  "Boolean": self.slave.getBoolean, "String": self.slave.getString}[v.type]
-        value = self._call(getter, [v.valueReference])[0]
+        value = self._call(getattr(self.slave, self.ACCESSORS[v.type][0]), [v.valueReference])[0]
         return value.decode() if isinstance(value, bytes) else value
 
     def block(self, refs: list[int], kind: str = "Real") -> ValueBlock:

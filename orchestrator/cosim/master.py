@@ -18,7 +18,7 @@ import pandas as pd
 
 from orchestrator.cosim import interrupts
 from orchestrator.cosim.description import CONNECTED_TYPES, MASTERS, Component, SystemDescription  # noqa: F401 (MASTERS, the orderings, for the CLI)
-from orchestrator.cosim.instance import FmuInstance
+from orchestrator.cosim.fmi3 import open_instance
 from orchestrator.errors import UserError
 
 
@@ -35,7 +35,7 @@ class Instance:
 
     def __init__(self, component: Component, model, exit_stack: contextlib.ExitStack):
         self.name = component.name
-        self.fmu = exit_stack.enter_context(FmuInstance(component.fmu, component.name, model))
+        self.fmu = exit_stack.enter_context(open_instance(component.fmu, component.name, model))
         for variable, value in component.parameters.items():
             self.fmu.set(variable, value)
         outputs = [v for v in model.modelVariables if v.causality == "output"]

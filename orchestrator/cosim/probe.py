@@ -35,9 +35,9 @@ def probe_problems(path: Path, timeout: float = PROBE_TIMEOUT) -> list[str]:
 
 def step_once(path: Path):
     """Instantiate, initialize and step the FMU once by its default experiment's step (else 0.01 s)."""
-    from orchestrator.cosim.instance import FmuInstance
+    from orchestrator.cosim.fmi3 import open_instance
 
-    with FmuInstance(path, "probe") as fmu:
+    with open_instance(path, "probe") as fmu:
         fmu.initialize()
         experiment = fmu.description.defaultExperiment
         step = float(experiment.stepSize) if experiment is not None and experiment.stepSize else 0.01
