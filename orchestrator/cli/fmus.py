@@ -8,17 +8,27 @@ from orchestrator.errors import UserError
 
 
 def cmd_build(args) -> int:
-    from orchestrator.build import build_fmus
+    import warnings
+
+    from orchestrator.build import NoCompilerWarning, build_fmus
     from orchestrator.standalone.build import StandaloneBuildError
 
     if args.fmi_version != 2 and not args.standalone:
         raise UserError(f"twolink build --fmi-version {args.fmi_version}: only the standalone FMUs are built for FMI 3.0 "
                         "(add --standalone)")
     notes: list[str] = []
-    try:
-        built = build_fmus(Path(args.out), standalone=args.standalone, notes=notes, fmi_version=args.fmi_version)
-    except StandaloneBuildError as error:
-        raise UserError(f"twolink build --standalone: {error}") from None
+    with warnings.catch_warnings(record=True) as caught:  # no compiler: said in one line, not as a warning
+        warnings.simplefilter("always", NoCompilerWarning)
+        try:
+            built = build_fmus(Path(args.out), compiled=not args.python_steps, standalone=args.standalone,
+                               notes=notes, fmi_version=args.fmi_version)
+        except StandaloneBuildError as error:
+            raise UserError(f"twolink build --standalone: {error}") from None
+    for warning in caught:
+        if issubclass(warning.category, NoCompilerWarning):
+            print(f"twolink build: {warning.message}")
+        else:
+            warnings.showwarning(warning.message, warning.category, warning.filename, warning.lineno)
     for path in built:
         print(f"built {path}")
     for note in notes:
@@ -65,6 +75,9 @@ def cmd_host_env(args) -> int:
 def add_parsers(sub) -> None:
     p = sub.add_parser("build", help="build every FMU of the project")
     p.add_argument("--out", default=str(DEFAULT_FMU_DIR), help="folder for the FMUs (default: fmus)")
+    p.add_argument("--python-steps", action="store_true",
+                   help="leave the compiled steps out: the FMUs run the Python steps (else a C file that does not "
+                        "compile is an error)")
     p.add_argument("--standalone", action="store_true",
                    help="the C-only twins (no Python inside; linux64, and win64 with mingw-w64) instead of pythonfmu's")
     p.add_argument("--fmi-version", type=int, choices=(2, 3), default=2,
