@@ -27,6 +27,8 @@ class Fmu3Instance(FmuInstance):
                  "Boolean": ("getBoolean", "setBoolean"), "String": ("getString", "setString")}
     VALUE_CALLS = {"Real": ("fmi3GetFloat64", "fmi3SetFloat64"), "Integer": ("fmi3GetInt32", "fmi3SetInt32")}
     SIZED_VALUE_CALLS = True  # FMI 3.0's getters and setters take nValues after the values
+    STATE_CALLS = {"get": "getFMUState", "set": "setFMUState", "free": "freeFMUState",
+                   "serialize": "serializeFMUState", "deserialize": "deserializeFMUState"}
 
     def _start(self):
         self._call(self.slave.instantiate, loggingOn=True, logMessage=self._log_message)
@@ -48,22 +50,7 @@ class Fmu3Instance(FmuInstance):
         if event or terminate or early:
             what = ("asks to terminate the simulation" if terminate else "asks for event handling (the master has "
                     "no event mode)" if event else f"returned early at t = {self._last_time.value!r} s")
-            raise FmuStepRefused(self.log.last_problem() or f"{self.name}: fmi3DoStep at t = {t!r} s {what}")
-
-    def get_state(self):
-        return self._call(self.slave.getFMUState)
-
-    def set_state(self, state):
-        self._call(self.slave.setFMUState, state)
-
-    def free_state(self, state):
-        self._call(self.slave.freeFMUState, state)
-
-    def serialize_state(self, state) -> bytes:
-        return bytes(self._call(self.slave.serializeFMUState, state))
-
-    def deserialize_state(self, data: bytes):
-        return self._call(self.slave.deserializeFMUState, data)
+            raise FmuStepRefused(f"{self.name}: fmi3DoStep at t = {t!r} s {what}")
 
 
 def open_instance(path, instance_name: str, description=None) -> FmuInstance:

@@ -128,6 +128,8 @@ class FmuInstance:
                  "Boolean": ("getBoolean", "setBoolean"), "String": ("getString", "setString")}
     VALUE_CALLS = {"Real": ("fmi2GetReal", "fmi2SetReal"), "Integer": ("fmi2GetInteger", "fmi2SetInteger")}  # raw
     SIZED_VALUE_CALLS = False  # FMI 3.0's raw getters and setters take nValues too
+    STATE_CALLS = {"get": "getFMUstate", "set": "setFMUstate", "free": "freeFMUstate",
+                   "serialize": "serializeFMUstate", "deserialize": "deSerializeFMUstate"}  # FMPy's methods
 
     def __init__(self, path: Path, instance_name: str, description=None):
         self.path, self.name = Path(path), instance_name
@@ -211,19 +213,19 @@ class FmuInstance:
     # FMU state: opaque handles of the FMU (fmi2GetFMUstate), serializable to bytes and back.
 
     def get_state(self):
-        return self._call(self.slave.getFMUstate)
+        return self._call(getattr(self.slave, self.STATE_CALLS["get"]))
 
     def set_state(self, state):
-        self._call(self.slave.setFMUstate, state)
+        self._call(getattr(self.slave, self.STATE_CALLS["set"]), state)
 
     def free_state(self, state):
-        self._call(self.slave.freeFMUstate, state)
+        self._call(getattr(self.slave, self.STATE_CALLS["free"]), state)
 
     def serialize_state(self, state) -> bytes:
-        return bytes(self._call(self.slave.serializeFMUstate, state))
+        return bytes(self._call(getattr(self.slave, self.STATE_CALLS["serialize"]), state))
 
     def deserialize_state(self, data: bytes):
-        return self._call(self.slave.deSerializeFMUstate, data)
+        return self._call(getattr(self.slave, self.STATE_CALLS["deserialize"]), data)
 
     def close(self):
         """Terminate and free the instance (once); its logger callback must outlive it. Removes the extracted files."""

@@ -75,6 +75,23 @@ def test_the_adapter_speaks_fmi3_behind_the_fmi2_interface(standalone3_dir):
         controller.do_step(0.01, 0.01)  # the state kept: it goes on
 
 
+@pytest.mark.parametrize("flag, what", [(0, "asks for event handling"), (1, "asks to terminate the simulation"),
+                                        (2, "returned early at t = 0.01 s")])
+def test_a_step_that_signals_what_the_master_does_not_handle_is_refused(standalone3_dir, flag, what):
+    with open_instance(standalone3_dir / PLANT_FMU, "plant") as plant:
+        plant.initialize()
+        step = plant._do_step
+
+        def signalling(*arguments):  # the FMU's step, then one of fmi3DoStep's flags set
+            status = step(*arguments)
+            plant._flags[flag].value = True
+            return status
+
+        plant._do_step = signalling
+        with pytest.raises(FmuStepRefused, match=f"^plant: fmi3DoStep at t = 0.0 s {what}"):
+            plant.do_step(0.0, 0.01)
+
+
 def only_kind(tmp_path: Path, fmu: Path, element: str) -> Path:
     """The FMU with its CoSimulation element renamed to `element` (Model Exchange or Scheduled Execution only)."""
     target = tmp_path / f"{element}.fmu"
