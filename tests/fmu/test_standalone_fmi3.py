@@ -247,3 +247,17 @@ def test_the_fmi3_win64_controller_under_wine_equals_the_linux_one(standalone_di
                                                           "PATH": "/usr/bin:/bin"})
     assert linux.returncode == 0 and windows.returncode == 0, windows.stderr[-2000:]
     np.testing.assert_allclose(rows_of(windows.stdout), rows_of(linux.stdout), rtol=0, atol=1e-9)
+
+
+def test_valgrind_finds_no_error_or_leak_in_the_fmi3_glue(standalone_dir, standalone3_dir, host3, tmp_path):
+    """The FMI 3.0 host's run of the controller under memcheck (the FMI 2.0 glue beneath has its hostile run in
+    test_standalone_hosts.py)."""
+    valgrind = shutil.which("valgrind")
+    if valgrind is None:
+        pytest.skip("valgrind is not installed (Debian: apt-get install valgrind)")
+    fmu = Extracted(standalone3_dir / CONTROLLER_FMU, tmp_path / "controller")
+    twin = Extracted(standalone_dir / CONTROLLER_FMU, tmp_path / "fmi2")
+    result = subprocess.run([valgrind, "--tool=memcheck", "-q", "--error-exitcode=99", "--leak-check=full",
+                             *fmi3_command(fmu, twin, host3, 20, *CONTROLLER_RUN)], capture_output=True, text=True,
+                            timeout=300)
+    assert result.returncode == 0, result.stderr[-3000:]
