@@ -1,6 +1,8 @@
 """`twolink sweep`: the SPEC and its errors, resumption, failing points, local and Dask runs alike."""
 from __future__ import annotations
 
+import contextlib
+import json
 import os
 import signal
 import socket
@@ -79,9 +81,9 @@ def test_spec_errors_are_one_line(data, message):
     assert message in text and "\n" not in text and text.startswith("sweep spec s.toml: ")
 
 
-def test_cli_spec_error_before_anything_runs(tmp_path):
+def test_cli_spec_error_before_anything_runs(fmu_dir, tmp_path):
     spec = write_spec(tmp_path, '[grid]\n"controller.lambda" = [1e-4, -1.0]\n')
-    result = twolink("sweep", str(spec), "--out", str(tmp_path / "out"), "--fmu-dir", str(tmp_path))
+    result = twolink("sweep", str(spec), "--out", str(tmp_path / "out"), "--fmu-dir", str(fmu_dir))
     assert result.returncode == 2
     assert result.stderr.count("\n") == 1 and "controller.lambda = -1.0: must be >= 0" in result.stderr
     assert not (tmp_path / "out").exists()
@@ -106,7 +108,14 @@ def local_small(fmu_dir, tmp_path_factory):
     done = subprocess.run(sweep_args(SMALL, out, fmu_dir, "--workers", "2"), capture_output=True, text=True,
                           timeout=120, cwd=ROOT)
     assert done.returncode == 0, done.stderr
+    (out.parent / "small-local.stderr").write_text(done.stderr)
     return out
+
+
+def test_a_sweep_without_a_terminal_prints_progress_lines(local_small):
+    lines = (local_small.parent / "small-local.stderr").read_text().splitlines()
+    assert [line.split(" points")[0] for line in lines] == [f"sweep: {n}/8" for n in range(1, 9)]  # every 10 %
+    assert all(", 0 failed, " in line and " points/s, about " in line for line in lines)
 
 
 def test_local_sweep_writes_table_parquet_and_spec(local_small):
@@ -142,6 +151,7 @@ def test_killed_sweep_resumes_without_loss_or_duplicates(fmu_dir, local_small, t
                            timeout=120, cwd=ROOT)
     assert rerun.returncode == 0, rerun.stderr
     assert f"{finished} already done" in rerun.stdout
+    assert f"already holds {finished} of the 8 points: skipping them, running {8 - finished}" in rerun.stderr
     text = (out / "results.csv").read_text()
     assert text.startswith(first)  # nothing finished was lost or rewritten
     frame = results(out)
@@ -176,7 +186,9 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def test_dask_cluster_equals_local_run(fmu_dir, local_small, tmp_path):
+@contextlib.contextmanager
+def dask_cluster(tmp_path, workers: int):
+    """A Dask scheduler and `workers` single-thread workers on 127.0.0.1: (address, scheduler process)."""
     pytest.importorskip("distributed")
     dask = str(Path(sys.executable).parent / "dask")
     address = f"tcp://127.0.0.1:{free_port()}"
@@ -190,15 +202,12 @@ def test_dask_cluster_equals_local_run(fmu_dir, local_small, tmp_path):
 
     try:
         start("scheduler", "--host", "127.0.0.1", "--port", address.rsplit(":", 1)[1], "--no-dashboard")
-        for _ in range(2):
+        for _ in range(workers):
             start("worker", address, "--host", "127.0.0.1", "--nthreads", "1", "--no-dashboard", "--no-nanny")
         from distributed import Client
         with Client(address, timeout=60) as client:
-            client.wait_for_workers(2, timeout=60)
-        out = tmp_path / "out"
-        done = subprocess.run(sweep_args(SMALL, out, fmu_dir, "--scheduler", address), capture_output=True,
-                              text=True, timeout=180, cwd=ROOT)
-        assert done.returncode == 0, done.stderr
+            client.wait_for_workers(workers, timeout=60)
+        yield address, started[0]
     finally:
         for process in started:
             try:
@@ -211,10 +220,36 @@ def test_dask_cluster_equals_local_run(fmu_dir, local_small, tmp_path):
             except subprocess.TimeoutExpired:
                 os.killpg(process.pid, signal.SIGKILL)
                 process.wait()
+
+
+def test_dask_cluster_equals_local_run(fmu_dir, local_small, tmp_path):
+    with dask_cluster(tmp_path, 2) as (address, _):
+        out = tmp_path / "out"
+        done = subprocess.run(sweep_args(SMALL, out, fmu_dir, "--scheduler", address), capture_output=True,
+                              text=True, timeout=180, cwd=ROOT)
+        assert done.returncode == 0, done.stderr
     frame, local = results(out), results(local_small)
     assert (frame["status"] == "ok").all()
     same = [c for c in frame.columns if c not in TIMING_COLUMNS]
     pd.testing.assert_frame_equal(frame[same], local[same])
+
+
+def test_points_a_lost_scheduler_did_not_run_are_left_for_a_rerun(fmu_dir, tmp_path):
+    spec = write_spec(tmp_path, 'stop_time = 4.0\n[grid]\n"controller.lambda" = [1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 0.1]\n')
+    out = tmp_path / "out"
+    with dask_cluster(tmp_path, 1) as (address, scheduler):
+        sweep = subprocess.Popen(sweep_args(spec, out, fmu_dir, "--scheduler", address), cwd=ROOT, text=True,
+                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and not (
+                (out / "results.csv").exists() and len((out / "results.csv").read_text().splitlines()) >= 2):
+            time.sleep(0.05)
+        os.killpg(scheduler.pid, signal.SIGKILL)  # the scheduler, mid-sweep
+        stdout, stderr = sweep.communicate(timeout=120)
+    frame = pd.read_csv(out / "results.csv")
+    assert sweep.returncode == 1, stderr
+    assert 1 <= len(frame) < 6 and (frame["status"] == "ok").all()  # no point recorded as failed by the loss
+    assert f"twolink sweep: {6 - len(frame)} points did not run (" in stderr and "rerun the same command" in stderr
 
 
 def test_plot_sweep_ratio_against_a_baseline(local_small, tmp_path):
@@ -249,3 +284,48 @@ def test_sweep_refuses_a_worker_count_below_one(tmp_path, workers):
     result = twolink("sweep", str(SMALL), "--out", str(tmp_path / "out"), "--workers", workers)
     assert result.returncode == 2 and f"argument --workers: '{workers}': must be a whole number >= 1" in result.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_the_python_api_sweeps_and_resumes_like_the_command(fmu_dir, local_small, tmp_path):
+    import shutil
+
+    import orchestrator
+
+    out = tmp_path / "small"
+    shutil.copytree(local_small, out)
+    (out / "results.csv").write_text("".join((local_small / "results.csv").read_text().splitlines(True)[:-2]))
+    frame = orchestrator.sweep(SMALL, out, fmu_dir, workers=1)  # the two points removed run again
+    frame = frame.sort_values("point").reset_index(drop=True)
+    same = [c for c in frame.columns if c not in TIMING_COLUMNS]
+    pd.testing.assert_frame_equal(frame[same], results(local_small)[same])
+
+
+REUSE_CHECK = """
+import json, sys
+from pathlib import Path
+from orchestrator.studies.sweep.worker import METRIC_COLUMNS, TIMING_COLUMNS, PointRunner
+requests = json.loads(sys.argv[2])
+reused = PointRunner(Path(sys.argv[1]))
+rows = [reused.run(request) for request in requests]
+fresh = []
+for request in requests:
+    runner = PointRunner(Path(sys.argv[1]))  # a new loop for this point alone
+    fresh.append(runner.run(request))
+    runner.close()
+kept = [c for c in METRIC_COLUMNS if c not in TIMING_COLUMNS]
+print(json.dumps([[{c: row[c] for c in kept} for row in rows], [{c: row[c] for c in kept} for row in fresh]]))
+"""
+
+
+def test_a_reset_loop_gives_each_point_what_fresh_instances_give(fmu_dir):
+    # the previous point's settings, state and failure must not reach the next one
+    requests = [{"controller": c, "plant": p, "master": "gauss-seidel", "stop_time": 1.0} for c, p in (
+        ({"technique": "tech1", "tail": "hold", "lambda": 1e-4}, {"m2": 6.0}), ({}, {}),
+        ({"technique": "variable", "reference": "sine", "Nu": 5}, {"I2": 0.5}),
+        ({"Ts": 0.015}, {}), ({}, {"saturate": False, "qd_start[1]": 1e150}), ({}, {}))]
+    done = subprocess.run([sys.executable, "-c", REUSE_CHECK, str(fmu_dir), json.dumps(requests)],
+                          capture_output=True, text=True, timeout=300, env={**os.environ, "TMPDIR": "/dev/shm"})
+    assert done.returncode == 0, done.stderr
+    reused, fresh = json.loads(done.stdout.splitlines()[-1])
+    assert reused == fresh  # bit for bit (NaN, the metrics of a failed point, equal as JSON's NaN)
+    assert [row["status"] == "ok" for row in reused] == [True, True, True, False, False, True], reused
