@@ -1,5 +1,5 @@
-"""The standalone FMUs (`twolink build --standalone`): the plant and the controller as FMI 2.0 co-simulation FMUs
-whose binaries are C only.
+"""The standalone FMUs (`twolink build --standalone [--fmi-version 3]`): the plant and the controller as FMI 2.0
+(or 3.0) co-simulation FMUs whose binaries are C only.
 
 - `build.py` (the one Python module): generates each FMU's modelDescription.xml and C header (generated.h) from
   the pythonfmu slaves' declared variables and builds the binaries (linux64; win64 with mingw-w64).
@@ -7,5 +7,7 @@ whose binaries are C only.
   steps plant_fmu/rk_native.c and controller_fmu/step_native.c, through arm.c), mpc_setup.c (the controller's
   matrices), checks.c (the declared parameter rules and Python's messages), clock.c; floor_model.c (the
   benchmark's do-nothing twin).
-- The FMI 2.0 glue: fmi2_glue.c, one file for both models. Another FMI version is another glue over model.h.
+- The FMI 2.0 glue: fmi2_glue.c, one file for both models. The FMI 3.0 glue: fmi3_glue.c, a translation of the
+  FMI 3.0 calls onto fmi2_glue.c (compiled into it, its functions hidden); build.py's fmi3_description translates
+  the FMI 2.0 description.
 """
