@@ -16,8 +16,13 @@ from fmpy import extract, read_model_description
 from fmpy.fmi3 import FMU3Slave, fmi3Error, fmi3FMUState, fmi3OK
 from fmpy.validation import validate_fmu
 
+import test_standalone
+from controller_fmu.core import ControllerSettings
+from controller_fmu.reference import ReferenceSettings
 from orchestrator.build import CONTROLLER_FMU, PLANT_FMU
 from orchestrator.cosim.instance import FmuInstance
+from plant_fmu.model import ArmParameters
+from plant_fmu.plant import PlantSettings
 from test_standalone import corrupted_states, description
 from test_standalone_hosts import CONTROLLER_RUN, Extracted, compiled, rows_of
 
@@ -116,6 +121,20 @@ def test_do_step_sets_its_flags_honestly_and_logs_through_the_fmi3_logger(standa
     status, _, terminate, _, last = controller.step(0.0, STEP)
     assert (status, terminate, last) == (fmi3Error, True, 0.0)
     controller.slave.freeInstance()
+
+
+@pytest.mark.parametrize("name, classes, cases", [
+    (CONTROLLER_FMU, (ControllerSettings, ReferenceSettings), test_standalone.CONTROLLER_CASES),
+    (PLANT_FMU, (ArmParameters, PlantSettings), test_standalone.PLANT_CASES)])
+def test_invalid_parameters_fail_initialization_with_the_python_message(standalone3_dir, name, classes, cases):
+    """test_standalone's cases through fmi3ExitInitializationMode: fmi3Error and the same one line logged."""
+    for values in cases:
+        slave = Slave(standalone3_dir / name)
+        for variable, value in values.items():
+            slave.set(variable, value)
+        assert slave.raw("fmi3ExitInitializationMode")(slave.slave.component) == fmi3Error, values
+        assert slave.log == [(fmi3Error, test_standalone.python_message(classes, values))], values
+        slave.slave.fmi3FreeInstance(slave.slave.component)
 
 
 def test_scalars_only_and_no_model_exchange(standalone3_dir):
