@@ -92,7 +92,7 @@ def test_a_result_too_large_for_memory_is_refused_before_any_fmu_loads(fmu_dir, 
 
     def no_fmu(*args, **kwargs):
         raise AssertionError("an FMU was loaded")
-    monkeypatch.setattr(master, "FmuInstance", no_fmu)
+    monkeypatch.setattr(master, "open_instance", no_fmu)
     for stop_time in (1e7, 1e9):
         with pytest.raises(UserError, match=rf"stop time {re.escape(f'{stop_time:g}')} s: the result would hold [\d,]+ rows x 24 "
                                             r"columns \(.* GiB\), more than half the memory available"):
