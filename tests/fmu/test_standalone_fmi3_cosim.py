@@ -38,11 +38,11 @@ def mixed(system, plant_dir: Path, controller_dir: Path):
     return dataclasses.replace(system, components=components)
 
 
-@pytest.mark.parametrize("master", ["gauss-seidel", "jacobi"])
-def test_mixed_fmi2_and_fmi3_loops_give_the_same_numbers(fmu_dir, standalone3_dir, master):
+def test_mixed_fmi2_and_fmi3_loops_give_the_same_numbers(fmu_dir, standalone3_dir):
     """A pythonfmu (FMI 2.0) plant with the FMI 3.0 controller, and the FMI 3.0 plant with the pythonfmu controller,
-    against the pythonfmu loop: the variable technique with the held tail (the three techniques differ there)."""
-    system = closed_loop_system(fmu_dir, reference="sine", master=master, controller={"tail": "hold", "Nu": 3})
+    against the pythonfmu loop: the variable technique with the held tail (the three techniques differ there), the
+    Jacobi master with delay compensation (the Gauss-Seidel one: the CLI test's mixed --system file)."""
+    system = closed_loop_system(fmu_dir, reference="sine", master="jacobi", controller={"tail": "hold", "Nu": 3})
     reference = run_closed_loop(system, 10.0)
     for plant_dir, controller_dir in ((fmu_dir, standalone3_dir), (standalone3_dir, fmu_dir)):
         frame = run_closed_loop(mixed(system, plant_dir, controller_dir), 10.0)
