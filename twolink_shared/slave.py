@@ -6,8 +6,11 @@ declared variables (twolink_shared/variable.py) and writes `unit` attributes,
 """
 from __future__ import annotations
 
+import ctypes
+import gc
 import json
 import math
+import sys
 from pathlib import Path
 from xml.etree.ElementTree import Element, SubElement
 
@@ -15,6 +18,7 @@ from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 from pythonfmu.variables import Boolean, Integer, Real, String
 
+from twolink_shared.data import boolean, fields
 from twolink_shared.declarations import build, parameters
 from twolink_shared.variable import Variable, declared_variables
 
@@ -35,6 +39,7 @@ BASE_UNITS = {
 
 _TYPES = {float: Real, int: Integer, bool: Boolean, str: String}
 INITIALIZATION_FAILED = -1  # the `status` output of an instance whose initialization failed
+STATE_REFUSED = -2  # the `status` output of an instance refusing its steps after a failed fmi2SetFMUstate
 STATE_FORMAT = 1  # of the FMU state dict (and its serialized JSON): bump when save_state's contents change
 # A configured copy of an FMU (orchestrator.ssp.configured) carries this file in its resources: parameter values by
 # FMI name that replace the start values of parameters and inputs, for hosts that set none (its modelDescription
@@ -57,6 +62,52 @@ def read_configuration(resources: str | None) -> tuple[dict, str | None]:
         return {}, f"{CONFIGURATION_FILE}: unreadable ({error})"
 
 
+FREED: list = []  # every FmuState the host freed, kept alive (FmuState)
+
+
+class FmuState(dict):
+    """An FMU state as handed to the host (fmi2GetFMUstate, fmi2DeSerializeFMUstate): a dict that outlives its
+    fmi2FreeFMUstate.
+
+    pythonfmu's C++ side hands the host this object's address and frees it with a bare Py_XDECREF; a host
+    that then passes the freed address to fmi2SetFMUstate (or serializes it) made Python read freed memory:
+    a segfault. When the last reference goes, the finalizer empties the dict, marks it freed and keeps the
+    object alive in FREED (Python calls a finalizer once, so a state is never handed out twice): the
+    address stays valid while the process lives, and a freed state is refused by name. It costs an empty
+    dict, about 100 bytes, per state freed.
+    """
+
+    freed = False
+
+    def __del__(self, kept=FREED):  # `kept` bound now: module globals may be gone when the interpreter ends
+        self.clear()
+        self.freed = True
+        kept.append(self)
+FREED_STATE = "a state the host freed (fmi2FreeFMUstate) was passed"
+
+
+UARRAY = "scipy._lib._uarray._uarray"  # scipy's dispatch module, imported by scipy.fft
+_PINNED: set = set()  # ids of the uarray functions given a reference never released
+
+
+def pin_uarray_functions() -> None:
+    """Give each of scipy's uarray `_Function` objects one reference that is never released.
+
+    scipy.integrate (dop853) and cvxpy import scipy.optimize, whose linprog imports scipy.linalg.interpolative
+    and with it scipy.fft, built on uarray. When pythonfmu finalizes the embedded interpreter at the host's
+    exit (Py_FinalizeEx on its worker thread, the library unloading), uarray frees its functions twice
+    (`Function::clear`): the host segfaulted at exit in most runs. Pinned, they are never freed by the
+    interpreter (the process's end frees their memory): 28 small objects, a leak by design.
+    """
+    uarray = sys.modules.get(UARRAY)
+    if uarray is None:
+        return
+    for obj in gc.get_objects():
+        if type(obj) is uarray._Function and id(obj) not in _PINNED:
+            ctypes.pythonapi.Py_IncRef(ctypes.py_object(obj))
+            _PINNED.add(id(obj))
+
+
 class DeclaredSlave(Fmi2Slave):
     """pythonfmu slave whose variables carry units and whose outputs are initial unknowns."""
 
@@ -71,12 +122,14 @@ class DeclaredSlave(Fmi2Slave):
         self._getter_lists: dict = {Real: {}, Integer: {}}
         self._setter_lists: dict = {Real: {}, Integer: {}}
         self.parameters: dict = {}  # parameter values by FMI name, set before initialization
+        self._settings_classes: list = []  # the declared settings dataclasses of the parameters
         self.parameters_given: set = set()  # the names set by the host or the configuration file (not start values)
         self.configured, self.configuration_error = read_configuration(self.resources)
         self.configured_applied: set = set()
         self.initialization_error: str | None = "exitInitializationMode was not called"
         self.state_error: str | None = None  # a failed fmi2SetFMUstate: steps are refused until one succeeds
         self.last_step_refused = False
+        self._uarray_pinned = False  # pin_uarray_functions ran after scipy's uarray was imported
 
     def declare(self, var: Variable, causality: str, getter, setter=None):
         """Register `var` as 'input', 'output' or 'parameter' (fixed) of the FMU; set it to its configured value."""
@@ -122,12 +175,15 @@ class DeclaredSlave(Fmi2Slave):
 
     def declare_settings(self, cls):
         """Register every parameter of the declared settings dataclass `cls` (see declarations)."""
+        self._settings_classes.append(cls)
         for var in declared_variables(cls):
             self.declare_parameter(var)
 
-    def settings(self, cls):
-        """An instance of the declared `cls` from the parameter values set; ValueError naming a bad one."""
-        return build(cls, {p.name: self.parameters[p.name] for p in parameters(cls)})
+    def settings(self, cls, given=None):
+        """An instance of the declared `cls` from the parameter values set (or `given`); ValueError naming a
+        bad one."""
+        given = self.parameters if given is None else given
+        return build(cls, {p.name: given[p.name] for p in parameters(cls)})
 
     # Fast paths for the Real and Integer variables a master gets and sets every step (pythonfmu's get_real ...
     # check each variable's type on every call): one list of getters or setters per tuple of valueReferences.
@@ -164,6 +220,13 @@ class DeclaredSlave(Fmi2Slave):
         for set_value, value in zip(self._accessors(True, Integer, vrs), values):
             set_value(value)
 
+    def refusal_status(self) -> int | None:
+        """The `status` output of an instance that refuses every step (INITIALIZATION_FAILED, STATE_REFUSED),
+        else None."""
+        if self.initialization_error:
+            return INITIALIZATION_FAILED
+        return STATE_REFUSED if self.state_error else None
+
     def log_error(self, message: str):
         self.log(message, Fmi2Status.error)
 
@@ -199,6 +262,9 @@ class DeclaredSlave(Fmi2Slave):
             self.last_step_refused = not self.step(current_time, step_size)
         except Exception as error:  # the host must never lose the instance to a Python error
             self.log_error(f"t = {current_time:g} s: step refused, state kept: {error}")
+        if not self._uarray_pinned and UARRAY in sys.modules:  # scipy arrives at the first step (dop853)
+            pin_uarray_functions()
+            self._uarray_pinned = True
         return not self.last_step_refused
 
     # FMU state (fmi2GetFMUstate, fmi2SetFMUstate, fmi2(De)SerializeFMUstate). pythonfmu calls these four and
@@ -218,12 +284,12 @@ class DeclaredSlave(Fmi2Slave):
         try:
             if self.initialization_error:
                 raise ValueError(self.initialization_error)
-            return {"model": type(self).__name__, "format": STATE_FORMAT, "parameters": dict(self.parameters),
-                    "last_step_refused": self.last_step_refused, "state": self.save_state()}
+            return FmuState(model=type(self).__name__, format=STATE_FORMAT, parameters=dict(self.parameters),
+                            last_step_refused=self.last_step_refused, state=self.save_state())
         except Exception as error:
             message = f"fmi2GetFMUstate: no state to save ({error})"
             self.log_error(message)
-            return {"error": message}
+            return FmuState(error=message)
 
     def _set_fmu_state(self, state):
         try:
@@ -234,22 +300,45 @@ class DeclaredSlave(Fmi2Slave):
             self.log_error(self.state_error)
 
     def _restore(self, state):
+        """Restore all of `state` or, raising, none of it: the instance's attributes are put back as they were
+        (restore_state and initialize assign new objects; restore_state changes its model's only after every
+        check)."""
+        if getattr(state, "freed", False):
+            raise ValueError(FREED_STATE)
         if not isinstance(state, dict) or "error" in state:
             raise ValueError(state.get("error", "not a state") if isinstance(state, dict) else "not a state")
         if state.get("model") != type(self).__name__ or state.get("format") != STATE_FORMAT:
             raise ValueError(f"a state of {state.get('model')!r} (format {state.get('format')!r}), "
                              f"not of {type(self).__name__} (format {STATE_FORMAT})")
-        if self.initialization_error or state["parameters"] != self.parameters:
-            self.parameters.update(state["parameters"])  # a fresh instance: rebuild the model first
-            self.parameters_given.update(state["parameters"])  # the values in force, resolved by the saved instance
-            self.initialize()
-            self.initialization_error = None
-        self.restore_state(state["state"])
-        self.last_step_refused = bool(state["last_step_refused"])
+        fields(state, "state", ("model", "format", "parameters", "last_step_refused", "state"))
+        parameters = self._checked_parameters(state["parameters"])
+        last_step_refused = boolean(state["last_step_refused"], "last_step_refused")
+        attributes = dict(self.__dict__)
+        try:
+            if self.initialization_error or parameters != self.parameters:
+                self.parameters = parameters  # a fresh instance or other parameters: rebuild the model first
+                self.parameters_given = self.parameters_given | set(parameters)  # in force, as the saver resolved
+                self.initialize()
+                self.initialization_error = None
+            self.restore_state(state["state"])
+        except BaseException:
+            self.__dict__.clear()
+            self.__dict__.update(attributes)
+            raise
+        self.last_step_refused = last_step_refused
+
+    def _checked_parameters(self, given) -> dict:
+        """A state's parameter values: this FMU's names, each valid by its declaration (type and range)."""
+        fields(given, "the state's parameters", self.parameters)
+        for cls in self._settings_classes:
+            self.settings(cls, given)
+        return dict(given)
 
     @staticmethod
     def _fmu_state_to_bytes(state) -> bytes:
         try:
+            if getattr(state, "freed", False):
+                raise ValueError(FREED_STATE)
             return json.dumps(state).encode("utf-8")
         except (TypeError, ValueError) as error:
             return json.dumps({"error": f"fmi2SerializeFMUstate: {error}"}).encode("utf-8")
@@ -257,9 +346,10 @@ class DeclaredSlave(Fmi2Slave):
     @staticmethod
     def _fmu_state_from_bytes(data: bytes):
         try:
-            return json.loads(bytes(data).decode("utf-8"))
-        except (UnicodeDecodeError, ValueError) as error:
-            return {"error": f"fmi2DeSerializeFMUstate: not a state of this FMU ({error})"}
+            state = json.loads(bytes(data).decode("utf-8"))
+            return FmuState(state) if isinstance(state, dict) else FmuState(error="not a state")
+        except (UnicodeDecodeError, ValueError, RecursionError) as error:  # RecursionError: nested too deep
+            return FmuState(error=f"fmi2DeSerializeFMUstate: not a state of this FMU ({error})")
 
     def initialize(self):
         """Build the model from the parameters; raise ValueError naming a bad one."""

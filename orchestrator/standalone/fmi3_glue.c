@@ -1,8 +1,8 @@
 /* FMI 3.0 co-simulation glue: a translation over the FMI 2.0 glue (fmi2_glue.c, compiled into this file with
    its functions kept internal), so that both versions share every check, message and FMU-state rule.
 
-   An FMI 3.0 instance wraps an FMI 2.0 one: fmi3InstantiateCoSimulation creates it with callbacks that route
-   its log to the FMI 3.0 logger (the FMI 2.0 function names in the messages renamed to the FMI 3.0 calls),
+   An FMI 3.0 instance wraps an FMI 2.0 one: fmi3InstantiateCoSimulation creates it (the resource path as a file
+   URI) with callbacks that route its log to the FMI 3.0 logger (the FMI 2.0 function names in the messages renamed to the FMI 3.0 calls),
    Float64 / Int32 / Boolean / String get and set map onto Real / Integer / Boolean / String (scalars only:
    nValues must equal nValueReferences), fmi3DoStep onto fmi2DoStep with eventHandlingNeeded and earlyReturn
    false (the FMUs have no events and never return early), terminateSimulation true when the instance cannot go
@@ -75,6 +75,19 @@ static void inner_logger(fmi2ComponentEnvironment environment, fmi2String name, 
 
 static void *allocate(size_t n, size_t size) { return calloc(n, size); }
 
+/* FMI 3.0's resourcePath (a native path) as the file URI the FMI 2.0 glue takes (configuration.c decodes it:
+   '%' escaped); NULL for NULL or no memory. The caller frees it. */
+static char *resource_uri(const char *path)
+{
+    if (path == NULL) return NULL;
+    char *uri = calloc(3 * strlen(path) + sizeof "file:///", 1);
+    if (uri == NULL) return NULL;
+    char *end = uri + sprintf(uri, path[0] == '/' ? "file://" : "file:///");
+    for (const char *p = path; *p; p++)
+        end += *p == '%' ? sprintf(end, "%%25") : sprintf(end, "%c", *p);
+    return uri;
+}
+
 static fmi3Status refuse(fmi3Instance instance, const char *call, const char *why)
 {
     char text[300];
@@ -117,7 +130,9 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token, fmi3
         return NULL;
     }
     const fmi2CallbackFunctions callbacks = {inner_logger, allocate, free, NULL, c};
-    c->inner = fmi2Instantiate(name, fmi2CoSimulation, token, resourcePath, &callbacks, visible, loggingOn);
+    char *resources = resource_uri(resourcePath);
+    c->inner = fmi2Instantiate(name, fmi2CoSimulation, token, resources, &callbacks, visible, loggingOn);
+    free(resources);
     if (c->inner == NULL) {
         free(c);
         return NULL;
