@@ -45,12 +45,12 @@ def c_setup(lib, s: ControllerSettings):
     F, H = np.zeros((rows, 4)), np.zeros((rows, n))
     lib.prediction_matrices(s.Ts, s.N1, s.N2, s.Nu, int(s.tail == "hold"), F, H)
     gain, metric, work = np.zeros((n, rows + 4)), np.zeros((n, n)), np.zeros((n, n))
-    assert lib.mpc_gain(rows, n, F, H, s.lam, gain, metric, work) == 1
+    assert lib.mpc_gain(rows, n, F, H, s.lambda_, gain, metric, work) == 1
     return F, H, gain, metric
 
 
-SETTINGS = [dict(), dict(tail="hold"), dict(Nu=5, lam=1e-6), dict(Nu=16, N2=40, tail="hold"), dict(N1=1, N2=3, Nu=3),
-            dict(Nu=8, lam=0.0, N2=30), dict(Nu=3, lam=1e-8, tail="hold", Ts=0.002), dict(Nu=1, lam=10.0)]
+SETTINGS = [dict(), dict(tail="hold"), dict(Nu=5, lambda_=1e-6), dict(Nu=16, N2=40, tail="hold"), dict(N1=1, N2=3, Nu=3),
+            dict(Nu=8, lambda_=0.0, N2=30), dict(Nu=3, lambda_=1e-8, tail="hold", Ts=0.002), dict(Nu=1, lambda_=10.0)]
 
 
 @pytest.mark.parametrize("values", SETTINGS)
@@ -61,7 +61,7 @@ def test_the_c_setup_equals_the_python_one_within_the_conditioning(setup_library
     np.testing.assert_allclose(F, F_py, rtol=4 * s.N2 * EPS, atol=0)
     np.testing.assert_allclose(H, H_py, rtol=4 * s.N2 * EPS, atol=0)
     controller = FlMpcController(s)
-    A = H_py.T @ H_py + s.lam * np.eye(2 * s.Nu)
+    A = H_py.T @ H_py + s.lambda_ * np.eye(2 * s.Nu)
     bound = 4 * (H_py.shape[0] + H_py.shape[1]) * np.linalg.cond(A) * EPS
     for c, python in ((gain, controller._minimum_gain), (metric, controller._solver.metric)):
         assert np.max(np.abs(c - python)) <= bound * np.max(np.abs(python)), (np.max(np.abs(c - python)), bound)
