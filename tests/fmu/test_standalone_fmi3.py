@@ -19,6 +19,7 @@ from fmpy.validation import validate_fmu
 import test_standalone
 from controller_fmu.core import ControllerSettings
 from controller_fmu.reference import ReferenceSettings
+from helpers import missing_tool
 from orchestrator.build import CONTROLLER_FMU, PLANT_FMU
 from orchestrator.cosim.instance import FmuInstance
 from plant_fmu.model import ArmParameters
@@ -254,7 +255,7 @@ def test_the_fmi3_c_host_runs_them_with_an_empty_environment(standalone_dir, sta
 def test_the_fmi3_win64_controller_under_wine_equals_the_linux_one(standalone_dir, standalone3_dir, host3, tmp_path):
     mingw, wine = shutil.which("x86_64-w64-mingw32-gcc"), shutil.which("wine64") or shutil.which("wine")
     if mingw is None or wine is None:
-        pytest.skip("mingw-w64 or wine is not installed (Debian: gcc-mingw-w64-x86-64, wine64)")
+        missing_tool("mingw-w64 or wine is not installed (Debian: gcc-mingw-w64-x86-64, wine64)")
     windows_host = compiled(mingw, "fmi3_host.c", tmp_path / "fmi3_host.exe")
     fmu = Extracted(standalone3_dir / CONTROLLER_FMU, tmp_path / "controller")
     twin = Extracted(standalone_dir / CONTROLLER_FMU, tmp_path / "fmi2")
@@ -273,7 +274,7 @@ def test_valgrind_finds_no_error_or_leak_in_the_fmi3_glue(standalone_dir, standa
     test_standalone_hosts.py)."""
     valgrind = shutil.which("valgrind")
     if valgrind is None:
-        pytest.skip("valgrind is not installed (Debian: apt-get install valgrind)")
+        missing_tool("valgrind is not installed (Debian: apt-get install valgrind)")
     fmu = Extracted(standalone3_dir / CONTROLLER_FMU, tmp_path / "controller")
     twin = Extracted(standalone_dir / CONTROLLER_FMU, tmp_path / "fmi2")
     result = subprocess.run([valgrind, "--tool=memcheck", "-q", "--error-exitcode=99", "--leak-check=full",
