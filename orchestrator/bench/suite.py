@@ -299,7 +299,7 @@ def bench_standalone_fmus(ctx: BenchContext) -> dict:
     figures = bench_standalone(ctx.rounds, ctx.scratch / "standalone")
     ratio = figures["ratio_simulate_floor"]
     rows = [("standalone FMUs: the paper scenario's loop / C floor (two do-nothing C FMUs, same glue), per step",
-             f"{figures['loop']['per_step_us']:.1f} / {figures['floor']['per_step_us"]:.1f} us",
+             f"{figures['loop']['per_step_us']:.1f} / {figures['floor']['per_step_us']:.1f} us",
              f"{figures['ratio_loop_floor']:.2f}"),
             ("standalone FMUs: `simulate` end to end with its CSV (the API, in-process) / C floor, per step",
              f"{figures['simulate']['per_step_us']:.0f} / {figures['floor']['per_step_us']:.1f} us",
