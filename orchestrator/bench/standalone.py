@@ -5,7 +5,7 @@ measured in the same run, interleaved in rounds.
   the floor: two do-nothing C FMUs with the same variables and the same FMI glue (floor_model.c) exchanged by the
   bare FMPy loop of suite.floor_loop;
 - `simulate` end to end with its result file (the API `twolink simulate` runs: the FMUs loaded, the loop, the CSV
-  written), per step, against the same floor;
+  written), its marginal cost per step between a 20 s and a 200 s run, against the same floor;
 - the same loop under libcosim through an SSP, as its real-time factor (wall clock).
 """
 from __future__ import annotations
@@ -18,15 +18,21 @@ from orchestrator.bench.floors import floor_loop
 from orchestrator.bench.timing import CLOCK, STOP_TIME, stats, timed_cosim
 
 STEP = 0.01
+END_TO_END_TIMES = (20.0, 200.0)  # s
 STANDALONE_TARGET = 2.0  # `simulate` end to end through the standalone FMUs / the C floor, per step
 
 
 def _simulate_end_to_end(fmu_dir: Path, out: Path) -> float:
+    """CPU seconds a step of `simulate` with its CSV costs at the margin: (200 s run - 20 s run) / their
+    difference in steps, so that loading the FMUs once is not spread over the steps (as suite.bench_end_to_end)."""
     from orchestrator.api import simulate
 
-    start = CLOCK()
-    simulate(fmu_dir, stop_time=STOP_TIME).save(out)
-    return CLOCK() - start
+    seconds = []
+    for stop_time in END_TO_END_TIMES:
+        start = CLOCK()
+        simulate(fmu_dir, stop_time=stop_time).save(out)
+        seconds.append(CLOCK() - start)
+    return (seconds[1] - seconds[0]) / ((END_TO_END_TIMES[1] - END_TO_END_TIMES[0]) / STEP)
 
 
 def _libcosim_wall(fmu_dir: Path, scratch: Path) -> float:
@@ -58,7 +64,7 @@ def bench_standalone(rounds: int = 5, scratch: Path | None = None) -> dict:
         walls = []
         for k in range(rounds):
             rounds_us["loop"].append(timed_cosim(fmu_dir, {}, STOP_TIME)["loop_s"] / steps * 1e6)
-            rounds_us["simulate"].append(_simulate_end_to_end(fmu_dir, scratch / f"run{k}.csv") / steps * 1e6)
+            rounds_us["simulate"].append(_simulate_end_to_end(fmu_dir, scratch / f"run{k}.csv") * 1e6)
             rounds_us["floor"].append(floor_loop(floor_dir, steps) / steps * 1e6)
             walls.append(_libcosim_wall(fmu_dir, scratch))
     figures = {name: {"per_step_us": float(np.median(v)), "rounds": v} for name, v in rounds_us.items()}

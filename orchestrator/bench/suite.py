@@ -301,7 +301,7 @@ def bench_standalone_fmus(ctx: BenchContext) -> dict:
     rows = [("standalone FMUs: the paper scenario's loop / C floor (two do-nothing C FMUs, same glue), per step",
              f"{figures['loop']['per_step_us']:.1f} / {figures['floor']['per_step_us']:.1f} us",
              f"{figures['ratio_loop_floor']:.2f}"),
-            ("standalone FMUs: `simulate` end to end with its CSV (the API, in-process) / C floor, per step",
+            ("standalone FMUs: `simulate` end to end with its CSV (the API, in-process; 200 s against 20 s) / C floor, per step",
              f"{figures['simulate']['per_step_us']:.0f} / {figures['floor']['per_step_us']:.1f} us",
              f"<= {STANDALONE_TARGET:g}: {ratio:.2f}: {'met' if ratio <= STANDALONE_TARGET else '**not met**'}"),
             ("standalone FMUs under libcosim (SSP, Jacobi), wall", f"{figures['libcosim']['real_time_factor']:.0f}x "
