@@ -10,8 +10,8 @@
    it (no compiler, another platform) the pure-Python step runs. */
 #include <math.h>
 
-#define MAX_STAGES 16
-#define MAX_TERMS 128
+#define MAX_STAGES 16                /* native.MAX_STAGES */
+#define MAX_TERMS 128                /* native.MAX_TERMS */
 
 typedef struct {
     double arm[6];               /* H11, H22, H12, h, g11, g22 (plant_fmu.model.ArmCoefficients) */
