@@ -6,7 +6,7 @@ solver (DAQP called directly) beside them, with the ratios ldp / daqp. The steps
 replay the states and reference previews of closed loops of the default
 controller on the default square and sine, so the constraints are active
 about as often as in use (the fraction is printed).
-Run: /tmp/venv/bin/python benchmarks/bench_controller.py   (about 30 s)
+Run: .venv/bin/python benchmarks/bench_controller.py   (about 30 s)
 """
 import itertools
 import sys

@@ -1,6 +1,6 @@
 """Co-simulation benchmark: the paper scenario (10 s simulated, 1000 exchanges, both FMUs).
 
-Targets (issue 4): with `ldp` >= 50x faster than real time on this machine; `cvxpy`
+Targets: with `ldp` >= 50x faster than real time on this machine; `cvxpy`
 measured in the same run; the FMU co-simulation's time over the same closed loop
 in-process (no FMI), aim <= 1.5. Runs are interleaved in rounds so machine noise
 hits all alike; medians over the rounds are reported.

@@ -1,6 +1,6 @@
 """Plant step benchmark: one 10 ms communication step of the arm, in-process (no FMI).
 
-Target (issue 2): median <= 30 us with the default integrator on this 2-core machine.
+Target: median <= 30 us with the default integrator on this 2-core machine.
 Run: .venv/bin/python benchmarks/bench_plant.py
 """
 import itertools

@@ -1,6 +1,6 @@
 """Sweep throughput: the same points with 1 and 2 local workers, and the per-point overhead.
 
-Target (issue 9): 2 workers >= 1.7x the throughput of 1 on this 2-core machine. Reported:
+Target: 2 workers >= 1.7x the throughput of 1 on this 2-core machine. Reported:
 - throughput, points/s, over the whole run (runner start-up included) and in steady state (from
   the first finished point to the last);
 - runner start-up (interpreter, imports, first FMU load), s;

@@ -6,7 +6,7 @@ constant), and closed-loop runs of the default controller (variable + exact)
 on the default square and sine (controller_fmu.reference): settling time to
 2 % of each jump and overshoot on the square, RMS error on the sine after
 its first period, and the torque the unconstrained MPC would ask for.
-Run: /tmp/venv/bin/python benchmarks/lambda_study.py   (about 30 s)
+Run: .venv/bin/python benchmarks/lambda_study.py   (about 30 s)
 """
 import sys
 from pathlib import Path

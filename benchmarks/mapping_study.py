@@ -12,7 +12,7 @@ uniform in +-5 rad/s):
 - missed: the fraction of the exact set the box leaves out (conservatism).
 Then the same at rest versus q1 - q2, where the coupling H12 cos(q1 - q2)
 sets the parallelogram's skew, and the torque the MPC asks for in closed loop.
-Run: /tmp/venv/bin/python benchmarks/mapping_study.py   (about 20 s)
+Run: .venv/bin/python benchmarks/mapping_study.py   (about 20 s)
 """
 import math
 import sys

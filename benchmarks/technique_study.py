@@ -9,7 +9,7 @@ tail also at the lambda that suits it best.
 Columns: square settling time to 2 % and overshoot (joint 1, 2), mean
 |tau(k+1) - tau(k)| (chatter and spikes, N.m per step), sine RMS error
 after the first period.
-Run: /tmp/venv/bin/python benchmarks/technique_study.py   (about 20 s)
+Run: .venv/bin/python benchmarks/technique_study.py   (about 20 s)
 """
 import sys
 from pathlib import Path

@@ -40,44 +40,18 @@ A non-finite state, or a non-finite value in the reference rows the cost
 uses, is Status.BAD_INPUT; a reference of another shape is a ValueError.
 
 Compiled step (controller_fmu/native.py, step_native.c): with the ldp solver
-and the project's compiled library (bundled into the FMUs by `twolink build`),
-steps 1-5 and the LDP/NNLS run in C, one call a step; delay compensation, the
+and the project's compiled library passed as `native` (the controller FMU passes
+the one `twolink build` bundles), steps 1-5 and the LDP/NNLS run in C, one call a step; delay compensation, the
 time budget and the safe torque stay here. The pure-Python step is the
 reference and the fallback (`native` says which runs); the two agree to
 round-off (tests/core/test_controller_native.py).
 
-Defaults (ControllerSettings), from benchmarks/lambda_study.py (variable +
-exact on the default square and sine of controller_fmu.reference; pole
-radius of the unconstrained linear loop, square settling to 2 % and
-overshoot, the torque the unconstrained MPC asks for, sine RMS error after
-its first period):
-
-    tail  lambda  | pole radius | settle q1 q2 s | overshoot q1 q2 % | max|tau_mpc| | sine rms q1 q2
-    zero  1e-06   |    0.873    |   0.55  0.33   |     8.6   0.8     |  4881  1827  |  0.084  0.151
-    zero  1e-05   |    0.911    |   0.62  0.36   |    10.1   0.7     |  2737  1045  |  0.058  0.174
-    zero  1e-04   |    0.906    |   0.59  0.43   |    11.8   2.5     |  1113   430  |  0.045  0.099
-    zero  3e-04   |    0.961    |   1.04  0.93   |    16.5  13.8     |   521   201  |  0.389  0.416
-    hold  1e-06   |    0.778    |   0.72  0.65   |    37.1   5.4     | 22496  8482  |  0.679  0.134
-    hold  1e-04   |    0.983    |   1.65  1.54   |    29.2  23.2     |   547   226  |  0.491  0.489
-
-- tail = "zero", the paper's printed H. With the held tail the last move
-  acts for N2 - Nu samples but is weighed once, and once the torque
-  saturates the loop falls into a bang-bang limit cycle on the sine for
-  every lambda tried (q1 RMS error 0.4-0.7 rad against 0.05), and it
-  overshoots the square 2-10 times more. The price of the zero tail: with
-  Nu = 2 its second move acts for one sample only, and tech1, tech2 and
-  variable give the same result (benchmarks/technique_study.py); with the
-  held tail they differ (variable ~ tech1, both far better than tech2).
-- lam = 1e-4: the square settles as fast as with smaller lambdas (within
-  0.1 s), the sine error is the smallest, and the unconstrained MPC asks
-  2-40 times less torque; from 3e-4 on the loop slows down (poles 0.96).
-  Caveat: the default sine was chosen after lambda, as the sine the
-  default controller just follows while both torques saturate; on an
-  earlier candidate (amplitude (0.2, 1.5) rad, period 1.1 s) 1e-4 also gave
-  the smallest error.
+Defaults (ControllerSettings): tail = "zero" (the paper's printed H) and lambda = 1e-4, chosen by
+benchmarks/lambda_study.py; the table and the reasons are in docs/studies.md.
 """
 from __future__ import annotations
 
+import ctypes
 import math
 import time
 from dataclasses import dataclass
@@ -253,6 +227,10 @@ class FlMpcController:
     settings : ControllerSettings, optional
         Horizons, lambda, torque limits, technique, mapping, solver, tail and the
         controller's own arm model (``settings.arm``); the defaults are the FMU's.
+    native : ctypes.CDLL or None, optional
+        The project's compiled library (``plant_fmu.native.library()``, as the controller FMU passes it,
+        or ``plant_fmu.native.load(path)``): with the ``ldp`` solver and ``Nu`` <= 16 the step then runs
+        in C (``native`` is then True). None (the default): the Python step.
 
     Examples
     --------
@@ -271,7 +249,7 @@ class FlMpcController:
     (0.5, 1.0)
     """
 
-    def __init__(self, settings: ControllerSettings = ControllerSettings()):
+    def __init__(self, settings: ControllerSettings = ControllerSettings(), native: ctypes.CDLL | None = None):
         self.settings = s = settings
         self._coefficients = s.arm.coefficients()
         self._linearize = linearizing_law(self._coefficients)  # x -> (beta, alpha), eq. (21)
@@ -293,9 +271,9 @@ class FlMpcController:
         rows = ([min(j, s.N2 - 1) for j in range(s.N1, s.N2 + 1)] if s.delay_compensation else
                 list(range(s.N1 - 1, s.N2)))
         self._preview_rows: slice | list[int] = rows if s.delay_compensation else slice(s.N1 - 1, None)  # a view
-        self._predictor = Plant(s.arm, PlantSettings(saturate=False)) if s.delay_compensation else None
+        self._predictor = Plant(s.arm, PlantSettings(saturate=False), native) if s.delay_compensation else None
         self._compiled = CompiledStep.make(s, self._minimum_gain, getattr(self._solver, "metric", None),
-                                           self._reference_and_state, [i + 1 for i in rows])
+                                           self._reference_and_state, [i + 1 for i in rows], native)
         self.native = self._compiled is not None  # the compiled step runs (module docstring)
         self.reset()
 
@@ -481,8 +459,8 @@ class FlMpcController:
             return [first] * self.settings.Nu
         # variable, eq. (15)-(16): z(k+j|k) from v(k+j-1|k-1), j = 1..Nu-1
         later = predicted_states(z, self._previous_moves[1:], self.settings.Ts)[1:]
-        return [first] + [self._map(*self._linearize(inverse_state_transform(zj)),
-                                    self._tau_lb, self._tau_ub) for zj in later]
+        terms = [self._linearize(inverse_state_transform(zj)) for zj in later]
+        return [first] + [self._map(beta_j, alpha_j, self._tau_lb, self._tau_ub) for beta_j, alpha_j in terms]
 
     def _solve(self, v0, constraints):
         """The QP (6) from its unconstrained minimum v0, dropping the last moves' constraints while infeasible

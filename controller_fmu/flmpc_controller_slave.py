@@ -13,6 +13,7 @@ from pythonfmu.enums import Fmi2Status
 
 from controller_fmu.core import ControllerSettings, FlMpcController, Status, step_divides
 from controller_fmu.reference import ReferenceGenerator, ReferenceSettings
+from plant_fmu import native
 from twolink_shared.slave import INITIALIZATION_FAILED, DeclaredSlave
 from twolink_shared.variable import Variable
 
@@ -76,7 +77,7 @@ class FLMPCController(DeclaredSlave):
         self.declare(var, "output", getter=getter or (lambda: self.outputs[var.name]))
 
     def initialize(self):
-        self.controller = FlMpcController(self.settings(ControllerSettings))
+        self.controller = FlMpcController(self.settings(ControllerSettings), native.library())
         reference = self.settings(ReferenceSettings)
         self.generator = None if reference.kind == "input" else ReferenceGenerator(reference)
         self.next_sample = 0

@@ -14,8 +14,6 @@ import ctypes
 
 import numpy as np
 
-from plant_fmu import native
-
 DOUBLE_POINTER, INT_POINTER = ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_int)
 TECHNIQUE_CODES = {"unconstrained": 0, "tech1": 1, "tech2": 2, "variable": 3}   # as step_native.c
 MAPPING_CODES = {"box": 0, "decoupled": 1, "exact": 2}
@@ -76,8 +74,9 @@ class CompiledStep:
 
     @classmethod
     def make(cls, settings, gain: np.ndarray, metric: np.ndarray | None, reference_and_state: np.ndarray,
-             preview_steps) -> "CompiledStep | None":
-        """The compiled step of a controller with these settings (ControllerSettings) and matrices.
+             preview_steps, lib) -> "CompiledStep | None":
+        """The compiled step in the library `lib` (plant_fmu/native.py; None: none) of a controller with these
+        settings (ControllerSettings) and matrices.
 
         gain: [K, -K F] (2 Nu x 2 (N2 - N1 + 1) + 4); metric: W = (Gamma^T Gamma)^-1 (None: not the ldp solver);
         reference_and_state: the float64 buffer the step reads; preview_steps: row i of the cost is
@@ -85,7 +84,7 @@ class CompiledStep:
         """
         if metric is None or settings.solver != "ldp" or settings.Nu > MAX_MOVES:
             return None
-        functions = _functions(native.library())
+        functions = _functions(lib)
         if functions is None:
             return None
         c = settings.arm.coefficients()

@@ -4,11 +4,8 @@ Lawson & Hanson, "Solving Least Squares Problems", ch. 23, algorithm NNLS (ref. 
 of the paper); the controller uses it to solve the LDP of eq. (6), see qp.py.
 
 The controller's problems are tiny (E is 5 x m, m <= 8), so the algorithm works on
-the Gram matrix E^T E in plain Python floats: numpy's per-call overhead (2-3 us per
-call on this machine) is larger than the arithmetic at these sizes. Measured here on
-an LDP of the MPC with 3 active constraints (m = 8, timeit, best of 5): this version
-35 us; the same algorithm on numpy arrays (np.linalg.lstsq on the passive columns,
-E.T @ r for the dual) 268 us. The passive-set least squares is a Cholesky
+the Gram matrix E^T E in plain Python floats: numpy's per-call overhead is larger than the
+arithmetic at these sizes (docs/studies.md: 35 us against 268 us on numpy arrays). The passive-set least squares is a Cholesky
 factorization of the passive block of E^T E, grown by one column per step (a column
 numerically dependent on the passive ones is rejected, Lawson & Hanson's guard) and
 rebuilt when columns leave. Working on E^T E squares the condition number of the
@@ -60,7 +57,7 @@ def nnls_gram(gram: list, etf: list, fnorm: float, max_iter: int | None = None, 
     max_iter = 3 * m + 10 if max_iter is None else max_iter
     dual_tol2 = (DUAL_TOL * fnorm) ** 2
     x, passive, chol, w = _initial(gram, etf, [j for j in start if j < m])
-    rejected = set()
+    rejected: set[int] = set()
     iterations = 1 if passive else 0
     while True:
         t = _entering(w, gram, dual_tol2, passive, rejected)
@@ -141,7 +138,7 @@ def _step_to_boundary(x, passive, s):
 def _append(chol, gram, passive, t) -> bool:
     """Grows the Cholesky factor of gram[passive, passive] by column t; False if t is dependent."""
     row = gram[t]
-    l = []
+    l: list[float] = []
     d2 = row[t]
     for i, li in enumerate(chol):
         acc = row[passive[i]]

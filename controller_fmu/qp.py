@@ -42,18 +42,9 @@ warm-started from the previous step's active set. The feasibility test of v0 run
 the moves in plain floats (it is all a step costs when no constraint binds); the
 LDP's small lists too, where numpy's per-call overhead would dominate.
 
-Default cvxpy backend: DAQP, by measurement (benchmarks/qp_agreement.py --backend X,
-2,000 problems each, 400 for SCS, against the daqp package called directly;
-benchmarks/bench_qp.py for the times, MPC problems, this 2-core machine):
-  DAQP      max rel. difference 1e-10, infeasibility always agreed, ~2.8 ms per solve
-  CLARABEL  3e-5 (36 problems above 1e-6) even with tolerances 1e-10, ~2.7 ms
-  OSQP      3e-8, but 1 error and 1 false "infeasible" at eps 1e-10, ~3.1 ms
-  SCS       8e-9 on 400 problems, ~3.0 ms
-  HIGHS     hung (no answer within 120 s) on the first agreement problem: not offered
-  SCIPY     no QP support
-DAQP is an active-set method, so it solves these small QPs exactly rather than to a
-tolerance. (The tests' reference is the daqp package on the one-sided rows, built
-there; ldp is the independent implementation.)
+Default cvxpy backend: DAQP, the one that agreed with the daqp package on every problem of
+benchmarks/qp_agreement.py (docs/studies.md has the comparison of the backends). The tests' reference
+is the daqp package on the one-sided rows; ldp is the independent implementation.
 """
 from __future__ import annotations
 
@@ -96,9 +87,9 @@ def make_qp_solver(name: str, Gamma, backend: str | None = None):
     Gamma = np.array(Gamma, dtype=float)
     if backend is None:
         return solver(Gamma)
-    if not solver.has_backend:
+    if solver is not CvxpySolver:  # the one with a backend
         raise ValueError(f"backend = {backend!r}: only the cvxpy solver has a backend, not {name}")
-    return solver(Gamma, backend)
+    return CvxpySolver(Gamma, backend)
 
 
 def cvxpy_backends() -> tuple:
@@ -124,7 +115,6 @@ def move_rows(moves, n: int):
 class QpSolver:
     """The contract (module docstring): solve(v0, moves) -> QpResult."""
 
-    has_backend = False
     checks_its_solution = False  # True: an "optimal" v satisfies the moves' constraints, checked by solve itself
 
     def __init__(self, Gamma: np.ndarray):
@@ -160,7 +150,7 @@ class LdpSolver(QpSolver):
         _, sigma, Vt = np.linalg.svd(Gamma, full_matrices=False)    # Gamma = U Sigma V^T, once
         K = Vt.T / sigma
         self.metric = K @ K.T                                        # W = (Gamma^T Gamma)^-1 (the compiled step's too)
-        self._active = ()                                            # last active set: NNLS warm start
+        self._active: tuple[int, ...] = ()                           # last active set: NNLS warm start
 
     def state(self) -> list:
         return list(self._active)
@@ -261,7 +251,8 @@ def _satisfied(violation, h, tol: float) -> bool:
 def violated_move(v, moves, tol: float) -> int | None:
     """The first move j (1-based) of v outside lower <= M v_j <= upper by more than tol (1 + |bound|), else None:
     the check any solver's answer can be held to (the rows of move_rows)."""
-    row = _first_violated_row(*_move_violations(v, moves), tol)
+    violation, h = _move_violations(v, moves)
+    row = _first_violated_row(violation, h, tol)
     return None if row is None else row % (2 * len(moves)) // 2 + 1
 
 
@@ -284,7 +275,6 @@ class CvxpySolver(QpSolver):
     `logger` (a callable of one string) or the logging module, and every step runs `problem.solve()`.
     """
 
-    has_backend = True
 
     def __init__(self, Gamma: np.ndarray, backend: str = DEFAULT_CVXPY_BACKEND, fast_path: bool = True, logger=None):
         import cvxpy as cp
@@ -307,7 +297,8 @@ class CvxpySolver(QpSolver):
         # definite Hessian (sum_squares would add the residual as variables with no quadratic cost).
         objective = cp.quad_form(self._w, scaled.T @ scaled) - 2 * self._gradient @ self._w
         self._problem = cp.Problem(cp.Minimize(objective), [Av >= self._lower_param, Av <= self._upper_param])
-        self.logger, self.fast_path, self.fallback_reason = logger, False, "fast path not asked for"
+        self.fallback_reason: str | None = "fast path not asked for"
+        self.logger, self.fast_path = logger, False
         if fast_path:
             try:
                 self._program = _ParametricQp(self._problem, backend, self._settings, self._w,
@@ -423,7 +414,7 @@ class _ParametricQp:
         self._program = program
         if backend == "DAQP":
             import daqp
-            self._daqp, self._status_map = daqp.solve, backend_solver.STATUS_MAP
+            self._daqp, self._status_map = daqp.solve, getattr(backend_solver, "STATUS_MAP")  # cvxpy's DAQP
             self._lower_rows = np.full(rows, -np.inf)
             self._sense = np.zeros(rows, dtype=np.intc)
 
@@ -480,4 +471,4 @@ class DaqpSolver(QpSolver):
         return QpResult(v0, INFEASIBLE if exitflag == -1 else ERROR, info["iterations"])
 
 
-QP_SOLVERS = {"ldp": LdpSolver, "cvxpy": CvxpySolver, "daqp": DaqpSolver}  # name -> class: the registry
+QP_SOLVERS: dict[str, type[QpSolver]] = {"ldp": LdpSolver, "cvxpy": CvxpySolver, "daqp": DaqpSolver}  # the registry

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -33,9 +34,9 @@ from twolink_shared.declarations import check, setting
 
 REFERENCE_KINDS = ("step", "square", "sine")
 REFERENCE_SOURCES = ("input",) + REFERENCE_KINDS  # input: r held from the controller FMU's inputs
-DEFAULTS = {"step": {"amplitude": (0.5, 1.0)},
-            "square": {"amplitude": (0.5, 1.0), "period": 4.0},
-            "sine": {"amplitude": (0.4, 1.25), "period": 1.1}}
+DEFAULTS: dict[str, dict[str, Any]] = {"step": {"amplitude": (0.5, 1.0)},
+                                       "square": {"amplitude": (0.5, 1.0), "period": 4.0},
+                                       "sine": {"amplitude": (0.4, 1.25), "period": 1.1}}
 
 
 @dataclass(frozen=True)

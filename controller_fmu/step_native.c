@@ -11,7 +11,7 @@
    The caller (native.py) owns the matrices: the controller struct points at them. */
 #include <math.h>
 
-#define MAX_MOVES 16                /* Nu <= MAX_MOVES; beyond, the Python step runs */
+#define MAX_MOVES 16                /* native.MAX_MOVES: Nu <= MAX_MOVES; beyond, the Python step runs */
 #define MAX_N (2 * MAX_MOVES)       /* entries of V */
 #define MAX_ROWS (2 * MAX_N)        /* rows of S = [A; -A] */
 
@@ -27,7 +27,7 @@ enum technique { UNCONSTRAINED, TECH1, TECH2, VARIABLE };
 enum mapping { BOX, DECOUPLED, EXACT };
 enum reference_kind { STEP, SQUARE, SINE };
 /* What a step returns: >= 0 the moves' constraints dropped (status OK or RELAXED), < 0 why the safe
-   torque is due (native.FAILURES). */
+   torque is due (core.COMPILED_FAILURES). */
 enum failure { NON_FINITE_STATE = -1, NON_FINITE_REFERENCE = -2, BEYOND_LARGEST = -3, BOUNDS_OVERFLOW = -4,
                SOLVER_ERROR = -5, NON_FINITE_MOVE = -6, INFEASIBLE_FIRST = -7 };
 enum qp_status { OPTIMAL, INFEASIBLE, ERROR };

@@ -1,10 +1,12 @@
 """Builds, validates and co-simulates the project's FMUs with FMPy: the `twolink` command, and its Python API.
 
-Rooms, each importing only those before it: registry.py (the project's FMU models and their declared
-settings) and build.py; cosim/ (the co-simulation runtime: the system description, the master, FMU
-instances, result files, interrupts); ssp/ (the SSP writer and the FMPy and libcosim runners); studies/
-(the closed loop, in-process runs, metrics, the paper's comparison, sweeps); bench/ (twolink bench);
-cli/ (the twolink command, a thin layer over the API).
+Rooms, each importing only those before it (README, "How the pieces fit"; tests/test_layering.py):
+errors.py (one home per exception); registry.py (the project's FMU models, one record each: name, FMU
+file, declared settings, slave, bundled packages); build.py (the FMUs) and host_env.py; cosim/ (the
+co-simulation runtime: the system description, the master, FMU instances, result files, interrupts);
+ssp/ (the SSP writer and the FMPy and libcosim runners); studies/ (the closed loop, in-process runs,
+metrics, the paper's comparison, sweeps); bench/ (twolink bench); api.py (the Python API); cli/ (the
+twolink command, a thin layer over the API).
 
 The public API (api.py, re-exported here; imported on first use, so that `twolink` starts fast):
 build_fmus, simulate, simulate_in_process, compare, export_ssp and their Result; the system

@@ -14,6 +14,7 @@ command writes them), and the metrics of ``twolink simulate`` as a dict.
 """
 from __future__ import annotations
 
+import ctypes
 from pathlib import Path
 from typing import Any, Mapping, NamedTuple
 
@@ -21,18 +22,21 @@ import pandas as pd
 
 from orchestrator.build import build_fmus as _build_fmus
 from orchestrator.cosim.description import SystemDescription
-from orchestrator.registry import checked_settings, torque_limits
+from orchestrator.registry import CONTROLLER, PLANT, checked_settings
 from orchestrator.studies.inprocess import run_in_process
 from orchestrator.studies.metrics import summary
-from orchestrator.studies.scenario import check_sampling, closed_loop_system, run_closed_loop
+from orchestrator.studies.scenario import (
+    check_sampling,
+    closed_loop_system,
+    loop_controller_parameters,
+    loop_metrics,
+    run_closed_loop,
+)
 
 __all__ = ["Result", "build_fmus", "simulate", "simulate_in_process", "compare", "export_ssp"]
 
 PathLike = str | Path
 Parameters = Mapping[str, Any]
-
-# A `sweep(...)` over parameter grids belongs beside `simulate` here, delegating to orchestrator/studies/sweep/driver.py
-# (the `twolink sweep` command) once that exists.
 
 
 class Result(NamedTuple):
@@ -104,14 +108,15 @@ def _description(system: SystemDescription | PathLike | None, fmu_dir: PathLike,
     if system is not None:
         return SystemDescription.from_json(Path(system))
     return closed_loop_system(Path(fmu_dir), reference=reference, master=master, step=step,
-                       delay_compensation=delay_compensation, controller=dict(controller or {}),
-                       plant=dict(plant or {}))
+                              delay_compensation=delay_compensation, controller=dict(controller or {}),
+                              plant=dict(plant or {}))
 
 
 def simulate(fmu_dir: PathLike = "fmus", *, reference: str = "square", master: str = "gauss-seidel",
              stop_time: float = 10.0, step: float = 0.01, delay_compensation: bool | None = None,
              controller: Parameters | None = None, plant: Parameters | None = None,
-             system: SystemDescription | PathLike | None = None, progress: bool = False) -> Result:
+             system: SystemDescription | PathLike | None = None, progress: bool = False,
+             record_every: int = 1, timing: bool = True) -> Result:
     """Run the closed loop (or any system) through the FMUs, as ``twolink simulate`` does.
 
     Parameters
@@ -136,12 +141,18 @@ def simulate(fmu_dir: PathLike = "fmus", *, reference: str = "square", master: s
         from the arguments above; ``stop_time`` and ``progress`` still apply.
     progress : bool, optional
         Show a progress bar.
+    record_every : int, optional
+        A row every N communication steps and at the stop time (default 1: every step); the
+        metrics come from the rows recorded.
+    timing : bool, optional
+        False: the wall-time column ``controller.step_time_us`` is 0, so that identical runs give
+        identical frames (the step-time metrics are then NaN).
 
     Returns
     -------
     Result
         The recorded outputs and, when the system has instances ``controller`` and ``plant``,
-        their metrics.
+        their metrics (plain floats).
 
     Raises
     ------
@@ -160,16 +171,16 @@ def simulate(fmu_dir: PathLike = "fmus", *, reference: str = "square", master: s
     0.0
     """
     description = _description(system, fmu_dir, reference, master, step, delay_compensation, controller, plant)
-    frame = run_closed_loop(description, stop_time, progress=progress)
-    metrics: dict[str, float] = {}
-    if {"controller", "plant"} <= set(description.order or ()):  # the metrics' instance names
-        metrics = summary(frame, *torque_limits(description.component("controller").parameters))
-    return Result(frame, metrics)
+    frame = run_closed_loop(description, stop_time, progress=progress, record_every=record_every)
+    if not timing:
+        frame[[c for c in frame.columns if c.endswith(".step_time_us")]] = 0.0
+    return Result(frame, loop_metrics(description, frame))
 
 
 def simulate_in_process(*, reference: str = "square", master: str = "gauss-seidel", stop_time: float = 10.0,
                         delay_compensation: bool | None = None, controller: Parameters | None = None,
-                        plant: Parameters | None = None, preview: bool = True) -> Result:
+                        plant: Parameters | None = None, preview: bool = True,
+                        native: ctypes.CDLL | None = None) -> Result:
     """Run the same closed loop in plain Python, without FMI: the plant model and the controller core.
 
     Takes the arguments of :func:`simulate` (less the FMUs and the step: the loop steps at the
@@ -191,6 +202,10 @@ def simulate_in_process(*, reference: str = "square", master: str = "gauss-seide
     preview : bool, optional
         Hand the controller the reference over its horizon (True, as the FMU's built-in
         reference does) or r(t) held.
+    native : ctypes.CDLL or None, optional
+        The project's compiled library (``plant_fmu.native.load`` of the file
+        ``orchestrator.build.compile_native_step`` writes), which the plant and the controller
+        then step with, as the FMUs do; None (the default): the Python steps.
 
     Returns
     -------
@@ -209,27 +224,24 @@ def simulate_in_process(*, reference: str = "square", master: str = "gauss-seide
     >>> len(frame), metrics["max_violation"] <= 1e-9
     (51, True)
     """
-    if delay_compensation is None:
-        delay_compensation = master == "jacobi"
-    settings, generator, plant_settings, arm = _loop_settings(reference, delay_compensation, controller, plant)
+    settings, generator, plant_settings, arm = _loop_settings(reference, master, delay_compensation, controller,
+                                                              plant)
     frame = run_in_process(settings, generator, stop_time, plant=plant_settings, arm=arm,
-                                 delay_steps=int(master == "jacobi"), preview=preview)
+                           delay_steps=int(master == "jacobi"), preview=preview, native=native)
     as_recorded = frame.rename(columns={"reference.r[1]": "controller.r_used[1]",
                                         "reference.r[2]": "controller.r_used[2]"})
     as_recorded["controller.step_time_us"] = float("nan")
     return Result(frame, summary(as_recorded, settings.tau_min, settings.tau_max))
 
 
-def _loop_settings(reference: str, delay_compensation: bool, controller: Parameters | None,
+def _loop_settings(reference: str, master: str, delay_compensation: bool | None, controller: Parameters | None,
                    plant: Parameters | None) -> tuple:
-    """(ControllerSettings, ReferenceGenerator, PlantSettings, ArmParameters) from FMU parameter names."""
-    from controller_fmu.reference import ReferenceGenerator, ReferenceSettings
-    from twolink_shared.declarations import values
+    """(ControllerSettings, ReferenceGenerator, PlantSettings, ArmParameters) of the closed loop's parameters."""
+    from controller_fmu.reference import ReferenceGenerator
 
-    given = {"delay_compensation": delay_compensation, **values(ReferenceSettings.default(reference)),
-             **(controller or {})}
-    settings, reference_settings = checked_settings("controller", "FLMPCController", given)
-    arm, plant_settings = checked_settings("plant", "TwoLinkPlant", dict(plant or {}))
+    given = loop_controller_parameters(reference, master, delay_compensation, dict(controller or {}))
+    settings, reference_settings = checked_settings(CONTROLLER.instance, CONTROLLER.name, given)
+    arm, plant_settings = checked_settings(PLANT.instance, PLANT.name, dict(plant or {}))
     return settings, ReferenceGenerator(reference_settings), plant_settings, arm
 
 

@@ -9,18 +9,10 @@ from pathlib import Path
 
 from pythonfmu import FmuBuilder
 
+from orchestrator.registry import MODELS
 from plant_fmu import native
 
 ROOT = Path(__file__).resolve().parent.parent
-PLANT_FMU = "TwoLinkPlant.fmu"
-CONTROLLER_FMU = "FLMPCController.fmu"
-
-# FMU file name -> (slave script, packages bundled into the FMU's resources)
-FMU_SOURCES = {
-    PLANT_FMU: ("plant_fmu/twolink_plant_slave.py", ("plant_fmu", "twolink_shared")),
-    # The controller's FL uses the arm's equations: it bundles plant_fmu too.
-    CONTROLLER_FMU: ("controller_fmu/flmpc_controller_slave.py", ("controller_fmu", "plant_fmu", "twolink_shared")),
-}
 # The compiled steps, one library (plant_fmu/native.py, controller_fmu/native.py).
 NATIVE_SOURCES = (ROOT / "plant_fmu" / "rk_native.c", ROOT / "controller_fmu" / "step_native.c")
 # No -ffast-math, no fused multiply-add: the compiled steps must give the Python steps' bits.
@@ -52,9 +44,9 @@ def build_fmus(out_dir: Path, compiled: bool = True) -> list[Path]:
     built = []
     with tempfile.TemporaryDirectory(prefix="twolink_native_") as scratch:
         library = compile_native_step(Path(scratch)) if compiled else None
-        for name, (script, packages) in FMU_SOURCES.items():
-            target = out_dir / name
-            files = [ROOT / package for package in packages] + ([library] if library else [])
-            FmuBuilder.build_FMU(ROOT / script, dest=target, project_files=files)
+        for model in MODELS.values():
+            target = out_dir / model.fmu
+            files = [ROOT / package for package in model.packages] + ([library] if library else [])
+            FmuBuilder.build_FMU(ROOT / model.slave, dest=target, project_files=files)
             built.append(target)
     return built

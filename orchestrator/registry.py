@@ -1,4 +1,7 @@
-"""The project's FMU models and their declared settings: parameter values checked before a run.
+"""The project's FMU models, one record each: model name, FMU file, declared settings, slave and bundled packages.
+
+The build (the slave script and the packages it bundles), the closed loop (instance names, FMU files),
+the sweep spec, the API and the command line all read MODELS.
 
 A component whose model is one of these has its parameters checked against the declaration
 (declarations) before any FMU is loaded: unknown names, values of the wrong type or out of
@@ -9,6 +12,7 @@ modelDescription only.
 from __future__ import annotations
 
 import functools
+from dataclasses import dataclass
 
 from controller_fmu.core import ControllerSettings
 from controller_fmu.reference import ReferenceSettings
@@ -17,19 +21,36 @@ from plant_fmu.model import ArmParameters
 from plant_fmu.plant import PlantSettings
 from twolink_shared.declarations import Parameter, build, parameters
 
-# modelName -> the declared settings its FMU's parameters derive from (the slaves register the same).
-MODELS = {"TwoLinkPlant": (ArmParameters, PlantSettings),
-          "FLMPCController": (ControllerSettings, ReferenceSettings)}
+
+
+@dataclass(frozen=True)
+class Model:
+    """One of the project's FMU models."""
+
+    name: str                   # the FMU's modelName (the slave's class name)
+    fmu: str                    # its file name, as `twolink build` writes it
+    instance: str               # its instance name in the closed loop (studies/scenario.py)
+    settings: tuple[type, ...]  # the declared settings its parameters derive from (the slave registers the same)
+    slave: str                  # the pythonfmu slave script, relative to the repository
+    packages: tuple[str, ...]   # the packages bundled into the FMU's resources
+
+
+PLANT = Model("TwoLinkPlant", "TwoLinkPlant.fmu", "plant", (ArmParameters, PlantSettings),
+              "plant_fmu/twolink_plant_slave.py", ("plant_fmu", "twolink_shared"))
+# The controller's FL uses the arm's equations: it bundles plant_fmu too.
+CONTROLLER = Model("FLMPCController", "FLMPCController.fmu", "controller", (ControllerSettings, ReferenceSettings),
+                   "controller_fmu/flmpc_controller_slave.py", ("controller_fmu", "plant_fmu", "twolink_shared"))
+MODELS = {model.name: model for model in (PLANT, CONTROLLER)}  # by modelName
 
 
 @functools.cache  # the declarations are fixed: derived once per model
 def declared_parameters(model: str) -> dict[str, Parameter]:
     """The FMI parameters of one of MODELS, by name (do not modify the dict)."""
-    return {p.name: p for cls in MODELS[model] for p in parameters(cls)}
+    return {p.name: p for cls in MODELS[model].settings for p in parameters(cls)}
 
 
 def checked_settings(component: str, model: str, given: dict) -> tuple:
-    """The settings objects of `model` (one per class of MODELS[model]) with the values `given` by FMI name.
+    """The settings objects of `model` (one per class of MODELS[model].settings) with the values `given` by FMI name.
 
     A value may be text (from a command line), parsed by its declaration. Raises UserError naming
     "component.parameter".
@@ -45,14 +66,15 @@ def checked_settings(component: str, model: str, given: dict) -> tuple:
                 else parameter.declared.checked(name, value)
         except ValueError as error:
             raise UserError(f"{component}.{error}") from None
-    names = {cls: {p.name for p in parameters(cls)} for cls in MODELS[model]}  # once, not per value
+    classes = MODELS[model].settings
+    names = {cls: {p.name for p in parameters(cls)} for cls in classes}  # once, not per value
     try:
-        return tuple(build(cls, {n: v for n, v in values.items() if n in names[cls]}) for cls in MODELS[model])
+        return tuple(build(cls, {n: v for n, v in values.items() if n in names[cls]}) for cls in classes)
     except ValueError as error:
         raise UserError(f"{component}.{error}") from None
 
 
 def torque_limits(controller_parameters: dict) -> tuple[tuple, tuple]:
     """(tau_min, tau_max) of a controller run with these parameters (its declared defaults for the others)."""
-    settings = checked_settings("controller", "FLMPCController", controller_parameters)[0]
+    settings = checked_settings(CONTROLLER.instance, CONTROLLER.name, controller_parameters)[0]
     return settings.tau_min, settings.tau_max

@@ -16,6 +16,7 @@ arrays they must equal: tests/core/test_plant_model.py).
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from plant_fmu import native
@@ -55,7 +56,7 @@ class ButcherTableau:
         w = self.weights
         lines.append(f"    return ({combination('q1', w, 'v1_')}, {combination('w1', w, 'a1_')},"
                      f" {combination('q2', w, 'v2_')}, {combination('w2', w, 'a2_')})")
-        namespace = {}
+        namespace: dict = {}
         exec(compile("\n".join(lines), f"<explicit Runge-Kutta step, h = {h!r}>", "exec"), namespace)
         return namespace["step"]
 
@@ -69,9 +70,9 @@ FIXED_STEP_METHODS = {"rk4": RK4, "rk8": RK8}
 class FixedStepIntegrator:
     """Advances the arm over dt in `substeps` equal steps of a fixed-step method.
 
-    With the arm's `coefficients` and the compiled library (plant_fmu/native.py; `lib`, default the
-    bundled one) the steps run in C, bit-identical to the Python step; else in Python. `native`
-    says which. A non-finite state raises ArithmeticError in the C path.
+    With the arm's `coefficients` and the compiled library `lib` (plant_fmu/native.py) the steps run in C,
+    bit-identical to the Python step; else (None) in Python. `native` says which. A non-finite state raises
+    ArithmeticError in the C path.
     """
 
     def __init__(self, qdd, method: str, substeps: int, coefficients=None, lib=None):
@@ -80,17 +81,21 @@ class FixedStepIntegrator:
         if substeps < 1:
             raise ValueError(f"substeps = {substeps!r}: must be an integer >= 1")
         self.qdd, self.tableau, self.substeps = qdd, FIXED_STEP_METHODS[method], substeps
-        self._lib = (lib or native.library()) if coefficients is not None else None
+        self._lib = lib if coefficients is not None else None
         self.coefficients, self.native = coefficients, self._lib is not None
-        self._h, self._step, self._native_step = None, None, None
+        self._h: float | None = None
+        self._step: Callable | None = None
+        self._native_step: native.NativeStep | None = None
 
     def step(self, x, tau1: float, tau2: float, dt: float):
         if dt != self._h:
             self._prepare(dt)
         if self._native_step is not None:
             return self._native_step(x, tau1, tau2)
+        step = self._step
+        assert step is not None  # _prepare set it
         for _ in range(self.substeps):
-            x = self._step(self.qdd, x, tau1, tau2)
+            x = step(self.qdd, x, tau1, tau2)
         return x
 
     def _prepare(self, dt: float):
@@ -122,11 +127,11 @@ INTEGRATORS = ("rk8", "rk4", "dop853")
 
 
 def make_integrator(qdd, method: str, substeps: int = 1, rtol: float = 1e-10, atol: float = 1e-12,
-                    coefficients=None):
-    """The integrator called `method`, one of INTEGRATORS; with the arm's `coefficients` the fixed-step
-    ones run compiled when the library is there (FixedStepIntegrator)."""
+                    coefficients=None, lib=None):
+    """The integrator called `method`, one of INTEGRATORS; with the arm's `coefficients` and the compiled library
+    `lib` the fixed-step ones run compiled (FixedStepIntegrator)."""
     if method not in INTEGRATORS:
         raise ValueError(f"integrator {method!r}: must be one of {', '.join(INTEGRATORS)}")
     if method == "dop853":
         return AdaptiveIntegrator(qdd, rtol, atol)
-    return FixedStepIntegrator(qdd, method, substeps, coefficients)
+    return FixedStepIntegrator(qdd, method, substeps, coefficients, lib)

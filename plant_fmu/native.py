@@ -11,7 +11,6 @@ a host which does not finalize Python could trip over at exit (tests/fmu/test_c_
 """
 from __future__ import annotations
 
-import contextlib
 import ctypes
 import os
 import sys
@@ -60,20 +59,6 @@ def setting_problem() -> str | None:
     return f"TWOLINK_NATIVE = {value!r}: not a loadable twolink library (0 switches the compiled steps off)"
 
 
-@contextlib.contextmanager
-def setting(value: str):
-    """TWOLINK_NATIVE = value (0, 1 or a library's path: `library`) while the block runs."""
-    previous = os.environ.get("TWOLINK_NATIVE")
-    os.environ["TWOLINK_NATIVE"] = value
-    try:
-        yield
-    finally:
-        if previous is None:
-            os.environ.pop("TWOLINK_NATIVE", None)
-        else:
-            os.environ["TWOLINK_NATIVE"] = previous
-
-
 def candidates():
     """Where the library may be: beside this plant_fmu package, then in every FMU resources folder on sys.path.
 
@@ -89,9 +74,9 @@ def candidates():
 
 
 def library() -> ctypes.CDLL | None:
-    """The bundled library, or None (then the pure-Python steps run): looked up at each plant's and controller's
-    creation. TWOLINK_NATIVE=0 switches it off; TWOLINK_NATIVE=PATH uses the library at PATH (e.g. for in-process
-    runs of a checkout, which has none beside its packages: orchestrator.build.compile_native_step writes one)."""
+    """The bundled library, or None (then the pure-Python steps run), as the environment says: read by the FMU slaves
+    when they create their plant and controller (`Plant(..., native=library())`), nowhere else. TWOLINK_NATIVE=0
+    switches it off; TWOLINK_NATIVE=PATH uses the library at PATH."""
     setting = os.environ.get("TWOLINK_NATIVE", "1")
     if setting == "0":
         return None

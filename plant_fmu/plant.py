@@ -1,6 +1,7 @@
 """The arm with its actuators, stepped over communication intervals: what the plant FMU wraps."""
 from __future__ import annotations
 
+import ctypes
 import math
 from dataclasses import dataclass
 from math import isfinite
@@ -74,6 +75,10 @@ class Plant:
         The arm's physics (Table 1 by default).
     settings : PlantSettings, optional
         Start state, actuator limits, integrator.
+    native : ctypes.CDLL or None, optional
+        The project's compiled library (``plant_fmu.native.library()``, as the plant FMU passes it, or
+        ``plant_fmu.native.load(path)``): ``rk8`` and ``rk4`` then run in C, bit-identical. None (the
+        default): the Python steps.
 
     Examples
     --------
@@ -84,13 +89,15 @@ class Plant:
     (4, (200.0, -50.0))
     """
 
-    def __init__(self, params: ArmParameters = ArmParameters(), settings: PlantSettings = PlantSettings()):
+    def __init__(self, params: ArmParameters = ArmParameters(), settings: PlantSettings = PlantSettings(),
+                 native: ctypes.CDLL | None = None):
         self.params, self.settings = params, settings
         self.coefficients = params.coefficients()
         self.tau_max = settings.tau_max
         self.saturate = settings.saturate
         self.integrator = make_integrator(acceleration_law(self.coefficients), settings.integrator,
-                                          settings.substeps, settings.rtol, settings.atol, self.coefficients)
+                                          settings.substeps, settings.rtol, settings.atol, self.coefficients,
+                                          native)
         self.x = settings.x0
         self.tau_applied = (0.0, 0.0)
 

@@ -9,6 +9,7 @@ from pythonfmu import DefaultExperiment
 
 from twolink_shared.slave import INITIALIZATION_FAILED, DeclaredSlave
 from twolink_shared.variable import Variable
+from plant_fmu import native
 from plant_fmu.model import ArmParameters
 from plant_fmu.plant import Plant, PlantSettings
 
@@ -55,7 +56,7 @@ class TwoLinkPlant(DeclaredSlave):
         return p["q_start[1]"], p["qd_start[1]"], p["q_start[2]"], p["qd_start[2]"]
 
     def initialize(self):
-        self.plant = Plant(self.settings(ArmParameters), self.settings(PlantSettings))
+        self.plant = Plant(self.settings(ArmParameters), self.settings(PlantSettings), native.library())
 
     def step(self, current_time: float, step_size: float) -> bool:
         self.plant.step(self.tau[0], self.tau[1], step_size)

@@ -1,7 +1,20 @@
+import os
+
 import pytest
 
 from orchestrator.build import build_fmus, compile_native_step
 from plant_fmu import native
+
+
+@pytest.fixture(scope="session", autouse=True)
+def environment_unchanged():
+    """No test leaks a switch into the process's environment: the compiled steps are chosen by argument
+    (native=...), TWOLINK_NATIVE only in the subprocesses of the tests of the edges."""
+    before = {k: v for k, v in os.environ.items() if k != "PYTEST_CURRENT_TEST"}
+    yield
+    after = {k: v for k, v in os.environ.items() if k != "PYTEST_CURRENT_TEST"}
+    changed = sorted(k for k in before.keys() | after.keys() if before.get(k) != after.get(k))
+    assert not changed, f"the tests changed the environment: {changed}"
 
 
 @pytest.fixture(scope="session")

@@ -27,6 +27,10 @@ RULES = {  # module files (glob) -> modules (prefixes) they must not import
     "orchestrator/studies/sweep/*.py": ("orchestrator.bench", "orchestrator.cli", "orchestrator.api"),
     "orchestrator/bench/*.py": ("orchestrator.cli",),
 }
+# The rooms as the README's "How the pieces fit" lists them: each imports only those before it.
+ROOM_ORDER = ("twolink_shared", "plant_fmu", "controller_fmu", "orchestrator.errors", "orchestrator.registry",
+              "orchestrator.build", "orchestrator.host_env", "orchestrator.cosim", "orchestrator.ssp",
+              "orchestrator.studies", "orchestrator.bench", "orchestrator.api", "orchestrator.cli")
 
 
 def module_name(path: Path) -> str:
@@ -106,3 +110,16 @@ def test_the_rules_can_fail(tmp_path):
     path = tmp_path / "m.py"
     path.write_text("def f():\n    from orchestrator.cli.options import whole_number\n")
     assert "orchestrator.cli.options" in imported_modules(path)
+
+
+def room(module: str) -> int | None:
+    return next((i for i, prefix in enumerate(ROOM_ORDER) if within(module, prefix)), None)
+
+
+def test_each_room_imports_only_the_rooms_before_it():
+    upward = []
+    for path in project_files():
+        own = room(module_name(path))
+        upward += [f"{module_name(path)} imports {m}" for m in sorted(imported_modules(path))
+                   if own is not None and (room(m) or 0) > own]
+    assert not upward

@@ -18,7 +18,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, Mapping
 
-__all__ = ["Declared", "Parameter", "setting", "nested", "check", "parameters", "build", "values"]
+__all__ = ["Declared", "Parameter", "setting", "nested", "check", "parameters", "build", "values", "parse_text"]
 
 _KINDS = (bool, int, float, str)  # bool before int: a bool is an int
 
@@ -55,7 +55,7 @@ class Declared:
             value = float(value)
         if type(value) is not kind:
             raise ValueError(f"{name} = {value!r}: must be {_KIND_TEXT[kind]}")
-        if kind is float and not math.isfinite(value):
+        if isinstance(value, float) and not math.isfinite(value):  # type(value) is kind: kind is float
             raise ValueError(f"{name} = {value!r}: must be a finite number")
         if not self._in_range(value):
             raise ValueError(f"{name} = {value!r}: must be {self.range_text()}")
@@ -113,15 +113,23 @@ class Parameter:
         """The value of `text` (from a command line or a file) for this parameter; ValueError naming it."""
         kind = self.declared.kind
         try:
-            if kind is bool:
-                value = {"true": True, "false": False, "1": True, "0": False}[text.strip().lower()]
-            elif kind is str:
-                value = text
-            else:
-                value = kind(text)
-        except (KeyError, ValueError):
+            value = parse_text(kind, text)
+        except ValueError:
             raise ValueError(f"{self.name} = {text!r}: must be {_KIND_TEXT[kind]}") from None
         return self.declared.checked(self.name, value)
+
+
+_BOOLEANS = {"true": True, "false": False, "1": True, "0": False}
+
+
+def parse_text(kind: type, text: str):
+    """`text` as a value of `kind` (bool, int, float or str); a bool is true/false or 1/0, in any case. ValueError
+    if it is none."""
+    if kind is bool:
+        if text.strip().lower() not in _BOOLEANS:
+            raise ValueError(f"{text!r}: not true or false")
+        return _BOOLEANS[text.strip().lower()]
+    return text if kind is str else kind(text)
 
 
 def check(instance) -> None:
@@ -146,7 +154,7 @@ def check(instance) -> None:
 
 def parameters(cls, prefix: str = "", describe: str = "", path: tuple = ()) -> tuple[Parameter, ...]:
     """The FMI scalar parameters of a declared dataclass, in declaration order."""
-    result = []
+    result: list[Parameter] = []
     for field in dataclasses.fields(cls):
         if "nested" in field.metadata:
             inner, inner_prefix, text = field.metadata["nested"]
@@ -155,7 +163,8 @@ def parameters(cls, prefix: str = "", describe: str = "", path: tuple = ()) -> t
         declared: Declared = field.metadata["declared"]
         name = prefix + (declared.fmi_name or field.name)
         if declared.pair:
-            result += [Parameter(f"{name}[{i}]", path + (field.name,), i - 1, declared, field.default[i - 1],
+            pair: Any = field.default  # a declared pair's default is a tuple
+            result += [Parameter(f"{name}[{i}]", path + (field.name,), i - 1, declared, pair[i - 1],
                                  describe + declared.description.format(i=i)) for i in (1, 2)]
         else:
             result.append(Parameter(name, path + (field.name,), None, declared, field.default,

@@ -18,7 +18,7 @@ from twolink_shared.declarations import build, parameters
 from twolink_shared.variable import Variable, declared_variables
 
 # SI exponents (and factor) of every unit the project's FMUs use, for <UnitDefinitions>.
-BASE_UNITS = {
+BASE_UNITS: dict[str, dict[str, float]] = {
     "s": {"s": 1},
     "us": {"s": 1, "factor": 1e-6},
     "kg": {"kg": 1},
@@ -253,11 +253,12 @@ class DeclaredSlave(Fmi2Slave):
         for name in sorted(set(self._units.values())):
             unit = SubElement(definitions, "Unit", name=name)
             SubElement(unit, "BaseUnit", {k: f"{v:g}" for k, v in BASE_UNITS[name].items()})
-        position = list(root).index(root.find("CoSimulation")) + 1
+        position = [child.tag for child in root].index("CoSimulation") + 1
         root.insert(position, definitions)
 
     def _insert_initial_unknowns(self, root: Element):
         structure = root.find("ModelStructure")
+        assert structure is not None  # pythonfmu writes one
         calculated = [i for i, v in enumerate(self.vars.values(), start=1)
                       if v.causality == Fmi2Causality.output and v.initial == Fmi2Initial.calculated]
         if calculated:

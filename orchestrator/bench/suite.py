@@ -152,13 +152,13 @@ def recorded_inputs(stop_periods: float = 2.0) -> list:
 
 def bench_controller(ctx: BenchContext) -> dict:
     from controller_fmu.core import ControllerSettings, FlMpcController
-    from plant_fmu.native import setting as native_setting
+    from plant_fmu import native
 
     inputs = recorded_inputs()
 
     def stepper(solver: str, compiled: bool):
-        with native_setting(str(ctx.native_library) if compiled and ctx.native_library else "0"):
-            controller = FlMpcController(ControllerSettings(solver=solver))
+        lib = native.load(ctx.native_library) if compiled and ctx.native_library else None
+        controller = FlMpcController(ControllerSettings(solver=solver), lib)
         cycle = itertools.cycle(inputs)
 
         def call():
@@ -213,10 +213,10 @@ def build_floor_fmus(fmu_dir: Path, out_dir: Path) -> Path:
     from fmpy import read_model_description
     from pythonfmu import FmuBuilder
 
-    from orchestrator.build import FMU_SOURCES
+    from orchestrator.registry import MODELS
 
     out_dir.mkdir(parents=True, exist_ok=True)
-    for name in FMU_SOURCES:
+    for name in (m.fmu for m in MODELS.values()):
         model = read_model_description(str(fmu_dir / name))
         variables = [(v.name, v.type, v.causality) for v in model.modelVariables if v.causality in ("input", "output")]
         cls = model.modelName  # the model name the system checks; the module name is unique
@@ -228,14 +228,14 @@ def build_floor_fmus(fmu_dir: Path, out_dir: Path) -> Path:
 
 def floor_loop(floor_dir: Path, steps: int) -> float:
     """CPU seconds of `steps` exchanges of the floor FMUs: the master's seven FMI calls a step, nothing else."""
-    from orchestrator.build import CONTROLLER_FMU, PLANT_FMU
     from orchestrator.cosim.instance import FmuInstance
+    from orchestrator.registry import CONTROLLER, PLANT
     from orchestrator.studies.scenario import CONNECTIONS
 
     step = 0.01
     with contextlib.ExitStack() as stack:
         fmus = {name: stack.enter_context(FmuInstance(floor_dir / file, name))
-                for name, file in (("controller", CONTROLLER_FMU), ("plant", PLANT_FMU))}
+                for name, file in ((CONTROLLER.instance, CONTROLLER.fmu), (PLANT.instance, PLANT.fmu))}
         for fmu in fmus.values():
             fmu.initialize()
         blocks = {}
@@ -261,11 +261,24 @@ def floor_loop(floor_dir: Path, steps: int) -> float:
         return CLOCK() - start
 
 
+@contextlib.contextmanager
+def native_setting(value: str):
+    """TWOLINK_NATIVE = value (0 or 1) while the block runs: what the FMU slaves in this process read."""
+    previous = os.environ.get("TWOLINK_NATIVE")
+    os.environ["TWOLINK_NATIVE"] = value
+    try:
+        yield
+    finally:
+        if previous is None:
+            os.environ.pop("TWOLINK_NATIVE", None)
+        else:
+            os.environ["TWOLINK_NATIVE"] = previous
+
+
 def timed_cosim(fmu_dir: Path, controller: dict, stop_time: float, native: bool = True, time_plant: bool = False) -> dict:
     """The paper scenario through both FMUs: CPU seconds of setup and of the loop (run), the FMU's step_time_us (wall)."""
     from orchestrator.cosim.master import System
     from orchestrator.studies.scenario import check_sampling, closed_loop_system
-    from plant_fmu.native import setting as native_setting
     from plant_fmu.plant import Plant
 
     system = closed_loop_system(fmu_dir, reference="square", controller=controller)

@@ -21,7 +21,7 @@ def cmd_bench(args) -> int:
     for name, t in report["targets"].items():
         print(f"target {t['what']}: {t['value']:.2f} {'met' if t['met'] else 'NOT met'}")
     if args.json:
-        with atomic_output(Path(args.json)) as tmp:
+        with atomic_output(Path(args.json), args.written) as tmp:
             tmp.write_text(json.dumps(report, indent=1))
         print(f"wrote {args.json}")
     return 0

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from orchestrator.cli.options import DEFAULT_FMU_DIR, positive_number
+from orchestrator.cli.options import DEFAULT_FMU_DIR, MASTER_HELP, positive_number
 
 
 def cmd_compare(args) -> int:
@@ -12,6 +12,7 @@ def cmd_compare(args) -> int:
 
     checked_output_folder(Path(args.out))
     output = write_comparison(Path(args.fmu_dir), Path(args.out), args.stop_time, args.master)
+    args.written.extend(output.written)
     for path in output.written:
         print(f"wrote {path}")
     for path in output.removed:
@@ -33,5 +34,5 @@ def add_parsers(sub) -> None:
     p.add_argument("--out", default="results", help="folder for metrics.csv and the figures (created if missing; "
                                                      "its parent must exist)")
     p.add_argument("--stop-time", type=positive_number, default=10.0)
-    p.add_argument("--master", choices=MASTERS, default="gauss-seidel")
+    p.add_argument("--master", choices=MASTERS, default="gauss-seidel", help=MASTER_HELP)
     p.set_defaults(run=cmd_compare)

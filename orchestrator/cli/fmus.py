@@ -8,9 +8,9 @@ from orchestrator.errors import UserError
 
 
 def cmd_build(args) -> int:
-    from orchestrator.build import build_fmus
+    from orchestrator.api import build_fmus
 
-    for path in build_fmus(Path(args.out)):
+    for path in build_fmus(args.out):
         print(f"built {path}")
     return 0
 
@@ -52,6 +52,8 @@ def cmd_host_env(args) -> int:
 
 
 def add_parsers(sub) -> None:
+    from orchestrator.registry import MODELS
+
     p = sub.add_parser("build", help="build every FMU of the project")
     p.add_argument("--out", default=str(DEFAULT_FMU_DIR), help="folder for the FMUs (default: fmus)")
     p.set_defaults(run=cmd_build)
@@ -62,7 +64,7 @@ def add_parsers(sub) -> None:
 
     p = sub.add_parser("parameters", help="list every parameter of the project's FMUs: default, unit, range")
     # not choices=: with nargs="*" Python 3.11's argparse refuses the empty list ("invalid choice: []")
-    p.add_argument("models", nargs="*", type=model_name, help="TwoLinkPlant, FLMPCController (default: both)")
+    p.add_argument("models", nargs="*", type=model_name, help=f"{', '.join(MODELS)} (default: all)")
     p.set_defaults(run=cmd_parameters)
 
     p = sub.add_parser("host-env", help="print the environment a non-Python host needs to load the FMUs")

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import os
 import sys
+from pathlib import Path
 
 from orchestrator.cli import bench, compare, fmus, simulate, ssp, sweep
 from orchestrator.cli.options import OneLineErrors
@@ -35,11 +36,13 @@ def interrupted_message(interrupt: BaseException, written: list) -> str:
 
 def main(argv=None) -> int:
     command = "twolink"
+    written: list[Path] = []  # the files the command put in place (args.written), named if it is interrupted
     with interrupts.installed():  # Ctrl-C: a flag beside the KeyboardInterrupt, which may get lost
         try:
             with interrupts.deferred():  # the start-up's imports run to their end, the interrupt taken after
                 parser = build_parser()
             args = parser.parse_args(argv)
+            args.written = written
             command = f"twolink {args.command}"
             problem = native.setting_problem()
             if problem:
@@ -55,14 +58,13 @@ def main(argv=None) -> int:
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
             return 1
         except KeyboardInterrupt as interrupt:  # FMI calls defer it (orchestrator.cosim.interrupts), files are atomic
-            return _report_interrupt(command, interrupt)
+            return _report_interrupt(command, interrupt, written)
         except Exception as error:
             if not interrupts.pending():
                 raise
-            return _report_interrupt(command, error)  # e.g. numpy's import turned the interrupt into ImportError
+            return _report_interrupt(command, error, written)  # e.g. numpy's import turned it into ImportError
 
 
-def _report_interrupt(command: str, interrupt: BaseException) -> int:
-    output = sys.modules.get("orchestrator.cosim.outputs")  # not imported yet: nothing written
-    print(f"{command}: {interrupted_message(interrupt, output.WRITTEN if output else [])}", file=sys.stderr)
+def _report_interrupt(command: str, interrupt: BaseException, written: list[Path]) -> int:
+    print(f"{command}: {interrupted_message(interrupt, written)}", file=sys.stderr)
     return EXIT_INTERRUPTED

@@ -11,6 +11,9 @@ DEFAULT_FMU_DIR = Path("fmus")
 
 # Controller parameters with an option of their own (--NAME; lambda as --lambda); any other by --param.
 CONTROLLER_OPTIONS = ("technique", "mapping", "solver", "backend", "tail", "lambda", "Ts", "N1", "N2", "Nu")
+MASTER_HELP = ("the co-simulation ordering: gauss-seidel steps the controller, then the plant with the new torque "
+               "(no delay); jacobi steps both, then exchanges, as SSP tools do (the torque one step late); "
+               "default: %(default)s")
 
 
 class OneLineErrors(argparse.ArgumentParser):
@@ -77,17 +80,17 @@ def finite_number(text: str) -> float:
 def add_scenario_options(p):
     from controller_fmu.reference import REFERENCE_KINDS
     from orchestrator.cosim.master import MASTERS
-    from orchestrator.registry import declared_parameters
+    from orchestrator.registry import CONTROLLER, declared_parameters
 
     p.add_argument("--fmu-dir", default=str(DEFAULT_FMU_DIR), help="folder of the built FMUs (default: fmus)")
     p.add_argument("--system", metavar="FILE.json", help="a system description (orchestrator/cosim/description.py) "
                    "instead of the scenario options below (--param and --stop-time still apply)")
     p.add_argument("--reference", choices=REFERENCE_KINDS, default="square",
                    help="built-in reference, at its documented default (default: square)")
-    declared = declared_parameters("FLMPCController")
+    declared = declared_parameters(CONTROLLER.name)
     for name in CONTROLLER_OPTIONS:
         p.add_argument(f"--{name}", **declared_option(declared[name]))
-    p.add_argument("--master", choices=MASTERS, default="gauss-seidel")
+    p.add_argument("--master", choices=MASTERS, default="gauss-seidel", help=MASTER_HELP)
     p.add_argument("--delay-compensation", choices=("auto", "on", "off"), default="auto",
                    help="auto: on for the jacobi master (default)")
     p.add_argument("--param", action="append", default=[], metavar="INSTANCE.NAME=VALUE",
@@ -114,7 +117,7 @@ def scenario_from(args, fmu_dir: Path):
 
 def parsed_assignments(system, assignments: list[str]) -> dict[str, dict]:
     """{instance: {name: value}} of --param's INSTANCE.NAME=VALUE, each value parsed for its variable."""
-    parsed = {}
+    parsed: dict[str, dict] = {}
     for assignment in assignments:
         qualified, equals, text = assignment.partition("=")
         instance, _, name = qualified.partition(".")

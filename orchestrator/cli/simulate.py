@@ -13,27 +13,30 @@ from orchestrator.cli.options import (
 )
 
 
-def cmd_simulate(args) -> int:
-    from orchestrator.cosim.outputs import checked_output, write_json, write_results
-    from orchestrator.registry import torque_limits
-    from orchestrator.studies.metrics import format_summary, summary
-    from orchestrator.studies.scenario import run_closed_loop
+DEFAULT_OUT = "closed_loop.csv"
 
-    checked_output(Path(args.out))
+
+def cmd_simulate(args) -> int:
+    from orchestrator.api import simulate
+    from orchestrator.cosim.outputs import checked_output, write_json, write_results
+    from orchestrator.studies.metrics import format_summary
+
+    out = args.out or (None if args.metrics else DEFAULT_OUT)
+    for path, what in ((out, "output file"), (args.metrics, "metrics file")):
+        if path:
+            checked_output(Path(path), what)
+    result = simulate(args.fmu_dir, system=scenario_from(args, Path(args.fmu_dir)), stop_time=args.stop_time,
+                      progress=True, record_every=args.record_every, timing=not args.no_timing)
+    if out:
+        write_results(result.frame, Path(out), args.written)
+        print(f"wrote {out}: {len(result.frame)} rows")
+    if not result.metrics:
+        print("no metrics: the system is not the closed loop (instances controller and plant)")
+        return 0
+    print(format_summary(result.metrics))
     if args.metrics:
-        checked_output(Path(args.metrics), "metrics file")
-    system = scenario_from(args, Path(args.fmu_dir))
-    frame = run_closed_loop(system, args.stop_time, progress=True, record_every=args.record_every)
-    if args.no_timing:
-        frame[[c for c in frame.columns if c.endswith(".step_time_us")]] = 0.0
-    write_results(frame, Path(args.out))
-    print(f"wrote {args.out}: {len(frame)} rows")
-    if {"controller", "plant"} <= set(system.order):  # the metrics' instance names
-        metrics = summary(frame, *torque_limits(system.component("controller").parameters))
-        print(format_summary(metrics))
-        if args.metrics:
-            write_json(metrics, Path(args.metrics))
-            print(f"wrote {args.metrics}")
+        write_json(result.metrics, Path(args.metrics), args.written)
+        print(f"wrote {args.metrics}")
     return 0
 
 
@@ -44,7 +47,7 @@ def cmd_simulate_plant(args) -> int:
     checked_output(Path(args.out))
     frame = simulate_plant(Path(args.fmu), args.stop_time, args.step, tuple(args.q_start),
                            tuple(args.tau), args.integrator)
-    write_results(frame, Path(args.out))
+    write_results(frame, Path(args.out), args.written)
     last = frame.iloc[-1]
     print(f"wrote {args.out}: {len(frame)} rows; at t = {last['time']:g} s "
           f"q = ({last['plant.q[1]']:.4f}, {last['plant.q[2]']:.4f}) rad, energy {last['plant.energy']:.6f} J")
@@ -52,8 +55,11 @@ def cmd_simulate_plant(args) -> int:
 
 
 def add_parsers(sub) -> None:
+    from orchestrator.registry import PLANT
+
     p = sub.add_parser("simulate-plant", help="run the plant FMU alone through FMPy, write a CSV")
-    p.add_argument("--fmu", default=str(DEFAULT_FMU_DIR / "TwoLinkPlant.fmu"))
+    p.add_argument("--fmu", default=str(DEFAULT_FMU_DIR / PLANT.fmu), help=f"the plant FMU (default: "
+                   f"{DEFAULT_FMU_DIR / PLANT.fmu})")
     p.add_argument("--stop-time", type=positive_number, default=10.0, help="s (default 10)")
     p.add_argument("--step", type=positive_number, default=0.01, help="communication step, s (default 0.01)")
     p.add_argument("--q-start", type=finite_number, nargs=2, default=(0.5, -0.3), metavar=("Q1", "Q2"),
@@ -66,8 +72,9 @@ def add_parsers(sub) -> None:
 
     p = sub.add_parser("simulate", help="run one closed loop through the FMUs, write the results, print metrics")
     add_scenario_options(p)
-    p.add_argument("--out", default="closed_loop.csv", help="result file, .csv or .parquet")
-    p.add_argument("--metrics", help="also write the metrics it prints to this JSON file")
+    p.add_argument("--out", help=f"result file, .csv or .parquet (default: {DEFAULT_OUT}; none when only "
+                                  "--metrics is given)")
+    p.add_argument("--metrics", metavar="FILE.json", help="write the metrics it prints to this JSON file")
     p.add_argument("--no-timing", action="store_true",
                    help="write the wall-time column controller.step_time_us as 0, so that identical runs give "
                         "byte-identical files (the step-time metrics are then nan)")

@@ -7,14 +7,13 @@ from orchestrator.cli.options import add_scenario_options, scenario_from
 
 
 def cmd_export_ssp(args) -> int:
+    from orchestrator.api import export_ssp
     from orchestrator.cosim.outputs import checked_output
-    from orchestrator.ssp.writer import write_ssp
-    from orchestrator.studies.scenario import check_sampling
 
     checked_output(Path(args.out))
-    description = scenario_from(args, Path(args.fmu_dir))
-    check_sampling(description)
-    print(f"wrote {write_ssp(description, Path(args.out), stop_time=args.stop_time)}")
+    path = export_ssp(args.out, system=scenario_from(args, Path(args.fmu_dir)), stop_time=args.stop_time)
+    args.written.append(path)
+    print(f"wrote {path}")
     return 0
 
 

@@ -33,6 +33,7 @@ def cmd_plot_sweep(args) -> int:
 
     path = plot_sweep(Path(args.dir), args.x, args.y, args.metric, args.facet, args.where, args.baseline,
                       args.aggregate, args.out, args.table)
+    args.written.extend([path, *([Path(args.table)] if args.table else [])])
     print(f"wrote {path}")
     if args.table:
         print(f"wrote {args.table}")

@@ -21,11 +21,12 @@ import math
 import numbers
 from dataclasses import MISSING, asdict, dataclass, field, fields, replace
 from pathlib import Path
-from typing import NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 from orchestrator.cosim.files import checked_fmu
 from orchestrator.errors import UserError
 from orchestrator.registry import MODELS, checked_settings, declared_parameters
+from twolink_shared.declarations import parse_text
 
 MASTERS = ("gauss-seidel", "jacobi")
 CONNECTED_TYPES = ("Real", "Integer")  # what the master exchanges and records
@@ -58,9 +59,9 @@ class Component:
 class Wire(NamedTuple):
     """A validated connection: `output` of component `source` to `input` of `target` (FMPy variables)."""
     source: str
-    output: object
+    output: Any
     target: str
-    input: object
+    input: Any
 
 
 @dataclass(frozen=True)
@@ -70,7 +71,11 @@ class SystemDescription:
     connections: tuple[tuple[str, str], ...] = ()
     step: float = 0.01
     master: str = "gauss-seidel"
-    order: tuple[str, ...] | None = None
+    order: tuple[str, ...] | None = None  # None: the components' order (a tuple after __post_init__)
+    if TYPE_CHECKING:  # derived by __post_init__, not part of the description
+        _models: dict[str, Any] = field(init=False)
+        _variables: dict[str, dict[str, Any]] = field(init=False)
+        wires: tuple[Wire, ...] = field(init=False)
 
     def __post_init__(self):
         object.__setattr__(self, "components", tuple(self.components))
@@ -115,7 +120,7 @@ class SystemDescription:
         for component in self.components:
             if component.name == name:
                 return component
-        raise UserError(f"no component named {name!r} (components: {', '.join(self.order)})")
+        raise UserError(f"no component named {name!r} (components: {', '.join(self.order or ())})")
 
     def parse_value(self, component: str, name: str, text: str):
         """The value of `text` for parameter `name` of `component`: by its declaration for the project's
@@ -129,8 +134,7 @@ class SystemDescription:
                 raise UserError(f"{component}.{error}") from None
         kind = variable.type
         try:
-            return {"Real": float, "Integer": int, "String": str,
-                    "Boolean": lambda t: {"true": True, "false": False}[t.strip().lower()]}[kind](text)
+            return parse_text({"Real": float, "Integer": int, "String": str, "Boolean": bool}[kind], text)
         except (KeyError, ValueError):
             raise UserError(f"{component}.{name} = {text!r}: not a valid {kind} value") from None
 
@@ -138,7 +142,7 @@ class SystemDescription:
         """The same system with parameter values changed: {component: {name: value}}; validated."""
         for name in changes:
             self.component(name)
-        components = [replace(c, parameters={**c.parameters, **changes.get(c.name, {})}) for c in self.components]
+        components = tuple(replace(c, parameters={**c.parameters, **changes.get(c.name, {})}) for c in self.components)
         return replace(self, components=components)
 
     def variable(self, component: str, name: str):
@@ -157,7 +161,8 @@ class SystemDescription:
             raise UserError(f"{where}: not a valid {v.type} value")
 
     def _wires(self) -> tuple[Wire, ...]:
-        wires, connected = [], set()
+        wires: list[Wire] = []
+        connected: set[str] = set()
         for source, target in self.connections:
             ends = []
             for end, causality in ((source, "output"), (target, "input")):
@@ -218,8 +223,8 @@ class SystemDescription:
 
 
 # The JSON type of each field of SystemDescription and Component.
-JSON_TYPES = {"components": list, "connections": list, "step": numbers.Real, "master": str, "order": list,
-              "name": str, "fmu": str, "model": (str, type(None)), "parameters": dict}
+JSON_TYPES: dict[str, Any] = {"components": list, "connections": list, "step": numbers.Real, "master": str, "order": list,
+                              "name": str, "fmu": str, "model": (str, type(None)), "parameters": dict}
 
 
 def _json_fields(cls, data, where: str) -> dict:

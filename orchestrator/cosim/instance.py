@@ -42,9 +42,9 @@ def _uri_safe(folder: str) -> bool:
 def extraction_folder() -> Path:
     """A new, empty folder for an FMU's files, under a base whose path needs no percent-encoding.
 
-    pythonfmu's slave crashes the host inside fmi2Instantiate when the resource URI is
-    percent-encoded (a non-ASCII TMPDIR does it: /work/shared/NOTES.md section 5), so a base like
-    that is skipped for the first of FALLBACK_TEMP_FOLDERS that is plain and writable.
+    pythonfmu 0.7's slave crashes the host inside fmi2Instantiate when the resource URI is
+    percent-encoded (it uses the URI's path without decoding it; a non-ASCII TMPDIR does it), so a base
+    like that is skipped for the first of FALLBACK_TEMP_FOLDERS that is plain and writable.
     """
     bases = [tempfile.gettempdir(), *FALLBACK_TEMP_FOLDERS]
     for base in dict.fromkeys(os.path.abspath(b) for b in bases):
@@ -129,7 +129,7 @@ class FmuInstance:
         self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         self._fatal = self._instantiated = False
-        self.unzip_dir = None
+        self.unzip_dir: Path | None = None
         self._closed = False
         try:
             self.unzip_dir = extracted(self.path)
@@ -144,6 +144,7 @@ class FmuInstance:
         self._do_step = self.slave._functions["fmi2DoStep"]
 
     def _loaded_slave(self) -> FMU2Slave:
+        assert self.unzip_dir is not None  # extracted first
         identifier = self.description.coSimulation.modelIdentifier
         library = binary_path(self.path, self.unzip_dir, identifier)
         work_dir = os.getcwd()

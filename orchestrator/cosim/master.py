@@ -114,7 +114,7 @@ class System:
             self._stack.enter_context(interrupts.deferred())  # entered first, left last
             by_name = {c.name: c for c in system.components}
             self.components = []
-            for name in system.order:
+            for name in system.order or ():  # a tuple once described
                 self.components.append(Instance(by_name[name], system.model(name), self._stack))
                 interrupts.check()
             self.columns = [c for comp in self.components for c in comp.columns]

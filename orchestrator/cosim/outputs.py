@@ -14,9 +14,6 @@ import pandas as pd
 
 from orchestrator.errors import UserError
 
-# Every result file this process has put in place, in order (the CLI reports them on an interrupt).
-WRITTEN: list[Path] = []
-
 
 def _missing_folder_problem(folder: Path) -> str:
     """Why `folder` (which does not exist) cannot be written in: a missing folder or a file on its way."""
@@ -83,35 +80,37 @@ def current_umask() -> int:
     return mask
 
 
-def install(tmp: Path, path: Path):
-    """Move the finished file `tmp` onto `path`: the mode of the file it replaces, else 0666 less the umask."""
+def install(tmp: Path, path: Path, written: list[Path] | None = None):
+    """Move the finished file `tmp` onto `path`: the mode of the file it replaces, else 0666 less the umask; `path`
+    appended to `written` (the twolink command's list of the files it put in place, which it names on Ctrl-C)."""
     try:
         mode = stat.S_IMODE(os.stat(path).st_mode)
     except FileNotFoundError:
         mode = 0o666 & ~current_umask()
     os.chmod(tmp, mode)
     os.replace(tmp, path)
-    WRITTEN.append(Path(path))
+    if written is not None:
+        written.append(Path(path))
 
 
 @contextmanager
-def atomic_output(path: Path):
-    """Yields a temporary path beside `path`; it replaces `path` only if the block succeeds."""
+def atomic_output(path: Path, written: list[Path] | None = None):
+    """Yields a temporary path beside `path`; it replaces `path` only if the block succeeds (`install`)."""
     path = checked_output(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     os.close(fd)
     try:
         yield Path(tmp)
-        install(Path(tmp), path)
+        install(Path(tmp), path, written)
     finally:
         if os.path.exists(tmp):
             os.remove(tmp)
 
 
-def write_results(frame: pd.DataFrame, path: Path):
+def write_results(frame: pd.DataFrame, path: Path, written: list[Path] | None = None):
     """CSV with a quoted header, time first, as in the FMI cross-check result format; or Parquet by suffix."""
     path = Path(path)
-    with atomic_output(path) as tmp:
+    with atomic_output(path, written) as tmp:
         if path.suffix == ".parquet":
             frame.to_parquet(tmp, index=False)
         else:
@@ -120,12 +119,12 @@ def write_results(frame: pd.DataFrame, path: Path):
                 frame.to_csv(f, header=False, index=False, float_format="%.17g")
 
 
-def write_json(data: dict, path: Path):
+def write_json(data: dict, path: Path, written: list[Path] | None = None):
     """The flat dict `data` as indented, strict JSON at `path`, written atomically: a NaN or infinite
     number (e.g. the step-time metrics under --no-timing) is null, which every JSON reader accepts."""
     strict = {key: None if isinstance(value, float) and not math.isfinite(value) else value
               for key, value in data.items()}
-    with atomic_output(path) as tmp:
+    with atomic_output(path, written) as tmp:
         Path(tmp).write_text(json.dumps(strict, indent=2, allow_nan=False) + "\n")
 
 

@@ -45,7 +45,7 @@ def _libcosim_groups(execution, outputs) -> list[tuple[int, str, list[int], list
     slaves = {info.name.decode(): info.index for info in execution.slave_infos()}
     references = {name: {v.name.decode(): v.reference for v in execution.slave_variables(index)}
                   for name, index in slaves.items()}
-    groups = {}
+    groups: dict[tuple, tuple[list, list]] = {}
     for column, component, variable, kind in outputs:
         refs, columns = groups.setdefault((slaves[component], kind), ([], []))
         refs.append(references[component][variable])

@@ -66,7 +66,7 @@ def _ssv_text(kind: str, value) -> str:
 
 def _resource_names(system: SystemDescription) -> dict[Path, str]:
     """FMU file -> its path in the archive, resources/<file name>; one copy per file."""
-    resources = {}
+    resources: dict[Path, str] = {}
     for component in system.components:
         fmu = component.fmu.resolve()
         resource = f"resources/{fmu.name}"
@@ -151,7 +151,7 @@ def output_connectors(path: Path) -> list[tuple[str, str, str, str]]:
         connectors = []
         for connector in component.iterfind("ssd:Connectors/ssd:Connector[@kind='output']", NS):
             kind = connector[0].tag.rpartition("}")[2]
-            name = (component.get("name"), connector.get("name"))
+            name = (component.get("name", ""), connector.get("name", ""))
             if kind in CONNECTED_TYPES:
                 connectors.append((".".join(name), *name, kind))
         outputs += sorted(connectors, key=lambda c: CONNECTED_TYPES.index(c[3]))

@@ -3,18 +3,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import pandas as pd
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import pandas as pd  # noqa: E402
-
-from orchestrator.cosim import interrupts  # noqa: E402
-from orchestrator.cosim.outputs import OutputSet  # noqa: E402
-from orchestrator.errors import Interrupted  # noqa: E402
-from orchestrator.registry import torque_limits  # noqa: E402
-from orchestrator.studies.metrics import summary  # noqa: E402
-from orchestrator.studies.scenario import closed_loop_system, run_closed_loop  # noqa: E402
+from orchestrator.cosim import interrupts
+from orchestrator.cosim.outputs import OutputSet
+from orchestrator.errors import Interrupted
+from orchestrator.registry import torque_limits
+from orchestrator.studies.metrics import summary
+from orchestrator.studies.scenario import closed_loop_system, run_closed_loop
 
 REFERENCES = ("square", "sine")
 # (technique, mapping): the unconstrained case, the paper's three techniques with its mapping
@@ -60,9 +57,12 @@ def metrics_table(runs: dict, tau_min, tau_max) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=COLUMNS)
 
 
-def figure(runs: dict, reference: str, title: str, tau_min, tau_max):
-    """Laid out like the paper's Fig. 6/7: (a), (b) the angles with the reference, (c), (d) the torques."""
-    fig, axes = plt.subplots(4, 1, figsize=(8, 11), sharex=True)
+def figure(runs: dict, reference: str, title: str, tau_min, tau_max) -> Figure:
+    """Laid out like the paper's Fig. 6/7: (a), (b) the angles with the reference, (c), (d) the torques.
+
+    A Figure of its own, outside pyplot: the caller's backend and current figure stay as they were."""
+    fig = Figure(figsize=(8, 11))
+    axes = fig.subplots(4, 1, sharex=True)
     for technique, mapping in PLOTTED:
         frame = runs[(reference, technique, mapping)]
         for j, ax in zip((1, 2), axes[:2]):
@@ -88,11 +88,8 @@ def figure(runs: dict, reference: str, title: str, tau_min, tau_max):
     return fig
 
 
-def save_figure(fig, path: Path):
-    try:
-        fig.savefig(path, format="png", dpi=110)
-    finally:
-        plt.close(fig)
+def save_figure(fig: Figure, path: Path):
+    fig.savefig(path, format="png", dpi=110)
 
 
 # What a previous version or a user may have left in the folder that looks like the comparison's output.
@@ -103,7 +100,7 @@ def write_comparison(fmu_dir: Path, out_dir: Path, stop_time: float = 10.0, mast
                      controller: dict | None = None) -> OutputSet:
     """Runs every case with both prediction tails; the default tail gives metrics.csv and the figures.
 
-    The whole set goes into `out_dir` only once every run and figure succeeded (csv_output.OutputSet):
+    The whole set goes into `out_dir` only once every run and figure succeeded (cosim/outputs.py's OutputSet):
     then the files a previous comparison wrote there and this one did not are removed.
     Returns the set: `written`, `removed`.
     """

@@ -8,6 +8,8 @@ actuators apply over [t, t + Ts] (after their own saturation).
 """
 from __future__ import annotations
 
+import ctypes
+
 import numpy as np
 import pandas as pd
 
@@ -23,32 +25,33 @@ COLUMNS = ("time", "plant.q[1]", "plant.qd[1]", "plant.q[2]", "plant.qd[2]",
 
 
 def run_in_process(settings: ControllerSettings, reference: ReferenceGenerator, stop_time: float,
-                         plant: PlantSettings = PlantSettings(), arm: ArmParameters = ArmParameters(),
-                         delay_steps: int = 0, preview: bool = True) -> pd.DataFrame:
+                   plant: PlantSettings = PlantSettings(), arm: ArmParameters = ArmParameters(),
+                   delay_steps: int = 0, preview: bool = True, native: ctypes.CDLL | None = None) -> pd.DataFrame:
     """Rows at t = 0, Ts, ..., stop_time; preview=False hands the controller r(t) held instead of r(t+Ts..t+N2 Ts).
 
-    `plant` and `arm` are the plant's settings and physics (the controller's model is settings.arm).
+    `plant` and `arm` are the plant's settings and physics (the controller's model is settings.arm); `native` the
+    compiled library both run their steps with (None: the Python steps).
     """
     if delay_steps not in (0, 1):
         raise ValueError(f"delay_steps {delay_steps!r}: must be 0 or 1")
     Ts = settings.Ts
-    controller = FlMpcController(settings)
-    plant = Plant(arm, plant)
+    controller = FlMpcController(settings, native)
+    plant_model = Plant(arm, plant, native)
     steps = int(round(stop_time / Ts))
     rows = np.empty((steps + 1, len(COLUMNS)))
     late_tau = (0.0, 0.0)
     for k in range(steps + 1):
         t = k * Ts
-        x = plant.x
+        x = plant_model.x
         if preview:  # as the controller FMU samples: r(t) and the preview from one evaluation
             out, r_now = controller.step_at(x, t, reference)
         else:
             r_now = reference.value(t)
             out = controller.step(x, r_now)
         applied_tau, late_tau = (late_tau, out.tau) if delay_steps else (out.tau, out.tau)
-        rows[k] = (t, *x, *plant.actuate(*applied_tau), *out.tau, *out.tau_mpc, *out.v,
+        rows[k] = (t, *x, *plant_model.actuate(*applied_tau), *out.tau, *out.tau_mpc, *out.v,
                    out.status, out.n_dropped, *r_now)
         if k < steps:
-            plant.step(*applied_tau, Ts)
+            plant_model.step(*applied_tau, Ts)
     frame = pd.DataFrame(rows, columns=COLUMNS)
     return frame.astype({"controller.status": int, "controller.n_dropped": int})

@@ -9,7 +9,7 @@ from controller_fmu.mappings import torque_excess
 
 def iae(frame: pd.DataFrame, joint: int) -> float:
     """Integral of |r - q| over the run, rad.s (rectangle rule on the communication grid)."""
-    error = np.abs(frame[f"controller.r_used[{joint}]"] - frame[f"plant.q[{joint}]"]).to_numpy()
+    error = (frame[f"controller.r_used[{joint}]"] - frame[f"plant.q[{joint}]"]).abs().to_numpy()
     dt = np.diff(frame["time"].to_numpy())
     return float(np.sum(error[:-1] * dt))
 
@@ -40,8 +40,9 @@ def overshoot(frame: pd.DataFrame, joint: int) -> float:
     return 100.0 * worst
 
 
-def summary(frame: pd.DataFrame, tau_min, tau_max) -> dict:
-    """The metrics of one closed-loop run whose controller had the torque limits tau_min, tau_max (N.m)."""
+def summary(frame: pd.DataFrame, tau_min, tau_max) -> dict[str, float]:
+    """The metrics of one closed-loop run whose controller had the torque limits tau_min, tau_max (N.m); plain
+    floats."""
     result = {}
     for j in (1, 2):
         result[f"iae_q{j}"] = iae(frame, j)
@@ -50,7 +51,7 @@ def summary(frame: pd.DataFrame, tau_min, tau_max) -> dict:
     for j in (1, 2):
         result[f"max_abs_tau_mpc{j}"] = float(np.max(np.abs(frame[f"controller.tau_mpc[{j}]"])))
     asked = zip(frame["controller.tau_mpc[1]"], frame["controller.tau_mpc[2]"])
-    result["max_violation"] = max(torque_excess(tau, tau_min, tau_max) for tau in asked)
+    result["max_violation"] = float(max(torque_excess(tau, tau_min, tau_max) for tau in asked))
     for j in (1, 2):
         result[f"overshoot_q{j}"] = overshoot(frame, j)
     times = frame["controller.step_time_us"].to_numpy()[1:]

@@ -8,13 +8,13 @@ import pandas as pd
 
 from controller_fmu.core import step_divides
 from controller_fmu.reference import ReferenceSettings
-from orchestrator.build import CONTROLLER_FMU, PLANT_FMU
 from orchestrator.cosim.description import Component, SystemDescription
 from orchestrator.cosim.master import System
 from orchestrator.errors import UserError
+from orchestrator.registry import CONTROLLER, PLANT, torque_limits
+from orchestrator.studies.metrics import summary
 from twolink_shared.declarations import values
 
-CONTROLLER_MODEL = "FLMPCController"
 # Signals exchanged every communication step: the measured state to the controller, the torque to the plant.
 CONNECTIONS = (
     ("plant.q[1]", "controller.q[1]"), ("plant.q[2]", "controller.q[2]"),
@@ -23,30 +23,49 @@ CONNECTIONS = (
 )
 
 
-def closed_loop_system(fmu_dir: Path, reference: str = "square", master: str = "gauss-seidel",
-                step: float = 0.01, delay_compensation: bool | None = None,
-                controller: dict | None = None, plant: dict | None = None) -> SystemDescription:
-    """Controller (with its built-in reference generator, for exact preview) and plant, connected.
-
-    The reference is the documented default of its kind (controller_fmu/reference.py).
-    `controller` and `plant` hold parameter values by FMI name (e.g. {"technique": "tech1"}).
-    Delay compensation defaults to on for the Jacobi master, which delays the torque one step.
-    """
+def loop_controller_parameters(reference: str = "square", master: str = "gauss-seidel",
+                               delay_compensation: bool | None = None, controller: dict | None = None) -> dict:
+    """The controller's parameters in the closed loop, by FMI name: its built-in reference at the documented
+    default of its kind (controller_fmu/reference.py), delay compensation (None: on for the Jacobi master,
+    which delays the torque one step), then `controller` (e.g. {"technique": "tech1"}) over them."""
     if delay_compensation is None:
         delay_compensation = master == "jacobi"
-    controller_parameters = {"delay_compensation": delay_compensation,
-                             **values(ReferenceSettings.default(reference))}
-    controller_parameters.update(controller or {})
+    return {"delay_compensation": delay_compensation, **values(ReferenceSettings.default(reference)),
+            **(controller or {})}
+
+
+def closed_loop_system(fmu_dir: Path, reference: str = "square", master: str = "gauss-seidel",
+                       step: float = 0.01, delay_compensation: bool | None = None,
+                       controller: dict | None = None, plant: dict | None = None) -> SystemDescription:
+    """Controller (with its built-in reference generator, for exact preview) and plant, connected.
+
+    The controller's parameters are `loop_controller_parameters`; `plant` holds the plant's by FMI name.
+    """
+    controller_parameters = loop_controller_parameters(reference, master, delay_compensation, controller)
     return SystemDescription(
-        components=(Component("controller", Path(fmu_dir) / CONTROLLER_FMU, CONTROLLER_MODEL, controller_parameters),
-                    Component("plant", Path(fmu_dir) / PLANT_FMU, "TwoLinkPlant", plant or {})),
-        connections=CONNECTIONS, step=step, master=master, order=("controller", "plant"))
+        components=(Component(CONTROLLER.instance, Path(fmu_dir) / CONTROLLER.fmu, CONTROLLER.name,
+                              controller_parameters),
+                    Component(PLANT.instance, Path(fmu_dir) / PLANT.fmu, PLANT.name, plant or {})),
+        connections=CONNECTIONS, step=step, master=master, order=(CONTROLLER.instance, PLANT.instance))
 
 
-def check_sampling(system: SystemDescription):
+def is_closed_loop(system: SystemDescription) -> bool:
+    """Whether `system` has the closed loop's instances (those the metrics read)."""
+    return {CONTROLLER.instance, PLANT.instance} <= set(system.order or ())
+
+
+def loop_metrics(system: SystemDescription, frame: pd.DataFrame) -> dict[str, float]:
+    """The metrics (studies/metrics.py) of a run of `system` if it is the closed loop, against its controller's own
+    torque limits; else {}."""
+    if not is_closed_loop(system):
+        return {}
+    return summary(frame, *torque_limits(system.component(CONTROLLER.instance).parameters))
+
+
+def check_sampling(system: SystemDescription) -> None:
     """The communication step must divide the sampling time Ts of every controller in the system."""
     for component in system.components:
-        if system.model(component.name).modelName == CONTROLLER_MODEL:
+        if system.model(component.name).modelName == CONTROLLER.name:
             Ts = float(component.parameters.get("Ts", system.variable(component.name, "Ts").start))
             if not step_divides(system.step, Ts):
                 raise UserError(f"communication step {system.step:g} s does not divide the sampling time "
@@ -55,6 +74,7 @@ def check_sampling(system: SystemDescription):
 
 def run_closed_loop(system: SystemDescription, stop_time: float, progress: bool = False,
                     record_every: int = 1) -> pd.DataFrame:
+    """The rows of a run of `system` (the closed loop or any other) to `stop_time`, after the sampling check."""
     check_sampling(system)
     with System(system) as running:
         return running.run(stop_time, progress=progress, record_every=record_every)

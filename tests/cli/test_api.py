@@ -37,6 +37,7 @@ def test_simulate_is_the_command_s_closed_loop(fmu_dir):
                                            plant={"m2": 6.0}), 0.5)
     pd.testing.assert_frame_equal(frame.drop(columns=WALL_TIME), expected.drop(columns=WALL_TIME))
     assert metrics["max_violation"] <= 1e-9 and set(metrics) >= {"iae_q1", "overshoot_q2"}
+    assert all(type(value) is float for value in metrics.values()), metrics  # no numpy scalars
 
 
 def test_simulate_runs_a_system_file_and_saves_what_pandas_reads(fmu_dir, tmp_path):
@@ -55,6 +56,7 @@ def test_simulate_in_process_is_simulate_closed_loop():
                                     arm=ArmParameters(m2=6.0))
     pd.testing.assert_frame_equal(frame, expected)
     assert metrics["max_violation"] <= 1e-9
+    assert all(type(value) is float for value in metrics.values()), metrics
 
 
 def test_bad_parameters_are_user_errors_naming_them(fmu_dir):

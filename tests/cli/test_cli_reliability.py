@@ -3,6 +3,7 @@
 Each failure: one line on stderr naming the file or value, exit 2 (130 for Ctrl-C), no traceback,
 no result file half-written, no extraction folder left behind.
 """
+import json
 import os
 import shutil
 import signal
@@ -61,6 +62,14 @@ def test_simulate_checks_the_metrics_file_before_the_run(tmp_path):
                  "--metrics", str(tmp_path / "missing" / "m.json"))
     assert_one_line_error(result, "metrics file")
     assert not (tmp_path / "x.csv").exists()
+
+
+def test_simulate_with_only_metrics_writes_the_metrics_and_no_csv(fmu_dir, tmp_path):
+    result = run("simulate", "--fmu-dir", str(fmu_dir), "--stop-time", "0.1", "--metrics", "m.json", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.json"]
+    assert json.loads((tmp_path / "m.json").read_text())["iae_q1"] > 0
+    assert "closed_loop.csv" in run("simulate", "--help").stdout  # the default --out, for runs without --metrics
 
 
 def test_simulate_plant_checks_its_output_before_the_run(tmp_path):

@@ -21,8 +21,7 @@ FIELDS = ("tau", "tau_mpc", "v", "v_lb", "v_ub")
 
 def controller(settings, lib):
     """A controller on the compiled step of `lib` (None: the Python step)."""
-    with native.setting(lib._name if lib is not None else "0"):
-        return FlMpcController(settings)
+    return FlMpcController(settings, native=lib)
 
 
 def pair(settings, lib):

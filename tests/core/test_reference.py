@@ -1,4 +1,4 @@
-"""The built-in reference: value(t), the preview and the FMU's sample are one signal (issue 7)."""
+"""The built-in reference: value(t), the preview and the FMU's sample are one signal."""
 import math
 
 import numpy as np

@@ -20,8 +20,8 @@ import pytest
 import scipy
 from fmpy import read_model_description
 
-from orchestrator.build import CONTROLLER_FMU, PLANT_FMU
 from orchestrator.host_env import format_host_environment, host_environment
+from orchestrator.registry import CONTROLLER, PLANT
 from plant_fmu.plant import Plant, PlantSettings
 
 HOST_SOURCE = Path(__file__).parent / "c_host" / "fmi2_host.c"
@@ -80,7 +80,7 @@ class HostedFmu:
 
 @pytest.fixture()
 def plant(fmu_dir, host_binary, tmp_path) -> HostedFmu:
-    return HostedFmu(fmu_dir / PLANT_FMU, tmp_path / "extracted fmü", host_binary)
+    return HostedFmu(fmu_dir / PLANT.fmu, tmp_path / "extracted fmü", host_binary)
 
 
 def test_host_environment_points_at_the_running_interpreter():
@@ -120,13 +120,13 @@ def test_nan_torque_is_discarded_not_a_crash(plant):
     assert [rows[0][n] for n in STATE] == [0.5, 0.0, 0.0, 0.0] and len(rows) == 1
 
 
-@pytest.mark.parametrize("fmu, imported", [(PLANT_FMU, ()), (CONTROLLER_FMU, ("numpy",))])
+@pytest.mark.parametrize("fmu, imported", [(PLANT.fmu, ()), (CONTROLLER.fmu, ("numpy",))])
 def test_embedded_interpreter_imports_the_running_environment(fmu_dir, host_binary, tmp_path, fmu, imported):
     """The base interpreter may hold its own packages: check which copy the FMU imports (the plant needs
     none), and that neither imports scipy, whose objects crash a host that does not finalize the interpreter
     at exit."""
     hosted = HostedFmu(fmu_dir / fmu, tmp_path / "extracted", host_binary)
-    result, _ = hosted.run(1, ["tau[1]" if fmu == CONTROLLER_FMU else "q[1]"], {}, extra_env={"PYTHONVERBOSE": "1"})
+    result, _ = hosted.run(1, ["tau[1]" if fmu == CONTROLLER.fmu else "q[1]"], {}, extra_env={"PYTHONVERBOSE": "1"})
     assert result.returncode == 0, result.stderr[-2000:]
     for package in ("numpy", "scipy"):
         init = str(Path(__import__(package).__file__))
@@ -134,11 +134,11 @@ def test_embedded_interpreter_imports_the_running_environment(fmu_dir, host_bina
         assert found == (package in imported), f"{fmu}: {package} {'not ' * found}imported from {init}"
 
 
-@pytest.mark.parametrize("fmu", [PLANT_FMU, CONTROLLER_FMU])
+@pytest.mark.parametrize("fmu", [PLANT.fmu, CONTROLLER.fmu])
 def test_host_that_does_not_finalize_python_exits_cleanly(fmu_dir, host_binary, tmp_path, fmu):
     """A third-party host never calls finalizePythonInterpreter(): 20 runs of each FMU, every one exits 0."""
     hosted = HostedFmu(fmu_dir / fmu, tmp_path / "extracted", host_binary)
-    command = hosted.command(10, ["tau[1]" if fmu == CONTROLLER_FMU else "q[1]"], {}, finalize=False)
+    command = hosted.command(10, ["tau[1]" if fmu == CONTROLLER.fmu else "q[1]"], {}, finalize=False)
     statuses = []
     for _ in range(10):  # 2 x 10 runs, two at a time (2 cores)
         pair = [subprocess.Popen(command, env=host_environment(), stdout=subprocess.DEVNULL,
@@ -160,10 +160,10 @@ def test_working_directory_does_not_choose_the_standard_library(plant, tmp_path)
 
 
 def test_controller_in_c_host_equals_in_process_controller(fmu_dir, host_binary, tmp_path):
-    if not (fmu_dir / CONTROLLER_FMU).exists():
-        pytest.skip(f"{CONTROLLER_FMU} is not built yet (not in orchestrator.build.FMU_SOURCES)")
+    if not (fmu_dir / CONTROLLER.fmu).exists():
+        pytest.skip(f"{CONTROLLER.fmu} is not built yet (twolink build)")
     core = pytest.importorskip("controller_fmu.core", reason="controller_fmu.core is not available")
-    controller = HostedFmu(fmu_dir / CONTROLLER_FMU, tmp_path / "controller", host_binary)
+    controller = HostedFmu(fmu_dir / CONTROLLER.fmu, tmp_path / "controller", host_binary)
     x, reference = (0.3, -0.5, -0.2, 0.4), (1.0, -0.5)
     inputs = {"q[1]": x[0], "qd[1]": x[1], "q[2]": x[2], "qd[2]": x[3], "r[1]": reference[0], "r[2]": reference[1]}
     result, rows = controller.run(3, ["tau[1]", "tau[2]"], inputs)

@@ -9,7 +9,6 @@ from fmpy import read_model_description
 
 from controller_fmu.core import ControllerSettings
 from controller_fmu.reference import ReferenceGenerator
-from orchestrator.build import CONTROLLER_FMU, PLANT_FMU
 from orchestrator.errors import UserError
 from orchestrator.registry import MODELS, checked_settings, declared_parameters
 from orchestrator.studies.inprocess import run_in_process
@@ -20,9 +19,8 @@ from plant_fmu.plant import PlantSettings
 from twolink_shared.declarations import build, parameters, values
 
 ROOT = Path(__file__).parents[2]
-FMU_OF_MODEL = {"TwoLinkPlant": PLANT_FMU, "FLMPCController": CONTROLLER_FMU}
 FMI_TYPE = {bool: "Boolean", int: "Integer", float: "Real", str: "String"}
-SETTINGS_CLASSES = [cls for classes in MODELS.values() for cls in classes]
+SETTINGS_CLASSES = [cls for model in MODELS.values() for cls in model.settings]
 
 
 @pytest.mark.parametrize("cls", SETTINGS_CLASSES, ids=lambda cls: cls.__name__)
@@ -82,7 +80,7 @@ def test_parameters_without_a_model_lists_both():
 def test_every_declared_setting_is_in_the_model_description_and_the_cli(fmu_dir, model):
     """Same name, type, default, unit and range in the FMU's modelDescription and in `twolink parameters`;
     and the FMU has no parameter that is not declared."""
-    description = read_model_description(str(fmu_dir / FMU_OF_MODEL[model]))
+    description = read_model_description(str(fmu_dir / MODELS[model].fmu))
     fmu_parameters = {v.name: v for v in description.modelVariables if v.causality == "parameter"}
     declared = declared_parameters(model)
     assert set(fmu_parameters) == set(declared)

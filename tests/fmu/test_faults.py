@@ -17,9 +17,8 @@ from hypothesis import strategies as st
 from controller_fmu.core import MAPPINGS, TAILS, TECHNIQUES, ControllerSettings, FlMpcController, Status
 from controller_fmu.mappings import torque_excess
 from controller_fmu.qp import QpResult
-from orchestrator.build import CONTROLLER_FMU, PLANT_FMU
 from orchestrator.cosim.instance import FmuInstance, FmuStepRefused
-from plant_fmu.native import setting as native_setting
+from orchestrator.registry import CONTROLLER, PLANT
 
 X, FAR = (0.3, 0.0, -0.2, 0.0), (1.5, -1.0)  # a reference far enough to need the constraints
 
@@ -82,7 +81,7 @@ def test_a_faulty_solver_gives_the_safe_torque_and_the_controller_recovers(fault
 
 def test_the_controller_fmu_logs_a_fault_once_and_its_end_once(fmu_dir):
     """Through the FMU: a NaN state for 5 samples, then a good one: one warning, one recovery line."""
-    with FmuInstance(fmu_dir / CONTROLLER_FMU, "controller") as fmu:
+    with FmuInstance(fmu_dir / CONTROLLER.fmu, "controller") as fmu:
         fmu.set("r[1]", 1.0)
         fmu.initialize()
         for k in range(8):
@@ -100,7 +99,7 @@ def test_the_controller_fmu_logs_a_fault_once_and_its_end_once(fmu_dir):
 
 @pytest.mark.parametrize("h, text", [(-0.01, "-0.01"), (0.0, "0.0"), (math.nan, "nan"), (math.inf, "inf")])
 def test_plant_refuses_a_step_that_is_not_a_finite_positive_size(fmu_dir, h, text):
-    with FmuInstance(fmu_dir / PLANT_FMU, "plant") as fmu:
+    with FmuInstance(fmu_dir / PLANT.fmu, "plant") as fmu:
         fmu.set("q_start[1]", 0.4)
         fmu.initialize()
         with pytest.raises(FmuStepRefused, match=f"communication step size {text} must be a finite number > 0"):
@@ -109,7 +108,7 @@ def test_plant_refuses_a_step_that_is_not_a_finite_positive_size(fmu_dir, h, tex
 
 
 def test_plant_blow_up_says_what_diverged(fmu_dir):
-    with FmuInstance(fmu_dir / PLANT_FMU, "plant") as fmu:
+    with FmuInstance(fmu_dir / PLANT.fmu, "plant") as fmu:
         fmu.set("saturate", False)
         fmu.initialize()
         fmu.set("tau[1]", 1e308)
@@ -122,7 +121,7 @@ def test_invalid_parameters_show_in_the_status_output(fmu_dir):
     """FMPy's simulate_fmu does not raise on a failed initialization (pythonfmu returns fmi2OK from
     fmi2ExitInitializationMode): the `status` outputs say -1."""
     from fmpy import simulate_fmu
-    for name, parameters in ((PLANT_FMU, {"m1": -1.0}), (CONTROLLER_FMU, {"N2": 1})):
+    for name, parameters in ((PLANT.fmu, {"m1": -1.0}), (CONTROLLER.fmu, {"N2": 1})):
         result = simulate_fmu(str(fmu_dir / name), start_values=parameters, stop_time=0.05, output_interval=0.01)
         assert list(result["status"]) == [-1] * len(result)
 
@@ -139,9 +138,9 @@ SOLVERS = ("ldp", "ldp compiled", "daqp", "cvxpy")  # ldp compiled: controller_f
 def controller_for(technique, mapping, tail, solver, tuning, library):
     """library: the compiled one for "ldp compiled" (None without a C compiler: then the Python step)."""
     compiled = solver == "ldp compiled" and library is not None
-    with native_setting(library._name if compiled else "0"):
-        controller = FlMpcController(ControllerSettings(technique=technique, mapping=mapping, tail=tail,
-                                                        solver=solver.split()[0], **TUNINGS[tuning]))
+    controller = FlMpcController(ControllerSettings(technique=technique, mapping=mapping, tail=tail,
+                                                    solver=solver.split()[0], **TUNINGS[tuning]),
+                                 native=library if compiled else None)
     assert controller.native == compiled
     return controller
 

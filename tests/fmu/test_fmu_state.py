@@ -9,9 +9,9 @@ import math
 import numpy as np
 import pytest
 
-from orchestrator.build import CONTROLLER_FMU, PLANT_FMU
 from orchestrator.cosim.instance import FmuInstance, FmuStepRefused
 from orchestrator.cosim.master import System
+from orchestrator.registry import CONTROLLER, PLANT
 from orchestrator.studies.scenario import closed_loop_system
 
 STEP = 0.01
@@ -29,8 +29,8 @@ def controller_inputs(t):
             "q[2]": -0.5 * math.sin(t), "qd[2]": -0.5 * math.cos(t)}
 
 
-CASES = {PLANT_FMU: ({"q_start[1]": 0.4, "qd_start[2]": -1.0}, plant_inputs),
-         CONTROLLER_FMU: ({"reference": "sine", "delay_compensation": True, "Nu": 3, "tail": "hold"},
+CASES = {PLANT.fmu: ({"q_start[1]": 0.4, "qd_start[2]": -1.0}, plant_inputs),
+         CONTROLLER.fmu: ({"reference": "sine", "delay_compensation": True, "Nu": 3, "tail": "hold"},
                           controller_inputs)}
 
 
@@ -106,7 +106,7 @@ def test_closed_loop_restores_bit_identically_through_the_master(fmu_dir, master
 def test_a_state_that_cannot_be_restored_is_an_error_and_refuses_the_next_step(fmu_dir, data, reason):
     """pythonfmu 0.7 returns fmi2OK from these calls unless the slave raises, which loses the instance
     (fmi2Fatal): so the FMU logs fmi2Error and refuses every step (fmi2Discard) until a valid state is set."""
-    with started(fmu_dir / PLANT_FMU, {"q_start[1]": 0.4}) as fmu:
+    with started(fmu_dir / PLANT.fmu, {"q_start[1]": 0.4}) as fmu:
         good = fmu.get_state()
         bad = fmu.deserialize_state(data)
         fmu.set_state(bad)

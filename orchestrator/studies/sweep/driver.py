@@ -42,11 +42,11 @@ import tempfile
 import threading
 import time
 from pathlib import Path
+from typing import Any
 
 from orchestrator.errors import UserError
 from orchestrator.studies.sweep.worker import METRIC_COLUMNS, SCRATCH_PREFIX, failed_row
 
-FMU_FILES = ("FLMPCController.fmu", "TwoLinkPlant.fmu")
 RESULTS_CSV, RESULTS_PARQUET, SPEC_COPY = "results.csv", "results.parquet", "spec.toml"
 READY_TIMEOUT = 120.0  # s for a runner to start (import, load the FMUs)
 PARQUET_EVERY = 30.0   # s between rewrites of results.parquet
@@ -67,7 +67,7 @@ class Runner:
 
     def __init__(self, fmu_dir: Path, stderr=None, scratch_base: str | None = None):
         self.fmu_dir, self.stderr, self.scratch_base = Path(fmu_dir), stderr, scratch_base
-        self.process = None
+        self.process: Any = None  # the runner's subprocess.Popen, with pipes
         self.tmpdir = None
         self._lock = threading.Lock()  # stop() may come from another thread (an interrupted sweep)
 
@@ -192,11 +192,12 @@ def read_results(out_dir: Path):
 def fmu_snapshot(fmu_dir: Path) -> tuple[Path, dict[str, bytes]]:
     """The FMU files of `fmu_dir`, checked, and their contents."""
     from orchestrator.cosim.files import checked_fmu
+    from orchestrator.registry import MODELS
 
     blobs = {}
-    for name, model in zip(FMU_FILES, ("FLMPCController", "TwoLinkPlant")):
-        checked_fmu(fmu_dir / name, model)
-        blobs[name] = (fmu_dir / name).read_bytes()
+    for model in MODELS.values():
+        checked_fmu(fmu_dir / model.fmu, model.name)
+        blobs[model.fmu] = (fmu_dir / model.fmu).read_bytes()
     return fmu_dir, blobs
 
 
@@ -219,7 +220,8 @@ def run_local(points, fmu_dir: Path, workers: int, timeout: float, on_row, log):
     """Runs `points` on `workers` runners (threads driving processes); on_row(point, row) in this thread."""
     import queue
 
-    todo, results = queue.Queue(), queue.Queue()
+    todo: queue.Queue = queue.Queue()
+    results: queue.Queue = queue.Queue()
     for point in points:
         todo.put(point)
     runners = [Runner(fmu_dir, log) for _ in range(max(1, min(workers, len(points))))]

@@ -15,14 +15,15 @@
 from __future__ import annotations
 
 import textwrap
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
 from orchestrator.errors import UserError
 
-AGGREGATES = {"median": np.median, "mean": np.mean, "max": np.max, "min": np.min,
-              "gmean": lambda v: float(np.exp(np.mean(np.log(v))))}
+AGGREGATES: dict[str, Callable] = {"median": np.median, "mean": np.mean, "max": np.max, "min": np.min,
+                                   "gmean": lambda v: float(np.exp(np.mean(np.log(v))))}
 
 
 def _assignment(text: str, option: str) -> tuple[str, str]:
@@ -115,7 +116,8 @@ def plot(table, x: str, y: str, facets: list[str], title: str, ratio: bool):
     if ratio:
         spread = float(np.nanmax(np.abs(np.log(finite[finite > 0])))) if len(finite) else 1.0
         spread = max(spread, np.log(1.05))
-        norm, cmap = colors.LogNorm(vmin=np.exp(-spread), vmax=np.exp(spread)), "RdBu_r"
+        norm: colors.Normalize = colors.LogNorm(vmin=np.exp(-spread), vmax=np.exp(spread))
+        cmap = "RdBu_r"
     else:
         norm, cmap = colors.Normalize(vmin=finite.min(), vmax=finite.max()), "viridis"
     fig, axes = plt.subplots(len(rows), len(columns), figsize=(1.5 + max(2.6, 0.75 * len(xs)) * len(columns),
@@ -149,6 +151,7 @@ def plot(table, x: str, y: str, facets: list[str], title: str, ratio: bool):
             ax.set_ylabel(_short(y), fontsize=8)
             parts = [f"{_short(f)}={v}" for f, v in zip(facets, (column_value, row_value)) if v is not None]
             ax.set_title(", ".join(parts), fontsize=8)
+    assert image is not None  # a panel at least
     bar = fig.colorbar(image, ax=axes, shrink=0.8)
     if ratio:
         bar.ax.yaxis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%.2f"))

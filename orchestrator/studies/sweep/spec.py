@@ -54,14 +54,16 @@ from controller_fmu.reference import DEFAULTS as REFERENCE_DEFAULTS
 from controller_fmu.reference import REFERENCE_KINDS
 from orchestrator.cosim.description import MASTERS
 from orchestrator.errors import UserError
-from orchestrator.registry import checked_settings, declared_parameters
+from orchestrator.registry import CONTROLLER, MODELS, checked_settings, declared_parameters
+from plant_fmu.model import ArmParameters
+from twolink_shared.declarations import parameters
 
 TOP_LEVEL = {"stop_time", "timeout", "master", "grid", "random"}
-ARM = ("m1", "m2", "l1", "l2", "lc1", "lc2", "I1", "I2", "g")
+ARM = tuple(p.name for p in parameters(ArmParameters))  # m1 m2 l1 l2 lc1 lc2 I1 I2 g
 DISTRIBUTIONS = {"uniform", "log_uniform", "integers", "choice", "scale_uniform"}
 LEAF_KEYS = {"scale", "also"} | DISTRIBUTIONS
 REFERENCE_KEYS = {"kind", "amplitude", "period", "offset"}
-MODEL_OF = {"controller": "FLMPCController", "plant": "TwoLinkPlant"}
+MODEL_OF = {model.instance: model.name for model in MODELS.values()}  # the closed loop's instances
 
 
 @dataclass(frozen=True)
@@ -110,7 +112,7 @@ def _flatten(table: dict, prefix: str = "") -> dict:
 class _Axis:
     """One named axis: its candidate values (already checked individually)."""
 
-    def __init__(self, where: str, name: str, values: list):
+    def __init__(self, where: str, name: str | tuple[str, ...], values: list):
         self.where, self.name, self.values = where, name, values
 
 
@@ -165,7 +167,7 @@ def _reference(spec_path, where, table) -> dict:
             values[f"reference_{key}[{i}]"] = v
     values["reference_period"] = table.get("period", default["period"])
     try:
-        checked_settings("controller", "FLMPCController", values)
+        checked_settings(CONTROLLER.instance, CONTROLLER.name, values)
     except UserError as error:
         raise _fail(spec_path, where, f"reference {table!r}: {error}") from None
     return {k: float(v) if k != "reference" else v for k, v in values.items()}
@@ -247,7 +249,10 @@ def _random_axes(spec_path, table) -> list[_Axis]:
 
 def _settings_of(assignment: dict, spec_path) -> Point:
     """The point of one combination {name: value} (values as the axes checked them)."""
-    settings, controller, plant, scales = {}, {}, {}, {}
+    settings: dict = {}
+    controller: dict = {}
+    plant: dict = {}
+    scales: dict = {}
     master = "gauss-seidel"
     for name, value in assignment.items():
         if name == "master":
@@ -266,7 +271,7 @@ def _settings_of(assignment: dict, spec_path) -> Point:
             settings[name] = value
     if "master" not in settings:
         settings["master"] = master
-    arm_defaults = declared_parameters("FLMPCController")
+    arm_defaults = declared_parameters(CONTROLLER.name)
     for name, value in scales.items():
         for parameter in value["parameters"]:
             model = controller.get(f"arm.{parameter}", arm_defaults[f"arm.{parameter}"].default)
@@ -321,7 +326,7 @@ def spec_from_dict(data: dict, path: Path = Path("<spec>"), text: str = "") -> S
         axes += random_axes
     points, seen = [], set()
     for combination in itertools.product(*(axis.values for axis in axes)):
-        assignment = {}
+        assignment: dict = {}
         for axis, value in zip(axes, combination):
             if isinstance(axis.name, tuple):
                 assignment.update(zip(axis.name, value))

@@ -41,7 +41,7 @@ def one_line(text: str) -> str:
 
 def failed_row(status: str, wall_time: float = float("nan")) -> dict:
     """The result columns of a point that failed with `status`."""
-    row = {name: float("nan") for name in METRIC_COLUMNS}
+    row: dict[str, object] = {name: float("nan") for name in METRIC_COLUMNS}
     row.update(worker=f"{socket.gethostname()}:{os.getpid()}", wall_time_s=wall_time, status=one_line(status))
     return row
 
@@ -55,9 +55,7 @@ class PointRunner:
 
     def run(self, request: dict) -> dict:
         from orchestrator.cosim.master import System
-        from orchestrator.registry import torque_limits
-        from orchestrator.studies.metrics import summary
-        from orchestrator.studies.scenario import check_sampling
+        from orchestrator.studies.scenario import check_sampling, loop_metrics
 
         start = time.perf_counter()
         try:
@@ -68,7 +66,7 @@ class PointRunner:
                 frame = running.run(request["stop_time"])
                 steps = time.perf_counter() - steps
             setup = time.perf_counter() - start - steps  # describe, extract, instantiate, initialize, free
-            metrics = summary(frame, *torque_limits(system.component("controller").parameters))
+            metrics: dict = loop_metrics(system, frame)
             status = frame["controller.status"].to_numpy()[1:]
             metrics.update(steps_infeasible=int((status == 1).sum()), steps_fallback=int((status == 2).sum()))
             row = {name: metrics.get(name) for name in METRIC_COLUMNS}
