@@ -39,7 +39,8 @@ def test_build_sets_nested_and_pair_values_by_fmi_name():
 
 
 @pytest.mark.parametrize("name, text, value", [
-    ("saturate", "false", False), ("saturate", "TRUE", True), ("substeps", "3", 3), ("rtol", "1e-8", 1e-8),
+    ("saturate", "false", False), ("saturate", "TRUE", True), ("saturate", "1", True), ("saturate", "0", False),
+    ("substeps", "3", 3), ("rtol", "1e-8", 1e-8),
     ("integrator", "rk4", "rk4")])
 def test_text_is_parsed_by_the_declared_type(name, text, value):
     parsed = declared_parameters("TwoLinkPlant")[name].parse(text)
