@@ -50,7 +50,7 @@ from __future__ import annotations
 
 import math
 from operator import mul
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -87,9 +87,10 @@ def make_qp_solver(name: str, Gamma, backend: str | None = None):
     Gamma = np.array(Gamma, dtype=float)
     if backend is None:
         return solver(Gamma)
-    if solver is not CvxpySolver:  # the one with a backend
+    if not solver.has_backend:
         raise ValueError(f"backend = {backend!r}: only the cvxpy solver has a backend, not {name}")
-    return CvxpySolver(Gamma, backend)
+    with_backend: Any = solver  # a solver class whose __init__ takes the backend too (has_backend)
+    return with_backend(Gamma, backend)
 
 
 def cvxpy_backends() -> tuple:
@@ -115,6 +116,7 @@ def move_rows(moves, n: int):
 class QpSolver:
     """The contract (module docstring): solve(v0, moves) -> QpResult."""
 
+    has_backend = False
     checks_its_solution = False  # True: an "optimal" v satisfies the moves' constraints, checked by solve itself
 
     def __init__(self, Gamma: np.ndarray):
@@ -275,6 +277,7 @@ class CvxpySolver(QpSolver):
     `logger` (a callable of one string) or the logging module, and every step runs `problem.solve()`.
     """
 
+    has_backend = True
 
     def __init__(self, Gamma: np.ndarray, backend: str = DEFAULT_CVXPY_BACKEND, fast_path: bool = True, logger=None):
         import cvxpy as cp

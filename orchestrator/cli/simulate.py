@@ -11,7 +11,7 @@ from orchestrator.cli.options import (
     scenario_from,
     whole_number,
 )
-
+from orchestrator.errors import UserError
 
 DEFAULT_OUT = "closed_loop.csv"
 
@@ -20,18 +20,22 @@ def cmd_simulate(args) -> int:
     from orchestrator.api import simulate
     from orchestrator.cosim.outputs import checked_output, write_json, write_results
     from orchestrator.studies.metrics import format_summary
+    from orchestrator.studies.scenario import is_closed_loop
 
     out = args.out or (None if args.metrics else DEFAULT_OUT)
     for path, what in ((out, "output file"), (args.metrics, "metrics file")):
         if path:
             checked_output(Path(path), what)
-    result = simulate(args.fmu_dir, system=scenario_from(args, Path(args.fmu_dir)), stop_time=args.stop_time,
-                      progress=True, record_every=args.record_every, timing=not args.no_timing)
+    system = scenario_from(args, Path(args.fmu_dir))
+    if args.metrics and not is_closed_loop(system):
+        raise UserError(f"--metrics {args.metrics}: the system is not the closed loop (no instances controller "
+                        "and plant), there are no metrics")
+    result = simulate(args.fmu_dir, system=system, stop_time=args.stop_time, progress=True,
+                      record_every=args.record_every, timing=not args.no_timing)
     if out:
         write_results(result.frame, Path(out), args.written)
         print(f"wrote {out}: {len(result.frame)} rows")
     if not result.metrics:
-        print("no metrics: the system is not the closed loop (instances controller and plant)")
         return 0
     print(format_summary(result.metrics))
     if args.metrics:
