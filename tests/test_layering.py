@@ -11,10 +11,12 @@ from pathlib import Path
 
 import pytest
 
+from orchestrator.registry import MODELS
+
 ROOT = Path(__file__).parents[1]
 PACKAGES = ("twolink_shared", "plant_fmu", "controller_fmu", "orchestrator")
 FMI = ("pythonfmu", "fmpy", "twolink_shared.slave", "twolink_shared.variable")
-SLAVES = ("plant_fmu/twolink_plant_slave.py", "controller_fmu/flmpc_controller_slave.py")
+SLAVES = tuple(model.slave for model in MODELS.values())
 RULES = {  # module files (glob) -> modules (prefixes) they must not import
     "twolink_shared/declarations.py": FMI + ("plant_fmu", "controller_fmu", "orchestrator", "numpy", "scipy"),
     "twolink_shared/*.py": ("plant_fmu", "controller_fmu", "orchestrator", "fmpy"),

@@ -82,6 +82,7 @@ def test_every_declared_setting_is_in_the_model_description_and_the_cli(fmu_dir,
     """Same name, type, default, unit and range in the FMU's modelDescription and in `twolink parameters`;
     and the FMU has no parameter that is not declared."""
     description = read_model_description(str(fmu_dir / MODELS[model].fmu))
+    assert description.modelName == model  # the registry's record is the FMU it builds
     fmu_parameters = {v.name: v for v in description.modelVariables if v.causality == "parameter"}
     declared = declared_parameters(model)
     assert set(fmu_parameters) == set(declared)
