@@ -4,8 +4,8 @@
 Runge-Kutta step, and bundles it into both FMUs. The compiled step covers the `ldp` solver with
 Nu <= MAX_MOVES: FL, the mapping, the variable technique's prediction, the unconstrained minimum
 and the LDP/NNLS with its warm start (the reference generator's preview too). Without the library
-(no compiler at build time, another platform, a checkout never built, TWOLINK_NATIVE=0), or for
-another solver, FlMpcController runs its pure-Python step, which stays the reference: the compiled
+(FlMpcController's native=None, the default; in the FMU: no compiler at build time, another platform,
+TWOLINK_NATIVE=0), or for another solver, FlMpcController runs its pure-Python step, which stays the reference: the compiled
 step agrees with it to round-off (tests/core/test_controller_native.py).
 """
 from __future__ import annotations
