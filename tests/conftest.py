@@ -44,6 +44,21 @@ def fmu_dir(tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
+def standalone_dir(tmp_path_factory):
+    """The standalone FMUs (`twolink build --standalone`), built once per session; skipped without a C compiler."""
+    from orchestrator.standalone.build import StandaloneBuildError
+
+    out = tmp_path_factory.mktemp("standalone")
+    try:
+        build_fmus(out, standalone=True)
+    except StandaloneBuildError as error:
+        if "no C compiler" not in str(error):
+            raise
+        skip_without_compiler()
+    return out
+
+
+@pytest.fixture(scope="session")
 def library_or_none(tmp_path_factory):
     """The project's compiled library (the plant's and the controller's steps), built once per session; None
     without a C compiler. C that does not compile ends the session at once, failed, with the compiler's first
@@ -91,7 +106,8 @@ def compiler():
 
 # Markers (declared in pyproject.toml, --strict-markers) from what a test needs, so that subsets are chosen by
 # marker (`-m "not fmu"`, mutmut's selection in setup.cfg) rather than by lists of files.
-FIXTURE_MARKERS = {"fmu_dir": "fmu", "lib": "compiled", "library_or_none": "compiled", "compiler": "compiled"}
+FIXTURE_MARKERS = {"fmu_dir": "fmu", "standalone_dir": "fmu", "lib": "compiled", "library_or_none": "compiled",
+                   "compiler": "compiled"}
 
 
 def pytest_collection_modifyitems(config, items):

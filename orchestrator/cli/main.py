@@ -27,9 +27,9 @@ def build_parser() -> OneLineErrors:
 
 
 def interrupted_message(interrupt: BaseException, written: list) -> str:
-    """'interrupted at t = ... s (where); wrote ... / nothing written'."""
+    """'interrupted [by SIGTERM] at t = ... s (where); wrote ... / nothing written'."""
     time, where = getattr(interrupt, "time", None), getattr(interrupt, "where", "")
-    at = f"interrupted at t = {time:g} s" if time is not None else "interrupted"
+    at = f"interrupted{interrupts.signal_name()}" + (f" at t = {time:g} s" if time is not None else "")
     files = f"wrote {', '.join(map(str, written))}" if written else "nothing written"
     return f"{at}{f' ({where})' if where else ''}; {files}"
 
@@ -37,7 +37,7 @@ def interrupted_message(interrupt: BaseException, written: list) -> str:
 def main(argv=None) -> int:
     command = "twolink"
     written: list[Path] = []  # the files the command put in place (args.written), named if it is interrupted
-    with interrupts.installed():  # Ctrl-C: a flag beside the KeyboardInterrupt, which may get lost
+    with interrupts.installed():  # Ctrl-C, SIGTERM, SIGHUP: a flag beside the KeyboardInterrupt, which may get lost
         try:
             with interrupts.deferred():  # the start-up's imports run to their end, the interrupt taken after
                 parser = build_parser()
@@ -66,5 +66,9 @@ def main(argv=None) -> int:
 
 
 def _report_interrupt(command: str, interrupt: BaseException, written: list[Path]) -> int:
-    print(f"{command}: {interrupted_message(interrupt, written)}", file=sys.stderr)
-    return EXIT_INTERRUPTED
+    """One line on stderr (if it is still there: a SIGHUP may have closed the terminal); 128 + the signal."""
+    try:
+        print(f"{command}: {interrupted_message(interrupt, written)}", file=sys.stderr)
+    except OSError:
+        pass
+    return interrupts.exit_status()

@@ -29,6 +29,7 @@ from orchestrator.registry import MODELS, checked_settings, declared_parameters
 from twolink_shared.declarations import parse_text
 
 MASTERS = ("gauss-seidel", "jacobi")
+SMALLEST_STEP = 1e-9  # s: libcosim counts time in nanoseconds, and FMI times of smaller steps lose their digits
 CONNECTED_TYPES = ("Real", "Integer")  # what the master exchanges and records
 
 
@@ -60,7 +61,7 @@ class Component:
         its declarations (range, cross-setting rules such as ``N2 >= N1``) before the FMU is loaded.
     parameters : dict
         Values set before initialization, by FMI variable name (``{"lambda": 1e-3, "tau_max[1]": 150.0}``):
-        parameters, or inputs' start values. A value must fit the variable's FMI type without conversion
+        parameters, or the start values of inputs no connection sets. A value must fit the variable's FMI type without conversion
         (a JSON ``2.0`` is no Integer, ``"1"`` no Real; true/false for a Boolean). Default: none, the
         FMU's own start values.
     """
@@ -98,7 +99,7 @@ class SystemDescription:
         input to the output's value. Both ends Real, or both Integer; each input connected once; an input
         left unconnected keeps its start value. Default: none.
     step : float
-        The communication step in s, > 0 (default 0.01). It must divide the controller's sampling time
+        The communication step in s, >= 1e-9 (a nanosecond; default 0.01). It must divide the controller's sampling time
         ``Ts`` when a controller is in the system.
     master : str
         How the master orders a communication step: ``"gauss-seidel"`` (default) steps the components one
@@ -126,6 +127,8 @@ class SystemDescription:
         object.__setattr__(self, "order", tuple(names if self.order is None else self.order))
         if not (_is_number(self.step) and math.isfinite(self.step) and self.step > 0):
             raise UserError(f"system step = {self.step!r}: must be a number > 0")
+        if self.step < SMALLEST_STEP:
+            raise UserError(f"system step = {self.step!r}: must be >= {SMALLEST_STEP:g} s (a nanosecond)")
         object.__setattr__(self, "step", float(self.step))
         if self.master not in MASTERS:
             raise UserError(f"master {self.master!r}: must be one of {', '.join(MASTERS)}")
@@ -152,6 +155,7 @@ class SystemDescription:
         if sorted(self.order) != sorted(names):
             raise UserError(f"order {list(self.order)}: must name each component once ({', '.join(names)})")
         object.__setattr__(self, "wires", self._wires())
+        self._check_inputs_set()
 
     def model(self, component: str):
         """The FMPy ModelDescription of the component's FMU."""
@@ -202,6 +206,20 @@ class SystemDescription:
         if not FITS.get(v.type, lambda _: False)(value):
             raise UserError(f"{where}: not a valid {v.type} value")
 
+    def _check_inputs_set(self):
+        """An input given a value must be one no connection sets (a constant input): else the value is lost."""
+        sources = {(wire.target, wire.input.name): f"{wire.source}.{wire.output.name}" for wire in self.wires}
+        for component in self.components:
+            for name, value in component.parameters.items():
+                if (component.name, name) in sources:
+                    raise UserError(f"{component.name}.{name} = {value!r}: {name} is an input set by the connection "
+                                    f"from {sources[component.name, name]}, not a parameter")
+
+    def parameter_values(self, component: str) -> dict:
+        """The values `component` is given for its parameters (without those for its unconnected inputs)."""
+        return {name: value for name, value in self.component(component).parameters.items()
+                if self.variable(component, name).causality == "parameter"}
+
     def _wires(self) -> tuple[Wire, ...]:
         wires: list[Wire] = []
         connected: set[str] = set()
@@ -249,13 +267,20 @@ class SystemDescription:
         """The system in the JSON file at `path`; every problem is a UserError naming the file (and the key)."""
         path = Path(path)
         try:
-            data = json.loads(path.read_text(), object_pairs_hook=_unique_keys)
+            data = json.loads(path.read_bytes().decode("utf-8"), object_pairs_hook=_unique_keys)
             return cls.from_dict(data, path.parent)
         except OSError as error:
             raise UserError(f"system file {path}: cannot read it ({error.strerror})") from None
+        except UnicodeDecodeError as error:
+            raise UserError(f"system file {path}: not UTF-8 text (byte {error.object[error.start]:#04x} at "
+                            f"offset {error.start})") from None
         except json.JSONDecodeError as error:
             raise UserError(f"system file {path}: not JSON ({error.msg}, line {error.lineno} "
                             f"column {error.colno})") from None
+        except RecursionError:
+            raise UserError(f"system file {path}: nested too deeply") from None
+        except ValueError as error:  # e.g. an integer of more digits than Python converts
+            raise UserError(f"system file {path}: not JSON ({error})") from None
         except UserError as error:
             raise UserError(f"system file {path}: {error}") from None
 

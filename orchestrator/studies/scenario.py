@@ -9,7 +9,7 @@ import pandas as pd
 from controller_fmu.core import step_divides
 from controller_fmu.reference import ReferenceSettings
 from orchestrator.cosim.description import Component, SystemDescription
-from orchestrator.cosim.master import System
+from orchestrator.cosim.master import System, check_run_size
 from orchestrator.errors import UserError
 from orchestrator.registry import CONTROLLER, PLANT, torque_limits
 from orchestrator.studies.metrics import summary
@@ -59,7 +59,7 @@ def loop_metrics(system: SystemDescription, frame: pd.DataFrame) -> dict[str, fl
     torque limits; else {}."""
     if not is_closed_loop(system):
         return {}
-    return summary(frame, *torque_limits(system.component(CONTROLLER.instance).parameters))
+    return summary(frame, *torque_limits(system.parameter_values(CONTROLLER.instance)))
 
 
 def check_sampling(system: SystemDescription) -> None:
@@ -76,5 +76,6 @@ def run_closed_loop(system: SystemDescription, stop_time: float, progress: bool 
                     record_every: int = 1) -> pd.DataFrame:
     """The rows of a run of `system` (the closed loop or any other) to `stop_time`, after the sampling check."""
     check_sampling(system)
+    check_run_size(system, stop_time, record_every)
     with System(system) as running:
         return running.run(stop_time, progress=progress, record_every=record_every)
