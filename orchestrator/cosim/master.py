@@ -14,6 +14,7 @@ import contextlib
 import math
 import os
 import sys
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -68,7 +69,7 @@ def check_result_size(rows: int, columns: int, stop_time: float):
 
 def result_columns(system: SystemDescription) -> int:
     """The columns of a run's frame: time, then every Real and Integer output of every component."""
-    return 1 + sum(1 for name in system.order for v in system.model(name).modelVariables
+    return 1 + sum(1 for name in system.order or () for v in system.model(name).modelVariables
                    if v.causality == "output" and v.type in CONNECTED_TYPES)
 
 
@@ -99,7 +100,7 @@ class Instance:
     def _blocks(self, positions: list[int], direct: bool) -> list:
         """A block per type of the outputs at `positions` of `columns`; a Real block of consecutive
         positions reads straight into `outputs` if `direct`."""
-        blocks = []
+        blocks: list[tuple[Any, np.ndarray | None]] = []
         for kind in CONNECTED_TYPES:
             chosen = [i for i in positions if self._variables[i].type == kind]
             if not chosen:

@@ -51,7 +51,7 @@ def _restricted_declaration(name: str, declared: declarations.Declared) -> decla
     if name == "solver":
         return dataclasses.replace(declared, choices=("ldp",))
     if name == "integrator":
-        return dataclasses.replace(declared, choices=tuple(c for c in declared.choices if c in FIXED_STEP_METHODS))
+        return dataclasses.replace(declared, choices=tuple(c for c in declared.choices or () if c in FIXED_STEP_METHODS))
     limits = {"Nu": MAX_MOVES, "N2": MAX_N2}
     if name in limits and (declared.maximum is None or declared.maximum > limits[name]):
         return dataclasses.replace(declared, maximum=limits[name])
@@ -166,7 +166,7 @@ def _c_number(value) -> str:
 
 
 def _start(var: CVariable) -> str:
-    return _c_string(var.start) if var.type == "String" else _c_number(var.start)
+    return _c_string(str(var.start)) if var.type == "String" else _c_number(var.start)
 
 
 def _field_check(p: declarations.Parameter, declared: declarations.Declared, var: CVariable, prefix: str) -> str:
@@ -234,7 +234,7 @@ def _tableau(name: str, tableau) -> str:
 
 
 def _names_by_code(codes: dict, name: str) -> list[str]:
-    ordered = sorted(codes, key=codes.get)
+    ordered = sorted(codes, key=lambda n: codes[n])
     if [codes[n] for n in ordered] != list(range(len(ordered))):
         raise ValueError(f"{name}: the codes are not 0, 1, ...")
     return [f"static const char *const {name}_NAMES[] = {{{', '.join(map(_c_string, ordered))}}};",
@@ -393,8 +393,8 @@ def build_model(model: StandaloneModel, out_dir: Path, notes: list[str], windows
     root.attrib = {k: root.attrib[k] for k in ("fmiVersion", "modelName", "guid", *root.attrib) if k in root.attrib}
     identifier = model.file_name[:-4]
     fmu, partial = out_dir / model.file_name, out_dir / (model.file_name + ".partial")
-    with tempfile.TemporaryDirectory(prefix="twolink_standalone_") as scratch:
-        scratch = Path(scratch)
+    with tempfile.TemporaryDirectory(prefix="twolink_standalone_") as scratch_name:
+        scratch = Path(scratch_name)
         (scratch / "generated.h").write_text(generated_header(model, variables, restricted, guid))
         for platform, (compiler, suffix, extra) in binaries.items():
             target = scratch / platform / (identifier + suffix)
