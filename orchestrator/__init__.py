@@ -2,10 +2,11 @@
 
 Rooms, each importing only those before it (README, "How the pieces fit"; tests/test_layering.py):
 errors.py (one home per exception); registry.py (the project's FMU models, one record each: name, FMU
-file, declared settings, slave, bundled packages); build.py (the FMUs) and host_env.py; cosim/ (the
+file, declared settings, slave, bundled packages); standalone/ (the FMUs' C-only twins); build.py (the
+FMUs) and host_env.py; cosim/ (the
 co-simulation runtime: the system description, the master, FMU instances, result files, interrupts);
 ssp/ (the SSP writer and the FMPy and libcosim runners); studies/ (the closed loop, in-process runs,
-metrics, the paper's comparison, sweeps); bench/ (twolink bench); api.py (the Python API); cli/ (the
+metrics, the paper's comparison, sweeps); api.py (the Python API); bench/ (twolink bench); cli/ (the
 twolink command, a thin layer over the API).
 
 The public API (api.py, re-exported here; imported on first use, so that `twolink` starts fast):
