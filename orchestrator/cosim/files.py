@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 import functools
+import os
+import stat
 import zipfile
 from pathlib import Path
 
@@ -17,8 +19,9 @@ def checked_fmu(path: Path, model_name: str | None = None):
     Read once per file version (path, size, modification time) and process: a sweep runner describes the
     same two FMUs for every point (about 20 ms each)."""
     path = Path(path)
-    if not path.is_file():
-        raise UserError(f"FMU file {path}: not found (run 'twolink build' first?)")
+    kind = _not_a_file(path)
+    if kind:
+        raise UserError(f"FMU file {path}: {kind}")
     status = path.stat()
     return _checked_fmu(path, status.st_size, status.st_mtime_ns, model_name)
 
@@ -34,6 +37,35 @@ def _checked_fmu(path: Path, size: int, mtime_ns: int, model_name: str | None):
     if model_name is not None and description.modelName != model_name:
         raise UserError(f"FMU file {path}: model {description.modelName!r}, expected {model_name!r}")
     return description
+
+
+_SPECIAL_FILES = ((stat.S_ISDIR, "a folder"), (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+                  (stat.S_ISFIFO, "a FIFO"), (stat.S_ISSOCK, "a socket"))
+
+
+def _not_a_file(path: Path) -> str:
+    """"" if `path` is (a symlink to) a regular file, else what it is, never opening it (/dev/zero never ends)."""
+    try:
+        mode = os.stat(path).st_mode
+    except FileNotFoundError:
+        broken = " (a symlink to a missing file)" if path.is_symlink() else ""
+        return f"not found{broken} (run 'twolink build' first?)"
+    except OSError as error:
+        return f"cannot be read ({error.strerror})"
+    target = f" (a symlink to {os.path.realpath(path)})" if path.is_symlink() else ""
+    for test, name in _SPECIAL_FILES:
+        if test(mode):
+            return f"is {name}{target}, not an FMU file"
+    return "" if stat.S_ISREG(mode) else f"is not a regular file{target}"
+
+
+def file_problem(path: Path) -> str | None:
+    """Why `path` is no readable FMU (missing, a folder, a device, not a zip, ...), or None."""
+    try:
+        checked_fmu(path)
+    except UserError as error:
+        return str(error)
+    return None
 
 
 def validation_problems(path: Path) -> list[str]:

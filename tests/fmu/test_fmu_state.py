@@ -114,7 +114,7 @@ def test_a_state_that_cannot_be_restored_is_an_error_and_refuses_the_next_step(f
                    for _, status, message in fmu.log.messages), fmu.log.messages
         with pytest.raises(FmuStepRefused, match=reason):
             fmu.do_step(0.0, STEP)
-        assert fmu.get("status") == 1
+        assert fmu.get("status") == -2
         fmu.set_state(good)  # a valid state lifts the refusal
         fmu.do_step(0.0, STEP)
         assert fmu.get("status") == 0 and fmu.get("q[1]") != 0.4
@@ -127,3 +127,132 @@ def test_the_fmus_declare_the_state_capabilities(fmu_dir):
         with FmuInstance(fmu_dir / name, "flags") as fmu:
             cosim = fmu.description.coSimulation
             assert cosim.canGetAndSetFMUstate and cosim.canSerializeFMUstate
+
+
+# -- a restored state cannot poison the torque: every field checked, else refused and nothing changed ------------
+
+NAN = math.nan
+CORRUPTIONS = {  # (FMU, path into the state's JSON, value): each was accepted before the checks
+    "NaN last torque": (CONTROLLER.fmu, ("state", "controller", "last_tau"), [NAN, NAN]),
+    "last torque beyond the limits": (CONTROLLER.fmu, ("state", "controller", "last_tau"), [250.0, 0.0]),
+    "NaN torque output": (CONTROLLER.fmu, ("state", "outputs", "tau[1]"), NAN),
+    "1e308 torque output": (CONTROLLER.fmu, ("state", "outputs", "tau[2]"), 1e308),
+    "a string for a Real output": (CONTROLLER.fmu, ("state", "outputs", "v[1]"), "1.0"),
+    "NaN move output": (CONTROLLER.fmu, ("state", "outputs", "tau_mpc[1]"), NAN),
+    "a Real for the Integer status": (CONTROLLER.fmu, ("state", "outputs", "status"), 0.5),
+    "status beyond the codes": (CONTROLLER.fmu, ("state", "outputs", "status"), 7),
+    "moves dropped with status 0": (CONTROLLER.fmu, ("state", "outputs", "n_dropped"), 1),
+    "a fault reported with status 0": (CONTROLLER.fmu, ("state", "reported"), "non-finite state"),
+    "a number for reported": (CONTROLLER.fmu, ("state", "reported"), 3),
+    "next_sample negative": (CONTROLLER.fmu, ("state", "next_sample"), -4),
+    "next_sample a float": (CONTROLLER.fmu, ("state", "next_sample"), 2.5),
+    "last_step_refused a string": (CONTROLLER.fmu, ("last_step_refused",), "no"),
+    "an infinite previous move": (CONTROLLER.fmu, ("state", "controller", "previous_moves"), [[1e400, 0], [0, 0]]),
+    "an active set of strings": (CONTROLLER.fmu, ("state", "controller", "solver"), ["3"]),
+    "an unknown field": (CONTROLLER.fmu, ("state", "extra"), 1),
+    "a parameter out of its range": (CONTROLLER.fmu, ("parameters", "N2"), 0),
+    "a parameter of the wrong type": (CONTROLLER.fmu, ("parameters", "lambda"), "1e-4"),
+    "a string in the plant's x": (PLANT.fmu, ("state", "x"), ["0.4", 0.0, 0.0, 0.0]),
+    "NaN in the plant's x": (PLANT.fmu, ("state", "x"), [NAN, 0.0, 0.0, 0.0]),
+    "applied torque beyond the actuator": (PLANT.fmu, ("state", "tau_applied"), [1e308, 0.0]),
+}
+
+
+def corrupted(data: bytes, path, value) -> bytes:
+    import json
+    state = json.loads(data)
+    inner = state
+    for key in path[:-1]:
+        inner = inner[key]
+    inner[path[-1]] = value
+    return json.dumps(state).encode()
+
+
+@pytest.mark.parametrize("case", CORRUPTIONS)
+def test_a_state_with_a_field_out_of_type_or_range_is_refused_and_changes_nothing(fmu_dir, case):
+    fmu_name, path, value = CORRUPTIONS[case]
+    parameters, inputs = CASES[fmu_name]
+    with started(fmu_dir / fmu_name, parameters) as fmu:
+        names = [v.name for v in fmu.description.modelVariables if v.causality == "output" and v.type == "Real"]
+        outputs_over(fmu, inputs, 0.0, steps=10)
+        good = fmu.get_state()
+        bad = fmu.deserialize_state(corrupted(fmu.serialize_state(good), path, value))
+        for name in ("q[1]", "tau[1]", "r[1]"):  # a NaN input beside the state (the issue's NaN torque)
+            if name in fmu.vars and fmu.vars[name].causality == "input":
+                fmu.set(name, NAN)
+        before = [fmu.get(name) for name in names]
+        fmu.set_state(bad)
+        assert any(status == "error" and "fmi2SetFMUstate failed, no state restored" in message
+                   for _, status, message in fmu.log.messages), fmu.log.messages
+        assert fmu.get("status") == -2
+        np.testing.assert_array_equal([fmu.get(name) for name in names], before)  # nothing changed
+        with pytest.raises(FmuStepRefused, match="fmi2SetFMUstate failed"):
+            fmu.do_step(0.1, STEP)
+        fmu.set_state(good)
+        outputs_over(fmu, inputs, 0.1, steps=1)
+        assert fmu.get("status") in (0, 1) and all(map(math.isfinite, (fmu.get(n) for n in names if "v_" not in n)))
+        for state in (good, bad):
+            fmu.free_state(state)
+
+
+# -- a freed state passed back, a NULL state: never a crash of the host ---------------------------------------
+
+RAW_CALLS = """
+import sys
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+path, case = sys.argv[1:]
+md = read_model_description(path)
+fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier=md.coSimulation.modelIdentifier,
+                instanceName="raw")
+fmu.instantiate(loggingOn=True)
+fmu.setupExperiment(startTime=0.0)
+fmu.enterInitializationMode()
+fmu.exitInitializationMode()
+fmu.doStep(0.0, 0.01)
+state = fmu.getFMUstate()
+if case == "freed":
+    fmu.freeFMUstate(state)
+    others = [fmu.getFMUstate() for _ in range(3)]  # new states, maybe where the freed one lay
+    print("serialized:", bytes(fmu.serializeFMUstate(state)).decode())
+try:
+    fmu.setFMUstate(None if case == "null" else state)
+    print("set: ok")
+except Exception as error:
+    print("set:", error)
+try:
+    fmu.doStep(0.01, 0.01)
+    print("step: ok")
+except Exception as error:
+    print("step:", error)
+fmu.terminate()
+fmu.freeInstance()
+print("done")
+"""
+
+
+@pytest.mark.parametrize("fmu_name", CASES)
+def test_a_freed_state_set_again_is_refused_not_a_segfault(fmu_dir, fmu_name):
+    """Was: SIGSEGV in 6 of 6 runs (pythonfmu frees the state object with Py_XDECREF; the next call read freed
+    memory). In a subprocess through FMPy's raw calls: a crash fails the test, it does not end pytest."""
+    import subprocess
+    import sys
+    run = subprocess.run([sys.executable, "-c", RAW_CALLS, str(fmu_dir / fmu_name), "freed"], capture_output=True,
+                         text=True, timeout=120)
+    assert run.returncode == 0, (run.returncode, run.stdout[-2000:], run.stderr[-2000:])
+    assert "a state the host freed (fmi2FreeFMUstate) was passed" in run.stdout
+    assert 'serialized: {"error": "fmi2SerializeFMUstate: a state the host freed' in run.stdout
+    assert "step: fmi2DoStep failed with status 2 (discard)" in run.stdout and "done" in run.stdout
+
+
+def test_a_null_state_is_fmi2fatal_from_pythonfmu_and_no_crash(fmu_dir):
+    """pythonfmu's C++ SetFMUstate builds the call's arguments with Py_BuildValue("(O)", NULL), which fails
+    before any Python runs: fmi2Fatal, which the slave cannot change. The host goes on: no crash, the
+    instance still steps and is freed."""
+    import subprocess
+    import sys
+    run = subprocess.run([sys.executable, "-c", RAW_CALLS, str(fmu_dir / PLANT.fmu), "null"], capture_output=True,
+                         text=True, timeout=120)
+    assert run.returncode == 0, (run.returncode, run.stdout[-2000:], run.stderr[-2000:])
+    assert "set: fmi2SetFMUstate failed with status 4 (fatal)" in run.stdout
+    assert "step: ok" in run.stdout and "done" in run.stdout
