@@ -1,4 +1,5 @@
-"""One FMI 2.0 co-simulation instance over FMPy, addressed by variable name, with its log kept."""
+"""One FMI 2.0 co-simulation instance over FMPy, addressed by variable name, with its log kept (FMI 3.0: fmi3.py's
+Fmu3Instance, the same interface)."""
 from __future__ import annotations
 
 import os
@@ -75,9 +76,9 @@ def extracted(path: Path) -> Path:
     return folder
 
 
-def binary_path(path: Path, unzip_dir: Path, model_identifier: str) -> Path:
-    """The FMU's shared library for this platform in `unzip_dir`, which must be there."""
-    relative = f"binaries/{fmpy.platform}/{model_identifier}{fmpy.sharedLibraryExtension}"
+def binary_path(path: Path, unzip_dir: Path, model_identifier: str, platform: str = fmpy.platform) -> Path:
+    """The FMU's shared library for this platform (its FMI version's folder name) in `unzip_dir`, which must be there."""
+    relative = f"binaries/{platform}/{model_identifier}{fmpy.sharedLibraryExtension}"
     if not (unzip_dir / relative).is_file():
         raise UserError(f"FMU file {path}: no binary for this platform ({relative} is missing)")
     return unzip_dir / relative
@@ -91,12 +92,13 @@ class ValueBlock:
     float64 numpy array of the block's size for a Real block to read into directly (no copy).
     """
 
-    C_TYPES = {"Real": (fmi2Real, np.float64, "fmi2GetReal", "fmi2SetReal"),
-               "Integer": (fmi2Integer, np.int32, "fmi2GetInteger", "fmi2SetInteger")}
+    C_TYPES = {"Real": (fmi2Real, np.float64), "Integer": (fmi2Integer, np.int32)}  # fmi3Float64, fmi3Int32 alike
 
     def __init__(self, instance: "FmuInstance", refs: list[int], kind: str = "Real", into: np.ndarray | None = None):
-        c_type, dtype, get_name, set_name = self.C_TYPES[kind]
+        c_type, dtype = self.C_TYPES[kind]
+        get_name, set_name = instance.VALUE_CALLS[kind]
         self.size = len(refs)
+        self._sizes = (self.size,) if instance.SIZED_VALUE_CALLS else ()
         self.refs = (fmi2ValueReference * self.size)(*refs)
         self.values = (c_type * self.size)() if into is None else (c_type * self.size).from_buffer(into)
         self.array = np.frombuffer(self.values, dtype=dtype) if self.size else np.empty(0, dtype)
@@ -105,12 +107,12 @@ class ValueBlock:
         self._instance, self._names = instance, (get_name, set_name)
 
     def fetch(self):
-        status = self._get(self._instance.slave.component, self.refs, self.size, self.values)
+        status = self._get(self._instance.slave.component, self.refs, self.size, self.values, *self._sizes)
         if status > fmi2Warning:
             self._instance.refused(self._names[0], status)
 
     def send(self):
-        status = self._set(self._instance.slave.component, self.refs, self.size, self.values)
+        status = self._set(self._instance.slave.component, self.refs, self.size, self.values, *self._sizes)
         if status > fmi2Warning:
             self._instance.refused(self._names[1], status)
 
@@ -127,40 +129,54 @@ class FmuInstance:
     """Instantiates the FMU at `path` and enters initialization mode; `initialize()` leaves it.
 
     `description`: its FMPy ModelDescription, if already read (a SystemDescription keeps it); else it is read here.
+    The class attributes are what an FMI version changes (fmi3.py's Fmu3Instance sets FMI 3.0's).
     """
+
+    SLAVE = FMU2Slave
+    PLATFORM = fmpy.platform  # the binaries' folder
+    ACCESSORS = {"Real": ("getReal", "setReal"), "Integer": ("getInteger", "setInteger"),
+                 "Boolean": ("getBoolean", "setBoolean"), "String": ("getString", "setString")}
+    VALUE_CALLS = {"Real": ("fmi2GetReal", "fmi2SetReal"), "Integer": ("fmi2GetInteger", "fmi2SetInteger")}  # raw
+    SIZED_VALUE_CALLS = False  # FMI 3.0's raw getters and setters take nValues too
+    STATE_CALLS = {"get": "getFMUstate", "set": "setFMUstate", "free": "freeFMUstate",
+                   "serialize": "serializeFMUstate", "deserialize": "deSerializeFMUstate"}  # FMPy's methods
 
     def __init__(self, path: Path, instance_name: str, description=None):
         self.path, self.name = Path(path), instance_name
         self.description = description or checked_fmu(self.path)
         self.vars = {v.name: v for v in self.description.modelVariables}
         self.log = FmuLog()
-        self._callbacks = fmi2CallbackFunctions()
-        self._callbacks.logger = fmi2CallbackLoggerTYPE(self.log)
-        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         self._fatal = self._instantiated = False
         self.unzip_dir: Path | None = None
         self._closed = False
         try:
             self.unzip_dir = extracted(self.path)
             self.slave = self._loaded_slave()
-            self._call(self.slave.instantiate, callbacks=self._callbacks, loggingOn=True)
-            self._instantiated = True
-            self._call(self.slave.setupExperiment, startTime=0.0)
-            self._call(self.slave.enterInitializationMode)
+            self._start()
         except BaseException:
             self.close()
             raise
+
+    def _start(self):
+        """Instantiate and enter initialization mode."""
+        self._callbacks = fmi2CallbackFunctions()
+        self._callbacks.logger = fmi2CallbackLoggerTYPE(self.log)
+        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        self._call(self.slave.instantiate, callbacks=self._callbacks, loggingOn=True)
+        self._instantiated = True
+        self._call(self.slave.setupExperiment, startTime=0.0)
+        self._call(self.slave.enterInitializationMode)
         self._do_step = self.slave._functions["fmi2DoStep"]
 
-    def _loaded_slave(self) -> FMU2Slave:
+    def _loaded_slave(self):
         assert self.unzip_dir is not None  # extracted first
         identifier = self.description.coSimulation.modelIdentifier
-        library = binary_path(self.path, self.unzip_dir, identifier)
+        library = binary_path(self.path, self.unzip_dir, identifier, self.PLATFORM)
         work_dir = os.getcwd()
         try:
-            return FMU2Slave(guid=self.description.guid, unzipDirectory=str(self.unzip_dir),
-                             modelIdentifier=identifier, instanceName=self.name)
+            return self.SLAVE(guid=self.description.guid, unzipDirectory=str(self.unzip_dir),
+                              modelIdentifier=identifier, instanceName=self.name)
         except Exception as error:
             reason = str(error).replace(f"Failed to load shared library {library}. ", "").replace(f"{library}: ", "")
             raise UserError(f"FMU file {self.path}: {library.relative_to(self.unzip_dir)} is not a loadable "
@@ -175,20 +191,12 @@ class FmuInstance:
 
     def set(self, name: str, value):
         v = self.variable(name)
-        if v.type == "Real":
-            self._call(self.slave.setReal, [v.valueReference], [float(value)])
-        elif v.type == "Integer":
-            self._call(self.slave.setInteger, [v.valueReference], [int(value)])
-        elif v.type == "Boolean":
-            self._call(self.slave.setBoolean, [v.valueReference], [bool(value)])
-        else:
-            self._call(self.slave.setString, [v.valueReference], [str(value)])
+        convert = {"Real": float, "Integer": int, "Boolean": bool, "String": str}[v.type]
+        self._call(getattr(self.slave, self.ACCESSORS[v.type][1]), [v.valueReference], [convert(value)])
 
     def get(self, name: str):
         v = self.variable(name)
-        getter = {"Real": self.slave.getReal, "Integer": self.slave.getInteger,
-                  "Boolean": self.slave.getBoolean, "String": self.slave.getString}[v.type]
-        value = self._call(getter, [v.valueReference])[0]
+        value = self._call(getattr(self.slave, self.ACCESSORS[v.type][0]), [v.valueReference])[0]
         return value.decode() if isinstance(value, bytes) else value
 
     def block(self, refs: list[int], kind: str = "Real", into=None) -> ValueBlock:
@@ -216,19 +224,19 @@ class FmuInstance:
     # FMU state: opaque handles of the FMU (fmi2GetFMUstate), serializable to bytes and back.
 
     def get_state(self):
-        return self._call(self.slave.getFMUstate)
+        return self._call(getattr(self.slave, self.STATE_CALLS["get"]))
 
     def set_state(self, state):
-        self._call(self.slave.setFMUstate, state)
+        self._call(getattr(self.slave, self.STATE_CALLS["set"]), state)
 
     def free_state(self, state):
-        self._call(self.slave.freeFMUstate, state)
+        self._call(getattr(self.slave, self.STATE_CALLS["free"]), state)
 
     def serialize_state(self, state) -> bytes:
-        return bytes(self._call(self.slave.serializeFMUstate, state))
+        return bytes(self._call(getattr(self.slave, self.STATE_CALLS["serialize"]), state))
 
     def deserialize_state(self, data: bytes):
-        return self._call(self.slave.deSerializeFMUstate, data)
+        return self._call(getattr(self.slave, self.STATE_CALLS["deserialize"]), data)
 
     def close(self):
         """Terminate and free the instance (once); its logger callback must outlive it. Removes the extracted files."""
