@@ -20,7 +20,7 @@ import test_standalone
 from controller_fmu.core import ControllerSettings
 from controller_fmu.reference import ReferenceSettings
 from helpers import missing_tool
-from orchestrator.registry import CONTROLLER, PLANT
+from orchestrator import registry
 from orchestrator.cosim.instance import FmuInstance
 from plant_fmu.model import ArmParameters
 from plant_fmu.plant import PlantSettings
@@ -31,13 +31,13 @@ STEP = 0.01
 FMI3_TYPES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"}
 
 
-@pytest.mark.parametrize("name", [PLANT.fmu, CONTROLLER.fmu])
+@pytest.mark.parametrize("name", [registry.PLANT.fmu, registry.CONTROLLER.fmu])
 def test_fmpy_validates_them_with_no_problem(standalone3_dir, name):
     assert validate_fmu(str(standalone3_dir / name)) == []
     assert description(standalone3_dir / name).get("fmiVersion") == "3.0"
 
 
-@pytest.mark.parametrize("name", [PLANT.fmu, CONTROLLER.fmu])
+@pytest.mark.parametrize("name", [registry.PLANT.fmu, registry.CONTROLLER.fmu])
 def test_the_variables_are_the_fmi2_twins_under_the_same_names(standalone_dir, standalone3_dir, name):
     """Name, value reference, causality, variability, initial, start, unit, min, max and description (its calls
     named for FMI 3.0) of every variable; the same unit definitions; and FMI 3.0's independent time."""
@@ -105,7 +105,7 @@ CONTROLLER = {"reference": "sine", "Nu": 4, "tail": "hold", "q[1]": 0.2, "qd[2]"
 
 
 def test_do_step_sets_its_flags_honestly_and_logs_through_the_fmi3_logger(standalone3_dir):
-    controller = Slave(standalone3_dir / CONTROLLER.fmu)
+    controller = Slave(standalone3_dir / registry.CONTROLLER.fmu)
     assert controller.step(0.0, STEP)[0] == fmi3Error  # before initialization: cannot go on
     controller.slave.exitInitializationMode()
     assert controller.step(0.0, STEP) == (fmi3OK, False, False, False, STEP)
@@ -115,7 +115,7 @@ def test_do_step_sets_its_flags_honestly_and_logs_through_the_fmi3_logger(standa
     assert "t = 0 s: step refused: fmi3DoStep outside the step mode" in messages
     assert any(m.startswith("t = 0.01 s: step refused") and "0.003" in m for m in messages)
     controller.close()
-    controller = Slave(standalone3_dir / CONTROLLER.fmu)
+    controller = Slave(standalone3_dir / registry.CONTROLLER.fmu)
     controller.set("N2", 1)
     assert controller.raw("fmi3ExitInitializationMode")(controller.slave.component) == fmi3Error
     assert controller.log == [(fmi3Error, "initialization failed: N2 = 1: must be >= N1 = 2")]
@@ -125,8 +125,8 @@ def test_do_step_sets_its_flags_honestly_and_logs_through_the_fmi3_logger(standa
 
 
 @pytest.mark.parametrize("name, classes, cases", [
-    (CONTROLLER.fmu, (ControllerSettings, ReferenceSettings), test_standalone.CONTROLLER_CASES),
-    (PLANT.fmu, (ArmParameters, PlantSettings), test_standalone.PLANT_CASES)])
+    (registry.CONTROLLER.fmu, (ControllerSettings, ReferenceSettings), test_standalone.CONTROLLER_CASES),
+    (registry.PLANT.fmu, (ArmParameters, PlantSettings), test_standalone.PLANT_CASES)])
 def test_invalid_parameters_fail_initialization_with_the_python_message(standalone3_dir, name, classes, cases):
     """test_standalone's cases through fmi3ExitInitializationMode: fmi3Error and the same one line logged."""
     for values in cases:
@@ -139,7 +139,7 @@ def test_invalid_parameters_fail_initialization_with_the_python_message(standalo
 
 
 def test_scalars_only_and_no_model_exchange(standalone3_dir):
-    controller = Slave(standalone3_dir / CONTROLLER.fmu)
+    controller = Slave(standalone3_dir / registry.CONTROLLER.fmu)
     refs = (ctypes.c_uint * 1)(controller.vars["q[1]"].valueReference)
     values = (ctypes.c_double * 2)()
     assert controller.raw("fmi3GetFloat64")(controller.slave.component, refs, 1, values, 2) == fmi3Error
@@ -163,7 +163,7 @@ def run_steps(slave: Slave, start: float, steps: int) -> list:
     return rows
 
 
-@pytest.mark.parametrize("name, values", [(CONTROLLER.fmu, CONTROLLER), (PLANT.fmu, {"tau[1]": 150.0})])
+@pytest.mark.parametrize("name, values", [(registry.CONTROLLER.fmu, CONTROLLER), (registry.PLANT.fmu, {"tau[1]": 150.0})])
 def test_states_resume_bit_identically_and_hostile_ones_are_refused(standalone_dir, standalone3_dir, name, values):
     """fmi3GetFMUState / fmi3SetFMUState and a serialized copy resume bit for bit; freed, NULL, another
     instance's, truncated, random bytes and the FMI 2.0 twin's serialized state are refused, and the instance
@@ -233,8 +233,8 @@ def host3(tmp_path_factory) -> Path:
 
 
 @pytest.mark.parametrize("name, outputs, values", [
-    (PLANT.fmu, ["q[1]", "qd[2]", "energy"], {"q_start[1]": 0.5, "tau[1]": 250.0, "integrator": "rk4"}),
-    (CONTROLLER.fmu, *CONTROLLER_RUN)])
+    (registry.PLANT.fmu, ["q[1]", "qd[2]", "energy"], {"q_start[1]": 0.5, "tau[1]": 250.0, "integrator": "rk4"}),
+    (registry.CONTROLLER.fmu, *CONTROLLER_RUN)])
 def test_the_fmi3_c_host_runs_them_with_an_empty_environment(standalone_dir, standalone3_dir, host3, tmp_path,
                                                              name, outputs, values):
     """env -i, 100 steps; the same rows as the FMI 2.0 twin in the FMI 2.0 host (bit for bit: the same C)."""
@@ -257,8 +257,8 @@ def test_the_fmi3_win64_controller_under_wine_equals_the_linux_one(standalone_di
     if mingw is None or wine is None:
         missing_tool("mingw-w64 or wine is not installed (Debian: gcc-mingw-w64-x86-64, wine64)")
     windows_host = compiled(mingw, "fmi3_host.c", tmp_path / "fmi3_host.exe")
-    fmu = Extracted(standalone3_dir / CONTROLLER.fmu, tmp_path / "controller")
-    twin = Extracted(standalone_dir / CONTROLLER.fmu, tmp_path / "fmi2")
+    fmu = Extracted(standalone3_dir / registry.CONTROLLER.fmu, tmp_path / "controller")
+    twin = Extracted(standalone_dir / registry.CONTROLLER.fmu, tmp_path / "fmi2")
     assert (fmu.folder / "binaries" / "x86_64-windows" / "FLMPCController.dll").is_file()
     outputs, values = CONTROLLER_RUN
     linux = subprocess.run(fmi3_command(fmu, twin, host3, 200, outputs, values), capture_output=True, text=True, timeout=60)
@@ -275,8 +275,8 @@ def test_valgrind_finds_no_error_or_leak_in_the_fmi3_glue(standalone_dir, standa
     valgrind = shutil.which("valgrind")
     if valgrind is None:
         missing_tool("valgrind is not installed (Debian: apt-get install valgrind)")
-    fmu = Extracted(standalone3_dir / CONTROLLER.fmu, tmp_path / "controller")
-    twin = Extracted(standalone_dir / CONTROLLER.fmu, tmp_path / "fmi2")
+    fmu = Extracted(standalone3_dir / registry.CONTROLLER.fmu, tmp_path / "controller")
+    twin = Extracted(standalone_dir / registry.CONTROLLER.fmu, tmp_path / "fmi2")
     result = subprocess.run([valgrind, "--tool=memcheck", "-q", "--error-exitcode=99", "--leak-check=full",
                              *fmi3_command(fmu, twin, host3, 20, *CONTROLLER_RUN)], capture_output=True, text=True,
                             timeout=300)
