@@ -7,7 +7,7 @@ measured in `twolink bench`. (Retired: "median <= 40 us", a time on one machine 
 replay the states and reference previews of closed loops of the default
 controller on the default square and sine, so the constraints are active
 about as often as in use (the fraction is printed).
-Run: /tmp/venv/bin/python benchmarks/bench_controller.py   (about 30 s)
+Run: .venv/bin/python benchmarks/bench_controller.py   (about 30 s)
 """
 import itertools
 

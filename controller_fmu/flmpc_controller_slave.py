@@ -13,6 +13,7 @@ from pythonfmu.enums import Fmi2Status
 
 from controller_fmu.core import ControllerSettings, FlMpcController, Status, step_divides
 from controller_fmu.reference import ReferenceGenerator, ReferenceSettings
+from plant_fmu import native
 from twolink_shared.data import any_real, fields, integer, real, text
 from twolink_shared.declarations import values
 from twolink_shared.slave import DeclaredSlave
@@ -80,7 +81,7 @@ class FLMPCController(DeclaredSlave):
         self.declare(var, "output", getter=getter or (lambda: self.outputs[var.name]))
 
     def initialize(self):
-        self.controller = FlMpcController(self.settings(ControllerSettings))
+        self.controller = FlMpcController(self.settings(ControllerSettings), native.library())
         reference = ReferenceSettings.from_parameters(self.parameters, self.parameters_given)
         self.parameters.update(values(reference))  # a built-in kind's values in force, as the host reads them
         self.generator = None if reference.kind == "input" else ReferenceGenerator(reference)

@@ -4,8 +4,8 @@
 Runge-Kutta step, and bundles it into both FMUs. The compiled step covers the `ldp` solver with
 Nu <= MAX_MOVES: FL, the mapping, the variable technique's prediction, the unconstrained minimum
 and the LDP/NNLS with its warm start (the reference generator's preview too). Without the library
-(no compiler at build time, another platform, a checkout never built, TWOLINK_NATIVE=0), or for
-another solver, FlMpcController runs its pure-Python step, which stays the reference: the compiled
+(FlMpcController's native=None, the default; in the FMU: no compiler at build time, another platform,
+TWOLINK_NATIVE=0), or for another solver, FlMpcController runs its pure-Python step, which stays the reference: the compiled
 step agrees with it to round-off (tests/core/test_controller_native.py).
 """
 from __future__ import annotations
@@ -13,8 +13,6 @@ from __future__ import annotations
 import ctypes
 
 import numpy as np
-
-from plant_fmu import native
 
 DOUBLE_POINTER, INT_POINTER = ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_int)
 TECHNIQUE_CODES = {"unconstrained": 0, "tech1": 1, "tech2": 2, "variable": 3}   # as step_native.c
@@ -76,8 +74,9 @@ class CompiledStep:
 
     @classmethod
     def make(cls, settings, gain: np.ndarray, metric: np.ndarray | None, reference_and_state: np.ndarray,
-             preview_steps) -> "CompiledStep | None":
-        """The compiled step of a controller with these settings (ControllerSettings) and matrices.
+             preview_steps, lib) -> "CompiledStep | None":
+        """The compiled step in the library `lib` (plant_fmu/native.py; None: none) of a controller with these
+        settings (ControllerSettings) and matrices.
 
         gain: [K, -K F] (2 Nu x 2 (N2 - N1 + 1) + 4); metric: W = (Gamma^T Gamma)^-1 (None: not the ldp solver);
         reference_and_state: the float64 buffer the step reads; preview_steps: row i of the cost is
@@ -85,7 +84,7 @@ class CompiledStep:
         """
         if metric is None or settings.solver != "ldp" or settings.Nu > MAX_MOVES:
             return None
-        functions = _functions(native.library())
+        functions = _functions(lib)
         if functions is None:
             return None
         c = settings.arm.coefficients()

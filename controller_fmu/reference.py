@@ -39,9 +39,9 @@ from plant_fmu.plant import MAX_ANGLE
 MIN_PERIOD, MAX_PERIOD = 1e-3, 1e6  # s: faster than 1 kHz is no reference for an arm (t / period overflowed at 1e-320)
 REFERENCE_KINDS = ("step", "square", "sine")
 REFERENCE_SOURCES = ("input",) + REFERENCE_KINDS  # input: r held from the controller FMU's inputs
-DEFAULTS = {"step": {"amplitude": (0.5, 1.0)},
-            "square": {"amplitude": (0.5, 1.0), "period": 4.0},
-            "sine": {"amplitude": (0.4, 1.25), "period": 1.1}}
+DEFAULTS: dict[str, dict[str, Any]] = {"step": {"amplitude": (0.5, 1.0)},
+                                       "square": {"amplitude": (0.5, 1.0), "period": 4.0},
+                                       "sine": {"amplitude": (0.4, 1.25), "period": 1.1}}
 
 
 @dataclass(frozen=True)

@@ -11,10 +11,12 @@ from pathlib import Path
 
 import pytest
 
+from orchestrator.registry import MODELS
+
 ROOT = Path(__file__).parents[1]
 PACKAGES = ("twolink_shared", "plant_fmu", "controller_fmu", "orchestrator")
 FMI = ("pythonfmu", "fmpy", "twolink_shared.slave", "twolink_shared.variable")
-SLAVES = ("plant_fmu/twolink_plant_slave.py", "controller_fmu/flmpc_controller_slave.py")
+SLAVES = tuple(model.slave for model in MODELS.values())
 RULES = {  # module files (glob) -> modules (prefixes) they must not import
     "twolink_shared/declarations.py": FMI + ("plant_fmu", "controller_fmu", "orchestrator", "numpy", "scipy"),
     "twolink_shared/*.py": ("plant_fmu", "controller_fmu", "orchestrator", "fmpy"),
@@ -27,6 +29,10 @@ RULES = {  # module files (glob) -> modules (prefixes) they must not import
     "orchestrator/studies/sweep/*.py": ("orchestrator.bench", "orchestrator.cli", "orchestrator.api"),
     "orchestrator/bench/*.py": ("orchestrator.cli",),
 }
+# The rooms as the README's "How the pieces fit" lists them: each imports only those before it.
+ROOM_ORDER = ("twolink_shared", "plant_fmu", "controller_fmu", "orchestrator.errors", "orchestrator.registry",
+              "orchestrator.standalone", "orchestrator.build", "orchestrator.host_env", "orchestrator.cosim",
+              "orchestrator.ssp", "orchestrator.studies", "orchestrator.api", "orchestrator.bench", "orchestrator.cli")
 
 
 def module_name(path: Path) -> str:
@@ -106,3 +112,16 @@ def test_the_rules_can_fail(tmp_path):
     path = tmp_path / "m.py"
     path.write_text("def f():\n    from orchestrator.cli.options import whole_number\n")
     assert "orchestrator.cli.options" in imported_modules(path)
+
+
+def room(module: str) -> int | None:
+    return next((i for i, prefix in enumerate(ROOM_ORDER) if within(module, prefix)), None)
+
+
+def test_each_room_imports_only_the_rooms_before_it():
+    upward = []
+    for path in project_files():
+        own = room(module_name(path))
+        upward += [f"{module_name(path)} imports {m}" for m in sorted(imported_modules(path))
+                   if own is not None and (room(m) or 0) > own]
+    assert not upward

@@ -41,7 +41,7 @@ def any_reals(value, name: str, length: int) -> tuple:
     return tuple(any_real(v, f"{name}[{i}]") for i, v in enumerate(_list(value, name, length), start=1))
 
 
-def _list(value, name: str, length: int) -> list:
+def _list(value, name: str, length: int) -> list | tuple:
     if not isinstance(value, (list, tuple)) or len(value) != length:
         raise ValueError(f"{name} = {str(value)[:80]}: must be a list of {length} numbers")
     return value

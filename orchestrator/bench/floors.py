@@ -37,10 +37,10 @@ def build_floor_fmus(fmu_dir: Path, out_dir: Path) -> Path:
     from fmpy import read_model_description
     from pythonfmu import FmuBuilder
 
-    from orchestrator.build import FMU_SOURCES
+    from orchestrator.registry import MODELS
 
     out_dir.mkdir(parents=True, exist_ok=True)
-    for name in FMU_SOURCES:
+    for name in (model.fmu for model in MODELS.values()):
         model = read_model_description(str(fmu_dir / name))
         variables = [(v.name, v.type, v.causality) for v in model.modelVariables if v.causality in ("input", "output")]
         cls = model.modelName  # the model name the system checks; the module name is unique
@@ -52,14 +52,14 @@ def build_floor_fmus(fmu_dir: Path, out_dir: Path) -> Path:
 
 def floor_loop(floor_dir: Path, steps: int) -> float:
     """CPU seconds of `steps` exchanges of the floor FMUs: the master's seven FMI calls a step, nothing else."""
-    from orchestrator.build import CONTROLLER_FMU, PLANT_FMU
+    from orchestrator.registry import CONTROLLER, PLANT
     from orchestrator.cosim.instance import FmuInstance
     from orchestrator.studies.scenario import CONNECTIONS
 
     step = 0.01
     with contextlib.ExitStack() as stack:
         fmus = {name: stack.enter_context(FmuInstance(floor_dir / file, name))
-                for name, file in (("controller", CONTROLLER_FMU), ("plant", PLANT_FMU))}
+                for name, file in ((CONTROLLER.instance, CONTROLLER.fmu), (PLANT.instance, PLANT.fmu))}
         for fmu in fmus.values():
             fmu.initialize()
         blocks = {}

@@ -67,12 +67,12 @@ class BenchContext:
 # ---------------------------------------------------------------- plant
 
 def bench_plant(ctx: BenchContext) -> dict:
-    from plant_fmu.native import setting as native_setting
+    from plant_fmu import native
     from plant_fmu.plant import Plant, PlantSettings
 
     def stepper(compiled: bool):
-        with native_setting(str(ctx.native_library) if compiled and ctx.native_library else "0"):
-            plant = Plant(settings=PlantSettings.from_state((0.5, 0.0, -0.3, 0.0)))
+        lib = native.load(ctx.native_library) if compiled and ctx.native_library else None
+        plant = Plant(settings=PlantSettings.from_state((0.5, 0.0, -0.3, 0.0)), native=lib)
         torques = itertools.cycle([(150.0 * math.sin(0.01 * k), -80.0 * math.cos(0.013 * k)) for k in range(1000)])
         return lambda: plant.step(*next(torques), 0.01), plant.integrator.native
 
@@ -104,13 +104,13 @@ def recorded_inputs(stop_periods: float = 2.0) -> list:
 
 def bench_controller(ctx: BenchContext) -> dict:
     from controller_fmu.core import ControllerSettings, FlMpcController
-    from plant_fmu.native import setting as native_setting
+    from plant_fmu import native
 
     inputs = recorded_inputs()
 
     def stepper(solver: str, compiled: bool):
-        with native_setting(str(ctx.native_library) if compiled and ctx.native_library else "0"):
-            controller = FlMpcController(ControllerSettings(solver=solver))
+        lib = native.load(ctx.native_library) if compiled and ctx.native_library else None
+        controller = FlMpcController(ControllerSettings(solver=solver), native=lib)
         cycle = itertools.cycle(inputs)
 
         def call():

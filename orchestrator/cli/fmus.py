@@ -74,6 +74,8 @@ def cmd_host_env(args) -> int:
 
 
 def add_parsers(sub) -> None:
+    from orchestrator.registry import MODELS
+
     p = sub.add_parser("build", help="build every FMU of the project")
     p.add_argument("--out", default=str(DEFAULT_FMU_DIR), help="folder for the FMUs (default: fmus)")
     p.add_argument("--python-steps", action="store_true",
@@ -91,7 +93,7 @@ def add_parsers(sub) -> None:
 
     p = sub.add_parser("parameters", help="list every parameter of the project's FMUs: default, unit, range")
     # not choices=: with nargs="*" Python 3.11's argparse refuses the empty list ("invalid choice: []")
-    p.add_argument("models", nargs="*", type=model_name, help="TwoLinkPlant, FLMPCController (default: both)")
+    p.add_argument("models", nargs="*", type=model_name, help=f"{', '.join(MODELS)} (default: all)")
     p.set_defaults(run=cmd_parameters)
 
     p = sub.add_parser("host-env", help="print the environment a non-Python host needs to load the FMUs")

@@ -10,14 +10,13 @@ RUNNERS = ("fmpy", "libcosim")
 
 
 def cmd_export_ssp(args) -> int:
+    from orchestrator.api import export_ssp
     from orchestrator.cosim.outputs import checked_output
-    from orchestrator.ssp.writer import write_ssp
-    from orchestrator.studies.scenario import check_sampling
 
     checked_output(Path(args.out))
-    description = scenario_from(args, Path(args.fmu_dir))
-    check_sampling(description)
-    print(f"wrote {write_ssp(description, Path(args.out), stop_time=args.stop_time)}")
+    path = export_ssp(args.out, system=scenario_from(args, Path(args.fmu_dir)), stop_time=args.stop_time)
+    args.written.append(path)
+    print(f"wrote {path}")
     return 0
 
 
@@ -36,7 +35,7 @@ def cmd_run_ssp(args) -> int:
         missing = "--step" if step is None else "--stop-time"
         raise UserError(f"SSP {path}: its DefaultExperiment gives no {missing[2:].replace('-', ' ')}: pass {missing}")
     frame = _runner(args.runner)(path, stop_time, step)
-    write_results(frame, out)
+    write_results(frame, out, args.written)
     print(f"wrote {out}: {len(frame)} rows ({args.runner}, step {step:g} s, stop time {stop_time:g} s)")
     return 0
 

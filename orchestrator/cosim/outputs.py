@@ -18,8 +18,6 @@ from orchestrator.errors import UserError
 if TYPE_CHECKING:  # the frame's type only: export-ssp, bench and plot-sweep write their files without pandas
     import pandas as pd
 
-# Every result file this process has put in place, in order (the CLI reports them on an interrupt).
-WRITTEN: list[Path] = []
 
 
 def _missing_folder_problem(folder: Path) -> str:
@@ -118,7 +116,7 @@ def current_umask() -> int:
     return mask
 
 
-def install(tmp: Path, path: Path):
+def install(tmp: Path, path: Path, written: list[Path] | None = None):
     """Put the finished file `tmp` at `path`: moved onto a regular file (or a symlink's target) with the mode
     of the file it replaces, else 0666 less the umask; copied into a FIFO or character device, never over it."""
     target = _target(path)
@@ -133,7 +131,8 @@ def install(tmp: Path, path: Path):
             mode = 0o666 & ~current_umask()
         os.chmod(tmp, mode)
         os.replace(tmp, target)
-    WRITTEN.append(Path(path))
+    if written is not None:  # the twolink command's list of the files it put in place (named on Ctrl-C)
+        written.append(Path(path))
 
 
 def write_problem(error: OSError) -> str:
@@ -142,7 +141,7 @@ def write_problem(error: OSError) -> str:
 
 
 @contextmanager
-def atomic_output(path: Path, what: str = "output file"):
+def atomic_output(path: Path, what: str = "output file", written: list[Path] | None = None):
     """Yields the path to write `path`'s contents to: a temporary file beside it (beside a symlink's target)
     that replaces it only if the block succeeds; for a FIFO or character device the device itself.
 
@@ -156,13 +155,14 @@ def atomic_output(path: Path, what: str = "output file"):
             yield target
         except OSError as error:
             raise UserError(f"{what} {path}: cannot write it ({write_problem(error)})") from None
-        WRITTEN.append(path)
+        if written is not None:
+            written.append(path)
         return
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", dir=target.parent)
     os.close(fd)
     try:
         yield Path(tmp)
-        install(Path(tmp), path)
+        install(Path(tmp), path, written)
     except OSError as error:
         raise UserError(f"{what} {path}: cannot write it ({write_problem(error)})") from None
     finally:
@@ -170,7 +170,7 @@ def atomic_output(path: Path, what: str = "output file"):
             os.remove(tmp)
 
 
-def write_results(frame: pd.DataFrame, path: Path):
+def write_results(frame: pd.DataFrame, path: Path, written: list[Path] | None = None):
     """CSV with a quoted header, time first, as in the FMI cross-check result format; or Parquet by suffix.
 
     The CSV is written by pyarrow's C++ writer: each float in its shortest form that reads back
@@ -180,7 +180,7 @@ def write_results(frame: pd.DataFrame, path: Path):
     import pyarrow.csv
 
     path = Path(path)
-    with atomic_output(path) as tmp:
+    with atomic_output(path, written=written) as tmp:
         if path.suffix == ".parquet":  # built in memory: Parquet's writer seeks, which a FIFO cannot
             buffer = io.BytesIO()
             frame.to_parquet(buffer, index=False)
@@ -192,12 +192,12 @@ def write_results(frame: pd.DataFrame, path: Path):
                                   str(tmp))
 
 
-def write_json(data: dict, path: Path):
+def write_json(data: dict, path: Path, written: list[Path] | None = None):
     """The flat dict `data` as indented, strict JSON at `path`, written atomically: a NaN or infinite
     number (e.g. the step-time metrics under --no-timing) is null, which every JSON reader accepts."""
     strict = {key: None if isinstance(value, float) and not math.isfinite(value) else value
               for key, value in data.items()}
-    with atomic_output(path) as tmp:
+    with atomic_output(path, written=written) as tmp:
         Path(tmp).write_text(json.dumps(strict, indent=2, allow_nan=False) + "\n")
 
 

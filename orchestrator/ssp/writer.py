@@ -78,7 +78,8 @@ def _check_fmi2_only(system: SystemDescription):
 def _resource_names(system: SystemDescription) -> dict[str, str]:
     """Component name -> its FMU's path in the archive: resources/<component>_<file name> for a configured
     copy (a component with parameters), else resources/<file name>, one per file."""
-    resources, files = {}, {}
+    resources: dict[str, str] = {}
+    files: dict[str, Path] = {}
     for component in system.components:
         fmu = component.fmu.resolve()
         if component.parameters:
@@ -172,8 +173,10 @@ def experiment(path: Path) -> tuple[float | None, float | None]:
         return None, None
     algorithm = found.find("ssd:Annotations/ssc:Annotation/osp:Algorithm/osp:FixedStepAlgorithm", NS)
     try:
-        step = float(algorithm.get("baseStepSize")) if algorithm is not None else None
-        stop = float(found.get("stopTime")) if found.get("stopTime") is not None else None
+        step_text = algorithm.get("baseStepSize") if algorithm is not None else None
+        stop_text = found.get("stopTime")
+        step = float(step_text) if step_text is not None else None
+        stop = float(stop_text) if stop_text is not None else None
     except ValueError as error:
         raise UserError(f"SSP {path}: DefaultExperiment: {error}") from None
     return step, stop
@@ -188,7 +191,7 @@ def output_connectors(path: Path) -> list[tuple[str, str, str, str]]:
         connectors = []
         for connector in component.iterfind("ssd:Connectors/ssd:Connector[@kind='output']", NS):
             kind = connector[0].tag.rpartition("}")[2]
-            name = (component.get("name"), connector.get("name"))
+            name = (component.get("name", ""), connector.get("name", ""))
             if kind in CONNECTED_TYPES:
                 connectors.append((".".join(name), *name, kind))
         outputs += sorted(connectors, key=lambda c: CONNECTED_TYPES.index(c[3]))

@@ -25,6 +25,7 @@ import tempfile
 import uuid
 import zipfile
 from pathlib import Path
+from typing import Any
 from xml.etree.ElementTree import Element, SubElement, tostring
 
 from twolink_shared import declarations  # the one import of the declarations: parameters, Declared
@@ -32,6 +33,7 @@ from controller_fmu import core, native
 from controller_fmu.core import ControllerSettings
 from controller_fmu.native import MAX_MOVES
 from controller_fmu.reference import REFERENCE_KINDS, ReferenceSettings
+from orchestrator.registry import CONTROLLER, PLANT
 from plant_fmu.integrators import FIXED_STEP_METHODS
 from plant_fmu.model import ArmParameters
 from plant_fmu.plant import PlantSettings
@@ -65,7 +67,7 @@ def _restricted_declaration(name: str, declared: declarations.Declared) -> decla
     if name == "solver":
         return dataclasses.replace(declared, choices=("ldp",))
     if name == "integrator":
-        return dataclasses.replace(declared, choices=tuple(c for c in declared.choices if c in FIXED_STEP_METHODS))
+        return dataclasses.replace(declared, choices=tuple(c for c in declared.choices or () if c in FIXED_STEP_METHODS))
     limits = {"Nu": MAX_MOVES, "N2": MAX_N2}
     if name in limits and (declared.maximum is None or declared.maximum > limits[name]):
         return dataclasses.replace(declared, maximum=limits[name])
@@ -101,9 +103,9 @@ class StandaloneModel:
 
 
 MODELS = (
-    StandaloneModel("TwoLinkPlant.fmu", (ArmParameters, PlantSettings),
+    StandaloneModel(PLANT.fmu, PLANT.settings,
                     ("plant_model.c", "checks.c", "configuration.c")),
-    StandaloneModel("FLMPCController.fmu", (ControllerSettings, ReferenceSettings),
+    StandaloneModel(CONTROLLER.fmu, CONTROLLER.settings,
                     ("controller_model.c", "mpc_setup.c", "checks.c", "clock.c", "configuration.c")),
 )
 TYPES = {"Real": ("r", "TYPE_REAL"), "Integer": ("i", "TYPE_INTEGER"), "Boolean": ("b", "TYPE_BOOLEAN"),
@@ -170,7 +172,7 @@ def _fmi3_text(text: str) -> str:
     return text.replace("fmi2", "fmi3")
 
 
-def fmi3_description(root: Element) -> Element:
+def fmi3_description(root: Any) -> Element:  # root: an FMI 2.0 Element this module wrote (every part there)
     """The FMI 3.0 twin of an FMI 2.0 description (_model_description's): every ScalarVariable becomes a Float64,
     Int32, Boolean or String element with the same name, value reference, causality, variability, initial, start,
     unit, min, max and description; the same unit definitions, log categories and default experiment; the
@@ -234,7 +236,7 @@ def _c_number(value) -> str:
 
 
 def _start(var: CVariable) -> str:
-    return _c_string(var.start) if var.type == "String" else _c_number(var.start)
+    return _c_string(str(var.start)) if var.type == "String" else _c_number(var.start)
 
 
 def _field_check(p: declarations.Parameter, declared: declarations.Declared, var: CVariable, prefix: str) -> str:
@@ -302,7 +304,7 @@ def _tableau(name: str, tableau) -> str:
 
 
 def _names_by_code(codes: dict, name: str) -> list[str]:
-    ordered = sorted(codes, key=codes.get)
+    ordered = sorted(codes, key=lambda n: codes[n])
     if [codes[n] for n in ordered] != list(range(len(ordered))):
         raise ValueError(f"{name}: the codes are not 0, 1, ...")
     return [f"static const char *const {name}_NAMES[] = {{{', '.join(map(_c_string, ordered))}}};",
@@ -466,8 +468,8 @@ def build_model(model: StandaloneModel, out_dir: Path, notes: list[str], windows
     root.attrib = {k: root.attrib[k] for k in ("fmiVersion", "modelName", guid_name, *root.attrib) if k in root.attrib}
     identifier = model.file_name[:-4]
     fmu, partial = out_dir / model.file_name, out_dir / (model.file_name + ".partial")
-    with tempfile.TemporaryDirectory(prefix="twolink_standalone_") as scratch:
-        scratch = Path(scratch)
+    with tempfile.TemporaryDirectory(prefix="twolink_standalone_") as scratch_name:
+        scratch = Path(scratch_name)
         (scratch / "generated.h").write_text(generated_header(model, variables, restricted, guid))
         for platform, (compiler, suffix, extra) in binaries.items():
             target = scratch / platform / (identifier + suffix)

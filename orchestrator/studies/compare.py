@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -62,7 +63,7 @@ def metrics_table(runs: dict, tau_min, tau_max) -> pd.DataFrame:
 # Curves closer than this (rad for q, N.m for the torques) over the whole run are drawn once and said to coincide.
 COINCIDE_TOL = 1e-9
 TORQUE_AXIS_LIMITS = 2.5  # the torque axes span 2.5 x the limits: the limits and the clipping stay readable
-LIMIT_STYLE = {"color": "0.35", "linestyle": "-.", "linewidth": 0.9}
+LIMIT_STYLE: dict[str, Any] = {"color": "0.35", "linestyle": "-.", "linewidth": 0.9}
 PLOTTED_SIGNALS = ("plant.q[1]", "plant.q[2]", "controller.tau_mpc[1]", "controller.tau_mpc[2]",
                    "plant.tau_applied[1]", "plant.tau_applied[2]")
 

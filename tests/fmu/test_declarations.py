@@ -9,9 +9,8 @@ from fmpy import read_model_description
 
 from controller_fmu.core import ControllerSettings
 from controller_fmu.reference import ReferenceGenerator
-from orchestrator.build import CONTROLLER_FMU, PLANT_FMU
 from orchestrator.errors import UserError
-from orchestrator.registry import MODELS, checked_settings, declared_parameters
+from orchestrator.registry import CONTROLLER, MODELS, PLANT, checked_settings, declared_parameters
 from orchestrator.studies.inprocess import run_in_process
 from orchestrator.studies.metrics import summary
 from orchestrator.studies.scenario import closed_loop_system, run_closed_loop
@@ -20,9 +19,8 @@ from plant_fmu.plant import PlantSettings
 from twolink_shared.declarations import build, parameters, values
 
 ROOT = Path(__file__).parents[2]
-FMU_OF_MODEL = {"TwoLinkPlant": PLANT_FMU, "FLMPCController": CONTROLLER_FMU}
 FMI_TYPE = {bool: "Boolean", int: "Integer", float: "Real", str: "String"}
-SETTINGS_CLASSES = [cls for classes in MODELS.values() for cls in classes]
+SETTINGS_CLASSES = [cls for model in MODELS.values() for cls in model.settings]
 
 
 @pytest.mark.parametrize("cls", SETTINGS_CLASSES, ids=lambda cls: cls.__name__)
@@ -41,7 +39,8 @@ def test_build_sets_nested_and_pair_values_by_fmi_name():
 
 
 @pytest.mark.parametrize("name, text, value", [
-    ("saturate", "false", False), ("saturate", "TRUE", True), ("substeps", "3", 3), ("rtol", "1e-8", 1e-8),
+    ("saturate", "false", False), ("saturate", "TRUE", True), ("saturate", "1", True), ("saturate", "0", False),
+    ("substeps", "3", 3), ("rtol", "1e-8", 1e-8),
     ("integrator", "rk4", "rk4")])
 def test_text_is_parsed_by_the_declared_type(name, text, value):
     parsed = declared_parameters("TwoLinkPlant")[name].parse(text)
@@ -82,7 +81,8 @@ def test_parameters_without_a_model_lists_both():
 def test_every_declared_setting_is_in_the_model_description_and_the_cli(fmu_dir, model):
     """Same name, type, default, unit and range in the FMU's modelDescription and in `twolink parameters`;
     and the FMU has no parameter that is not declared."""
-    description = read_model_description(str(fmu_dir / FMU_OF_MODEL[model]))
+    description = read_model_description(str(fmu_dir / MODELS[model].fmu))
+    assert description.modelName == model  # the registry's record is the FMU it builds
     fmu_parameters = {v.name: v for v in description.modelVariables if v.causality == "parameter"}
     declared = declared_parameters(model)
     assert set(fmu_parameters) == set(declared)
@@ -198,7 +198,7 @@ def test_the_cli_and_the_fmu_refuse_a_horizon_beyond_its_bound_in_one_line_at_on
     result = twolink("simulate", "--fmu-dir", str(fmu_dir), "--param", "controller.N2=1000000", timeout=60)
     assert result.returncode == 2 and result.stderr.count("\n") == 1, result.stderr
     assert "controller.N2 = 1000000: must be >= 1 and <= 500" in result.stderr
-    for fmu_name, name, value in ((CONTROLLER_FMU, "N2", 1_000_000), (PLANT_FMU, "substeps", 1_000_000_000)):
+    for fmu_name, name, value in ((CONTROLLER.fmu, "N2", 1_000_000), (PLANT.fmu, "substeps", 1_000_000_000)):
         with FmuInstance(fmu_dir / fmu_name, "bounded") as fmu:
             fmu.set(name, value)
             with pytest.raises(FmuStepRefused, match=f"initialization failed: {name} = {value}: must be >= 1 and <="):

@@ -9,9 +9,9 @@ import math
 import numpy as np
 import pytest
 
-from orchestrator.build import CONTROLLER_FMU, PLANT_FMU
 from orchestrator.cosim.instance import FmuInstance, FmuStepRefused
 from orchestrator.cosim.master import System
+from orchestrator.registry import CONTROLLER, PLANT
 from orchestrator.studies.scenario import closed_loop_system
 
 STEP = 0.01
@@ -29,8 +29,8 @@ def controller_inputs(t):
             "q[2]": -0.5 * math.sin(t), "qd[2]": -0.5 * math.cos(t)}
 
 
-CASES = {PLANT_FMU: ({"q_start[1]": 0.4, "qd_start[2]": -1.0}, plant_inputs),
-         CONTROLLER_FMU: ({"reference": "sine", "delay_compensation": True, "Nu": 3, "tail": "hold"},
+CASES = {PLANT.fmu: ({"q_start[1]": 0.4, "qd_start[2]": -1.0}, plant_inputs),
+         CONTROLLER.fmu: ({"reference": "sine", "delay_compensation": True, "Nu": 3, "tail": "hold"},
                           controller_inputs)}
 
 
@@ -106,7 +106,7 @@ def test_closed_loop_restores_bit_identically_through_the_master(fmu_dir, master
 def test_a_state_that_cannot_be_restored_is_an_error_and_refuses_the_next_step(fmu_dir, data, reason):
     """pythonfmu 0.7 returns fmi2OK from these calls unless the slave raises, which loses the instance
     (fmi2Fatal): so the FMU logs fmi2Error and refuses every step (fmi2Discard) until a valid state is set."""
-    with started(fmu_dir / PLANT_FMU, {"q_start[1]": 0.4}) as fmu:
+    with started(fmu_dir / PLANT.fmu, {"q_start[1]": 0.4}) as fmu:
         good = fmu.get_state()
         bad = fmu.deserialize_state(data)
         fmu.set_state(bad)
@@ -133,28 +133,28 @@ def test_the_fmus_declare_the_state_capabilities(fmu_dir):
 
 NAN = math.nan
 CORRUPTIONS = {  # (FMU, path into the state's JSON, value): each was accepted before the checks
-    "NaN last torque": (CONTROLLER_FMU, ("state", "controller", "last_tau"), [NAN, NAN]),
-    "last torque beyond the limits": (CONTROLLER_FMU, ("state", "controller", "last_tau"), [250.0, 0.0]),
-    "NaN torque output": (CONTROLLER_FMU, ("state", "outputs", "tau[1]"), NAN),
-    "1e308 torque output": (CONTROLLER_FMU, ("state", "outputs", "tau[2]"), 1e308),
-    "a string for a Real output": (CONTROLLER_FMU, ("state", "outputs", "v[1]"), "1.0"),
-    "NaN move output": (CONTROLLER_FMU, ("state", "outputs", "tau_mpc[1]"), NAN),
-    "a Real for the Integer status": (CONTROLLER_FMU, ("state", "outputs", "status"), 0.5),
-    "status beyond the codes": (CONTROLLER_FMU, ("state", "outputs", "status"), 7),
-    "moves dropped with status 0": (CONTROLLER_FMU, ("state", "outputs", "n_dropped"), 1),
-    "a fault reported with status 0": (CONTROLLER_FMU, ("state", "reported"), "non-finite state"),
-    "a number for reported": (CONTROLLER_FMU, ("state", "reported"), 3),
-    "next_sample negative": (CONTROLLER_FMU, ("state", "next_sample"), -4),
-    "next_sample a float": (CONTROLLER_FMU, ("state", "next_sample"), 2.5),
-    "last_step_refused a string": (CONTROLLER_FMU, ("last_step_refused",), "no"),
-    "an infinite previous move": (CONTROLLER_FMU, ("state", "controller", "previous_moves"), [[1e400, 0], [0, 0]]),
-    "an active set of strings": (CONTROLLER_FMU, ("state", "controller", "solver"), ["3"]),
-    "an unknown field": (CONTROLLER_FMU, ("state", "extra"), 1),
-    "a parameter out of its range": (CONTROLLER_FMU, ("parameters", "N2"), 0),
-    "a parameter of the wrong type": (CONTROLLER_FMU, ("parameters", "lambda"), "1e-4"),
-    "a string in the plant's x": (PLANT_FMU, ("state", "x"), ["0.4", 0.0, 0.0, 0.0]),
-    "NaN in the plant's x": (PLANT_FMU, ("state", "x"), [NAN, 0.0, 0.0, 0.0]),
-    "applied torque beyond the actuator": (PLANT_FMU, ("state", "tau_applied"), [1e308, 0.0]),
+    "NaN last torque": (CONTROLLER.fmu, ("state", "controller", "last_tau"), [NAN, NAN]),
+    "last torque beyond the limits": (CONTROLLER.fmu, ("state", "controller", "last_tau"), [250.0, 0.0]),
+    "NaN torque output": (CONTROLLER.fmu, ("state", "outputs", "tau[1]"), NAN),
+    "1e308 torque output": (CONTROLLER.fmu, ("state", "outputs", "tau[2]"), 1e308),
+    "a string for a Real output": (CONTROLLER.fmu, ("state", "outputs", "v[1]"), "1.0"),
+    "NaN move output": (CONTROLLER.fmu, ("state", "outputs", "tau_mpc[1]"), NAN),
+    "a Real for the Integer status": (CONTROLLER.fmu, ("state", "outputs", "status"), 0.5),
+    "status beyond the codes": (CONTROLLER.fmu, ("state", "outputs", "status"), 7),
+    "moves dropped with status 0": (CONTROLLER.fmu, ("state", "outputs", "n_dropped"), 1),
+    "a fault reported with status 0": (CONTROLLER.fmu, ("state", "reported"), "non-finite state"),
+    "a number for reported": (CONTROLLER.fmu, ("state", "reported"), 3),
+    "next_sample negative": (CONTROLLER.fmu, ("state", "next_sample"), -4),
+    "next_sample a float": (CONTROLLER.fmu, ("state", "next_sample"), 2.5),
+    "last_step_refused a string": (CONTROLLER.fmu, ("last_step_refused",), "no"),
+    "an infinite previous move": (CONTROLLER.fmu, ("state", "controller", "previous_moves"), [[1e400, 0], [0, 0]]),
+    "an active set of strings": (CONTROLLER.fmu, ("state", "controller", "solver"), ["3"]),
+    "an unknown field": (CONTROLLER.fmu, ("state", "extra"), 1),
+    "a parameter out of its range": (CONTROLLER.fmu, ("parameters", "N2"), 0),
+    "a parameter of the wrong type": (CONTROLLER.fmu, ("parameters", "lambda"), "1e-4"),
+    "a string in the plant's x": (PLANT.fmu, ("state", "x"), ["0.4", 0.0, 0.0, 0.0]),
+    "NaN in the plant's x": (PLANT.fmu, ("state", "x"), [NAN, 0.0, 0.0, 0.0]),
+    "applied torque beyond the actuator": (PLANT.fmu, ("state", "tau_applied"), [1e308, 0.0]),
 }
 
 
@@ -251,7 +251,7 @@ def test_a_null_state_is_fmi2fatal_from_pythonfmu_and_no_crash(fmu_dir):
     instance still steps and is freed."""
     import subprocess
     import sys
-    run = subprocess.run([sys.executable, "-c", RAW_CALLS, str(fmu_dir / PLANT_FMU), "null"], capture_output=True,
+    run = subprocess.run([sys.executable, "-c", RAW_CALLS, str(fmu_dir / PLANT.fmu), "null"], capture_output=True,
                          text=True, timeout=120)
     assert run.returncode == 0, (run.returncode, run.stdout[-2000:], run.stderr[-2000:])
     assert "set: fmi2SetFMUstate failed with status 4 (fatal)" in run.stdout

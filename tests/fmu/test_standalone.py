@@ -23,8 +23,8 @@ from fmpy.fmi2 import fmi2Error, fmi2FMUstate, fmi2OK
 import test_fmu_state
 from controller_fmu.core import ControllerSettings
 from controller_fmu.reference import ReferenceSettings
-from orchestrator.build import CONTROLLER_FMU, PLANT_FMU
 from orchestrator.cosim.instance import FmuInstance, FmuStepRefused
+from orchestrator.registry import CONTROLLER, PLANT
 from orchestrator.studies.compare import run_cases
 from orchestrator.studies.scenario import closed_loop_system, run_closed_loop
 from plant_fmu.model import ArmParameters
@@ -56,7 +56,7 @@ def scalar(element) -> dict:
 # -- one model description -----------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("name", [PLANT_FMU, CONTROLLER_FMU])
+@pytest.mark.parametrize("name", [PLANT.fmu, CONTROLLER.fmu])
 def test_the_model_descriptions_differ_only_where_documented(fmu_dir, standalone_dir, name):
     python, c = description(fmu_dir / name), description(standalone_dir / name)
     assert {k: v for k, v in python.attrib.items() if k not in ROOT_DIFFERENCES} == \
@@ -77,7 +77,7 @@ def test_the_model_descriptions_differ_only_where_documented(fmu_dir, standalone
         differing = {k for k in a.keys() | b.keys() if a.get(k) != b.get(k)}
         allowed = {k if k == "description" else f"type.{k}" for k in DIFFERENCES.get(a["name"], ())}
         assert differing <= allowed, (a["name"], {k: (a.get(k), b.get(k)) for k in differing})
-    if name == CONTROLLER_FMU:
+    if name == CONTROLLER.fmu:
         by_name = {v.get("name"): v for v in c_vars}
         assert by_name["solver"].get("description").endswith("(one of ldp)")
         assert by_name["Nu"][0].get("max") == "16"
@@ -87,12 +87,12 @@ def test_fmpy_and_the_probe_find_no_problem(standalone_dir):
     from orchestrator.cosim.files import validation_problems
     from orchestrator.cosim.probe import probe_problems
 
-    for name in (PLANT_FMU, CONTROLLER_FMU):
+    for name in (PLANT.fmu, CONTROLLER.fmu):
         assert validation_problems(standalone_dir / name) + probe_problems(standalone_dir / name) == []
 
 
 def test_the_binaries_hold_no_python(standalone_dir):
-    for name in (PLANT_FMU, CONTROLLER_FMU):
+    for name in (PLANT.fmu, CONTROLLER.fmu):
         with zipfile.ZipFile(standalone_dir / name) as archive:
             names = archive.namelist()
             assert not [n for n in names if n.endswith(".py")], names
@@ -154,13 +154,13 @@ def initialization_error(fmu: Path, values: dict) -> str:
 @pytest.mark.parametrize("values", CONTROLLER_CASES)
 def test_invalid_controller_parameters_fail_initialization_with_the_python_message(standalone_dir, values):
     expected = python_message((ControllerSettings, ReferenceSettings), values)
-    assert initialization_error(standalone_dir / CONTROLLER_FMU, values) == expected
+    assert initialization_error(standalone_dir / CONTROLLER.fmu, values) == expected
 
 
 @pytest.mark.parametrize("values", PLANT_CASES)
 def test_invalid_plant_parameters_fail_initialization_with_the_python_message(standalone_dir, values):
     expected = python_message((ArmParameters, PlantSettings), values)
-    assert initialization_error(standalone_dir / PLANT_FMU, values) == expected
+    assert initialization_error(standalone_dir / PLANT.fmu, values) == expected
 
 
 # -- the same numbers --------------------------------------------------------------------------------------------
@@ -221,7 +221,7 @@ def hostile_run(fmu: Path, parameters: dict, script) -> tuple[list, list]:
         return rows, [(status, message) for _, status, message in instance.log.messages]
 
 
-@pytest.mark.parametrize("name, case", [(CONTROLLER_FMU, HOSTILE_CONTROLLER), (PLANT_FMU, HOSTILE_PLANT)])
+@pytest.mark.parametrize("name, case", [(CONTROLLER.fmu, HOSTILE_CONTROLLER), (PLANT.fmu, HOSTILE_PLANT)])
 def test_bad_input_gets_the_pythonfmu_answers(fmu_dir, standalone_dir, name, case):
     python_rows, python_log = hostile_run(fmu_dir / name, *case)
     c_rows, c_log = hostile_run(standalone_dir / name, *case)
@@ -232,7 +232,7 @@ def test_bad_input_gets_the_pythonfmu_answers(fmu_dir, standalone_dir, name, cas
 
 
 def test_the_time_budget_sends_the_safe_torque_and_logs_once(standalone_dir):
-    with FmuInstance(standalone_dir / CONTROLLER_FMU, "budget") as instance:
+    with FmuInstance(standalone_dir / CONTROLLER.fmu, "budget") as instance:
         instance.set("reference", "sine")
         instance.set("max_step_time_us", 1e-3)
         instance.initialize()
@@ -274,9 +274,9 @@ STEADY = ({}, [({"q[1]": 0.1 * k, "qd[2]": -0.2 * k}, STEP) for k in range(20)])
 
 
 def test_a_configured_copy_runs_as_the_pythonfmu_copy_and_as_the_values_set(fmu_dir, standalone_dir, tmp_path):
-    python = hostile_run(configured_copy(fmu_dir / CONTROLLER_FMU, CONFIGURED, tmp_path / "p.fmu"), *STEADY)
-    c = hostile_run(configured_copy(standalone_dir / CONTROLLER_FMU, CONFIGURED, tmp_path / "c.fmu"), *STEADY)
-    given = hostile_run(standalone_dir / CONTROLLER_FMU, CONFIGURED, STEADY[1])
+    python = hostile_run(configured_copy(fmu_dir / CONTROLLER.fmu, CONFIGURED, tmp_path / "p.fmu"), *STEADY)
+    c = hostile_run(configured_copy(standalone_dir / CONTROLLER.fmu, CONFIGURED, tmp_path / "c.fmu"), *STEADY)
+    given = hostile_run(standalone_dir / CONTROLLER.fmu, CONFIGURED, STEADY[1])
     assert c[1] == python[1] == given[1]
     for (python_out, _), (c_out, _), (given_out, _) in zip(python[0], c[0], given[0]):
         np.testing.assert_allclose(c_out, python_out, rtol=1e-12, atol=1e-9)
@@ -287,7 +287,7 @@ def test_a_configured_unknown_parameter_fails_initialization_as_in_python(fmu_di
     extra = {"zeta": 1.0, "bogus": "x"}
     messages = []
     for name, folder in (("p", fmu_dir), ("c", standalone_dir)):
-        copy = configured_copy(folder / PLANT_FMU, {"q_start[1]": 0.2}, tmp_path / f"{name}.fmu", extra)
+        copy = configured_copy(folder / PLANT.fmu, {"q_start[1]": 0.2}, tmp_path / f"{name}.fmu", extra)
         messages.append(initialization_error(copy, {}))
     assert messages[0] == messages[1] == "initialization failed: twolink_configuration.json: bogus: no such parameter"
 
@@ -295,7 +295,7 @@ def test_a_configured_unknown_parameter_fails_initialization_as_in_python(fmu_di
 # -- FMU state ---------------------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("fmu_name", [PLANT_FMU, CONTROLLER_FMU])
+@pytest.mark.parametrize("fmu_name", [PLANT.fmu, CONTROLLER.fmu])
 def test_each_fmu_restores_its_whole_state_bit_identically(standalone_dir, fmu_name):
     test_fmu_state.test_each_fmu_restores_its_whole_state_bit_identically(standalone_dir, fmu_name)
 
@@ -317,8 +317,8 @@ def corrupted_states(good: bytes, other_model: bytes) -> dict:
 
 
 def test_states_that_are_not_this_fmus_are_refused(standalone_dir):
-    with FmuInstance(standalone_dir / PLANT_FMU, "plant") as plant, \
-            FmuInstance(standalone_dir / CONTROLLER_FMU, "controller") as controller:
+    with FmuInstance(standalone_dir / PLANT.fmu, "plant") as plant, \
+            FmuInstance(standalone_dir / CONTROLLER.fmu, "controller") as controller:
         for instance in (plant, controller):
             instance.initialize()
             instance.do_step(0.0, STEP)
@@ -338,8 +338,8 @@ def test_states_that_are_not_this_fmus_are_refused(standalone_dir):
 
 
 def test_freed_null_and_foreign_states_are_errors_not_crashes(standalone_dir):
-    with FmuInstance(standalone_dir / CONTROLLER_FMU, "one") as one, \
-            FmuInstance(standalone_dir / CONTROLLER_FMU, "two") as two:
+    with FmuInstance(standalone_dir / CONTROLLER.fmu, "one") as one, \
+            FmuInstance(standalone_dir / CONTROLLER.fmu, "two") as two:
         for instance in (one, two):
             instance.initialize()
         set_state = one.slave._functions["fmi2SetFMUstate"]
@@ -369,7 +369,7 @@ def test_ten_thousand_instances_do_not_grow_the_memory(standalone_dir):
 import resource, sys
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
-fmu = {str(standalone_dir / CONTROLLER_FMU)!r}
+fmu = {str(standalone_dir / CONTROLLER.fmu)!r}
 md = read_model_description(fmu)
 slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(fmu), modelIdentifier=md.coSimulation.modelIdentifier,
                   instanceName="many")

@@ -15,7 +15,7 @@ import pytest
 import test_fmu_state
 import test_standalone
 from helpers import twolink
-from orchestrator.build import CONTROLLER_FMU, PLANT_FMU
+from orchestrator.registry import CONTROLLER, PLANT
 from orchestrator.cosim.files import checked_fmu
 from orchestrator.cosim.fmi3 import Fmu3Instance, open_instance
 from orchestrator.cosim.master import System
@@ -33,7 +33,7 @@ def test_closed_loops_through_the_fmi3_fmus_equal_the_pythonfmu_ones(fmu_dir, st
 
 
 def mixed(system, plant_dir: Path, controller_dir: Path):
-    files = {"plant": plant_dir / PLANT_FMU, "controller": controller_dir / CONTROLLER_FMU}
+    files = {"plant": plant_dir / PLANT.fmu, "controller": controller_dir / CONTROLLER.fmu}
     components = [dataclasses.replace(c, fmu=files[c.name]) for c in system.components]
     return dataclasses.replace(system, components=components)
 
@@ -58,7 +58,7 @@ def test_the_master_restores_fmi3_states_bit_identically(standalone3_dir, master
 
 
 def test_the_adapter_speaks_fmi3_behind_the_fmi2_interface(standalone3_dir):
-    with open_instance(standalone3_dir / CONTROLLER_FMU, "controller") as controller:
+    with open_instance(standalone3_dir / CONTROLLER.fmu, "controller") as controller:
         assert isinstance(controller, Fmu3Instance) and controller.vars["q[1]"].type == "Real"
         controller.set("Nu", 4)
         controller.set("technique", "tech1")
@@ -78,7 +78,7 @@ def test_the_adapter_speaks_fmi3_behind_the_fmi2_interface(standalone3_dir):
 @pytest.mark.parametrize("flag, what", [(0, "asks for event handling"), (1, "asks to terminate the simulation"),
                                         (2, "returned early at t = 0.01 s")])
 def test_a_step_that_signals_what_the_master_does_not_handle_is_refused(standalone3_dir, flag, what):
-    with open_instance(standalone3_dir / PLANT_FMU, "plant") as plant:
+    with open_instance(standalone3_dir / PLANT.fmu, "plant") as plant:
         plant.initialize()
         step = plant._do_step
 
@@ -107,11 +107,11 @@ def only_kind(tmp_path: Path, fmu: Path, element: str) -> Path:
 @pytest.mark.parametrize("element, kind", [("ModelExchange", "Model Exchange"),
                                            ("ScheduledExecution", "Scheduled Execution")])
 def test_model_exchange_or_scheduled_execution_only_is_one_line(standalone3_dir, tmp_path, element, kind):
-    fmu = only_kind(tmp_path, standalone3_dir / CONTROLLER_FMU, element)
+    fmu = only_kind(tmp_path, standalone3_dir / CONTROLLER.fmu, element)
     with pytest.raises(UserError, match=f"^FMU file .*: a {kind} FMU \\(FMI 3.0\\): the master runs co-simulation "
                                         "FMUs only$"):
         checked_fmu(fmu)
-    result = twolink("simulate-plant", "--fmu", str(only_kind(tmp_path, standalone3_dir / PLANT_FMU, element)))
+    result = twolink("simulate-plant", "--fmu", str(only_kind(tmp_path, standalone3_dir / PLANT.fmu, element)))
     assert result.returncode != 0 and "Traceback" not in result.stderr
     assert f"a {kind} FMU (FMI 3.0)" in result.stderr and len(result.stderr.strip().splitlines()) == 1
 
@@ -125,7 +125,7 @@ def test_ssp_export_of_fmi3_components_is_refused_in_one_line(fmu_dir, standalon
 
 
 def test_the_cli_validates_simulates_and_sweeps_them(fmu_dir, standalone3_dir, tmp_path):
-    validate = twolink("validate", str(standalone3_dir / PLANT_FMU), str(standalone3_dir / CONTROLLER_FMU))
+    validate = twolink("validate", str(standalone3_dir / PLANT.fmu), str(standalone3_dir / CONTROLLER.fmu))
     assert validate.returncode == 0 and validate.stdout.count(": 0 problem(s)") == 2, validate.stdout
     system = mixed(closed_loop_system(fmu_dir, reference="square"), fmu_dir, standalone3_dir)
     (tmp_path / "mixed.json").write_text(system.to_json())

@@ -23,7 +23,7 @@ from helpers import missing_tool
 
 from controller_fmu.core import TECHNIQUES
 from controller_fmu.mappings import MAPPINGS
-from orchestrator.build import CONTROLLER_FMU, PLANT_FMU
+from orchestrator.registry import CONTROLLER, PLANT
 from orchestrator.cosim.master import System
 from orchestrator.ssp.fmpy_runner import run_ssp_fmpy
 from orchestrator.ssp.libcosim_runner import run_ssp_libcosim
@@ -82,8 +82,8 @@ CONTROLLER_RUN = (["tau[1]", "tau[2]", "tau_mpc[1]", "v[1]", "v_ub[2]", "r_used[
 
 
 @pytest.mark.parametrize("name, outputs, values", [
-    (PLANT_FMU, ["q[1]", "qd[2]", "energy"], {"q_start[1]": 0.5, "tau[1]": 250.0, "integrator": "rk4"}),
-    (CONTROLLER_FMU, *CONTROLLER_RUN)])
+    (PLANT.fmu, ["q[1]", "qd[2]", "energy"], {"q_start[1]": 0.5, "tau[1]": 250.0, "integrator": "rk4"}),
+    (CONTROLLER.fmu, *CONTROLLER_RUN)])
 def test_the_c_host_runs_them_with_an_empty_environment(standalone_dir, host, tmp_path, name, outputs, values):
     fmu = Extracted(standalone_dir / name, tmp_path / "extracted fmü")
     result = subprocess.run(fmu.host_command(host, 100, outputs, values), env={}, capture_output=True, text=True,
@@ -125,11 +125,11 @@ def memcheck(tmp_path_factory) -> list[str]:
     return [valgrind, "--tool=memcheck", "-q", "--error-exitcode=99", "--leak-check=full", str(script_host)]
 
 
-@pytest.mark.parametrize("name", [CONTROLLER_FMU, PLANT_FMU])
+@pytest.mark.parametrize("name", [CONTROLLER.fmu, PLANT.fmu])
 def test_valgrind_finds_no_error_or_leak_over_a_hostile_run(standalone_dir, tmp_path, memcheck, name):
     """One valgrind run per FMU: the hostile script for every technique x mapping (the controller) in turn."""
     fmu = Extracted(standalone_dir / name, tmp_path / "extracted")
-    cases = [(t, m) for t in TECHNIQUES for m in MAPPINGS] if name == CONTROLLER_FMU else [(None, None)]
+    cases = [(t, m) for t in TECHNIQUES for m in MAPPINGS] if name == CONTROLLER.fmu else [(None, None)]
     script = [command for technique, mapping in cases for command in hostile_script(fmu, technique, mapping)]
     result = subprocess.run([*memcheck, str(fmu.folder), fmu.identifier, fmu.description.guid, *script],
                             capture_output=True, text=True, timeout=600)
@@ -142,7 +142,7 @@ def test_valgrind_finds_no_error_or_leak_over_a_hostile_run(standalone_dir, tmp_
         assert statuses["badguid"] == "NULL" and statuses["init"] == "0"  # the last init: valid parameters
         assert statuses["setfreed:1"] == statuses["setnull"] == "3" and statuses["set:2"] == "0"
         assert statuses["des:3"] == "3" and statuses["step:-1"] == statuses["step:nan"] == "2"
-        assert statuses["step:0.003"] == ("0" if name == PLANT_FMU else "2")  # does not divide Ts
+        assert statuses["step:0.003"] == ("0" if name == PLANT.fmu else "2")  # does not divide Ts
     assert "step refused" in result.stderr and "initialization failed" in result.stderr
 
 
@@ -151,7 +151,7 @@ def test_the_win64_controller_under_wine_equals_the_linux64_one(standalone_dir, 
     if mingw is None or wine is None:
         missing_tool("mingw-w64 or wine is not installed (Debian: gcc-mingw-w64-x86-64, wine64)")
     windows_host = compiled(mingw, "fmi2_host.c", tmp_path / "fmi2_host.exe")
-    fmu = Extracted(standalone_dir / CONTROLLER_FMU, tmp_path / "controller")
+    fmu = Extracted(standalone_dir / CONTROLLER.fmu, tmp_path / "controller")
     assert (fmu.folder / "binaries" / "win64" / "FLMPCController.dll").is_file()
     outputs, values = CONTROLLER_RUN
     linux = subprocess.run(fmu.host_command(host, 200, outputs, values), capture_output=True, text=True, timeout=60)
@@ -184,7 +184,7 @@ def test_an_ssp_of_them_runs_like_the_jacobi_master(standalone_dir, tmp_path, ru
 def test_valgrind_finds_no_error_reading_a_configuration(standalone_dir, tmp_path, memcheck, configuration, init):
     """A configured copy's resources/twolink_configuration.json, well formed or not: read within bounds, its GUID
     accepted only through configured_from, a bad file an initialization error."""
-    fmu = Extracted(standalone_dir / PLANT_FMU, tmp_path / "extracted")
+    fmu = Extracted(standalone_dir / PLANT.fmu, tmp_path / "extracted")
     (fmu.folder / "resources").mkdir(exist_ok=True)
     text = configuration.replace("GUID", fmu.description.guid)
     (fmu.folder / "resources" / "twolink_configuration.json").write_text(text)

@@ -11,8 +11,8 @@ from pathlib import Path
 import pytest
 from helpers import twolink
 
-from orchestrator.build import PLANT_FMU
 from orchestrator.cosim.probe import probe_problems
+from orchestrator.registry import PLANT
 
 CONSTRUCTORS = {  # a library whose constructor runs when the FMU's binary is loaded
     "exit0": "#include <stdlib.h>\n__attribute__((constructor)) static void leave(void) { exit(0); }\n",
@@ -29,7 +29,7 @@ def hostile_fmu(fmu_dir: Path, folder: Path, kind: str) -> Path:
     source.write_text(CONSTRUCTORS[kind])
     subprocess.run([compiler, "-shared", "-fPIC", "-o", str(library), str(source)], check=True)
     fmu = folder / f"{kind}.fmu"
-    with zipfile.ZipFile(fmu_dir / PLANT_FMU) as good, zipfile.ZipFile(fmu, "w") as bad:
+    with zipfile.ZipFile(fmu_dir / PLANT.fmu) as good, zipfile.ZipFile(fmu, "w") as bad:
         for item in good.infolist():
             data = library.read_bytes() if item.filename.endswith("/TwoLinkPlant.so") else good.read(item)
             bad.writestr(item, data)
@@ -56,12 +56,12 @@ def test_validate_says_what_a_path_is_and_reports_every_fmu(fmu_dir, tmp_path):
     (tmp_path / "zero.fmu").symlink_to("/dev/zero")
     (tmp_path / "dangling.fmu").symlink_to(tmp_path / "gone")
     paths = [tmp_path / name for name in ("folder.fmu", "zero.fmu", "dangling.fmu", "missing.fmu")]
-    result = twolink("validate", *map(str, paths), str(fmu_dir / PLANT_FMU), timeout=180)
+    result = twolink("validate", *map(str, paths), str(fmu_dir / PLANT.fmu), timeout=180)
     assert result.returncode == 1, result.stdout + result.stderr
     out = result.stdout
     assert f"FMU file {paths[0]}: is a folder, not an FMU file" in out
     assert f"FMU file {paths[1]}: is a character device (a symlink to /dev/zero), not an FMU file" in out
     assert f"FMU file {paths[2]}: not found (a symlink to a missing file)" in out
     assert f"FMU file {paths[3]}: not found" in out
-    assert f"{fmu_dir / PLANT_FMU}: 0 problem(s)" in out and out.count("1 problem(s)") == 4
+    assert f"{fmu_dir / PLANT.fmu}: 0 problem(s)" in out and out.count("1 problem(s)") == 4
     assert os.path.exists("/dev/zero")  # untouched

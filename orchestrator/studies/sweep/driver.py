@@ -50,11 +50,11 @@ import threading
 import time
 import tomllib
 from pathlib import Path
+from typing import Any
 
 from orchestrator.errors import UserError
 from orchestrator.studies.sweep.worker import METRIC_COLUMNS, SCRATCH_PREFIX, failed_row, one_line
 
-FMU_FILES = ("FLMPCController.fmu", "TwoLinkPlant.fmu")
 RESULTS_CSV, RESULTS_PARQUET, SPEC_COPY = "results.csv", "results.parquet", "spec.toml"
 SPEC_KEY, LOCK, RUNNERS_LOG = "spec.sha256", ".twolink-sweep.lock", "runners.log"
 READY_TIMEOUT = 120.0  # s for a runner to start (import, load the FMUs)
@@ -81,7 +81,7 @@ class Runner:
 
     def __init__(self, fmu_dir: Path, stderr=None, scratch_base: str | None = None):
         self.fmu_dir, self.stderr, self.scratch_base = Path(fmu_dir), stderr, scratch_base
-        self.process = None
+        self.process: Any = None  # the runner's subprocess.Popen, with pipes
         self.tmpdir = None
         self.ready = False
         self._lock = threading.Lock()  # stop() may come from another thread (an interrupted sweep)
@@ -212,6 +212,7 @@ class ResultTable:
         try:
             before = os.fstat(fd).st_size  # the lock keeps other writers out
             try:
+                problem: str | None
                 written, problem = os.write(fd, data), "the disk is full"  # one write: the whole line or nothing
             except OSError as error:
                 written, problem = 0, error.strerror
@@ -274,7 +275,7 @@ def _parsed_rows(path: Path, data: bytes) -> list[list[str]]:
     except UnicodeDecodeError as error:
         raise UserError(f"{path}: not UTF-8 text (byte {error.start}): not a sweep's result table") from None
     reader = csv.reader(io.StringIO(text), strict=True)
-    rows = []
+    rows: list[list[str]] = []
     try:
         for row in reader:
             if rows and len(row) != len(rows[0]):
@@ -306,8 +307,10 @@ def read_results(out_dir: Path):
 def fmu_blobs(fmu_dir: Path) -> dict[str, bytes]:
     """The contents of the FMU files of `fmu_dir` (read only: check_fmus checks them); a missing or unreadable
     one is checked at once, for its one-line error."""
+    from orchestrator.registry import MODELS
+
     try:
-        return {name: (fmu_dir / name).read_bytes() for name in FMU_FILES}
+        return {model.fmu: (fmu_dir / model.fmu).read_bytes() for model in MODELS.values()}
     except OSError:
         check_fmus(fmu_dir)
         raise
@@ -316,9 +319,10 @@ def fmu_blobs(fmu_dir: Path) -> dict[str, bytes]:
 def check_fmus(fmu_dir: Path):
     """A one-line UserError unless `fmu_dir` holds the two FMUs, readable, of their models."""
     from orchestrator.cosim.files import checked_fmu
+    from orchestrator.registry import MODELS
 
-    for name, model in zip(FMU_FILES, ("FLMPCController", "TwoLinkPlant")):
-        checked_fmu(fmu_dir / name, model)
+    for model in MODELS.values():
+        checked_fmu(fmu_dir / model.fmu, model.name)
 
 
 def write_fmus(blobs: dict[str, bytes], base: str | None = None) -> Path:
@@ -340,7 +344,8 @@ def run_local(points, runners: list[Runner], timeout: float, on_row):
     """Runs `points` on `runners` (threads driving processes); on_row(point, row) in this thread."""
     import queue
 
-    todo, results = queue.Queue(), queue.Queue()
+    todo: queue.Queue = queue.Queue()
+    results: queue.Queue = queue.Queue()
     for point in points:
         todo.put(point)
     for runner in runners[len(points):]:  # more runners than points

@@ -19,14 +19,15 @@
 from __future__ import annotations
 
 import textwrap
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
 from orchestrator.errors import UserError
 
-AGGREGATES = {"median": np.median, "mean": np.mean, "max": np.max, "min": np.min,
-              "gmean": lambda v: float(np.exp(np.mean(np.log(v))))}
+AGGREGATES: dict[str, Callable] = {"median": np.median, "mean": np.mean, "max": np.max, "min": np.min,
+                                   "gmean": lambda v: float(np.exp(np.mean(np.log(v))))}
 
 
 def _assignment(text: str, option: str) -> tuple[str, str]:
@@ -163,7 +164,8 @@ def plot(table, x: str, y: str, facets: list[str], title: str, metric: str, rati
     if ratio:
         spread = float(np.nanmax(np.abs(np.log(finite[finite > 0])))) if len(finite) else 1.0
         spread = max(spread, np.log(1.05))
-        norm, cmap = colors.LogNorm(vmin=np.exp(-spread), vmax=np.exp(spread)), "RdBu_r"
+        norm: colors.Normalize = colors.LogNorm(vmin=np.exp(-spread), vmax=np.exp(spread))
+        cmap = "RdBu_r"
     else:
         low, high = (finite.min(), finite.max()) if len(finite) else (0.0, 1.0)
         norm, cmap = colors.Normalize(vmin=low, vmax=high if high > low else low + 1), "viridis"
@@ -200,10 +202,11 @@ def plot(table, x: str, y: str, facets: list[str], title: str, metric: str, rati
             ax.set_ylabel(_short(y), fontsize=8)
             parts = [f"{_short(f)}={v}" for f, v in zip(facets, (column_value, row_value)) if v is not None]
             ax.set_title(", ".join(parts), fontsize=8)
+    assert image is not None  # a panel at least
     bar = fig.colorbar(image, ax=axes, shrink=0.8)
     bar.set_label(f"{metric} / {metric} of the baseline (< 1: better)" if ratio else metric, fontsize=8)
     if ratio:  # ticks across the whole range (a log axis over 0.85-1.18 had two: 0.90 and 1.00)
-        bar.set_ticks(np.exp(np.linspace(-spread, spread, 7)))
+        bar.set_ticks(list(np.exp(np.linspace(-spread, spread, 7))))
         bar.ax.yaxis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%.3g"))
         bar.ax.yaxis.set_minor_locator(matplotlib.ticker.NullLocator())
     bar.ax.tick_params(labelsize=7)

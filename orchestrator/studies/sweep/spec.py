@@ -59,14 +59,16 @@ from controller_fmu.reference import DEFAULTS as REFERENCE_DEFAULTS
 from controller_fmu.reference import REFERENCE_KINDS
 from orchestrator.cosim.description import MASTERS
 from orchestrator.errors import UserError
-from orchestrator.registry import checked_settings, declared_parameters
+from orchestrator.registry import CONTROLLER, MODELS, checked_settings, declared_parameters
+from plant_fmu.model import ArmParameters
+from twolink_shared.declarations import parameters
 
 TOP_LEVEL = {"stop_time", "timeout", "master", "grid", "random"}
-ARM = ("m1", "m2", "l1", "l2", "lc1", "lc2", "I1", "I2", "g")
+ARM = tuple(p.name for p in parameters(ArmParameters))  # m1 m2 l1 l2 lc1 lc2 I1 I2 g
 DISTRIBUTIONS = {"uniform", "log_uniform", "integers", "choice", "scale_uniform"}
 LEAF_KEYS = {"scale", "also"} | DISTRIBUTIONS
 REFERENCE_KEYS = {"kind", "amplitude", "period", "offset"}
-MODEL_OF = {"controller": "FLMPCController", "plant": "TwoLinkPlant"}
+MODEL_OF = {model.instance: model.name for model in MODELS.values()}  # the closed loop's instances
 STEP = 0.01                # s, the communication step of every point (closed_loop_system's)
 MAX_STOP_TIME = 1e5        # s: 10^7 steps, a result frame of about 2 GB in the runner
 MAX_TIMEOUT = 86_400.0     # s per point
@@ -115,7 +117,7 @@ def _flatten(table: dict, spec_path, where: str, prefix: str = "") -> dict:
         if isinstance(value, dict) and not value:
             raise _fail(spec_path, where, f"{name} = {{}}: an empty table sets nothing")
         if isinstance(value, dict) and not (set(value) & LEAF_KEYS) and name != "reference":
-            items = _flatten(value, spec_path, where, name + ".").items()
+            items = list(_flatten(value, spec_path, where, name + ".").items())
         else:
             items = [(name, value)]
         for flat_name, flat_value in items:
@@ -128,7 +130,7 @@ def _flatten(table: dict, spec_path, where: str, prefix: str = "") -> dict:
 class _Axis:
     """One named axis: its candidate values (already checked individually)."""
 
-    def __init__(self, where: str, name: str, values: list):
+    def __init__(self, where: str, name: str | tuple[str, ...], values: list):
         self.where, self.name, self.values = where, name, values
 
 
@@ -183,7 +185,7 @@ def _reference(spec_path, where, table) -> dict:
             values[f"reference_{key}[{i}]"] = v
     values["reference_period"] = table.get("period", default["period"])
     try:
-        checked_settings("controller", "FLMPCController", values)
+        checked_settings(CONTROLLER.instance, CONTROLLER.name, values)
     except UserError as error:
         raise _fail(spec_path, where, f"reference {table!r}: {error}") from None
     return {k: float(v) if k != "reference" else v for k, v in values.items()}
@@ -286,7 +288,10 @@ def _checked(component: str, items: tuple):
 
 def _settings_of(assignment: dict, spec_path) -> Point:
     """The point of one combination {name: value} (values as the axes checked them)."""
-    settings, controller, plant, scales = {}, {}, {}, {}
+    settings: dict = {}
+    controller: dict = {}
+    plant: dict = {}
+    scales: dict = {}
     master = "gauss-seidel"
     for name, value in assignment.items():
         if name == "master":
@@ -305,7 +310,7 @@ def _settings_of(assignment: dict, spec_path) -> Point:
             settings[name] = value
     if "master" not in settings:
         settings["master"] = master
-    arm_defaults = declared_parameters("FLMPCController")
+    arm_defaults = declared_parameters(CONTROLLER.name)
     for name, value in scales.items():
         for parameter in value["parameters"]:
             model = controller.get(f"arm.{parameter}", arm_defaults[f"arm.{parameter}"].default)
@@ -380,7 +385,7 @@ def spec_from_dict(data: dict, path: Path = Path("<spec>"), text: str = "",
         axes += random_axes
     points, seen = [], set()
     for combination in itertools.product(*(axis.values for axis in axes)):
-        assignment = {}
+        assignment: dict = {}
         for axis, value in zip(axes, combination):
             if isinstance(axis.name, tuple):
                 assignment.update(zip(axis.name, value))

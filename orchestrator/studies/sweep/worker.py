@@ -43,7 +43,7 @@ def one_line(text: str) -> str:
 
 def failed_row(status: str, wall_time: float = float("nan")) -> dict:
     """The result columns of a point that failed with `status`."""
-    row = {name: float("nan") for name in METRIC_COLUMNS}
+    row: dict[str, object] = {name: float("nan") for name in METRIC_COLUMNS}
     row.update(worker=f"{socket.gethostname()}:{os.getpid()}", wall_time_s=wall_time, status=one_line(status))
     return row
 
@@ -97,9 +97,7 @@ class PointRunner:
         self.loaded.clear()
 
     def run(self, request: dict) -> dict:
-        from orchestrator.registry import torque_limits
-        from orchestrator.studies.metrics import summary
-        from orchestrator.studies.scenario import check_sampling
+        from orchestrator.studies.scenario import check_sampling, loop_metrics
 
         start = time.perf_counter()
         try:
@@ -115,7 +113,7 @@ class PointRunner:
                 raise
             self.loaded[system.master] = running
             setup = time.perf_counter() - start - steps  # describe, reset or load, initialize
-            metrics = summary(frame, *torque_limits(system.component("controller").parameters))
+            metrics: dict = loop_metrics(system, frame)
             status = frame["controller.status"].to_numpy()[1:]
             metrics.update(steps_infeasible=int((status == 1).sum()), steps_fallback=int((status == 2).sum()))
             row = {name: metrics.get(name) for name in METRIC_COLUMNS}
