@@ -16,35 +16,18 @@
  */
 #define _XOPEN_SOURCE 700 /* realpath, getopt */
 
-#include <limits.h>
-#include <stdarg.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-#include <unistd.h>
-
-#ifdef _WIN32
-#include <windows.h>
-#define PLATFORM "win64"
-#define LIBRARY_SUFFIX ".dll"
-static void *open_library(const char *path) { return (void *)LoadLibraryA(path); }
-static void *library_symbol(void *library, const char *name) { return (void *)GetProcAddress((HMODULE)library, name); }
-static const char *library_error(void) { return "LoadLibrary or GetProcAddress failed"; }
-static char *absolute_path(const char *path, char *out) { return _fullpath(out, path, PATH_MAX); }
-#else
-#include <dlfcn.h>
-#define PLATFORM "linux64"
-#define LIBRARY_SUFFIX ".so"
-static void *open_library(const char *path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
-static void *library_symbol(void *library, const char *name) { return dlsym(library, name); }
-static const char *library_error(void) { return dlerror(); }
-static char *absolute_path(const char *path, char *out) { return realpath(path, out); }
-#endif
-
 #include "fmi2FunctionTypes.h"
 
-#define MAX_OUTPUTS 64
-#define MAX_ASSIGNMENTS 64
+typedef fmi2ValueReference ValueReference;
+#define HOST_NAME "fmi2_host"
+#define HOST_TOKEN_NAME "GUID"
+#include "host_args.h"
+
+#ifdef _WIN32
+#define PLATFORM "win64"
+#else
+#define PLATFORM "linux64"
+#endif
 
 typedef struct {
     fmi2InstantiateTYPE *Instantiate;
@@ -59,45 +42,10 @@ typedef struct {
     fmi2SetStringTYPE *SetString;
     fmi2GetRealTYPE *GetReal;
     fmi2DoStepTYPE *DoStep;
-    void (*finalize_python)(void); /* pythonfmu only, optional: see finish() */
+    void (*finalize_python)(void); /* pythonfmu only, optional: see host_exit() */
 } Fmi2Api;
 
 static Fmi2Api api; /* the FMU's functions, set by load_api */
-
-typedef struct {
-    const char *arg;  /* as given, for messages */
-    char type;        /* r, i, b or s */
-    fmi2ValueReference vr;
-    const char *text; /* the value as given */
-    double number;    /* the value for r, i, b */
-} Assignment;
-
-typedef struct {
-    const char *model_id, *guid, *fmu_dir;
-    double step_size;
-    long steps;
-    fmi2ValueReference outputs[MAX_OUTPUTS];
-    size_t n_outputs;
-    Assignment assignments[MAX_ASSIGNMENTS];
-    int n_assignments;
-} Options;
-
-static const char *USAGE =
-    "usage: fmi2_host -m MODEL_IDENTIFIER -g GUID -s STEP_SIZE -n STEPS -o VR[,VR...] FMU_DIR [T:VR=VALUE ...]";
-
-static void finish(int status);
-
-/* Prints "fmi2_host: <message>" and exits with status 1. */
-static void fail(const char *format, ...)
-{
-    va_list args;
-    va_start(args, format);
-    fputs("fmi2_host: ", stderr);
-    vfprintf(stderr, format, args);
-    fputc('\n', stderr);
-    va_end(args);
-    finish(1);
-}
 
 static const char *status_name(fmi2Status status)
 {
@@ -117,21 +65,9 @@ static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status
     fputc('\n', stderr);
 }
 
-static void *symbol(void *library, const char *name)
-{
-    void *address = library_symbol(library, name);
-    if (address == NULL)
-        fail("the FMU binary has no function %s: %s", name, library_error());
-    return address;
-}
-
 static void load_api(const char *fmu_dir, const char *model_id)
 {
-    char path[PATH_MAX];
-    snprintf(path, sizeof path, "%s/binaries/" PLATFORM "/%s" LIBRARY_SUFFIX, fmu_dir, model_id);
-    void *library = open_library(path);
-    if (library == NULL)
-        fail("cannot load %s: %s", path, library_error());
+    void *library = open_fmu_binary(fmu_dir, PLATFORM, model_id);
     api.Instantiate = symbol(library, "fmi2Instantiate");
     api.FreeInstance = symbol(library, "fmi2FreeInstance");
     api.SetupExperiment = symbol(library, "fmi2SetupExperiment");
@@ -172,9 +108,10 @@ static void resource_uri(const char *fmu_dir, char *uri, size_t size)
  * the static destructors of C++ extension modules (scipy's _uarray) have already run: Py_Finalize
  * then frees their objects twice (SIGSEGV after all output is written). Finalizing explicitly,
  * while every library is intact, avoids it. Call once, after the last instance is freed. */
-static int finalize = 1; /* -F clears it */
+static int finalize = 1; /* main clears it for -F */
 
-static void finish(int status)
+/* Finalizes the interpreter (unless -F) and exits with status. */
+static void host_exit(int status)
 {
     if (finalize && api.finalize_python)
         api.finalize_python();
@@ -189,31 +126,7 @@ static void check(fmi2Status status, const char *call, double time, fmi2Componen
     fprintf(stderr, "fmi2_host: %s at t = %g s returned %s\n", call, time, status_name(status));
     if (status != fmi2Fatal)
         api.FreeInstance(c);
-    finish(2);
-}
-
-static double parse_number(const char *text, const char *what)
-{
-    char *end;
-    double value = strtod(text, &end);
-    if (end == text || *end != '\0')
-        fail("%s: '%s' is not a number", what, text);
-    return value;
-}
-
-/* A T:VR=VALUE argument, checked before the FMU is loaded. */
-static Assignment parse_assignment(const char *arg)
-{
-    Assignment a = {.arg = arg};
-    unsigned vr;
-    int offset = 0;
-    if (sscanf(arg, "%c:%u=%n", &a.type, &vr, &offset) != 2 || offset == 0 || !strchr("ribs", a.type))
-        fail("bad assignment '%s': expected T:VR=VALUE with T one of r i b s", arg);
-    a.vr = vr;
-    a.text = arg + offset;
-    if (a.type != 's')
-        a.number = parse_number(a.text, arg);
-    return a;
+    host_exit(2);
 }
 
 static fmi2Status assign(fmi2Component c, const Assignment *a)
@@ -228,61 +141,24 @@ static fmi2Status assign(fmi2Component c, const Assignment *a)
     }
 }
 
-static void parse_outputs(char *list, Options *options)
-{
-    for (char *item = strtok(list, ","); item; item = strtok(NULL, ",")) {
-        if (options->n_outputs == MAX_OUTPUTS)
-            fail("at most %d outputs", MAX_OUTPUTS);
-        options->outputs[options->n_outputs++] = (fmi2ValueReference)parse_number(item, "-o");
-    }
-}
-
-static Options parse_options(int argc, char **argv)
-{
-    Options options = {0};
-    int flag;
-    while ((flag = getopt(argc, argv, "Fm:g:s:n:o:")) != -1) {
-        switch (flag) {
-        case 'F': finalize = 0; break;
-        case 'm': options.model_id = optarg; break;
-        case 'g': options.guid = optarg; break;
-        case 's': options.step_size = parse_number(optarg, "-s"); break;
-        case 'n': options.steps = (long)parse_number(optarg, "-n"); break;
-        case 'o': parse_outputs(optarg, &options); break;
-        default: fail("%s", USAGE);
-        }
-    }
-    if (!options.model_id || !options.guid || options.step_size <= 0 || options.steps < 0
-        || options.n_outputs == 0 || optind >= argc)
-        fail("%s", USAGE);
-    options.fmu_dir = argv[optind];
-    if (argc - optind - 1 > MAX_ASSIGNMENTS)
-        fail("at most %d assignments", MAX_ASSIGNMENTS);
-    for (int k = optind + 1; k < argc; k++)
-        options.assignments[options.n_assignments++] = parse_assignment(argv[k]);
-    return options;
-}
-
 static void print_row(fmi2Component c, const Options *options, double time)
 {
     fmi2Real values[MAX_OUTPUTS];
     check(api.GetReal(c, options->outputs, options->n_outputs, values), "fmi2GetReal", time, c);
-    printf("%.17g", time);
-    for (size_t k = 0; k < options->n_outputs; k++)
-        printf(",%.17g", values[k]);
-    putchar('\n');
+    print_values(time, values, options->n_outputs);
 }
 
 int main(int argc, char **argv)
 {
-    Options options = parse_options(argc, argv);
+    Options options = parse_options(argc, argv, "Fm:g:s:n:o:");
+    finalize = !options.keep_python;
     setvbuf(stdout, NULL, _IOLBF, 0); /* every row is out even if the FMU crashes the process later */
     load_api(options.fmu_dir, options.model_id);
 
     char uri[PATH_MAX + 32];
     resource_uri(options.fmu_dir, uri, sizeof uri);
     fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
-    fmi2Component c = api.Instantiate("host", fmi2CoSimulation, options.guid, uri, &callbacks, fmi2False, fmi2True);
+    fmi2Component c = api.Instantiate("host", fmi2CoSimulation, options.token, uri, &callbacks, fmi2False, fmi2True);
     if (c == NULL)
         fail("fmi2Instantiate failed for %s (resources %s)", options.model_id, uri);
 
@@ -292,10 +168,7 @@ int main(int argc, char **argv)
     check(api.EnterInitializationMode(c), "fmi2EnterInitializationMode", 0.0, c);
     check(api.ExitInitializationMode(c), "fmi2ExitInitializationMode", 0.0, c);
 
-    printf("time");
-    for (size_t k = 0; k < options.n_outputs; k++)
-        printf(",vr%u", (unsigned)options.outputs[k]);
-    putchar('\n');
+    print_header(&options);
     print_row(c, &options, 0.0);
     for (long k = 0; k < options.steps; k++) {
         double time = k * options.step_size;
@@ -304,5 +177,5 @@ int main(int argc, char **argv)
     }
     check(api.Terminate(c), "fmi2Terminate", options.steps * options.step_size, c);
     api.FreeInstance(c);
-    finish(0);
+    host_exit(0);
 }

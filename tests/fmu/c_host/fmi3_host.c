@@ -14,37 +14,18 @@
  */
 #define _XOPEN_SOURCE 700 /* realpath, getopt */
 
-#include <limits.h>
-#include <stdarg.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-#include <unistd.h>
-
-#ifdef _WIN32
-#include <windows.h>
-#define PLATFORM "x86_64-windows"
-#define LIBRARY_SUFFIX ".dll"
-#define SEPARATOR "\\"
-static void *open_library(const char *path) { return (void *)LoadLibraryA(path); }
-static void *library_symbol(void *library, const char *name) { return (void *)GetProcAddress((HMODULE)library, name); }
-static const char *library_error(void) { return "LoadLibrary or GetProcAddress failed"; }
-static char *absolute_path(const char *path, char *out) { return _fullpath(out, path, PATH_MAX); }
-#else
-#include <dlfcn.h>
-#define PLATFORM "x86_64-linux"
-#define LIBRARY_SUFFIX ".so"
-#define SEPARATOR "/"
-static void *open_library(const char *path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
-static void *library_symbol(void *library, const char *name) { return dlsym(library, name); }
-static const char *library_error(void) { return dlerror(); }
-static char *absolute_path(const char *path, char *out) { return realpath(path, out); }
-#endif
-
 #include "fmi3FunctionTypes.h"
 
-#define MAX_OUTPUTS 64
-#define MAX_ASSIGNMENTS 64
+typedef fmi3ValueReference ValueReference;
+#define HOST_NAME "fmi3_host"
+#define HOST_TOKEN_NAME "INSTANTIATION_TOKEN"
+#include "host_args.h"
+
+#ifdef _WIN32
+#define PLATFORM "x86_64-windows"
+#else
+#define PLATFORM "x86_64-linux"
+#endif
 
 typedef struct {
     fmi3InstantiateCoSimulationTYPE *Instantiate;
@@ -60,37 +41,10 @@ typedef struct {
     fmi3DoStepTYPE *DoStep;
 } Fmi3Api;
 
-typedef struct {
-    const char *arg;  /* as given, for messages */
-    char type;        /* r, i, b or s */
-    fmi3ValueReference vr;
-    const char *text; /* the value as given */
-    double number;    /* the value for r, i, b */
-} Assignment;
-
-typedef struct {
-    const char *model_id, *token, *fmu_dir;
-    double step_size;
-    long steps;
-    fmi3ValueReference outputs[MAX_OUTPUTS];
-    size_t n_outputs;
-    Assignment assignments[MAX_ASSIGNMENTS];
-    int n_assignments;
-} Options;
-
-static const char *USAGE =
-    "usage: fmi3_host -m MODEL_IDENTIFIER -g INSTANTIATION_TOKEN -s STEP_SIZE -n STEPS -o VR[,VR...] FMU_DIR [T:VR=VALUE ...]";
-
-/* Prints "fmi3_host: <message>" and exits with status 1. */
-static void fail(const char *format, ...)
+/* Exits with status: this host has nothing to release first. */
+static void host_exit(int status)
 {
-    va_list args;
-    va_start(args, format);
-    fputs("fmi3_host: ", stderr);
-    vfprintf(stderr, format, args);
-    fputc('\n', stderr);
-    va_end(args);
-    exit(1);
+    exit(status);
 }
 
 static const char *status_name(fmi3Status status)
@@ -106,21 +60,9 @@ static void logger(fmi3InstanceEnvironment env, fmi3Status status, fmi3String ca
     fprintf(stderr, "%s %s: %s\n", status_name(status), category ? category : "", message);
 }
 
-static void *symbol(void *library, const char *name)
-{
-    void *address = library_symbol(library, name);
-    if (address == NULL)
-        fail("the FMU binary has no function %s: %s", name, library_error());
-    return address;
-}
-
 static Fmi3Api load_api(const char *fmu_dir, const char *model_id)
 {
-    char path[PATH_MAX];
-    snprintf(path, sizeof path, "%s/binaries/" PLATFORM "/%s" LIBRARY_SUFFIX, fmu_dir, model_id);
-    void *library = open_library(path);
-    if (library == NULL)
-        fail("cannot load %s: %s", path, library_error());
+    void *library = open_fmu_binary(fmu_dir, PLATFORM, model_id);
     Fmi3Api api;
     api.Instantiate = symbol(library, "fmi3InstantiateCoSimulation");
     api.FreeInstance = symbol(library, "fmi3FreeInstance");
@@ -147,30 +89,6 @@ static void check(const Fmi3Api *api, fmi3Status status, const char *call, doubl
     exit(2);
 }
 
-static double parse_number(const char *text, const char *what)
-{
-    char *end;
-    double value = strtod(text, &end);
-    if (end == text || *end != '\0')
-        fail("%s: '%s' is not a number", what, text);
-    return value;
-}
-
-/* A T:VR=VALUE argument, checked before the FMU is loaded. */
-static Assignment parse_assignment(const char *arg)
-{
-    Assignment a = {.arg = arg};
-    unsigned vr;
-    int offset = 0;
-    if (sscanf(arg, "%c:%u=%n", &a.type, &vr, &offset) != 2 || offset == 0 || !strchr("ribs", a.type))
-        fail("bad assignment '%s': expected T:VR=VALUE with T one of r i b s", arg);
-    a.vr = vr;
-    a.text = arg + offset;
-    if (a.type != 's')
-        a.number = parse_number(a.text, arg);
-    return a;
-}
-
 static fmi3Status assign(const Fmi3Api *api, fmi3Instance c, const Assignment *a)
 {
     fmi3Int32 integer = (fmi3Int32)a->number;
@@ -183,46 +101,12 @@ static fmi3Status assign(const Fmi3Api *api, fmi3Instance c, const Assignment *a
     }
 }
 
-static Options parse_options(int argc, char **argv)
-{
-    Options options = {0};
-    int flag;
-    while ((flag = getopt(argc, argv, "m:g:s:n:o:")) != -1) {
-        switch (flag) {
-        case 'm': options.model_id = optarg; break;
-        case 'g': options.token = optarg; break;
-        case 's': options.step_size = parse_number(optarg, "-s"); break;
-        case 'n': options.steps = (long)parse_number(optarg, "-n"); break;
-        case 'o':
-            for (char *item = strtok(optarg, ","); item; item = strtok(NULL, ",")) {
-                if (options.n_outputs == MAX_OUTPUTS)
-                    fail("at most %d outputs", MAX_OUTPUTS);
-                options.outputs[options.n_outputs++] = (fmi3ValueReference)parse_number(item, "-o");
-            }
-            break;
-        default: fail("%s", USAGE);
-        }
-    }
-    if (!options.model_id || !options.token || options.step_size <= 0 || options.steps < 0
-        || options.n_outputs == 0 || optind >= argc)
-        fail("%s", USAGE);
-    options.fmu_dir = argv[optind];
-    if (argc - optind - 1 > MAX_ASSIGNMENTS)
-        fail("at most %d assignments", MAX_ASSIGNMENTS);
-    for (int k = optind + 1; k < argc; k++)
-        options.assignments[options.n_assignments++] = parse_assignment(argv[k]);
-    return options;
-}
-
 static void print_row(const Fmi3Api *api, fmi3Instance c, const Options *options, double time)
 {
     fmi3Float64 values[MAX_OUTPUTS];
     check(api, api->GetFloat64(c, options->outputs, options->n_outputs, values, options->n_outputs),
           "fmi3GetFloat64", time, c);
-    printf("%.17g", time);
-    for (size_t k = 0; k < options->n_outputs; k++)
-        printf(",%.17g", values[k]);
-    putchar('\n');
+    print_values(time, values, options->n_outputs);
 }
 
 /* fmi3DoStep, its flags checked: this host handles no events, no early return, no termination request. */
@@ -241,7 +125,7 @@ static void step(const Fmi3Api *api, fmi3Instance c, double time, double size)
 
 int main(int argc, char **argv)
 {
-    Options options = parse_options(argc, argv);
+    Options options = parse_options(argc, argv, "m:g:s:n:o:");
     setvbuf(stdout, NULL, _IOLBF, 0); /* every row is out even if the FMU crashes the process later */
     Fmi3Api api = load_api(options.fmu_dir, options.model_id);
 
@@ -258,10 +142,7 @@ int main(int argc, char **argv)
     check(&api, api.EnterInitializationMode(c, 0, 0.0, 0.0, 0, 0.0), "fmi3EnterInitializationMode", 0.0, c);
     check(&api, api.ExitInitializationMode(c), "fmi3ExitInitializationMode", 0.0, c);
 
-    printf("time");
-    for (size_t k = 0; k < options.n_outputs; k++)
-        printf(",vr%u", (unsigned)options.outputs[k]);
-    putchar('\n');
+    print_header(&options);
     print_row(&api, c, &options, 0.0);
     for (long k = 0; k < options.steps; k++) {
         double time = k * options.step_size;
