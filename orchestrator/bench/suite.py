@@ -28,6 +28,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from importlib import metadata
 from pathlib import Path
 
@@ -39,7 +40,8 @@ END_TO_END_TIMES = (20.0, 200.0)  # s: the marginal cost per step is their diffe
 STATE = ("plant.q[1]", "plant.qd[1]", "plant.q[2]", "plant.qd[2]")
 VERSIONS = ("numpy", "pythonfmu", "fmpy", "cvxpy", "daqp", "pandas")
 
-EXTRA_BENCHMARKS: dict = {}  # name -> function(BenchContext) -> {"figures": dict, "rows": list}
+# name -> function(ctx) -> {"figures": dict, "rows": list}
+EXTRA_BENCHMARKS: dict[str, Callable[[BenchContext], dict]] = {}
 SWEEP_TARGET = 1.7  # 2 local workers >= 1.7x the throughput of 1 on this 2-core machine
 
 SWEEP_SPEC = """stop_time = {stop_time}
@@ -78,11 +80,10 @@ def bench_plant(ctx: BenchContext) -> dict:
 
     (python, _), (compiled, native) = stepper(False), stepper(True)
     repeats = 4000 if ctx.quick else 20000
-    hot = interleaved({"python": python, "compiled": compiled}, repeats, ctx.rounds)
-    figures = {"in_process": {k: stats(v) for k, v in hot.items()}, "compiled_available": native}
-    figures["in_process"]["ratio_compiled_python"] = (figures["in_process"]["compiled"]["median_us"]
-                                                      / figures["in_process"]["python"]["median_us"])
-    return figures
+    hot = {name: stats(times) for name, times in interleaved({"python": python, "compiled": compiled}, repeats,
+                                                              ctx.rounds).items()}
+    ratio = hot["compiled"]["median_us"] / hot["python"]["median_us"]
+    return {"in_process": {**hot, "ratio_compiled_python": ratio}, "compiled_available": native}
 
 
 # ---------------------------------------------------------------- controller
@@ -122,15 +123,15 @@ def bench_controller(ctx: BenchContext) -> dict:
                                    ("cvxpy", "cvxpy", False)):
         calls[name], controllers[name] = stepper(solver, compiled)
     samples = interleaved(calls, 3 * len(inputs) if ctx.quick else 10 * len(inputs), ctx.rounds)
-    figures = {name: stats(times) for name, times in samples.items()}
-    figures["ldp"]["compiled"] = controllers["ldp"].native
-    figures["cvxpy"]["fast_path"] = bool(getattr(controllers["cvxpy"]._solver, "fast_path", False))
-    figures["inputs"] = len(inputs)
-    figures["ratio_ldp_daqp_median"] = figures["ldp"]["median_us"] / figures["daqp"]["median_us"]
-    figures["ratio_ldp_daqp_p99"] = figures["ldp"]["p99_us"] / figures["daqp"]["p99_us"]
-    figures["ratio_cvxpy_ldp_median"] = figures["cvxpy"]["median_us"] / figures["ldp"]["median_us"]
-    figures["ratio_cvxpy_ldp_python_median"] = figures["cvxpy"]["median_us"] / figures["ldp_python"]["median_us"]
-    return figures
+    steps = {name: stats(times) for name, times in samples.items()}
+    ldp, ldp_python, daqp, cvxpy = (steps[name] for name in ("ldp", "ldp_python", "daqp", "cvxpy"))
+    return {"ldp": {**ldp, "compiled": controllers["ldp"].native}, "ldp_python": ldp_python, "daqp": daqp,
+            "cvxpy": {**cvxpy, "fast_path": bool(getattr(controllers["cvxpy"]._solver, "fast_path", False))},
+            "inputs": len(inputs),
+            "ratio_ldp_daqp_median": ldp["median_us"] / daqp["median_us"],
+            "ratio_ldp_daqp_p99": ldp["p99_us"] / daqp["p99_us"],
+            "ratio_cvxpy_ldp_median": cvxpy["median_us"] / ldp["median_us"],
+            "ratio_cvxpy_ldp_python_median": cvxpy["median_us"] / ldp_python["median_us"]}
 
 
 # ---------------------------------------------------------------- co-simulation and its floor
@@ -139,8 +140,9 @@ def bench_cosim(ctx: BenchContext) -> dict:
     import numpy as np
 
     steps = int(round(STOP_TIME / 0.01))
-    per_step = {"ldp": [], "cvxpy": [], "floor": []}
-    setup, step_time = {"ldp": [], "cvxpy": []}, {"ldp": [], "daqp": []}
+    per_step: dict[str, list[float]] = {"ldp": [], "cvxpy": [], "floor": []}
+    setup: dict[str, list[float]] = {"ldp": [], "cvxpy": []}
+    step_time: dict[str, list[float]] = {"ldp": [], "daqp": []}
     for _ in range(ctx.rounds):
         for solver in ("ldp", "cvxpy"):
             run = timed_cosim(ctx.fmu_dir, {"solver": solver}, STOP_TIME)
@@ -150,15 +152,16 @@ def bench_cosim(ctx: BenchContext) -> dict:
                 step_time["ldp"] += run["step_time_us"]
         per_step["floor"].append(floor_loop(ctx.floor_dir, steps) / steps * 1e6)
         step_time["daqp"] += timed_cosim(ctx.fmu_dir, {"solver": "daqp"}, STOP_TIME)["step_time_us"]
-    figures = {name: {"per_step_us": float(np.median(v)), "rounds": v} for name, v in per_step.items()}
-    for solver in ("ldp", "cvxpy"):
-        figures[solver]["setup_s"] = float(np.median(setup[solver]))
-        figures[solver]["real_time_factor"] = STOP_TIME / (figures[solver]["setup_s"]
-                                                           + steps * figures[solver]["per_step_us"] * 1e-6)
-    figures["ratio_ldp_floor"] = figures["ldp"]["per_step_us"] / figures["floor"]["per_step_us"]
-    figures["ratio_cvxpy_floor"] = figures["cvxpy"]["per_step_us"] / figures["floor"]["per_step_us"]
-    figures["fmu_step_time_us"] = {name: stats(v) for name, v in step_time.items()}
-    return figures
+    per_step_us = {name: float(np.median(v)) for name, v in per_step.items()}
+    loops: dict[str, dict[str, object]] = {name: {"per_step_us": per_step_us[name], "rounds": v}
+                                           for name, v in per_step.items()}
+    for solver, seconds in setup.items():
+        setup_s = float(np.median(seconds))
+        loops[solver].update(setup_s=setup_s,
+                             real_time_factor=STOP_TIME / (setup_s + steps * per_step_us[solver] * 1e-6))
+    return {**loops, "ratio_ldp_floor": per_step_us["ldp"] / per_step_us["floor"],
+            "ratio_cvxpy_floor": per_step_us["cvxpy"] / per_step_us["floor"],
+            "fmu_step_time_us": {name: stats(v) for name, v in step_time.items()}}
 
 
 # ---------------------------------------------------------------- twolink simulate, end to end
@@ -179,7 +182,7 @@ def simulate_command(ctx: BenchContext, stop_time: float, out: Path) -> list:
             "--stop-time", f"{stop_time:g}", "--out", str(out)]
 
 
-def write_share(ctx: BenchContext, stop_time: float) -> dict:
+def write_share(ctx: BenchContext, stop_time: float) -> dict[str, float]:
     """CPU seconds of a `stop_time` closed loop in this process (set-up and loop) and of writing its frame."""
     from orchestrator.cosim.outputs import write_results
     from orchestrator.studies.scenario import closed_loop_system, run_closed_loop
@@ -200,18 +203,21 @@ def bench_end_to_end(ctx: BenchContext) -> dict:
 
     short, long = (2.0, 20.0) if ctx.quick else END_TO_END_TIMES
     steps = int(round((long - short) / 0.01))
-    cpu = {(suffix, t): [] for suffix in ("csv", "parquet") for t in (short, long)}
-    floor, shares = [], []
+    cpu: dict[tuple[str, float], list[float]] = {(suffix, t): [] for suffix in ("csv", "parquet")
+                                                 for t in (short, long)}
+    floor: list[float] = []
+    shares: list[dict[str, float]] = []
     for _ in range(ctx.rounds):
         for suffix, t in cpu:
             cpu[suffix, t].append(child_cpu(simulate_command(ctx, t, ctx.scratch / f"e2e.{suffix}"), ctx.scratch)[1])
         floor.append(floor_loop(ctx.floor_dir, 1000) / 1000 * 1e6)
         shares.append(write_share(ctx, long))
-    figures = {"floor_per_step_us": float(np.median(floor)), "stop_times_s": [short, long]}
+    floor_us = float(np.median(floor))
+    figures: dict[str, object] = {"floor_per_step_us": floor_us, "stop_times_s": [short, long]}
     for suffix in ("csv", "parquet"):
         per_step = (np.median(cpu[suffix, long]) - np.median(cpu[suffix, short])) / steps * 1e6
         written = [share[f"{suffix}_s"] / (share["run_s"] + share[f"{suffix}_s"]) for share in shares]
-        figures[suffix] = {"per_step_us": float(per_step), "ratio_floor": float(per_step / figures["floor_per_step_us"]),
+        figures[suffix] = {"per_step_us": float(per_step), "ratio_floor": float(per_step / floor_us),
                            "cpu_s": {f"{t:g}": cpu[suffix, t] for t in (short, long)},
                            "write_s": float(np.median([share[f"{suffix}_s"] for share in shares])),
                            "write_share": float(np.median(written))}
@@ -226,8 +232,8 @@ def bench_startup(ctx: BenchContext) -> dict:
     commands = {"python -c pass": [sys.executable, "-c", "pass"],
                 "python -c 'import pandas'": [sys.executable, "-c", "import pandas"],
                 "twolink simulate --stop-time 0.1": simulate_command(ctx, 0.1, ctx.scratch / "startup.csv")}
-    wall = {name: [] for name in commands}
-    cpu = {name: [] for name in commands}
+    wall: dict[str, list[float]] = {name: [] for name in commands}
+    cpu: dict[str, list[float]] = {name: [] for name in commands}
     for _ in range(ctx.rounds):
         for name, command in commands.items():
             seconds, cpu_seconds = child_cpu(command, ctx.scratch)
@@ -265,7 +271,7 @@ def sweep_throughput(fmu_dir: Path, scratch: Path, workers: int, points: int = 2
         time.sleep(0.01)
     total = time.perf_counter() - start
     if process.returncode != 0:
-        raise RuntimeError(f"sweep benchmark: twolink sweep failed: {process.stderr.read().strip()}")
+        raise RuntimeError(f"sweep benchmark: twolink sweep failed: {process.communicate()[1].strip()}")
     frame = pd.read_csv(results)  # in the order the points finished
     if not (frame["status"] == "ok").all():
         raise RuntimeError(f"sweep benchmark: points failed: {sorted(set(frame['status']))}")
@@ -358,7 +364,7 @@ def table(figures: dict, targets: dict, extra_rows=()) -> str:
 
 
 def environment() -> dict:
-    versions = {}
+    versions: dict[str, str | None] = {}
     for name in VERSIONS:
         try:
             versions[name] = metadata.version(name)

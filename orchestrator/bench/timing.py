@@ -3,6 +3,7 @@ hits a figure and its floor alike; their medians and p99."""
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 # Per-call and per-loop times are the thread's CPU time: on a shared machine, time spent descheduled
@@ -11,18 +12,19 @@ CLOCK = time.thread_time
 STOP_TIME = 10.0  # s: the paper scenario's runs
 
 
-def stats(times_us) -> dict:
+def stats(times_us: Sequence[float]) -> dict[str, float]:
     import numpy as np  # here and below: `twolink --help` and every other command stay free of it
 
     times = np.asarray(times_us, dtype=float)
     return {"median_us": float(np.median(times)), "p99_us": float(np.percentile(times, 99)), "samples": len(times)}
 
 
-def sample(call, repeats: int, warmup: int = 20) -> list:
+def sample(call: Callable[[], object], repeats: int, warmup: int = 20) -> list[float]:
     """CPU times of `repeats` calls of `call()`, us."""
     for _ in range(warmup):
         call()
-    clock, times = CLOCK, []
+    clock = CLOCK
+    times: list[float] = []
     for _ in range(repeats):
         start = clock()
         call()
@@ -30,16 +32,16 @@ def sample(call, repeats: int, warmup: int = 20) -> list:
     return times
 
 
-def interleaved(calls: dict, repeats: int, rounds: int = 5) -> dict:
+def interleaved(calls: dict[str, Callable[[], object]], repeats: int, rounds: int = 5) -> dict[str, list[float]]:
     """Every call sampled in turn, `rounds` times: {name: repeats CPU times, us}."""
-    samples = {name: [] for name in calls}
+    samples: dict[str, list[float]] = {name: [] for name in calls}
     for _ in range(rounds):
         for name, call in calls.items():
             samples[name] += sample(call, max(1, repeats // rounds))
     return samples
 
 
-def report(samples: dict, unit: str = "us") -> None:
+def report(samples: dict[str, list[float]], unit: str = "us") -> None:
     """A line per call: median and p99."""
     for name, times in samples.items():
         figures = stats(times)

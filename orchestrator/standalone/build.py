@@ -25,7 +25,6 @@ import tempfile
 import uuid
 import zipfile
 from pathlib import Path
-from typing import Any
 from xml.etree.ElementTree import Element, SubElement, tostring
 
 from twolink_shared import declarations  # the one import of the declarations: parameters, Declared
@@ -172,7 +171,23 @@ def _fmi3_text(text: str) -> str:
     return text.replace("fmi2", "fmi3")
 
 
-def fmi3_description(root: Any) -> Element:  # root: an FMI 2.0 Element this module wrote (every part there)
+def _child(element: Element, path: str) -> Element:
+    """element.find(path), or a ValueError naming the missing element."""
+    found = element.find(path)
+    if found is None:
+        raise ValueError(f"FMI 2.0 description: no <{path}> in <{element.tag}>")
+    return found
+
+
+def _attribute(element: Element, name: str) -> str:
+    """element.get(name), or a ValueError naming the missing attribute."""
+    value = element.get(name)
+    if value is None:
+        raise ValueError(f"FMI 2.0 description: <{element.tag}> without {name}")
+    return value
+
+
+def fmi3_description(root: Element) -> Element:
     """The FMI 3.0 twin of an FMI 2.0 description (_model_description's): every ScalarVariable becomes a Float64,
     Int32, Boolean or String element with the same name, value reference, causality, variability, initial, start,
     unit, min, max and description; the same unit definitions, log categories and default experiment; the
@@ -182,10 +197,11 @@ def fmi3_description(root: Any) -> Element:  # root: an FMI 2.0 Element this mod
     version works with the other."""
     attributes = {k: _fmi3_text(v) for k, v in root.attrib.items() if k not in ("fmiVersion", "guid")}
     fmi3 = Element("fmiModelDescription", {"fmiVersion": "3.0", **attributes})
-    fmi3.set("generationTool", root.get("generationTool").replace("FMI 2.0 glue", "FMI 3.0 glue over the FMI 2.0 one"))
-    co_simulation = root.find("CoSimulation")
-    SubElement(fmi3, "CoSimulation", {"modelIdentifier": co_simulation.get("modelIdentifier"),
-                                      **{new: co_simulation.get(old) for old, new in FMI3_CO_SIMULATION.items()
+    fmi3.set("generationTool", _attribute(root, "generationTool").replace("FMI 2.0 glue",
+                                                                          "FMI 3.0 glue over the FMI 2.0 one"))
+    co_simulation = _child(root, "CoSimulation")
+    SubElement(fmi3, "CoSimulation", {"modelIdentifier": _attribute(co_simulation, "modelIdentifier"),
+                                      **{new: co_simulation.attrib[old] for old, new in FMI3_CO_SIMULATION.items()
                                          if old in co_simulation.attrib},
                                       "hasEventMode": "false", "providesIntermediateUpdate": "false"})
     for name in ("UnitDefinitions", "LogCategories", "DefaultExperiment"):
@@ -195,22 +211,22 @@ def fmi3_description(root: Any) -> Element:  # root: an FMI 2.0 Element this mod
     for category in fmi3.iter("Category"):
         category.set("description", _fmi3_text(category.get("description", "")))
     variables = SubElement(fmi3, "ModelVariables")
-    by_index = {}
-    for index, scalar in enumerate(root.find("ModelVariables"), start=1):
+    by_index: dict[str, str] = {}
+    for index, scalar in enumerate(_child(root, "ModelVariables"), start=1):
         typed = scalar[0]
         attrib = {k: _fmi3_text(v) if k == "description" else v for k, v in scalar.attrib.items()}
         attrib.update({k: v for k, v in typed.attrib.items() if not (typed.tag == "String" and k == "start")})
         element = SubElement(variables, FMI3_TYPES[typed.tag], attrib)
         if typed.tag == "String" and "start" in typed.attrib:
-            SubElement(element, "Start", {"value": typed.get("start")})
-        by_index[str(index)] = scalar.get("valueReference")
+            SubElement(element, "Start", {"value": typed.attrib["start"]})
+        by_index[str(index)] = _attribute(scalar, "valueReference")
     SubElement(variables, "Float64", {"name": "time", "valueReference": str(len(by_index)), "causality": "independent",
                                       "variability": "continuous",
                                       "description": "Simulation time (FMI 3.0's independent variable: not get or set)"})
     structure = SubElement(fmi3, "ModelStructure")
     for group, tag in (("Outputs", "Output"), ("InitialUnknowns", "InitialUnknown")):
-        for unknown in root.find("ModelStructure").iterfind(f"{group}/Unknown"):
-            SubElement(structure, tag, {"valueReference": by_index[unknown.get("index")]})
+        for unknown in _child(root, "ModelStructure").iterfind(f"{group}/Unknown"):
+            SubElement(structure, tag, {"valueReference": by_index[_attribute(unknown, "index")]})
     return fmi3
 
 
