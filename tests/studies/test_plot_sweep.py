@@ -1,10 +1,15 @@
 """plot-sweep's heat maps say what they show: colour bar, its range, the key, cells from fewer points."""
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import numpy as np
 import pandas as pd
 
+from orchestrator.studies.sweep.driver import RESULTS_CSV
 from orchestrator.studies.sweep.plot import cells, metric_frame, plot
+from orchestrator.studies.sweep.worker import METRIC_COLUMNS
 
 
 def frame(ratios: dict, missing=(), failed=()) -> pd.DataFrame:
@@ -38,3 +43,23 @@ def test_a_ratio_map_labels_its_colour_bar_spans_the_data_and_keys_its_cells():
     assert "2 of 3" in "\n".join(texts) and any(t.startswith("no result\n3 failed") for t in texts)
     key = [t.get_text() for t in fig.legends[0].get_texts()]
     assert key[0].startswith("grey: no result") and key[1].startswith("hatched:") and "'n of 3'" in key[2]
+
+
+CALLER = """
+import sys
+import matplotlib
+matplotlib.use("svg")  # a notebook's or a script's own backend
+from orchestrator.studies.sweep.plot import plot_sweep
+written = plot_sweep(sys.argv[1], "controller.lambda", "controller.Nu", "iae", baseline="controller.technique=tech1")
+print(matplotlib.get_backend(), "matplotlib.pyplot" in sys.modules, written.name)
+"""
+
+
+def test_plot_sweep_keeps_the_caller_s_backend_and_pyplot_untouched(tmp_path):
+    data = frame({(1e-4, 2): 0.85, (1e-4, 3): 1.18, (1e-3, 2): 0.97, (1e-3, 3): 1.0})
+    for column in METRIC_COLUMNS:
+        data[column] = data.get(column, 0.0)
+    data.assign(worker="local").to_csv(tmp_path / RESULTS_CSV, index=False)
+    out = subprocess.run([sys.executable, "-c", CALLER, str(tmp_path)], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["svg", "False", "plot-iae.png"]

@@ -149,13 +149,14 @@ def _key(fig, table, full: int):
 
 
 def plot(table, x: str, y: str, facets: list[str], title: str, metric: str, ratio: bool):
+    """The heat maps of a `cells` table, on a Figure of its own with an Agg canvas: no pyplot state, the
+    caller's backend untouched."""
     import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.patches
-    import matplotlib.pyplot as plt
     import matplotlib.ticker
     from matplotlib import colors
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
     columns = sorted(table[facets[0]].unique()) if facets else [None]
     rows = sorted(table[facets[1]].unique()) if len(facets) > 1 else [None]
@@ -172,8 +173,9 @@ def plot(table, x: str, y: str, facets: list[str], title: str, metric: str, rati
     full = int(table["points"].max())
     image_cmap = matplotlib.colormaps[cmap]
     width = 2.0 + max(3.0, 0.8 * len(xs)) * len(columns)
-    fig, axes = plt.subplots(len(rows), len(columns), figsize=(width, 1.6 + max(2.2, 0.5 * len(ys)) * len(rows)),
-                             squeeze=False, layout="constrained")
+    fig = Figure(figsize=(width, 1.6 + max(2.2, 0.5 * len(ys)) * len(rows)), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(len(rows), len(columns), squeeze=False)
     image = None
     for i, row_value in enumerate(rows):
         for j, column_value in enumerate(columns):
