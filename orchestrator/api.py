@@ -250,8 +250,35 @@ def _loop_settings(reference: str, master: str, delay_compensation: bool | None,
     return settings, ReferenceGenerator(reference_settings), plant_settings, arm
 
 
+class Comparison(list[Path]):
+    """What :func:`compare` did in its folder: a list of the files it wrote, with the others it met named.
+
+    Parameters
+    ----------
+    written : list of pathlib.Path
+        The files written, in order: the list's items (and ``written``).
+    removed : list of pathlib.Path
+        A previous comparison's files (listed in the folder's ``.twolink-files``) this one did not
+        write: deleted.
+    refused : list of str
+        Lines of ``.twolink-files`` that name no file a comparison writes in the folder: left alone.
+    foreign : list of pathlib.Path
+        Files that look like a comparison's (``metrics*.csv``, ``fig*.png``) but no comparison in the
+        folder wrote: left as they were.
+    """
+
+    def __init__(self, written: list[Path], removed: list[Path], refused: list[str], foreign: list[Path]):
+        super().__init__(written)
+        self.removed, self.refused, self.foreign = removed, refused, foreign
+
+    @property
+    def written(self) -> list[Path]:
+        """The files written, in order."""
+        return list(self)
+
+
 def compare(fmu_dir: PathLike = "fmus", out_dir: PathLike = "results", *, stop_time: float = 10.0,
-            master: str = "gauss-seidel", controller: Parameters | None = None) -> list[Path]:
+            master: str = "gauss-seidel", controller: Parameters | None = None) -> Comparison:
     """The paper's comparison (Fig. 6 and 7), as ``twolink compare`` writes it.
 
     Every technique and mapping on the square and the sine reference, with both prediction
@@ -272,13 +299,15 @@ def compare(fmu_dir: PathLike = "fmus", out_dir: PathLike = "results", *, stop_t
 
     Returns
     -------
-    list of pathlib.Path
-        ``metrics.csv``, ``fig6_square.png``, ``fig7_sine.png`` and their ``_tail-hold`` twins.
+    Comparison
+        The list of the files written, ``metrics.csv``, ``fig6_square.png``, ``fig7_sine.png``
+        and their ``_tail-hold`` twins; its ``removed``, ``refused`` and ``foreign`` name the
+        other files of the folder (deleted or left alone).
 
     Raises
     ------
     orchestrator.errors.UserError
-        A missing FMU or a bad parameter value.
+        A missing FMU, a bad parameter value or an output folder that cannot be written.
 
     Examples
     --------
@@ -286,9 +315,10 @@ def compare(fmu_dir: PathLike = "fmus", out_dir: PathLike = "results", *, stop_t
     >>> [p.name for p in compare("fmus", "results", stop_time=1.0)][:2]  # doctest: +SKIP
     ['metrics.csv', 'fig6_square.png']
     """
-    from orchestrator.studies.compare import write_comparison
+    from orchestrator.studies.compare import foreign_files, write_comparison
 
-    return write_comparison(Path(fmu_dir), Path(out_dir), stop_time, master, dict(controller or {}) or None).written
+    output = write_comparison(Path(fmu_dir), Path(out_dir), stop_time, master, dict(controller or {}) or None)
+    return Comparison(output.written, output.removed, output.refused, foreign_files(output))
 
 
 def sweep(spec: PathLike, out_dir: PathLike, fmu_dir: PathLike = "fmus", *, workers: int | None = None,

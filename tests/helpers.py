@@ -26,6 +26,20 @@ def missing_tool(reason: str):
     pytest.skip(reason)
 
 
+COMPARISON_FILES = ["metrics.csv", "fig6_square.png", "fig7_sine.png",
+                    "metrics_tail-hold.csv", "fig6_square_tail-hold.png", "fig7_sine_tail-hold.png"]
+
+
+def previous_comparison(out: Path) -> Path:
+    """`out` created as a comparison folder others touched: its manifest lists metrics.csv, an earlier version's
+    fig8_old.png and a line no comparison writes (../metrics.csv); the user's fig_mine.png beside them."""
+    out.mkdir()
+    (out / "fig8_old.png").write_text("a figure an earlier version wrote")
+    (out / ".twolink-files").write_text("metrics.csv\nfig8_old.png\n../metrics.csv\n")
+    (out / "fig_mine.png").write_text("the user's")
+    return out
+
+
 def twolink(*args, cwd=None, timeout=600):
     """The `twolink` command in a subprocess (a fresh interpreter, as a user runs it)."""
     return subprocess.run([sys.executable, "-m", "orchestrator.cli", *args], capture_output=True,

@@ -2,26 +2,24 @@
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 from orchestrator.cli.options import DEFAULT_FMU_DIR, MASTER_HELP, positive_number
 
 
 def cmd_compare(args) -> int:
-    from orchestrator.cosim.outputs import checked_output_folder
-    from orchestrator.studies.compare import foreign_files, write_comparison
+    from orchestrator.api import compare
+    from orchestrator.cosim.outputs import OutputSet
 
-    checked_output_folder(Path(args.out))
-    output = write_comparison(Path(args.fmu_dir), Path(args.out), args.stop_time, args.master)
+    output = compare(args.fmu_dir, args.out, stop_time=args.stop_time, master=args.master)
     args.written.extend(output.written)
     for path in output.written:
         print(f"wrote {path}")
     for path in output.removed:
         print(f"removed {path} (a previous comparison's, not produced by this one)")
     for name in output.refused:
-        print(f"left {name!r} alone: {output.MANIFEST} names it, but it is no file a comparison writes in "
+        print(f"left {name!r} alone: {OutputSet.MANIFEST} names it, but it is no file a comparison writes in "
               f"{args.out}", file=sys.stderr)
-    for path in foreign_files(output):
+    for path in output.foreign:
         print(f"left {path} as it was: not written by a comparison here")
     return 0
 

@@ -10,10 +10,11 @@ import controller_fmu
 import orchestrator
 import plant_fmu
 from controller_fmu import ControllerSettings, ReferenceGenerator
-from orchestrator import Result, SystemDescription, UserError, export_ssp, simulate, simulate_in_process
+from orchestrator import Result, SystemDescription, UserError, compare, export_ssp, simulate, simulate_in_process
 from orchestrator.studies.inprocess import run_in_process
 from orchestrator.studies.scenario import closed_loop_system, run_closed_loop
 from plant_fmu import ArmParameters
+from helpers import COMPARISON_FILES, previous_comparison
 
 WALL_TIME = "controller.step_time_us"
 
@@ -64,6 +65,14 @@ def test_bad_parameters_are_user_errors_naming_them(fmu_dir):
         simulate_in_process(controller={"N2": 1})
     with pytest.raises(UserError, match="no variable named .mass."):
         simulate(fmu_dir, plant={"mass": 1.0}, stop_time=0.1)
+
+
+def test_compare_is_the_list_of_the_files_written_and_names_the_others(fmu_dir, tmp_path):
+    out = previous_comparison(tmp_path / "results")
+    written = compare(fmu_dir, out, stop_time=0.02)
+    assert written == [out / name for name in COMPARISON_FILES] and written.written == list(written)
+    assert written.removed == [out / "fig8_old.png"] and not (out / "fig8_old.png").exists()
+    assert written.refused == ["../metrics.csv"] and written.foreign == [out / "fig_mine.png"]
 
 
 def test_export_ssp_writes_the_loop(fmu_dir, tmp_path):

@@ -16,6 +16,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from helpers import COMPARISON_FILES, previous_comparison
+
 
 def run(*args, env=None, cwd=None, umask=None, timeout=600):
     """`twolink ARGS` in a subprocess, with extra environment variables and a umask."""
@@ -210,21 +212,16 @@ def test_result_files_keep_the_umask_and_an_existing_files_mode(fmu_dir, tmp_pat
 # --- compare's output set ---
 
 def test_compare_replaces_its_previous_set_and_names_what_it_did(fmu_dir, tmp_path):
-    out = tmp_path / "results"
-    out.mkdir()
-    (out / "fig8_old.png").write_text("a figure an earlier version wrote")
-    (out / ".twolink-files").write_text("metrics.csv\nfig8_old.png\n")
-    (out / "fig_mine.png").write_text("the user's")
+    out = previous_comparison(tmp_path / "results")
     result = run("compare", "--fmu-dir", str(fmu_dir), "--stop-time", "0.1", "--out", str(out), umask=0o022)
     assert result.returncode == 0, result.stderr
-    produced = ["metrics.csv", "fig6_square.png", "fig7_sine.png",
-                "metrics_tail-hold.csv", "fig6_square_tail-hold.png", "fig7_sine_tail-hold.png"]
-    assert [f"wrote {out / name}" for name in produced] == result.stdout.splitlines()[:6]
+    assert [f"wrote {out / name}" for name in COMPARISON_FILES] == result.stdout.splitlines()[:6]
     assert f"removed {out / 'fig8_old.png'}" in result.stdout and not (out / "fig8_old.png").exists()
     assert f"left {out / 'fig_mine.png'} as it was" in result.stdout and (out / "fig_mine.png").exists()
-    assert (out / ".twolink-files").read_text().split() == produced
-    assert sorted(p.name for p in out.iterdir()) == sorted(produced + [".twolink-files", "fig_mine.png"])
-    assert all((out / name).stat().st_mode & 0o777 == 0o644 for name in produced)
+    assert "left '../metrics.csv' alone: .twolink-files names it" in result.stderr
+    assert (out / ".twolink-files").read_text().split() == COMPARISON_FILES
+    assert sorted(p.name for p in out.iterdir()) == sorted(COMPARISON_FILES + [".twolink-files", "fig_mine.png"])
+    assert all((out / name).stat().st_mode & 0o777 == 0o644 for name in COMPARISON_FILES)
 
 
 # --- Ctrl-C ---
