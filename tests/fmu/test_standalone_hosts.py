@@ -61,7 +61,7 @@ class Extracted:
         return f"{var.type[0].lower()}:{var.valueReference}={text}"
 
     def host_command(self, host: Path, steps: int, outputs: list[str], values: dict) -> list[str]:
-        """tests/c_host/fmi2_host.c's command line."""
+        """tests/fmu/c_host/fmi2_host.c's command line."""
         return [str(host), "-m", self.identifier, "-g", self.description.guid, "-s", repr(STEP), "-n", str(steps),
                 "-o", ",".join(str(self.vars[n].valueReference) for n in outputs), str(self.folder),
                 *(self.assignment(name, value) for name, value in values.items())]
