@@ -52,8 +52,10 @@ def write_ssp(system: SystemDescription, path: Path, stop_time: float | None = N
     _check_fmi2_only(system)
     resources = _resource_names(system)
     ssd = _ssd(system, resources, stop_time)
-    with atomic_output(path) as tmp:
-        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as archive:
+    # Opened here write-only: given a path, zipfile first tries read-write, which a FIFO accepts and then refuses
+    # (not seekable), and that open and close can hand the FIFO's reader an end of file before any byte.
+    with atomic_output(path) as tmp, open(tmp, "wb") as stream:
+        with zipfile.ZipFile(stream, "w", zipfile.ZIP_DEFLATED) as archive:
             ET.indent(ssd)
             archive.writestr(SSD_NAME, ET.tostring(ssd, encoding="UTF-8", xml_declaration=True))
             for component in system.components:

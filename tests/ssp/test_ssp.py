@@ -299,3 +299,26 @@ def test_cli_run_ssp_reports_a_refused_step_in_one_line(fmu_dir, tmp_path, runne
                      "--out", str(out))  # 4 ms does not divide the controller's Ts = 10 ms
     assert result.returncode == 2 and result.stderr.startswith(f"twolink run-ssp: error: SSP {path}: "), result.stderr
     assert "Traceback" not in result.stderr and not out.exists()
+
+
+def test_an_archive_into_a_fifo_opens_it_write_only(fmu_dir, tmp_path, monkeypatch):
+    """Given the FIFO's path, zipfile opened it read-write first, which a FIFO accepts and then refuses (not
+    seekable): that open and close handed a reader already waiting an end of file before any byte, and the
+    write-only open that followed then waited for a reader forever (a hang seen under load). The archive's file
+    is opened write-only, once, by the writer: no read-write open of the FIFO at all."""
+    import io
+    import os
+    import threading
+
+    fifo = tmp_path / "loop.ssp"
+    os.mkfifo(fifo)
+    modes, real_open = [], io.open
+    monkeypatch.setattr(io, "open", lambda file, mode="r", *a, **k: (modes.append((str(file), mode)),
+                                                                     real_open(file, mode, *a, **k))[1])
+    received: list = []
+    reader = threading.Thread(target=lambda: received.append(fifo.read_bytes()), daemon=True)
+    reader.start()
+    write_ssp(closed_loop_system(fmu_dir, master="jacobi"), fifo)
+    reader.join(timeout=60)
+    assert not [mode for file, mode in modes if file == str(fifo) and "+" in mode], modes
+    assert SSD_NAME in zipfile.ZipFile(io.BytesIO(received[0])).namelist()
