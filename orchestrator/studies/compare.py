@@ -177,7 +177,7 @@ def write_comparison(fmu_dir: Path, out_dir: Path, stop_time: float = 10.0, mast
                      controller: dict | None = None) -> OutputSet:
     """Runs every case with both prediction tails; the default tail gives metrics.csv and the figures.
 
-    The whole set goes into `out_dir` only once every run and figure succeeded (csv_output.OutputSet):
+    The whole set goes into `out_dir` only once every run and figure succeeded (cosim.outputs.OutputSet):
     then the files a previous comparison wrote there and this one did not are removed.
     Returns the set: `written`, `removed`.
     """

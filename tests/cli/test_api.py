@@ -50,7 +50,7 @@ def test_simulate_runs_a_system_file_and_saves_what_pandas_reads(fmu_dir, tmp_pa
     assert list(again.columns) == list(result.frame.columns)
 
 
-def test_simulate_in_process_is_simulate_closed_loop():
+def test_simulate_in_process_is_run_in_process():
     frame, metrics = simulate_in_process(reference="square", stop_time=0.5, controller={"technique": "tech1"},
                                          plant={"m2": 6.0})
     expected = run_in_process(ControllerSettings(technique="tech1"), ReferenceGenerator.default("square"), 0.5,

@@ -11,7 +11,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from tests.helpers import twolink
+from helpers import twolink
 
 
 def reading(path: Path) -> tuple[threading.Thread, list]:
