@@ -75,6 +75,12 @@ def build_fmus(out_dir: Path, compiled: bool = True, standalone: bool = False, n
     (orchestrator/standalone/build.py; raises its StandaloneBuildError without a compiler), what was not built
     (win64 without mingw-w64) appended to notes.
     fmi_version: 2, or 3 for the standalone FMUs as FMI 3.0 co-simulation FMUs (the pythonfmu ones are FMI 2.0)."""
+    if fmi_version != 2 and not standalone:
+        raise ValueError("the pythonfmu FMUs are FMI 2.0 only: fmi_version=3 needs standalone=True")
+    try:  # both flavours: a folder that cannot be made is one line, before anything is compiled
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise UserError(f"output folder {out_dir}: cannot create it ({error.strerror})") from None
     if standalone:
         from orchestrator.standalone.build import build_standalone_fmus
 
@@ -82,9 +88,6 @@ def build_fmus(out_dir: Path, compiled: bool = True, standalone: bool = False, n
         if notes is not None:
             notes.extend(skipped)
         return built
-    if fmi_version != 2:
-        raise ValueError("the pythonfmu FMUs are FMI 2.0 only: fmi_version=3 needs standalone=True")
-    out_dir.mkdir(parents=True, exist_ok=True)
     built = []
     with tempfile.TemporaryDirectory(prefix="twolink_native_") as scratch:
         library = compile_native_step(Path(scratch)) if compiled else None

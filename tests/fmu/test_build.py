@@ -10,6 +10,7 @@ import pytest
 
 from orchestrator.build import NATIVE_SOURCES, NO_COMPILER, NativeBuildError, NoCompilerWarning, build_fmus, \
     compile_native_step
+from orchestrator.errors import UserError
 from plant_fmu import native
 
 # `twolink build` with the controller's C step replaced by argv[1] (a planted error), into argv[2].
@@ -90,3 +91,11 @@ def test_where_the_compiled_steps_are_required_a_missing_compiler_fails_the_test
     monkeypatch.setattr(conftest, "REQUIRE_COMPILED", False)
     with pytest.raises(pytest.skip.Exception, match="no C compiler"):
         conftest.skip_without_compiler()
+
+
+@pytest.mark.parametrize("standalone", [False, True])
+def test_an_output_folder_that_cannot_be_made_is_one_line(tmp_path, standalone):
+    """`twolink build --out` under a file (or in /proc) was a FileNotFoundError traceback; now a UserError."""
+    (tmp_path / "a_file").write_text("")
+    with pytest.raises(UserError, match=r"^output folder .*a_file/fmus: cannot create it \(Not a directory\)$"):
+        build_fmus(tmp_path / "a_file" / "fmus", standalone=standalone)
