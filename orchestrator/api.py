@@ -16,22 +16,24 @@ from __future__ import annotations
 
 import ctypes
 from pathlib import Path
-from typing import Any, Mapping, NamedTuple
-
-import pandas as pd
+import functools
+from typing import TYPE_CHECKING, Any, Mapping
 
 from orchestrator.build import build_fmus as _build_fmus
 from orchestrator.cosim.description import SystemDescription
+from orchestrator.cosim.table import RunTable
 from orchestrator.registry import CONTROLLER, PLANT, checked_settings
-from orchestrator.studies.inprocess import run_in_process
 from orchestrator.studies.metrics import summary
 from orchestrator.studies.scenario import (
     check_sampling,
     closed_loop_system,
     loop_controller_parameters,
     loop_metrics,
-    run_closed_loop,
+    run_closed_loop_table,
 )
+
+if TYPE_CHECKING:  # pandas is imported where a frame is made: `twolink simulate` runs without it
+    import pandas as pd
 
 __all__ = ["Result", "build_fmus", "simulate", "simulate_in_process", "compare", "sweep", "export_ssp"]
 
@@ -39,14 +41,16 @@ PathLike = str | Path
 Parameters = Mapping[str, Any]
 
 
-class Result(NamedTuple):
+class Result:
     """One closed-loop run: the recorded signals and their metrics; unpacks as ``frame, metrics``.
 
     Parameters
     ----------
-    frame : pandas.DataFrame
+    rows : pandas.DataFrame or orchestrator.cosim.table.RunTable
         One row per communication point (s), time first; the columns are
         ``instance.variable`` (``plant.q[1]`` in rad, ``controller.tau[1]`` in N.m, ...).
+        :func:`simulate` gives the master's table (numpy), and ``frame`` is made from it on
+        first use: ``twolink simulate`` writes its file from the table and never imports pandas.
     metrics : dict of str to float
         ``iae_q1``, ``iae_q2`` (rad.s), ``max_abs_tau1``, ``max_abs_tau2`` (sent, N.m),
         ``max_abs_tau_mpc1``, ``max_abs_tau_mpc2`` (asked, N.m), ``max_violation`` (N.m
@@ -54,11 +58,28 @@ class Result(NamedTuple):
         ``step_time_us_p99`` (us; NaN in process). Empty for a system that is not the loop.
     """
 
-    frame: pd.DataFrame
-    metrics: dict[str, float]
+    def __init__(self, rows: pd.DataFrame | RunTable, metrics: dict[str, float]):
+        self.rows, self.metrics = rows, metrics
+
+    @functools.cached_property
+    def frame(self) -> pd.DataFrame:
+        """The rows as a pandas DataFrame."""
+        return self.rows.to_frame() if isinstance(self.rows, RunTable) else self.rows
+
+    def __iter__(self):
+        return iter((self.frame, self.metrics))
+
+    def __len__(self) -> int:
+        return 2
+
+    def __getitem__(self, index):
+        return (self.frame, self.metrics)[index]
+
+    def __repr__(self) -> str:
+        return f"Result({len(self.rows)} rows, {len(self.metrics)} metrics)"
 
     def save(self, path: PathLike) -> Path:
-        """Write the frame as ``twolink simulate --out`` does: CSV with a quoted header, or Parquet by suffix.
+        """Write the rows as ``twolink simulate --out`` does: CSV with a quoted header, or Parquet by suffix.
 
         Parameters
         ----------
@@ -72,7 +93,7 @@ class Result(NamedTuple):
         """
         from orchestrator.cosim.outputs import write_results
 
-        write_results(self.frame, Path(path))
+        write_results(self.rows, Path(path))
         return Path(path)
 
 
@@ -177,10 +198,12 @@ def simulate(fmu_dir: PathLike = "fmus", *, reference: str = "square", master: s
     0.0
     """
     description = _description(system, fmu_dir, reference, master, step, delay_compensation, controller, plant)
-    frame = run_closed_loop(description, stop_time, progress=progress, record_every=record_every)
+    table = run_closed_loop_table(description, stop_time, progress=progress, record_every=record_every)
     if not timing:
-        frame[[c for c in frame.columns if c.endswith(".step_time_us")]] = 0.0
-    return Result(frame, loop_metrics(description, frame))
+        for name in table.columns:
+            if name.endswith(".step_time_us"):
+                table[name][:] = 0.0
+    return Result(table, loop_metrics(description, table))
 
 
 def simulate_in_process(*, reference: str = "square", master: str = "gauss-seidel", stop_time: float = 10.0,
@@ -231,6 +254,8 @@ def simulate_in_process(*, reference: str = "square", master: str = "gauss-seide
     >>> len(frame), metrics["max_violation"] <= 1e-9
     (51, True)
     """
+    from orchestrator.studies.inprocess import run_in_process
+
     settings, generator, plant_settings, arm = _loop_settings(reference, master, delay_compensation, controller,
                                                               plant)
     frame = run_in_process(settings, generator, stop_time, plant=plant_settings, arm=arm,

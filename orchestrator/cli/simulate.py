@@ -33,8 +33,8 @@ def cmd_simulate(args) -> int:
     result = simulate(args.fmu_dir, system=system, stop_time=args.stop_time, progress=True,
                       record_every=args.record_every, timing=not args.no_timing)
     if out:
-        write_results(result.frame, Path(out), args.written)
-        print(f"wrote {out}: {len(result.frame)} rows")
+        write_results(result.rows, Path(out), args.written)  # from the master's table: no pandas
+        print(f"wrote {out}: {len(result.rows)} rows")
     if not result.metrics:
         return 0
     print(format_summary(result.metrics))

@@ -14,15 +14,18 @@ import contextlib
 import math
 import os
 import sys
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 
 from orchestrator.cosim import interrupts
 from orchestrator.cosim.description import CONNECTED_TYPES, MASTERS, Component, SystemDescription  # noqa: F401 (MASTERS, the orderings, for the CLI)
 from orchestrator.cosim.fmi3 import open_instance
+from orchestrator.cosim.table import RunTable
 from orchestrator.errors import UserError
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 
 def communication_steps(stop_time: float, step: float) -> int:
@@ -209,6 +212,11 @@ class System:
 
     def run(self, stop_time: float, progress: bool = False, start_time: float = 0.0,
             record_every: int = 1) -> pd.DataFrame:
+        """`run_table` as a pandas DataFrame."""
+        return self.run_table(stop_time, progress, start_time, record_every).to_frame()
+
+    def run_table(self, stop_time: float, progress: bool = False, start_time: float = 0.0,
+                  record_every: int = 1) -> RunTable:
         """Every output of every component at each communication point from start_time (where the system
         stands: 0, or where a previous run or a restored state left it) to stop_time, time first.
 
@@ -237,7 +245,7 @@ class System:
                 if record:
                     rows[row, 0], rows[row, 1:] = start_time + (k + 1) * self.step, self.values
                     row += 1
-        return pd.DataFrame(rows, columns=["time"] + self.columns)
+        return RunTable(rows, ["time"] + self.columns)
 
     def get_state(self) -> list:
         """The FMU state of every component (fmi2GetFMUstate), for set_state; free them with free_state."""

@@ -15,8 +15,8 @@ from typing import TYPE_CHECKING
 
 from orchestrator.errors import UserError
 
-if TYPE_CHECKING:  # the frame's type only: export-ssp, bench and plot-sweep write their files without pandas
-    import pandas as pd
+if TYPE_CHECKING:  # the table's type only: no command imports pandas to write its files
+    from orchestrator.cosim.table import Table
 
 
 
@@ -170,26 +170,43 @@ def atomic_output(path: Path, what: str = "output file", written: list[Path] | N
             os.remove(tmp)
 
 
-def write_results(frame: pd.DataFrame, path: Path, written: list[Path] | None = None):
+def arrow_column(values):
+    """A column as a pyarrow array, NaN kept as NaN (not null). Numbers go in as their buffer: pyarrow.array
+    would import pandas (half a second of `twolink simulate`'s start-up) to check what it was given."""
+    import numpy as np
+    import pyarrow
+
+    array = np.ascontiguousarray(values)
+    if array.dtype.kind in "fiu":
+        return pyarrow.Array.from_buffers(pyarrow.from_numpy_dtype(array.dtype), len(array),
+                                          [None, pyarrow.py_buffer(array)])
+    return pyarrow.array(array)
+
+
+def write_results(frame: Table, path: Path, written: list[Path] | None = None):
     """CSV with a quoted header, time first, as in the FMI cross-check result format; or Parquet by suffix.
 
-    The CSV is written by pyarrow's C++ writer: each float in its shortest form that reads back
-    exactly (0.1, 5e-324, 1.7976931348623157e+308, -0, nan, inf), about 10x faster than pandas' to_csv.
+    `frame`: a pandas DataFrame or the master's RunTable, written through pyarrow either way (no pandas
+    import). The CSV by pyarrow's C++ writer: each float in its shortest form that reads back exactly (0.1,
+    5e-324, 1.7976931348623157e+308, -0, nan, inf), about 10x faster than pandas' to_csv.
     """
     import pyarrow
-    import pyarrow.csv
 
+    columns = [arrow_column(frame[name]) for name in frame.columns]
+    table = pyarrow.Table.from_arrays(columns, names=[str(name) for name in frame.columns])
     path = Path(path)
     with atomic_output(path, written=written) as tmp:
         if path.suffix == ".parquet":  # built in memory: Parquet's writer seeks, which a FIFO cannot
+            import pyarrow.parquet
+
             buffer = io.BytesIO()
-            frame.to_parquet(buffer, index=False)
+            pyarrow.parquet.write_table(table, buffer)
             with open(tmp, "wb") as file:
                 file.write(buffer.getbuffer())
         else:
-            columns = [pyarrow.array(frame[name].to_numpy()) for name in frame.columns]  # NaN stays NaN, not null
-            pyarrow.csv.write_csv(pyarrow.Table.from_arrays(columns, names=[str(c) for c in frame.columns]),
-                                  str(tmp))
+            import pyarrow.csv
+
+            pyarrow.csv.write_csv(table, str(tmp))
 
 
 def write_json(data: dict, path: Path, written: list[Path] | None = None):

@@ -1,20 +1,29 @@
-"""Closed-loop metrics from a result table (columns 'time', 'plant.q[1]', 'controller.tau[1]', ...)."""
+"""Closed-loop metrics from a result table (columns 'time', 'plant.q[1]', 'controller.tau[1]', ...): a pandas
+DataFrame or the master's RunTable (orchestrator.cosim.table), read column by column as numpy arrays."""
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import pandas as pd
 
 from controller_fmu.mappings import torque_excess
 
+if TYPE_CHECKING:
+    from orchestrator.cosim.table import Table
 
-def iae(frame: pd.DataFrame, joint: int) -> float:
+
+def column(frame: Table, name: str) -> np.ndarray:
+    return np.asarray(frame[name], dtype=float)
+
+
+def iae(frame: Table, joint: int) -> float:
     """Integral of |r - q| over the run, rad.s (rectangle rule on the communication grid)."""
-    error = (frame[f"controller.r_used[{joint}]"] - frame[f"plant.q[{joint}]"]).abs().to_numpy()
-    dt = np.diff(frame["time"].to_numpy())
+    error = np.abs(column(frame, f"controller.r_used[{joint}]") - column(frame, f"plant.q[{joint}]"))
+    dt = np.diff(column(frame, "time"))
     return float(np.sum(error[:-1] * dt))
 
 
-def overshoot(frame: pd.DataFrame, joint: int) -> float:
+def overshoot(frame: Table, joint: int) -> float:
     """Largest overshoot, % of the reference change.
 
     Where the reference is piecewise constant (step, square), each jump is a
@@ -22,8 +31,8 @@ def overshoot(frame: pd.DataFrame, joint: int) -> float:
     the jump. Where it varies (sine), it is how far q leaves the band the
     reference spans, relative to that band's width.
     """
-    r = frame[f"controller.r_used[{joint}]"].to_numpy()
-    q = frame[f"plant.q[{joint}]"].to_numpy()
+    r = column(frame, f"controller.r_used[{joint}]")
+    q = column(frame, f"plant.q[{joint}]")
     jumps = np.flatnonzero(np.abs(np.diff(r)) > 1e-12) + 1
     if len(jumps) == 0 or len(jumps) > len(r) // 4:  # constant, or continuously varying
         span = np.ptp(r)
@@ -40,21 +49,21 @@ def overshoot(frame: pd.DataFrame, joint: int) -> float:
     return 100.0 * worst
 
 
-def summary(frame: pd.DataFrame, tau_min, tau_max) -> dict[str, float]:
+def summary(frame: Table, tau_min, tau_max) -> dict[str, float]:
     """The metrics of one closed-loop run whose controller had the torque limits tau_min, tau_max (N.m); plain
     floats."""
     result = {}
     for j in (1, 2):
         result[f"iae_q{j}"] = iae(frame, j)
     for j in (1, 2):
-        result[f"max_abs_tau{j}"] = float(np.max(np.abs(frame[f"controller.tau[{j}]"])))
+        result[f"max_abs_tau{j}"] = float(np.max(np.abs(column(frame, f"controller.tau[{j}]"))))
     for j in (1, 2):
-        result[f"max_abs_tau_mpc{j}"] = float(np.max(np.abs(frame[f"controller.tau_mpc[{j}]"])))
-    asked = zip(frame["controller.tau_mpc[1]"], frame["controller.tau_mpc[2]"])
+        result[f"max_abs_tau_mpc{j}"] = float(np.max(np.abs(column(frame, f"controller.tau_mpc[{j}]"))))
+    asked = zip(column(frame, "controller.tau_mpc[1]").tolist(), column(frame, "controller.tau_mpc[2]").tolist())
     result["max_violation"] = float(max(torque_excess(tau, tau_min, tau_max) for tau in asked))
     for j in (1, 2):
         result[f"overshoot_q{j}"] = overshoot(frame, j)
-    times = frame["controller.step_time_us"].to_numpy()[1:]
+    times = column(frame, "controller.step_time_us")[1:]
     times = times[times > 0]  # rows between samples hold the last value; the first row has none
     result["step_time_us_median"] = float(np.median(times)) if len(times) else float("nan")
     result["step_time_us_p99"] = float(np.percentile(times, 99)) if len(times) else float("nan")

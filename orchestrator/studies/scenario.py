@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-
-import pandas as pd
+from typing import TYPE_CHECKING
 
 from controller_fmu.core import step_divides
 from controller_fmu.reference import ReferenceSettings
@@ -14,6 +13,11 @@ from orchestrator.errors import UserError
 from orchestrator.registry import CONTROLLER, PLANT, torque_limits
 from orchestrator.studies.metrics import summary
 from twolink_shared.declarations import values
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from orchestrator.cosim.table import RunTable, Table
 
 # Signals exchanged every communication step: the measured state to the controller, the torque to the plant.
 CONNECTIONS = (
@@ -54,7 +58,7 @@ def is_closed_loop(system: SystemDescription) -> bool:
     return {CONTROLLER.instance, PLANT.instance} <= set(system.order or ())
 
 
-def loop_metrics(system: SystemDescription, frame: pd.DataFrame) -> dict[str, float]:
+def loop_metrics(system: SystemDescription, frame: Table) -> dict[str, float]:
     """The metrics (studies/metrics.py) of a run of `system` if it is the closed loop, against its controller's own
     torque limits; else {}."""
     if not is_closed_loop(system):
@@ -72,10 +76,16 @@ def check_sampling(system: SystemDescription) -> None:
                                 f"Ts = {Ts:g} s of {component.name!r}")
 
 
-def run_closed_loop(system: SystemDescription, stop_time: float, progress: bool = False,
-                    record_every: int = 1) -> pd.DataFrame:
+def run_closed_loop_table(system: SystemDescription, stop_time: float, progress: bool = False,
+                          record_every: int = 1) -> RunTable:
     """The rows of a run of `system` (the closed loop or any other) to `stop_time`, after the sampling check."""
     check_sampling(system)
     check_run_size(system, stop_time, record_every)
     with System(system) as running:
-        return running.run(stop_time, progress=progress, record_every=record_every)
+        return running.run_table(stop_time, progress=progress, record_every=record_every)
+
+
+def run_closed_loop(system: SystemDescription, stop_time: float, progress: bool = False,
+                    record_every: int = 1) -> pd.DataFrame:
+    """`run_closed_loop_table` as a pandas DataFrame."""
+    return run_closed_loop_table(system, stop_time, progress, record_every).to_frame()

@@ -57,6 +57,7 @@ from orchestrator.studies.sweep.worker import METRIC_COLUMNS, SCRATCH_PREFIX, fa
 
 RESULTS_CSV, RESULTS_PARQUET, SPEC_COPY = "results.csv", "results.parquet", "spec.toml"
 SPEC_KEY, LOCK, RUNNERS_LOG = "spec.sha256", ".twolink-sweep.lock", "runners.log"
+TEXT_COLUMNS = ("point", "status", "worker")  # read as text whatever they hold
 READY_TIMEOUT = 120.0  # s for a runner to start (import, load the FMUs)
 PARQUET_EVERY = 30.0   # s between rewrites of results.parquet
 PROGRESS_EVERY = 30.0  # s between progress lines at the most (and every 10 % of the points)
@@ -229,12 +230,18 @@ class ResultTable:
         self.done.add(point.key)
 
     def write_parquet(self):
+        """results.parquet from results.csv through pyarrow alone: no pandas import in the process that drives
+        the runners (half a second of CPU taken from them, or added to the sweep's end)."""
+        import pyarrow.csv
+        import pyarrow.parquet
+
         from orchestrator.cosim.outputs import atomic_output
 
-        frame = read_results(self.path.parent)
+        text = pyarrow.csv.ConvertOptions(column_types={name: pyarrow.string() for name in TEXT_COLUMNS})
+        table = pyarrow.csv.read_csv(self.path, convert_options=text)
         try:
             with atomic_output(self.path.parent / RESULTS_PARQUET) as tmp:
-                frame.to_parquet(tmp, index=False)
+                pyarrow.parquet.write_table(table, tmp)
         except OSError as error:
             raise UserError(f"{self.path.parent / RESULTS_PARQUET}: cannot write it ({error.strerror or error}); "
                             f"{self.path} holds every result") from None
@@ -301,7 +308,7 @@ def read_results(out_dir: Path):
     missing = [c for c in ("point", *METRIC_COLUMNS) if not rows or c not in rows[0]]
     if missing:
         raise UserError(f"{path}: not a sweep's result table (no column {missing[0]!r})")
-    return pd.read_csv(path, dtype={"point": str, "status": str, "worker": str})
+    return pd.read_csv(path, dtype={name: str for name in TEXT_COLUMNS})
 
 
 def fmu_blobs(fmu_dir: Path) -> dict[str, bytes]:

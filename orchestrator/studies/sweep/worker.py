@@ -106,15 +106,15 @@ class PointRunner:
             running = self._loop(system)
             try:
                 steps = time.perf_counter()
-                frame = running.run(request["stop_time"])
+                table = running.run_table(request["stop_time"])
                 steps = time.perf_counter() - steps
             except BaseException:
                 running.__exit__(None, None, None)
                 raise
             self.loaded[system.master] = running
             setup = time.perf_counter() - start - steps  # describe, reset or load, initialize
-            metrics: dict = loop_metrics(system, frame)
-            status = frame["controller.status"].to_numpy()[1:]
+            metrics: dict = loop_metrics(system, table)
+            status = table["controller.status"][1:]
             metrics.update(steps_infeasible=int((status == 1).sum()), steps_fallback=int((status == 2).sum()))
             row = {name: metrics.get(name) for name in METRIC_COLUMNS}
             row.update(setup_s=setup, wall_time_s=time.perf_counter() - start,
