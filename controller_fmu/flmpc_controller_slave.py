@@ -51,8 +51,7 @@ class FLMPCController(DeclaredSlave):
                                  ("r", "rad", "Reference for the angle of link {i} (reference = input)")):
             for var in _joint_variables(name, unit, text):
                 self.inputs[var.name] = var.start
-                self.declare(var, "input", getter=lambda n=var.name: self.inputs[n],
-                             setter=lambda v, n=var.name: self.inputs.__setitem__(n, v))
+                self.declare(var, "input", item="inputs")
         self.outputs = {}
         for name, unit, text in (
                 ("tau", "N.m", "Torque sent to joint {i}, always within the limits"),
@@ -78,7 +77,7 @@ class FLMPCController(DeclaredSlave):
 
     def _declare_output(self, var: Variable, getter=None):
         self.outputs[var.name] = var.start
-        self.declare(var, "output", getter=getter or (lambda: self.outputs[var.name]))
+        self.declare(var, "output", getter=getter, item=None if getter else "outputs")
 
     def initialize(self):
         self.controller = FlMpcController(self.settings(ControllerSettings), native.library())

@@ -10,6 +10,7 @@ import ctypes
 import gc
 import json
 import math
+import operator
 import sys
 from pathlib import Path
 from xml.etree.ElementTree import Element, SubElement
@@ -116,11 +117,12 @@ class DeclaredSlave(Fmi2Slave):
         self._units: dict[str, str] = {}
         self._ranges: dict[str, tuple] = {}  # name -> (min, max) for the min/max attributes
         # Fast paths (get_real ... set_integer): Real or Integer -> {valueReference: getter or setter}, and
-        # Real or Integer -> {tuple of valueReferences asked for: the list of their getters or setters}.
+        # {valueReference: (attribute, key)} of a variable that is an item of a dict attribute of the slave;
+        # (setters, Real or Integer) -> {tuple of valueReferences asked for: one reader or writer of them all}.
         self._getters: dict = {Real: {}, Integer: {}}
         self._setters: dict = {Real: {}, Integer: {}}
-        self._getter_lists: dict = {Real: {}, Integer: {}}
-        self._setter_lists: dict = {Real: {}, Integer: {}}
+        self._items: dict = {Real: {}, Integer: {}}
+        self._accessor_cache: dict = {}
         self.parameters: dict = {}  # parameter values by FMI name, set before initialization
         self._settings_classes: list = []  # the declared settings dataclasses of the parameters
         self.parameters_given: set = set()  # the names set by the host or the configuration file (not start values)
@@ -131,8 +133,16 @@ class DeclaredSlave(Fmi2Slave):
         self.last_step_refused = False
         self._uarray_pinned = False  # pin_uarray_functions ran after scipy's uarray was imported
 
-    def declare(self, var: Variable, causality: str, getter, setter=None):
-        """Register `var` as 'input', 'output' or 'parameter' (fixed) of the FMU; set it to its configured value."""
+    def declare(self, var: Variable, causality: str, getter=None, setter=None, item: str | None = None):
+        """Register `var` as 'input', 'output' or 'parameter' (fixed) of the FMU; set it to its configured value.
+
+        `item`: the variable is `getattr(self, item)[var.name]` (a dict attribute, looked up at each access: a
+        restored state may replace the dict), its getter and, for an input, its setter made here; a host's
+        get or set of several such variables of one dict is then one call (`_accessor`)."""
+        if item is not None:
+            getter = lambda: getattr(self, item)[var.name]  # noqa: E731
+            if causality == "input":
+                setter = lambda value: getattr(self, item).__setitem__(var.name, value)  # noqa: E731
         kind = _TYPES[type(var.start)]
         options = dict(description=var.description, getter=getter, setter=setter)
         if causality == "parameter":
@@ -162,6 +172,8 @@ class DeclaredSlave(Fmi2Slave):
             self._getters[kind][variable.value_reference] = getter
             if setter is not None:
                 self._setters[kind][variable.value_reference] = setter
+            if item is not None:
+                self._items[kind][variable.value_reference] = (item, var.name)
 
     def declare_parameter(self, var: Variable):
         """Register `var` as a fixed parameter whose value lives in self.parameters."""
@@ -186,39 +198,67 @@ class DeclaredSlave(Fmi2Slave):
         return build(cls, {p.name: given[p.name] for p in parameters(cls)})
 
     # Fast paths for the Real and Integer variables a master gets and sets every step (pythonfmu's get_real ...
-    # check each variable's type on every call): one list of getters or setters per tuple of valueReferences.
+    # check each variable's type on every call): one reader or writer per tuple of valueReferences asked for.
 
-    MAX_LISTS = 256  # cached lists of accessors; beyond, the cache starts again (a host asking ever new tuples)
+    MAX_ACCESSORS = 256  # cached readers and writers; beyond, the cache starts again (a host asking ever new tuples)
 
-    def _accessors(self, setters: bool, kind, vrs) -> list:
-        lists = (self._setter_lists if setters else self._getter_lists)[kind]
-        key = tuple(vrs)
-        found = lists.get(key)
+    def _accessor(self, setters: bool, kind, vrs):
+        key = (setters, kind, tuple(vrs))
+        found = self._accessor_cache.get(key)
         if found is None:
-            by_reference = (self._setters if setters else self._getters)[kind]
-            try:
-                found = [by_reference[vr] for vr in key]
-            except KeyError as missing:
-                raise TypeError(f"no {'settable ' if setters else ''}{kind.__name__} variable with valueReference "
-                                f"{missing}") from None
-            if len(lists) >= self.MAX_LISTS:
-                lists.clear()
-            lists[key] = found
+            found = self._writer(kind, key[2]) if setters else self._reader(kind, key[2])
+            if len(self._accessor_cache) >= self.MAX_ACCESSORS:
+                self._accessor_cache.clear()
+            self._accessor_cache[key] = found
         return found
 
+    def _of(self, table: dict, kind, vrs: tuple, what: str) -> list:
+        try:
+            return [table[kind][vr] for vr in vrs]
+        except KeyError as missing:
+            raise TypeError(f"no {what}{kind.__name__} variable with valueReference {missing}") from None
+
+    def _one_dict(self, kind, vrs: tuple) -> tuple[str, list] | None:
+        """(attribute, keys) if every one of `vrs` is an item of the same dict attribute (declare's `item`)."""
+        items = [self._items[kind].get(vr) for vr in vrs]
+        if len(vrs) < 2 or None in items or len({attribute for attribute, _ in items}) != 1:
+            return None
+        return items[0][0], [name for _, name in items]
+
+    def _reader(self, kind, vrs: tuple):
+        """A function returning the values of `vrs`: one itemgetter of their dict, else each getter in turn."""
+        getters = self._of(self._getters, kind, vrs, "")
+        convert = float if kind is Real else int
+        shared = self._one_dict(kind, vrs)
+        if shared is None:
+            return lambda: [convert(get()) for get in getters]
+        attribute, keys = shared
+        take = operator.itemgetter(*keys)
+        return lambda: list(map(convert, take(getattr(self, attribute))))
+
+    def _writer(self, kind, vrs: tuple):
+        """A function setting `vrs` to its argument's values: one update of their dict, else each setter."""
+        setters = self._of(self._setters, kind, vrs, "settable ")
+        shared = self._one_dict(kind, vrs)
+        if shared is None:
+            def write(values):
+                for set_value, value in zip(setters, values):
+                    set_value(value)
+            return write
+        attribute, keys = shared
+        return lambda values: getattr(self, attribute).update(zip(keys, values))
+
     def get_real(self, vrs):
-        return [float(get()) for get in self._accessors(False, Real, vrs)]
+        return self._accessor(False, Real, vrs)()
 
     def get_integer(self, vrs):
-        return [int(get()) for get in self._accessors(False, Integer, vrs)]
+        return self._accessor(False, Integer, vrs)()
 
     def set_real(self, vrs, values):
-        for set_value, value in zip(self._accessors(True, Real, vrs), values):
-            set_value(value)
+        self._accessor(True, Real, vrs)(values)
 
     def set_integer(self, vrs, values):
-        for set_value, value in zip(self._accessors(True, Integer, vrs), values):
-            set_value(value)
+        self._accessor(True, Integer, vrs)(values)
 
     def refusal_status(self) -> int | None:
         """The `status` output of an instance that refuses every step (INITIALIZATION_FAILED, STATE_REFUSED),

@@ -10,6 +10,7 @@ fmi3GetFMUState and its kin for the FMU state.
 from __future__ import annotations
 
 import ctypes
+import functools
 from pathlib import Path
 
 import fmpy
@@ -37,13 +38,13 @@ class Fmu3Instance(FmuInstance):
         self._flags = [ctypes.c_bool() for _ in range(3)]  # eventHandlingNeeded, terminateSimulation, earlyReturn
         self._last_time = ctypes.c_double()
         self._step_arguments = (*map(ctypes.byref, self._flags), ctypes.byref(self._last_time))
-        self._do_step = self.slave._functions["fmi3DoStep"]
+        self._do_step = functools.partial(self.slave._functions["fmi3DoStep"], self.slave.component)
 
     def _log_message(self, environment, status, category, message):
         self.log(environment, self.name, status, category, message)
 
     def do_step(self, t: float, dt: float):
-        status = self._do_step(self.slave.component, t, dt, True, *self._step_arguments)
+        status = self._do_step(t, dt, True, *self._step_arguments)
         if status > fmi3Warning:
             self.refused("fmi3DoStep", status)
         event, terminate, early = (flag.value for flag in self._flags)

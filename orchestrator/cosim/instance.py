@@ -2,6 +2,7 @@
 Fmu3Instance, the same interface)."""
 from __future__ import annotations
 
+import functools
 import os
 import shutil
 import tempfile
@@ -102,17 +103,20 @@ class ValueBlock:
         self.refs = (fmi2ValueReference * self.size)(*refs)
         self.values = (c_type * self.size)() if into is None else (c_type * self.size).from_buffer(into)
         self.array = np.frombuffer(self.values, dtype=dtype) if self.size else np.empty(0, dtype)
-        functions = instance.slave._functions
-        self._get, self._set = functions[get_name], functions[set_name]
+        functions, arguments = instance.slave._functions, (instance.slave.component, self.refs, self.size,
+                                                           self.values, *self._sizes)
+        # The raw calls with their arguments bound once: the instance's handle and the buffers never change.
+        self._get = functools.partial(functions[get_name], *arguments)
+        self._set = functools.partial(functions[set_name], *arguments)
         self._instance, self._names = instance, (get_name, set_name)
 
     def fetch(self):
-        status = self._get(self._instance.slave.component, self.refs, self.size, self.values, *self._sizes)
+        status = self._get()
         if status > fmi2Warning:
             self._instance.refused(self._names[0], status)
 
     def send(self):
-        status = self._set(self._instance.slave.component, self.refs, self.size, self.values, *self._sizes)
+        status = self._set()
         if status > fmi2Warning:
             self._instance.refused(self._names[1], status)
 
@@ -167,7 +171,7 @@ class FmuInstance:
         self._instantiated = True
         self._call(self.slave.setupExperiment, startTime=0.0)
         self._call(self.slave.enterInitializationMode)
-        self._do_step = self.slave._functions["fmi2DoStep"]
+        self._do_step = functools.partial(self.slave._functions["fmi2DoStep"], self.slave.component)
 
     def _loaded_slave(self):
         assert self.unzip_dir is not None  # extracted first
@@ -217,7 +221,7 @@ class FmuInstance:
         return self
 
     def do_step(self, t: float, dt: float):
-        status = self._do_step(self.slave.component, t, dt, 1)
+        status = self._do_step(t, dt, 1)
         if status > fmi2Warning:
             self.refused("fmi2DoStep", status)
 

@@ -98,7 +98,7 @@ class Instance:
         self.outputs = np.empty(0)
         self._all: list = []  # (block, positions in `outputs`: None if the block reads into them directly)
         self._connected: list = []
-        self._inputs: list = []  # (block, indices into the system's value vector)
+        self._inputs: list = []  # (block, indices into the system's value vector; None: the block is a view of it)
 
     def _blocks(self, positions: list[int], direct: bool) -> list:
         """A block per type of the outputs at `positions` of `columns`; a Real block of consecutive
@@ -115,19 +115,25 @@ class Instance:
                 blocks.append((self.fmu.block(refs, kind), np.array(chosen, dtype=np.intp)))
         return blocks
 
-    def bind(self, outputs: np.ndarray, connected: list[int], inputs: list[tuple]):
-        """Read into `outputs` (a view of the system's vector, one element per column); `connected`: the
-        positions in `columns` of the outputs wired to an input; `inputs`: (input variable, index of its
-        source in the system's vector) of every wire into this component."""
-        self.outputs = outputs
+    def bind(self, values: np.ndarray, outputs: slice, connected: list[int], inputs: list[tuple]):
+        """Read into `values[outputs]` (this component's part of the system's vector, one element per column);
+        `connected`: the positions in `columns` of the outputs wired to an input; `inputs`: (input variable,
+        index of its source in `values`) of every wire into this component."""
+        self.outputs = values[outputs]
         self._all = self._blocks(list(range(len(self.columns))), direct=True)
         self._connected = self._blocks(sorted(set(connected)), direct=False)
         self._inputs = []
         for kind in CONNECTED_TYPES:
-            wired = [(variable, source) for variable, source in inputs if variable.type == kind]
-            if wired:
-                self._inputs.append((self.fmu.block([v.valueReference for v, _ in wired], kind),
-                                     np.array([source for _, source in wired], dtype=np.intp)))
+            wired = sorted(((variable, source) for variable, source in inputs if variable.type == kind),
+                           key=lambda wire: wire[1])
+            if not wired:
+                continue
+            refs, sources = [v.valueReference for v, _ in wired], [source for _, source in wired]
+            if kind == "Real" and sources == list(range(sources[0], sources[-1] + 1)):
+                # Sources side by side in the vector: the block sends straight from it, nothing copied.
+                self._inputs.append((self.fmu.block(refs, kind, into=values[sources[0]:sources[-1] + 1]), None))
+            else:
+                self._inputs.append((self.fmu.block(refs, kind), np.array(sources, dtype=np.intp)))
 
     def read_outputs(self):
         self._read(self._all)
@@ -144,7 +150,8 @@ class Instance:
 
     def write_inputs(self, values: np.ndarray):
         for block, sources in self._inputs:
-            block.array[:] = values[sources]
+            if sources is not None:
+                block.array[:] = values[sources]
             block.send()
 
 
@@ -196,12 +203,13 @@ class System:
     def _connect(self, wires):
         """The value vector (one element per column, each component's outputs a view of it) and the wires."""
         index = {column: i for i, column in enumerate(self.columns)}
-        self.values = np.zeros(len(self.columns))
+        self._row = np.zeros(1 + len(self.columns))  # a result row: time, then the value vector (a view)
+        self.values = self._row[1:]
         offset = 0
         for comp in self.components:
             connected = [comp.columns.index(f"{w.source}.{w.output.name}") for w in wires if w.source == comp.name]
             inputs = [(w.input, index[f"{w.source}.{w.output.name}"]) for w in wires if w.target == comp.name]
-            comp.bind(self.values[offset:offset + len(comp.columns)], connected, inputs)
+            comp.bind(self.values, slice(offset, offset + len(comp.columns)), connected, inputs)
             offset += len(comp.columns)
 
     def __enter__(self):
@@ -228,7 +236,8 @@ class System:
         rows = np.empty(shape)
         row = 1
         self._read_all()
-        rows[0, 0], rows[0, 1:] = start_time, self.values
+        self._row[0] = start_time
+        rows[0] = self._row
         step = self._gauss_seidel if self.master == "gauss-seidel" else self._jacobi
         # A progress bar only on a terminal: elsewhere (logs, CI, pipes) its carriage-return frames are noise.
         show = progress and sys.stderr.isatty()
@@ -243,7 +252,8 @@ class System:
                 record = (k + 1) % record_every == 0 or k + 1 == steps
                 step(t, record)
                 if record:
-                    rows[row, 0], rows[row, 1:] = start_time + (k + 1) * self.step, self.values
+                    self._row[0] = start_time + (k + 1) * self.step
+                    rows[row] = self._row
                     row += 1
         return RunTable(rows, ["time"] + self.columns)
 

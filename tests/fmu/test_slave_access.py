@@ -37,3 +37,26 @@ def test_wrong_type_or_reference_is_a_type_error(slave, call):
 def test_outputs_are_not_settable(slave):
     with pytest.raises(TypeError, match="no settable Real"):
         slave.set_real(refs(slave, "tau[1]"), [1.0])
+
+
+def test_variables_of_one_dict_are_read_and_written_in_one_call_in_the_order_asked(slave):
+    inputs = refs(slave, "qd[2]", "q[1]", "r[2]")
+    slave.set_real(inputs, [-1.5, 0.25, 0.75])
+    assert [slave.inputs[name] for name in ("qd[2]", "q[1]", "r[2]")] == [-1.5, 0.25, 0.75]
+    assert slave.get_real(inputs) == [-1.5, 0.25, 0.75]
+    slave.outputs.update({"tau[2]": -3.0, "v[1]": 2.5})
+    assert slave.get_real(refs(slave, "v[1]", "tau[2]", "tau[1]")) == [2.5, -3.0, 0.0]
+    assert all(type(v) is float for v in slave.get_real(refs(slave, "v[1]", "tau[2]")))
+
+
+def test_a_restored_state_s_dicts_are_read_not_the_ones_they_replaced(slave):
+    outputs = refs(slave, "tau[1]", "tau[2]")
+    inputs = refs(slave, "q[1]", "q[2]")
+    assert slave.get_real(outputs) == [0.0, 0.0]  # the readers are made and cached now
+    slave.set_real(inputs, [0.1, 0.2])
+    saved = slave._get_fmu_state()
+    slave.set_real(inputs, [0.3, 0.4])
+    slave.outputs = {**slave.outputs, "tau[1]": 9.0}  # a state restore replaces the dicts
+    assert slave.get_real(outputs) == [9.0, 0.0]
+    slave._set_fmu_state(saved)
+    assert slave.get_real(inputs) == [0.1, 0.2] and slave.get_real(outputs) == [0.0, 0.0]
