@@ -51,7 +51,8 @@ def build_floor_fmus(fmu_dir: Path, out_dir: Path) -> Path:
 
 
 def floor_loop(floor_dir: Path, steps: int) -> float:
-    """CPU seconds of `steps` exchanges of the floor FMUs: the master's seven FMI calls a step, nothing else."""
+    """CPU seconds of `steps` exchanges of the floor FMUs: the master's FMI calls a recorded step (each
+    component's inputs set, its step, each of its output blocks read: Real and Integer), nothing else."""
     from orchestrator.registry import CONTROLLER, PLANT
     from orchestrator.cosim.instance import FmuInstance
     from orchestrator.studies.scenario import CONNECTIONS
@@ -70,16 +71,20 @@ def floor_loop(floor_dir: Path, steps: int) -> float:
         inputs = {name: fmu.block([fmu.variable(target.partition(".")[2]).valueReference
                                    for _, target in CONNECTIONS if target.startswith(name + ".")])
                   for name, fmu in fmus.items()}
-        controller, plant = fmus["controller"], fmus["plant"]
+        (controller, controller_outputs), (plant, plant_outputs) = ((fmus[name], blocks[name])
+                                                                    for name in ("controller", "plant"))
         state, tau = [0.0] * 4, [0.0, 0.0]
         start = CLOCK()
         for k in range(steps):
             t = k * step
             inputs["controller"].set(state)
             controller.do_step(t, step)
-            tau = blocks["controller"][0].get()[:2]
-            blocks["controller"][1].get()
+            tau = controller_outputs[0].get()[:2]
+            for block in controller_outputs[1:]:
+                block.fetch()
             inputs["plant"].set(tau)
             plant.do_step(t, step)
-            state = blocks["plant"][0].get()[:4]
+            state = plant_outputs[0].get()[:4]
+            for block in plant_outputs[1:]:
+                block.fetch()
         return CLOCK() - start

@@ -19,7 +19,6 @@ from orchestrator.bench.timing import CLOCK, STOP_TIME, stats, timed_cosim
 
 STEP = 0.01
 END_TO_END_TIMES = (20.0, 200.0)  # s
-STANDALONE_TARGET = 2.0  # `simulate` end to end through the standalone FMUs / the C floor, per step
 
 
 def _simulate_end_to_end(fmu_dir: Path, out: Path) -> float:
@@ -46,18 +45,16 @@ def _libcosim_wall(fmu_dir: Path, scratch: Path) -> float:
     return time.perf_counter() - start
 
 
-def bench_standalone(rounds: int = 5, scratch: Path | None = None) -> dict:
-    """The figures (module docstring) as a dict: per-step medians in us, their ratios to the floor, libcosim's
-    real-time factor; each with its rounds."""
+def bench_standalone(fmu_dir: Path, rounds: int = 5, scratch: Path | None = None) -> dict:
+    """The figures (module docstring) of the standalone FMUs in `fmu_dir` as a dict: per-step medians in us,
+    their ratios to the floor, libcosim's real-time factor; each with its rounds."""
     import numpy as np
 
-    from orchestrator.build import build_fmus
     from orchestrator.standalone.build import build_floor_fmus
 
     with tempfile.TemporaryDirectory(prefix="twolink_bench_standalone_") as own:
         scratch = Path(scratch or own)
-        fmu_dir = scratch / "standalone"
-        build_fmus(fmu_dir, standalone=True)
+        scratch.mkdir(parents=True, exist_ok=True)
         floor_dir = build_floor_fmus(scratch / "floor")
         steps = int(round(STOP_TIME / STEP))
         rounds_us: dict = {"loop": [], "simulate": [], "floor": []}

@@ -10,11 +10,13 @@ In one run, interleaved in rounds so that machine noise hits a figure and its fl
 - `twolink simulate` end to end (a fresh process writing its CSV or Parquet file): the marginal cost
   per step between a 20 s and a 200 s run, against the same floor; the share of writing the CSV in a
   200 s run;
-- start-up: `twolink simulate --stop-time 0.1` in a fresh process, beside `python -c pass` and
-  `python -c "import pandas"`.
+- start-up: `twolink simulate --stop-time 0.1` in a fresh process, beside `python -c pass` and the
+  imports it cannot do without (numpy, FMPy, pyarrow's CSV writer);
+- `twolink sweep` (24 points of 10 s, 1 and 2 local workers): its start-up, per-point set-up share and scaling;
+- the standalone FMUs (orchestrator.bench.standalone), with a C compiler.
 Times are the thread's CPU time (orchestrator.bench.timing), medians and p99 over every sample of every
 round; processes are timed by their CPU time (and start-up by wall time too). Targets:
-orchestrator.bench.targets. Other benchmarks (e.g. sweep throughput) register in EXTRA_BENCHMARKS:
+orchestrator.bench.targets. Other benchmarks (the sweep, the standalone FMUs) register in EXTRA_BENCHMARKS:
 name -> function(context) returning {"figures": {...}, "rows": [table rows]}; they run after these and
 land in the JSON.
 """
@@ -37,12 +39,13 @@ from orchestrator.bench.targets import met, verdicts
 from orchestrator.bench.timing import CLOCK, STOP_TIME, interleaved, stats, timed_cosim
 
 END_TO_END_TIMES = (20.0, 200.0)  # s: the marginal cost per step is their difference
+# `twolink simulate`'s start-up beside the interpreter's and the imports it cannot do without
+STARTUP_COMMANDS = ("twolink simulate --stop-time 0.1", "python -c pass", "python -c 'import numpy, fmpy, pyarrow.csv'")
 STATE = ("plant.q[1]", "plant.qd[1]", "plant.q[2]", "plant.qd[2]")
 VERSIONS = ("numpy", "pythonfmu", "fmpy", "cvxpy", "daqp", "pandas")
 
 # name -> function(ctx) -> {"figures": dict, "rows": list}
 EXTRA_BENCHMARKS: dict[str, Callable[[BenchContext], dict]] = {}
-SWEEP_TARGET = 1.7  # 2 local workers >= 1.7x the throughput of 1 on this 2-core machine
 
 SWEEP_SPEC = """stop_time = {stop_time}
 timeout = 300
@@ -58,12 +61,18 @@ class BenchContext:
 
     def __init__(self, scratch: Path, rounds: int, quick: bool):
         from orchestrator.build import build_fmus, compile_native_step
+        from orchestrator.standalone.build import StandaloneBuildError
 
         self.scratch, self.rounds, self.quick = scratch, rounds, quick
         self.fmu_dir = scratch / "fmus"
         build_fmus(self.fmu_dir)
         self.native_library = compile_native_step(scratch)
         self.floor_dir = build_floor_fmus(self.fmu_dir, scratch / "floor")
+        self.standalone_dir: Path | None = scratch / "standalone"
+        try:  # the C-only twins, for their own rows and `twolink simulate` through them
+            build_fmus(self.standalone_dir, standalone=True)
+        except StandaloneBuildError:
+            self.standalone_dir = None
 
 
 # ---------------------------------------------------------------- plant
@@ -177,18 +186,19 @@ def child_cpu(command: list, cwd: Path) -> tuple[float, float]:
             after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime)
 
 
-def simulate_command(ctx: BenchContext, stop_time: float, out: Path) -> list:
-    return [sys.executable, "-m", "orchestrator.cli", "simulate", "--fmu-dir", str(ctx.fmu_dir),
+def simulate_command(ctx: BenchContext, stop_time: float, out: Path, fmu_dir: Path | None = None) -> list:
+    return [sys.executable, "-m", "orchestrator.cli", "simulate", "--fmu-dir", str(fmu_dir or ctx.fmu_dir),
             "--stop-time", f"{stop_time:g}", "--out", str(out)]
 
 
 def write_share(ctx: BenchContext, stop_time: float) -> dict[str, float]:
-    """CPU seconds of a `stop_time` closed loop in this process (set-up and loop) and of writing its frame."""
+    """CPU seconds of a `stop_time` closed loop in this process (set-up and loop) and of writing its rows, as
+    `twolink simulate` does (from the master's table)."""
     from orchestrator.cosim.outputs import write_results
-    from orchestrator.studies.scenario import closed_loop_system, run_closed_loop
+    from orchestrator.studies.scenario import closed_loop_system, run_closed_loop_table
 
     start = CLOCK()
-    frame = run_closed_loop(closed_loop_system(ctx.fmu_dir, reference="square"), stop_time)
+    frame = run_closed_loop_table(closed_loop_system(ctx.fmu_dir, reference="square"), stop_time)
     figures = {"run_s": CLOCK() - start}
     for suffix in ("csv", "parquet"):
         start = CLOCK()
@@ -198,29 +208,35 @@ def write_share(ctx: BenchContext, stop_time: float) -> dict[str, float]:
 
 
 def bench_end_to_end(ctx: BenchContext) -> dict:
-    """`twolink simulate` as a user runs it: the marginal CPU cost per step of a longer run, by result format."""
+    """`twolink simulate` as a user runs it: the marginal CPU cost per step of a longer run, by result format,
+    through the pythonfmu FMUs (the targets) and, with a C compiler, through the standalone FMUs (CSV)."""
     import numpy as np
 
     short, long = (2.0, 20.0) if ctx.quick else END_TO_END_TIMES
     steps = int(round((long - short) / 0.01))
-    cpu: dict[tuple[str, float], list[float]] = {(suffix, t): [] for suffix in ("csv", "parquet")
-                                                 for t in (short, long)}
+    runs = {"csv": (ctx.fmu_dir, "csv"), "parquet": (ctx.fmu_dir, "parquet")}
+    if ctx.standalone_dir is not None:
+        runs["standalone_csv"] = (ctx.standalone_dir, "csv")
+    cpu: dict[tuple[str, float], list[float]] = {(name, t): [] for name in runs for t in (short, long)}
     floor: list[float] = []
     shares: list[dict[str, float]] = []
     for _ in range(ctx.rounds):
-        for suffix, t in cpu:
-            cpu[suffix, t].append(child_cpu(simulate_command(ctx, t, ctx.scratch / f"e2e.{suffix}"), ctx.scratch)[1])
+        for name, t in cpu:
+            fmu_dir, suffix = runs[name]
+            command = simulate_command(ctx, t, ctx.scratch / f"e2e.{suffix}", fmu_dir)
+            cpu[name, t].append(child_cpu(command, ctx.scratch)[1])
         floor.append(floor_loop(ctx.floor_dir, 1000) / 1000 * 1e6)
         shares.append(write_share(ctx, long))
     floor_us = float(np.median(floor))
     figures: dict[str, object] = {"floor_per_step_us": floor_us, "stop_times_s": [short, long]}
+    for name in runs:
+        per_step = (np.median(cpu[name, long]) - np.median(cpu[name, short])) / steps * 1e6
+        figures[name] = {"per_step_us": float(per_step), "ratio_floor": float(per_step / floor_us),
+                         "cpu_s": {f"{t:g}": cpu[name, t] for t in (short, long)}}
     for suffix in ("csv", "parquet"):
-        per_step = (np.median(cpu[suffix, long]) - np.median(cpu[suffix, short])) / steps * 1e6
         written = [share[f"{suffix}_s"] / (share["run_s"] + share[f"{suffix}_s"]) for share in shares]
-        figures[suffix] = {"per_step_us": float(per_step), "ratio_floor": float(per_step / floor_us),
-                           "cpu_s": {f"{t:g}": cpu[suffix, t] for t in (short, long)},
-                           "write_s": float(np.median([share[f"{suffix}_s"] for share in shares])),
-                           "write_share": float(np.median(written))}
+        figures[suffix].update(write_s=float(np.median([share[f"{suffix}_s"] for share in shares])),  # type: ignore[attr-defined]
+                               write_share=float(np.median(written)))
     return figures
 
 
@@ -229,9 +245,9 @@ def bench_end_to_end(ctx: BenchContext) -> dict:
 def bench_startup(ctx: BenchContext) -> dict:
     import numpy as np
 
-    commands = {"python -c pass": [sys.executable, "-c", "pass"],
-                "python -c 'import pandas'": [sys.executable, "-c", "import pandas"],
-                "twolink simulate --stop-time 0.1": simulate_command(ctx, 0.1, ctx.scratch / "startup.csv")}
+    commands = dict(zip(STARTUP_COMMANDS, (simulate_command(ctx, 0.1, ctx.scratch / "startup.csv"),
+                                           [sys.executable, "-c", "pass"],
+                                           [sys.executable, "-c", "import numpy, fmpy, pyarrow.csv"])))
     wall: dict[str, list[float]] = {name: [] for name in commands}
     cpu: dict[str, list[float]] = {name: [] for name in commands}
     for _ in range(ctx.rounds):
@@ -285,31 +301,52 @@ def sweep_throughput(fmu_dir: Path, scratch: Path, workers: int, points: int = 2
 
 
 def bench_sweep(ctx: BenchContext) -> dict:
-    points, stop_time = (8, 2.0) if ctx.quick else (48, 10.0)
-    runs = {workers: sweep_throughput(ctx.fmu_dir, ctx.scratch, workers, points, stop_time) for workers in (1, 2)}
-    ratio = runs[2]["points_per_s"] / runs[1]["points_per_s"]
-    figures = {"workers_1": runs[1], "workers_2": runs[2], "ratio_2_1": ratio}
-    row = ("sweep throughput, 2 / 1 local workers (points of {:g} s, runner start-up included)".format(stop_time),
-           f"{runs[2]['points_per_s']:.2f} / {runs[1]['points_per_s']:.2f} points/s; set-up per point "
-           f"{runs[1]['setup_median_ms']:.0f} ms",
-           f">= {SWEEP_TARGET}: {ratio:.2f}: {'met' if ratio >= SWEEP_TARGET else '**not met**'}")
-    return {"figures": figures, "rows": [row]}
+    """`twolink sweep` of 24 points of 10 s (the issue's), 1 and then 2 local workers a round: medians over the
+    rounds of the start-up, the per-point set-up share and the throughput ratio (whole command, as a user
+    sees it; and after the start-up, which two workers pay in parallel but cannot share)."""
+    import numpy as np
+
+    points, stop_time = (8, 2.0) if ctx.quick else (24, 10.0)
+    runs: dict[int, list[dict]] = {1: [], 2: []}
+    for _ in range(ctx.rounds):
+        for workers in runs:
+            runs[workers].append(sweep_throughput(ctx.fmu_dir, ctx.scratch, workers, points, stop_time))
+    after = [(one["wall_s"] - one["startup_s"]) / (two["wall_s"] - two["startup_s"]) for one, two in zip(runs[1], runs[2])]
+    figures = {"workers_1": runs[1], "workers_2": runs[2], "points": points, "stop_time_s": stop_time,
+               "ratio_2_1": float(np.median([two["points_per_s"] / one["points_per_s"]
+                                             for one, two in zip(runs[1], runs[2])])),
+               "ratio_2_1_after_startup": float(np.median(after)),
+               "startup_s": float(np.median([run["startup_s"] for run in runs[1] + runs[2]])),
+               "setup_share": float(np.median([run["setup_share"] for run in runs[1] + runs[2]])),
+               "setup_median_ms": float(np.median([run["setup_median_ms"] for run in runs[1] + runs[2]])),
+               "loop_median_ms": float(np.median([run["loop_median_ms"] for run in runs[1] + runs[2]]))}
+    verdict = verdicts({"sweep": figures})
+    one, two = (float(np.median([run["points_per_s"] for run in runs[w]])) for w in (1, 2))
+    rows = [(f"sweep start-up: command start to the first point running (wall, median of {2 * ctx.rounds})",
+             f"{figures['startup_s']:.2f} s", met(verdict["sweep_startup"])),
+            (f"sweep per-point set-up / loop ({stop_time:g} s points, wall)",
+             f"{figures['setup_median_ms']:.1f} / {figures['loop_median_ms']:.0f} ms", met(verdict["sweep_setup"])),
+            (f"sweep of {points} points of {stop_time:g} s, 2 / 1 local workers (whole command; after the start-up)",
+             f"{two:.2f} / {one:.2f} points/s; {figures['ratio_2_1_after_startup']:.2f}x after the start-up",
+             met(verdict["sweep_scaling"]))]
+    return {"figures": figures, "rows": rows}
 
 
 EXTRA_BENCHMARKS["sweep"] = bench_sweep
 
 
 def bench_standalone_fmus(ctx: BenchContext) -> dict:
-    from orchestrator.bench.standalone import STANDALONE_TARGET, bench_standalone
+    from orchestrator.bench.standalone import bench_standalone
 
-    figures = bench_standalone(ctx.rounds, ctx.scratch / "standalone")
-    ratio = figures["ratio_simulate_floor"]
+    if ctx.standalone_dir is None:
+        return {"figures": {"skipped": "no C compiler"}, "rows": []}
+    figures = bench_standalone(ctx.standalone_dir, ctx.rounds, ctx.scratch / "standalone-bench")
+    verdict = verdicts({"standalone": figures})["standalone"]
     rows = [("standalone FMUs: the paper scenario's loop / C floor (two do-nothing C FMUs, same glue), per step",
              f"{figures['loop']['per_step_us']:.1f} / {figures['floor']['per_step_us']:.1f} us",
              f"{figures['ratio_loop_floor']:.2f}"),
             ("standalone FMUs: `simulate` end to end with its CSV (the API, in-process; 200 s against 20 s) / C floor, per step",
-             f"{figures['simulate']['per_step_us']:.0f} / {figures['floor']['per_step_us']:.1f} us",
-             f"<= {STANDALONE_TARGET:g}: {ratio:.2f}: {'met' if ratio <= STANDALONE_TARGET else '**not met**'}"),
+             f"{figures['simulate']['per_step_us']:.0f} / {figures['floor']['per_step_us']:.1f} us", met(verdict)),
             ("standalone FMUs under libcosim (SSP, Jacobi), wall", f"{figures['libcosim']['real_time_factor']:.0f}x "
              "real time", "-")]
     return {"figures": figures, "rows": rows}
@@ -322,41 +359,43 @@ def table(figures: dict, targets: dict, extra_rows=()) -> str:
     """The README's speed table."""
     p, c, s, e, u = (figures[name] for name in ("plant", "controller", "cosim", "end_to_end", "startup"))
     f = s["fmu_step_time_us"]
-    simulate, python, pandas = (u[name] for name in ("twolink simulate --stop-time 0.1", "python -c pass",
-                                                     "python -c 'import pandas'"))
+    simulate, python, imports = (u[name] for name in STARTUP_COMMANDS)
     rows = [
         ("plant step (rk8, 10 ms: `Plant.step`, in-process), compiled / Python",
          f"{p['in_process']['compiled']['median_us']:.1f} / {p['in_process']['python']['median_us']:.1f} us",
-         f"<= 1/3: {met(targets['plant'])}"),
+         f"{met(targets['plant'])}"),
         ("controller step `ldp` (compiled, as in the FMU) / DAQP-direct floor (median)",
          f"{c['ldp']['median_us']:.1f} / {c['daqp']['median_us']:.1f} us (`ldp` in Python: "
-         f"{c['ldp_python']['median_us']:.1f} us)", f"<= 1.5: {met(targets['controller_median'])}"),
+         f"{c['ldp_python']['median_us']:.1f} us)", f"{met(targets['controller_median'])}"),
         ("controller step `ldp` (compiled) / DAQP-direct floor (p99)",
          f"{c['ldp']['p99_us']:.0f} / {c['daqp']['p99_us']:.0f} us (Python: {c['ldp_python']['p99_us']:.0f} us)",
-         f"<= 2: {met(targets['controller_p99'])}"),
+         f"{met(targets['controller_p99'])}"),
         ("controller step `cvxpy` (parametric fast path) / `ldp` in Python (median)",
          f"{c['cvxpy']['median_us']:.0f} us (p99 {c['cvxpy']['p99_us']:.0f}); {c['ratio_cvxpy_ldp_median']:.0f}x "
-         "the compiled `ldp`", f"<= 10: {met(targets['cvxpy'])}"),
+         "the compiled `ldp`", f"{met(targets['cvxpy'])}"),
         ("controller step inside the loop (the FMU's `step_time_us`, wall), `ldp` / `daqp` (median; p99)",
          f"{f['ldp']['median_us']:.1f} / {f['daqp']['median_us']:.1f} us; {f['ldp']['p99_us']:.0f} / "
          f"{f['daqp']['p99_us']:.0f} us", f"{f['ldp']['median_us'] / f['daqp']['median_us']:.2f}; "
          f"{f['ldp']['p99_us'] / f['daqp']['p99_us']:.2f}"),
         ("paper scenario's loop through both FMUs, `ldp`, per step / pythonfmu floor",
          f"{s['ldp']['per_step_us']:.0f} / {s['floor']['per_step_us']:.0f} us; "
-         f"{s['ldp']['real_time_factor']:.0f}x real time with set-up", f"<= 2.5: {met(targets['cosim'])}"),
+         f"{s['ldp']['real_time_factor']:.0f}x real time with set-up", f"{met(targets['cosim'])}"),
         ("same, `cvxpy`, per step / pythonfmu floor",
          f"{s['cvxpy']['per_step_us']:.0f} us ({s['ratio_cvxpy_floor']:.1f}x the floor)", "-"),
         (f"`twolink simulate --out r.csv` end to end, per step ({e['stop_times_s'][1]:g} s against "
          f"{e['stop_times_s'][0]:g} s, CPU) / pythonfmu floor",
-         f"{e['csv']['per_step_us']:.0f} / {e['floor_per_step_us']:.0f} us", f"<= 1.5: {met(targets['simulate_csv'])}"),
+         f"{e['csv']['per_step_us']:.0f} / {e['floor_per_step_us']:.0f} us", f"{met(targets['simulate_csv'])}"),
         ("same, `--out r.parquet`", f"{e['parquet']['per_step_us']:.0f} / {e['floor_per_step_us']:.0f} us",
-         f"<= 1.3: {met(targets['simulate_parquet'])}"),
+         f"{met(targets['simulate_parquet'])}"),
+        *([("same, `--out r.csv`, through the standalone FMUs (`twolink build --standalone`) / the same pythonfmu floor",
+            f"{e['standalone_csv']['per_step_us']:.0f} / {e['floor_per_step_us']:.0f} us",
+            f"{e['standalone_csv']['ratio_floor']:.2f} (no target)")] if "standalone_csv" in e else []),
         (f"writing the result of a {e['stop_times_s'][1]:g} s run / the run (CPU), CSV; Parquet",
          f"{e['csv']['write_s']:.2f} s; {e['parquet']['write_s']:.2f} s",
-         f"<= 0.10: {met(targets['csv_write'])}; {e['parquet']['write_share']:.2f}"),
-        ("start-up: `twolink simulate --stop-time 0.1` / `python -c pass` / `python -c 'import pandas'`",
-         f"{simulate['median_s']:.2f} / {python['median_s']:.2f} / {pandas['median_s']:.2f} s wall "
-         f"({simulate['cpu_s']:.2f} / {python['cpu_s']:.2f} / {pandas['cpu_s']:.2f} s CPU)", "-"),
+         f"{met(targets['csv_write'])}; {e['parquet']['write_share']:.2f}"),
+        ("start-up: " + " / ".join(f"`{name}`" for name in STARTUP_COMMANDS),
+         f"{simulate['median_s']:.2f} / {python['median_s']:.2f} / {imports['median_s']:.2f} s wall "
+         f"({simulate['cpu_s']:.2f} / {python['cpu_s']:.2f} / {imports['cpu_s']:.2f} s CPU)", "-"),
     ] + list(extra_rows)
     lines = ["| what | figure | target (ratio in the same run) |", "| --- | --- | --- |"]
     lines += [f"| {a} | {b} | {t} |" for a, b, t in rows]
