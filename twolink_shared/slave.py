@@ -89,6 +89,7 @@ FREED_STATE = "a state the host freed (fmi2FreeFMUstate) was passed"
 
 UARRAY = "scipy._lib._uarray._uarray"  # scipy's dispatch module, imported by scipy.fft
 _PINNED: set = set()  # ids of the uarray functions given a reference never released
+_SCANNED_AT = [0]  # len(sys.modules) at the last scan for them: they are made when scipy's modules are imported
 
 
 def pin_uarray_functions() -> None:
@@ -99,10 +100,14 @@ def pin_uarray_functions() -> None:
     exit (Py_FinalizeEx on its worker thread, the library unloading), uarray frees its functions twice
     (`Function::clear`): the host segfaulted at exit in most runs. Pinned, they are never freed by the
     interpreter (the process's end frees their memory): 28 small objects, a leak by design.
+
+    The scan of every object costs about 1 ms per 1,500 objects (50 ms in a process holding cvxpy), paid by
+    every new instance at its first step until this was gated: it runs again only after new imports.
     """
     uarray = sys.modules.get(UARRAY)
-    if uarray is None:
+    if uarray is None or len(sys.modules) == _SCANNED_AT[0]:
         return
+    _SCANNED_AT[0] = len(sys.modules)
     for obj in gc.get_objects():
         if type(obj) is uarray._Function and id(obj) not in _PINNED:
             ctypes.pythonapi.Py_IncRef(ctypes.py_object(obj))

@@ -60,3 +60,25 @@ def test_a_restored_state_s_dicts_are_read_not_the_ones_they_replaced(slave):
     assert slave.get_real(outputs) == [9.0, 0.0]
     slave._set_fmu_state(saved)
     assert slave.get_real(inputs) == [0.1, 0.2] and slave.get_real(outputs) == [0.0, 0.0]
+
+
+def test_the_uarray_scan_runs_again_only_after_new_imports(monkeypatch):
+    """Every object is scanned (50 ms in a process holding cvxpy): once, and again only when modules came in."""
+    import gc
+    import sys
+    import types
+
+    import scipy.fft  # noqa: F401 (scipy's uarray functions)
+    from twolink_shared import slave as shared
+
+    scans, objects = [], gc.get_objects
+    monkeypatch.setattr(gc, "get_objects", lambda: scans.append(1) or objects())
+    monkeypatch.setattr(shared, "_SCANNED_AT", [0])
+    shared.pin_uarray_functions()
+    shared.pin_uarray_functions()
+    assert len(scans) == 1
+    functions = [o for o in objects() if type(o) is sys.modules[shared.UARRAY]._Function]
+    assert functions and all(id(f) in shared._PINNED for f in functions)
+    monkeypatch.setitem(sys.modules, "twolink_test_new_module", types.ModuleType("twolink_test_new_module"))
+    shared.pin_uarray_functions()
+    assert len(scans) == 2
