@@ -1,6 +1,6 @@
 """Sweep throughput: the same points with 1 and 2 local workers, and the per-point overhead.
 
-Target: 2 workers >= 1.7x the throughput of 1 on this 2-core machine. Reported:
+Target (issue 20): 2 workers >= 1.8x the throughput of 1 on this 2-core machine. Reported:
 - throughput, points/s, over the whole run (runner start-up included) and in steady state (from
   the first finished point to the last);
 - runner start-up (interpreter, imports, first FMU load), s;
@@ -35,7 +35,7 @@ def main():
             print(f"{workers} worker(s): {run['points']} points of {args.stop_time:g} s in {run['wall_s']:.1f} s: "
                   f"{rates[workers]:.2f} points/s; per point: set-up median {run['setup_median_ms']:.1f} ms, "
                   f"wall median {run['point_wall_median_ms']:.0f} ms")
-        print(f"2 workers / 1 worker: {rates[2] / rates[1]:.2f}x (target >= 1.7x)")
+        print(f"2 workers / 1 worker: {rates[2] / rates[1]:.2f}x (target >= 1.8x)")
 
         request = {"controller": {}, "plant": {}, "master": "gauss-seidel", "stop_time": 0.01}
         for label, base in (("tmpfs /dev/shm", "/dev/shm"), ("disk", tmp)):

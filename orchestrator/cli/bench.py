@@ -10,6 +10,7 @@ from orchestrator.cli.options import whole_number
 
 def cmd_bench(args) -> int:
     from orchestrator.bench.suite import run_bench
+    from orchestrator.bench.targets import line
     from orchestrator.cosim.outputs import atomic_output, checked_output
 
     if args.json:
@@ -18,8 +19,8 @@ def cmd_bench(args) -> int:
     env = report["environment"]
     print(f"{env['cpu_count']} CPUs, load {env['load_average']}, Python {env['python']}, {args.rounds} rounds")
     print(report["table"])
-    for name, t in report["targets"].items():
-        print(f"target {t['what']}: {t['value']:.2f} {'met' if t['met'] else 'NOT met'}")
+    for verdict in report["targets"].values():
+        print(line(verdict))
     if args.json:
         with atomic_output(Path(args.json), args.written) as tmp:
             tmp.write_text(json.dumps(report, indent=1))
