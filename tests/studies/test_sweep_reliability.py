@@ -263,3 +263,19 @@ def test_plot_sweep_on_bad_columns_or_a_foreign_table_is_one_line(tmp_path):
     (foreign / "results.csv").write_text("a,b\n1,2\n")
     assert_one_line(twolink("plot-sweep", str(foreign), "--x", "a", "--y", "b", "--metric", "iae"),
                     "not a sweep's result table (no column 'point')")
+
+
+@pytest.mark.parametrize("given, expected", [(None, "1"), ("3", "3")])
+def test_a_runner_has_one_blas_thread_unless_the_user_chose(fmu_dir, monkeypatch, given, expected):
+    """OpenBLAS's pool spins at numpy's import (0.1 s of CPU a runner, taken from the other runners)."""
+    if given is None:
+        monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
+    else:
+        monkeypatch.setenv("OPENBLAS_NUM_THREADS", given)
+    runner = driver.Runner(fmu_dir)
+    runner.launch()
+    try:
+        environ = Path(f"/proc/{runner.process.pid}/environ").read_bytes().split(b"\0")
+        assert f"OPENBLAS_NUM_THREADS={expected}".encode() in environ
+    finally:
+        runner.stop()

@@ -90,7 +90,9 @@ class Runner:
     def launch(self):
         """Starts the runner process without waiting for it: it imports and loads the FMUs meanwhile."""
         self.tmpdir = runner_tmpdir(self.scratch_base)
-        env = {**os.environ, "TMPDIR": self.tmpdir}
+        # One BLAS thread unless the user chose: a runner computes one point at a time, one a core, and
+        # OpenBLAS's own pool costs 0.1 s of CPU at numpy's import (its threads spin), taken from the others.
+        env = {"OPENBLAS_NUM_THREADS": "1", **os.environ, "TMPDIR": self.tmpdir}
         self.process = subprocess.Popen([sys.executable, "-m", "orchestrator.studies.sweep.worker", str(self.fmu_dir)],
                                         stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self.stderr,
                                         env=env, start_new_session=True)
