@@ -40,10 +40,11 @@ def previous_comparison(out: Path) -> Path:
     return out
 
 
-def twolink(*args, cwd=None, timeout=600):
-    """The `twolink` command in a subprocess (a fresh interpreter, as a user runs it)."""
+def twolink(*args, cwd=None, timeout=600, env=None):
+    """The `twolink` command in a subprocess (a fresh interpreter, as a user runs it); `env`: its environment
+    (default: this process's)."""
     return subprocess.run([sys.executable, "-m", "orchestrator.cli", *args], capture_output=True,
-                          text=True, cwd=cwd, timeout=timeout)
+                          text=True, cwd=cwd, timeout=timeout, env=env)
 
 
 class HostedFmu:

@@ -136,7 +136,6 @@ class DeclaredSlave(Fmi2Slave):
         self.initialization_error: str | None = "exitInitializationMode was not called"
         self.state_error: str | None = None  # a failed fmi2SetFMUstate: steps are refused until one succeeds
         self.last_step_refused = False
-        self._uarray_pinned = False  # pin_uarray_functions ran after scipy's uarray was imported
 
     def declare(self, var: Variable, causality: str, getter=None, setter=None, item: str | None = None):
         """Register `var` as 'input', 'output' or 'parameter' (fixed) of the FMU; set it to its configured value.
@@ -307,9 +306,7 @@ class DeclaredSlave(Fmi2Slave):
             self.last_step_refused = not self.step(current_time, step_size)
         except Exception as error:  # the host must never lose the instance to a Python error
             self.log_error(f"t = {current_time:g} s: step refused, state kept: {error}")
-        if not self._uarray_pinned and UARRAY in sys.modules:  # scipy arrives at the first step (dop853)
-            pin_uarray_functions()
-            self._uarray_pinned = True
+        pin_uarray_functions()  # scipy arrives at the first step (dop853); a no-op until more modules come
         return not self.last_step_refused
 
     # FMU state (fmi2GetFMUstate, fmi2SetFMUstate, fmi2(De)SerializeFMUstate). pythonfmu calls these four and

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from helpers import twolink
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -27,11 +28,6 @@ def no_pandas(tmp_path):
     return {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in paths if p)}
 
 
-def run(args, env, cwd):
-    return subprocess.run([sys.executable, "-m", "orchestrator.cli", *args], capture_output=True, text=True,
-                          env=env, cwd=cwd, timeout=300)
-
-
 def test_the_stand_in_ends_a_process_that_imports_pandas(no_pandas, tmp_path):
     done = subprocess.run([sys.executable, "-c", "import pyarrow; pyarrow.array([1.0])"], capture_output=True,
                           text=True, env=no_pandas, cwd=tmp_path)
@@ -41,16 +37,16 @@ def test_the_stand_in_ends_a_process_that_imports_pandas(no_pandas, tmp_path):
 @pytest.mark.parametrize("suffix", ["csv", "parquet"])
 def test_simulate_writes_its_file_without_pandas(fmu_dir, no_pandas, tmp_path, suffix):
     out = tmp_path / f"r.{suffix}"
-    done = run(["simulate", "--fmu-dir", str(fmu_dir), "--stop-time", "0.5", "--out", str(out),
-                "--metrics", str(tmp_path / "m.json")], no_pandas, tmp_path)
+    done = twolink("simulate", "--fmu-dir", str(fmu_dir), "--stop-time", "0.5", "--out", str(out),
+                   "--metrics", str(tmp_path / "m.json"), env=no_pandas, cwd=tmp_path)
     assert done.returncode == 0, done.stderr
     frame = pd.read_csv(out) if suffix == "csv" else pd.read_parquet(out)
     assert len(frame) == 51 and frame.columns[0] == "time" and (tmp_path / "m.json").is_file()
 
 
 def test_a_sweep_and_its_runners_run_without_pandas(fmu_dir, no_pandas, tmp_path):
-    done = run(["sweep", str(ROOT / "examples" / "sweep-small.toml"), "--out", str(tmp_path / "s"),
-                "--fmu-dir", str(fmu_dir), "--workers", "2"], no_pandas, tmp_path)
+    done = twolink("sweep", str(ROOT / "examples" / "sweep-small.toml"), "--out", str(tmp_path / "s"),
+                   "--fmu-dir", str(fmu_dir), "--workers", "2", env=no_pandas, cwd=tmp_path)
     assert done.returncode == 0, done.stderr + (tmp_path / "s" / "runners.log").read_text()
     table = pd.read_csv(tmp_path / "s" / "results.csv", dtype={"point": str, "status": str, "worker": str})
     assert len(table) == 8 and (table["status"] == "ok").all()

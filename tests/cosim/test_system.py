@@ -227,24 +227,23 @@ def test_cli_export_ssp_writes_the_system_of_a_json_file(fmu_dir, tmp_path):
     assert result.returncode == 2 and "master 'gauss-seidel': SSP tools step Jacobi" in result.stderr
 
 
-
-def test_cli_an_input_set_as_a_parameter_is_refused_before_the_run(fmu_dir, tmp_path):
+def simulate_with_controller_parameter(fmu_dir, tmp_path, name: str, value):
+    """`twolink simulate --system` of the closed loop whose controller has `name` = `value` in its parameters."""
     data = json.loads(closed_loop_system(fmu_dir).to_json())
-    next(c for c in data["components"] if c["name"] == "controller")["parameters"]["q[1]"] = 0.0
+    next(c for c in data["components"] if c["name"] == "controller")["parameters"][name] = value
     path = tmp_path / "loop.json"
     path.write_text(json.dumps(data))
-    result = twolink("simulate", "--system", str(path), "--stop-time", "0.2", "--out", str(tmp_path / "x.csv"),
-                     cwd=tmp_path)
+    return twolink("simulate", "--system", str(path), "--stop-time", "0.2", "--out", str(tmp_path / "x.csv"),
+                   cwd=tmp_path)
+
+
+def test_cli_an_input_set_as_a_parameter_is_refused_before_the_run(fmu_dir, tmp_path):
+    result = simulate_with_controller_parameter(fmu_dir, tmp_path, "q[1]", 0.0)
     assert result.returncode == 2 and "controller.q[1] = 0.0: q[1] is an input set by the connection from plant.q[1]" \
         in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1 and not (tmp_path / "x.csv").exists()
 
 
 def test_cli_an_unconnected_input_is_a_constant_and_the_metrics_follow(fmu_dir, tmp_path):
-    data = json.loads(closed_loop_system(fmu_dir).to_json())
-    next(c for c in data["components"] if c["name"] == "controller")["parameters"]["r[1]"] = 0.25
-    path = tmp_path / "loop.json"
-    path.write_text(json.dumps(data))
-    result = twolink("simulate", "--system", str(path), "--stop-time", "0.2", "--out", str(tmp_path / "x.csv"),
-                     cwd=tmp_path)
+    result = simulate_with_controller_parameter(fmu_dir, tmp_path, "r[1]", 0.25)
     assert result.returncode == 0 and "IAE q1, q2" in result.stdout, result.stderr

@@ -94,9 +94,8 @@ def test_host_that_does_not_finalize_python_gets_every_result(fmu_dir, host_bina
     host that does (which exits 0). Its exit status at the very end is pythonfmu's: see the valgrind test below."""
     hosted = HostedFmu(fmu_dir / fmu, tmp_path / "extracted", host_binary)
     output = ["tau[1]" if fmu == CONTROLLER.fmu else "q[1]"]
-    finalized = subprocess.run(hosted.command(10, output, options), env=host_environment(), capture_output=True,
-                               text=True, timeout=60)
-    assert finalized.returncode == 0 and len(finalized.stdout.splitlines()) == 12, finalized.stderr
+    finalized, rows = hosted.run(10, output, options)
+    assert finalized.returncode == 0 and len(rows) == 11, finalized.stderr
     command = hosted.command(10, output, options, finalize=False)
     for _ in range(runs // 2):  # two at a time (2 cores)
         pair = [subprocess.Popen(command, env=host_environment(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
