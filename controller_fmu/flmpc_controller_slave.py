@@ -24,8 +24,8 @@ MAX_SAMPLES = 2 ** 53  # next_sample: beyond, k Ts is no longer exact in a float
 JOINT_OUTPUTS = tuple((name, f"{name}[1]", f"{name}[2]") for name in ("tau", "tau_mpc", "v", "v_lb", "v_ub"))
 
 
-def _joint_variables(prefix, unit, text):
-    return [Variable(f"{prefix}[{i}]", 0.0, unit, text.format(i=i)) for i in (1, 2)]
+def _joint_variables(prefix, unit, caption):
+    return [Variable(f"{prefix}[{i}]", 0.0, unit, caption.format(i=i)) for i in (1, 2)]
 
 
 class FLMPCController(DeclaredSlave):
@@ -46,21 +46,21 @@ class FLMPCController(DeclaredSlave):
         self.declare_settings(ControllerSettings)
         self.declare_settings(ReferenceSettings)
         self.inputs = {}
-        for name, unit, text in (("q", "rad", "Measured angle of link {i}"),
+        for name, unit, caption in (("q", "rad", "Measured angle of link {i}"),
                                  ("qd", "rad/s", "Measured angular velocity of link {i}"),
                                  ("r", "rad", "Reference for the angle of link {i} (reference = input)")):
-            for var in _joint_variables(name, unit, text):
+            for var in _joint_variables(name, unit, caption):
                 self.inputs[var.name] = var.start
                 self.declare(var, "input", item="inputs")
         self.outputs = {}
-        for name, unit, text in (
+        for name, unit, caption in (
                 ("tau", "N.m", "Torque sent to joint {i}, always within the limits"),
                 ("tau_mpc", "N.m", "Torque the MPC asked for at joint {i}, before the final saturation"),
                 ("v", "rad/s2", "First move v of the linearized model, joint {i}"),
                 ("v_lb", "rad/s2", "Lower bound in force on the first move, joint {i} (exact: the polytope's bounding box)"),
                 ("v_ub", "rad/s2", "Upper bound in force on the first move, joint {i} (exact: the polytope's bounding box)"),
                 ("r_used", "rad", "Reference r(k) the controller used at the last sample, joint {i}")):
-            for var in _joint_variables(name, unit, text):
+            for var in _joint_variables(name, unit, caption):
                 self._declare_output(var)
         self._declare_output(Variable("status", 0, None, "0 ok, 1 infeasible: constraints of the last move(s) "
                                       "dropped, 2 fallback: the QP failed, safe torque sent, 3 bad input "

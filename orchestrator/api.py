@@ -15,8 +15,8 @@ command writes them), and the metrics of ``twolink simulate`` as a dict.
 from __future__ import annotations
 
 import ctypes
-from pathlib import Path
 import functools
+from pathlib import Path
 from typing import TYPE_CHECKING, Any, Mapping
 
 from orchestrator.build import build_fmus as _build_fmus

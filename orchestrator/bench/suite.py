@@ -87,12 +87,12 @@ def bench_plant(ctx: BenchContext) -> dict:
         torques = itertools.cycle([(150.0 * math.sin(0.01 * k), -80.0 * math.cos(0.013 * k)) for k in range(1000)])
         return lambda: plant.step(*next(torques), 0.01), plant.integrator.native
 
-    (python, _), (compiled, native) = stepper(False), stepper(True)
+    (python, _), (compiled, available) = stepper(False), stepper(True)
     repeats = 4000 if ctx.quick else 20000
     hot = {name: stats(times) for name, times in interleaved({"python": python, "compiled": compiled}, repeats,
                                                               ctx.rounds).items()}
     ratio = hot["compiled"]["median_us"] / hot["python"]["median_us"]
-    return {"in_process": {**hot, "ratio_compiled_python": ratio}, "compiled_available": native}
+    return {"in_process": {**hot, "ratio_compiled_python": ratio}, "compiled_available": available}
 
 
 # ---------------------------------------------------------------- controller

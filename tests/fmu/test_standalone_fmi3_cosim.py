@@ -18,7 +18,6 @@ from helpers import twolink
 from orchestrator.registry import CONTROLLER, PLANT
 from orchestrator.cosim.files import checked_fmu
 from orchestrator.cosim.fmi3 import Fmu3Instance, open_instance
-from orchestrator.cosim.master import System
 from orchestrator.errors import FmuStepRefused, UserError
 from orchestrator.ssp.writer import write_ssp
 from orchestrator.studies.scenario import closed_loop_system, run_closed_loop
