@@ -1,4 +1,4 @@
-"""The controller's compiled step (controller_fmu/step_native.c), called through ctypes.
+"""The controller's compiled step (native/step_native.c), called through ctypes.
 
 `twolink build` compiles step_native.c into the library of plant_fmu/native.py, beside the plant's
 Runge-Kutta step, and bundles it into both FMUs. The compiled step covers the `ldp` solver with

@@ -17,7 +17,7 @@ from plant_fmu import native
 
 ROOT = Path(__file__).resolve().parent.parent
 # The compiled steps, one library (plant_fmu/native.py, controller_fmu/native.py).
-NATIVE_SOURCES = (ROOT / "plant_fmu" / "rk_native.c", ROOT / "controller_fmu" / "step_native.c")
+NATIVE_SOURCES = (ROOT / "native" / "rk_native.c", ROOT / "native" / "step_native.c")
 # No -ffast-math, no fused multiply-add: the compiled steps must give the Python steps' bits.
 C_FLAGS = ("-O2", "-shared", "-fPIC", "-ffp-contract=off", "-fno-fast-math")
 

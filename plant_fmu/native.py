@@ -1,7 +1,7 @@
-"""The compiled fixed-step Runge-Kutta step (plant_fmu/rk_native.c), called through ctypes, and the
+"""The compiled fixed-step Runge-Kutta step (native/rk_native.c), called through ctypes, and the
 project's compiled library, which holds the controller's step too (controller_fmu/native.py).
 
-`twolink build` compiles rk_native.c and controller_fmu/step_native.c with the system compiler
+`twolink build` compiles rk_native.c and native/step_native.c with the system compiler
 (orchestrator/build.py) into one library and bundles it into both FMUs' resources, beside the
 plant_fmu package (`candidates`). The library is optional: without it (no compiler at build
 time, another platform, a checkout that was never built, or TWOLINK_NATIVE=0) `library()` is

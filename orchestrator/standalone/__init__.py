@@ -1,12 +1,14 @@
 """The standalone FMUs (`twolink build --standalone [--fmi-version 3]`): the plant and the controller as FMI 2.0
 (or 3.0) co-simulation FMUs whose binaries are C only.
 
+The C lives in the project's C tree, `native/`; this package is its Python build.
+
 - `build.py` (the one Python module): generates each FMU's modelDescription.xml and C header (generated.h) from
   the pythonfmu slaves' declared variables and builds the binaries (linux64; win64 with mingw-w64).
 - The model layers, no FMI in them, behind model.h: plant_model.c and controller_model.c (around the compiled
-  steps plant_fmu/rk_native.c and controller_fmu/step_native.c, through arm.c), mpc_setup.c (the controller's
-  matrices), checks.c (the declared parameter rules and Python's messages), clock.c; floor_model.c (the
-  benchmark's do-nothing twin).
+  steps rk_native.c and step_native.c, through arm.c), mpc_setup.c (the controller's
+  matrices), checks.c (the declared parameter rules and Python's messages), clock.c; the bench's do-nothing twin is
+  orchestrator/bench/floor_model.c.
 - configuration.c: a configured copy's defaults (resources/twolink_configuration.json of the SSP writer's copies),
   for any glue.
 - The FMI 2.0 glue: fmi2_glue.c, one file for both models. The FMI 3.0 glue: fmi3_glue.c, a translation of the

@@ -37,10 +37,11 @@ from plant_fmu.integrators import FIXED_STEP_METHODS
 from plant_fmu.model import ArmParameters
 from plant_fmu.plant import PlantSettings
 
-SOURCE_DIR = Path(__file__).resolve().parent
-ROOT = SOURCE_DIR.parent.parent
+ROOT = Path(__file__).resolve().parent.parent.parent
+SOURCE_DIR = ROOT / "native"  # the project's C tree
+FLOOR_SOURCE = ROOT / "orchestrator" / "bench" / "floor_model.c"  # the bench's do-nothing model layer
 FMI_HEADERS_PACKAGE = "fmpy"  # ships the FMI 2.0 and 3.0 headers in fmpy/c-code
-GENERATION_TOOL = "twolink-flmpc standalone (C, FMI 2.0 glue of orchestrator/standalone)"
+GENERATION_TOOL = "twolink-flmpc standalone (C, FMI 2.0 glue of native/)"
 MAX_N2 = 500  # the standalone controller's arrays are sized for N2 <= MAX_N2 (unless the declarations say less)
 STRING_SIZE = 256  # bytes of a String variable's buffer, the terminating NUL included
 C_FLAGS = ("-O2", "-shared", "-ffp-contract=off", "-fno-fast-math", "-fvisibility=hidden", "-Wall", "-Wextra")
@@ -91,7 +92,7 @@ class StandaloneModel:
 
     file_name: str
     settings: tuple  # the declared settings classes whose parameters the FMU has, in the slave's order
-    sources: tuple  # C files beside this module (the glue is added)
+    sources: tuple  # C files of native/ (or paths elsewhere; the glue is added)
 
     def slave(self):
         if self.settings[0] is ArmParameters:
@@ -423,8 +424,7 @@ def fmi_headers() -> Path:
 
 
 def _compile(compiler: list[str], generated: Path, sources: list[Path], target: Path, extra=()) -> None:
-    includes = [f"-I{generated}", f"-I{SOURCE_DIR}", f"-I{fmi_headers()}", f"-I{ROOT / 'plant_fmu'}",
-                f"-I{ROOT / 'controller_fmu'}"]
+    includes = [f"-I{generated}", f"-I{SOURCE_DIR}", f"-I{fmi_headers()}"]
     command = [*compiler, *C_FLAGS, *extra, *includes, "-o", str(target), *map(str, sources), "-lm"]
     result = subprocess.run(command, capture_output=True, text=True)
     if result.returncode != 0:
@@ -454,7 +454,7 @@ def _binaries(windows: bool, notes: list[str]) -> dict:
 def _guid(root: Element, sources: list) -> str:
     """A GUID from the description and every C source: the same build gives the same GUID."""
     digest = hashlib.sha256(tostring(root))
-    for path in sources + [ROOT / "plant_fmu" / "rk_native.c", ROOT / "controller_fmu" / "step_native.c"]:
+    for path in sources + [SOURCE_DIR / "rk_native.c", SOURCE_DIR / "step_native.c"]:
         digest.update(path.read_bytes())
     return "{" + str(uuid.UUID(bytes=digest.digest()[:16], version=4)) + "}"
 
@@ -518,6 +518,6 @@ def build_floor_fmus(out_dir: Path) -> Path:
     """Two do-nothing C FMUs (floor_model.c) with the standalone FMUs' variables, linux64 only: the bench's floor."""
     out_dir.mkdir(parents=True, exist_ok=True)
     for model in MODELS:
-        floor = dataclasses.replace(model, sources=("floor_model.c", "checks.c", "configuration.c"))
+        floor = dataclasses.replace(model, sources=(FLOOR_SOURCE, "checks.c", "configuration.c"))
         build_model(floor, out_dir, [], windows=False)
     return out_dir

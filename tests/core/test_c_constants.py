@@ -1,7 +1,7 @@
 """The C steps' tolerances, limits and codes are the Python constants they transcribe.
 
-Each `#define NAME VALUE /* module.NAME */` of controller_fmu/step_native.c and plant_fmu/rk_native.c names the
-Python constant it mirrors (module of the C file's package); a #define of a plain number must name one. The enums
+Each `#define NAME VALUE /* module.NAME */` of native/step_native.c and native/rk_native.c names the
+Python constant it mirrors (a module of the Python package the C follows); a #define of a plain number must name one. The enums
 of techniques, mappings, reference kinds and failures are controller_fmu/native.py's codes and
 core.COMPILED_FAILURES.
 """
@@ -15,7 +15,8 @@ from controller_fmu import core
 from controller_fmu import native as controller_native
 
 ROOT = Path(__file__).parents[2]
-C_FILES = ("controller_fmu/step_native.c", "plant_fmu/rk_native.c")
+# Each C file of native/ and the Python package whose modules its comments name.
+C_FILES = {"native/step_native.c": "controller_fmu", "native/rk_native.c": "plant_fmu"}
 DEFINE = re.compile(r"^#define\s+(\w+)\s+(.+?)\s*(?:/\*\s*(?:(\w+)\.(\w+))?.*?\*/)?\s*$", re.MULTILINE)
 NUMBER = re.compile(r"^[\d\s.eE+\-*/()]+$")  # a value without other macros
 ENUM = re.compile(r"enum\s+(\w+)\s*\{([^}]*)\}")
@@ -53,11 +54,11 @@ def enums(text: str) -> dict[str, dict[str, int]]:
 def test_every_define_is_its_python_constant(path):
     text = (ROOT / path).read_text()
     assert DEFINE.findall(text)
-    assert define_mismatches(text, Path(path).parent.name) == []
+    assert define_mismatches(text, C_FILES[path]) == []
 
 
 def test_a_planted_mismatch_is_found():
-    text = (ROOT / C_FILES[0]).read_text().replace("#define FEASIBILITY_TOL 1e-9", "#define FEASIBILITY_TOL 1e-8")
+    text = (ROOT / "native/step_native.c").read_text().replace("#define FEASIBILITY_TOL 1e-9", "#define FEASIBILITY_TOL 1e-8")
     assert define_mismatches(text, "controller_fmu") == [
         "#define FEASIBILITY_TOL 1e-8: controller_fmu.qp.FEASIBILITY_TOL is 1e-09"]
     unnamed = "#define MAX_TERMS 128\n"
@@ -66,7 +67,7 @@ def test_a_planted_mismatch_is_found():
 
 
 def test_the_enums_are_the_python_codes():
-    found = enums((ROOT / C_FILES[0]).read_text())
+    found = enums((ROOT / "native/step_native.c").read_text())
     for enum, codes in (("technique", controller_native.TECHNIQUE_CODES), ("mapping", controller_native.MAPPING_CODES),
                         ("reference_kind", controller_native.REFERENCE_CODES)):
         assert {member.lower(): value for member, value in found[enum].items()} == codes, enum

@@ -1,4 +1,4 @@
-"""The controller's compiled step (controller_fmu/step_native.c) against the pure-Python step, the reference.
+"""The controller's compiled step (native/step_native.c) against the pure-Python step, the reference.
 
 How far apart the two may be (Bound). They do the same floating-point operations in the same order, except the
 products numpy hands to BLAS (v0 = [K, -K F] [r; z], W A^T, A W A^T) and the libm functions: BLAS sums in

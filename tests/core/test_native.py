@@ -1,4 +1,4 @@
-"""The plant's compiled Runge-Kutta step (plant_fmu/rk_native.c) against the pure-Python step, the reference."""
+"""The plant's compiled Runge-Kutta step (native/rk_native.c) against the pure-Python step, the reference."""
 import math
 import subprocess
 import sys

@@ -136,7 +136,7 @@ def test_invalid_parameters_show_in_the_status_output(fmu_dir):
 TUNINGS = (dict(), dict(lambda_=1e-9), dict(lambda_=10.0), dict(N1=1, N2=2, Nu=1), dict(N2=60, Nu=10),
            dict(Ts=0.001), dict(Ts=0.1), dict(tau_min=(-1.0, -0.5), tau_max=(1.0, 0.5)),
            dict(delay_compensation=True))
-SOLVERS = ("ldp", "ldp compiled", "daqp", "cvxpy")  # ldp compiled: controller_fmu/step_native.c, as the FMU runs
+SOLVERS = ("ldp", "ldp compiled", "daqp", "cvxpy")  # ldp compiled: native/step_native.c, as the FMU runs
 
 
 @functools.lru_cache(maxsize=None)

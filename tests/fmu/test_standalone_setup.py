@@ -1,4 +1,4 @@
-"""The standalone controller's setup in C (orchestrator/standalone/mpc_setup.c) against the Python's numpy one.
+"""The standalone controller's setup in C (native/mpc_setup.c) against the Python's numpy one.
 
 The gain [K, -K F] of the unconstrained minimum (FlMpcController.__init__, K = pinv(Gamma)) and the LDP's metric
 W = (Gamma^T Gamma)^-1 (qp.LdpSolver, by SVD) agree within what the conditioning allows: the C factorizes
