@@ -1,3 +1,4 @@
+import inspect
 import os
 import shutil
 import subprocess
@@ -115,15 +116,28 @@ def compiler():
 
 
 # Markers (declared in pyproject.toml, --strict-markers) from what a test needs, so that subsets are chosen by
-# marker (`-m "not fmu"`, mutmut's selection in setup.cfg) rather than by lists of files.
-FIXTURE_MARKERS = {"fmu_dir": "fmu", "standalone_dir": "fmu", "standalone3_dir": "fmu", "lib": "compiled",
-                   "library_or_none": "compiled", "compiler": "compiled"}
+# marker (`-m "not fmu"`, mutmut's selection in setup.cfg, .ci/run's `-m tools`) rather than by lists of files.
+FIXTURE_MARKERS = {"fmu_dir": ("fmu",), "standalone_dir": ("fmu", "tools"), "standalone3_dir": ("fmu", "tools"),
+                   "lib": ("compiled",), "library_or_none": ("compiled",), "compiler": ("compiled",)}
+
+
+def uses_optional_tool(item) -> bool:
+    """The test's own code asks for an optional tool (helpers.missing_tool) or a newcomer's PATH."""
+    function = getattr(item, "function", None)
+    try:
+        source = inspect.getsource(function) if function is not None else ""
+    except (OSError, TypeError):
+        return False
+    return "missing_tool(" in source or "newcomer_path(" in source
 
 
 def pytest_collection_modifyitems(config, items):
     for item in items:
-        for fixture, marker in FIXTURE_MARKERS.items():
+        for fixture, markers in FIXTURE_MARKERS.items():
             if fixture in item.fixturenames:
-                item.add_marker(marker)
+                for marker in markers:
+                    item.add_marker(marker)
+        if uses_optional_tool(item):
+            item.add_marker("tools")
         if item.path.parent.name == "cli":
             item.add_marker("cli")

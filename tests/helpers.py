@@ -26,6 +26,34 @@ def missing_tool(reason: str):
     pytest.skip(reason)
 
 
+# The optional tools' programs (README, "Optional tools"): .ci/run hides exactly these from PATH for its second run.
+WINDOWS_COMPILER = "x86_64-w64-mingw32-gcc"
+# Platform folders of the standalone FMUs by FMI version: what every machine with a C compiler builds, and what
+# mingw-w64 adds.
+PLATFORMS = {2: ("linux64", "win64"), 3: ("x86_64-linux", "x86_64-windows")}
+
+
+def newcomer_path(folder: Path) -> str:
+    """This machine's PATH less the optional tools, as links in `folder` (tools/without_optional_tools.py)."""
+    import importlib.util
+
+    script = Path(__file__).resolve().parents[1] / "tools" / "without_optional_tools.py"
+    spec = importlib.util.spec_from_file_location("without_optional_tools", script)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.path_without_optional_tools(folder)
+
+
+def expected_platforms(fmi_version: int) -> set[str]:
+    """The binaries/ folders a standalone build carries on this machine: Linux always, Windows where mingw-w64 is
+    on PATH. A test that asserts more asserts what only some machines produce (issue 26)."""
+    import shutil
+
+    linux, windows = PLATFORMS[fmi_version]
+    return {linux} | ({windows} if shutil.which(WINDOWS_COMPILER) else set())
+
+
 COMPARISON_FILES = ["metrics.csv", "fig6_square.png", "fig7_sine.png",
                     "metrics_tail-hold.csv", "fig6_square_tail-hold.png", "fig7_sine_tail-hold.png"]
 

@@ -20,6 +20,7 @@ import pytest
 from fmpy.fmi2 import fmi2Error, fmi2FMUstate, fmi2OK
 
 import test_fmu_state
+from helpers import WINDOWS_COMPILER, expected_platforms, newcomer_path
 from controller_fmu.core import ControllerSettings
 from controller_fmu.reference import ReferenceSettings
 from orchestrator.cosim.instance import FmuInstance, FmuStepRefused
@@ -88,6 +89,30 @@ def test_fmpy_and_the_probe_find_no_problem(standalone_dir):
 
     for name in (PLANT.fmu, CONTROLLER.fmu):
         assert validation_problems(standalone_dir / name) + probe_problems(standalone_dir / name) == []
+
+
+@pytest.mark.parametrize("fixture", ["standalone_dir", "standalone3_dir"])
+def test_the_binaries_are_the_platforms_this_machine_builds(request, fixture):
+    """Linux always; Windows only where mingw-w64 is installed (a test that expects it elsewhere fails a newcomer's
+    `make test`, issue 26)."""
+    version = 3 if fixture == "standalone3_dir" else 2
+    for name in (PLANT.fmu, CONTROLLER.fmu):
+        with zipfile.ZipFile(request.getfixturevalue(fixture) / name) as archive:
+            assert {n.split("/")[1] for n in archive.namelist() if n.startswith("binaries/")} == \
+                expected_platforms(version)
+
+
+def test_without_mingw_the_build_says_in_one_line_that_win64_is_not_built(tmp_path, monkeypatch, compiler):
+    """A newcomer's PATH (the optional tools hidden): linux64 is built and one note names what is missing."""
+    from orchestrator.standalone.build import build_standalone_fmus
+
+    (tmp_path / "path").mkdir()
+    monkeypatch.setenv("PATH", newcomer_path(tmp_path / "path"))
+    built, notes = build_standalone_fmus(tmp_path, 2)
+    assert [path.name for path in built] == [PLANT.fmu, CONTROLLER.fmu]
+    assert notes == [f"win64 not built: {WINDOWS_COMPILER} not found (Debian: apt-get install gcc-mingw-w64-x86-64)"]
+    with zipfile.ZipFile(built[1]) as archive:
+        assert {n.split("/")[1] for n in archive.namelist() if n.startswith("binaries/")} == {"linux64"}
 
 
 def test_the_binaries_hold_no_python(standalone_dir):

@@ -19,7 +19,7 @@ from fmpy.validation import validate_fmu
 import test_standalone
 from controller_fmu.core import ControllerSettings
 from controller_fmu.reference import ReferenceSettings
-from helpers import missing_tool
+from helpers import expected_platforms, missing_tool
 from orchestrator import registry
 from orchestrator.cosim.instance import FmuInstance
 from plant_fmu.model import ArmParameters
@@ -58,7 +58,7 @@ def test_the_variables_are_the_fmi2_twins_under_the_same_names(standalone_dir, s
     assert {int(o.get("valueReference")) for o in fmi3.find("ModelStructure").iter("Output")} == outputs
     with zipfile.ZipFile(standalone3_dir / name) as archive:
         binaries = {n.split("/")[1] for n in archive.namelist() if n.startswith("binaries/")}
-    assert binaries == {"x86_64-linux", "x86_64-windows"}
+    assert binaries == expected_platforms(3)
 
 
 class Slave:
