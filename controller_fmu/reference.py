@@ -34,7 +34,7 @@ from typing import Any, Collection, Mapping
 import numpy as np
 
 from twolink_shared.declarations import build, check, setting, values
-from plant_fmu.plant import MAX_ANGLE
+from plant_fmu.plant import MAX_SETTING_ANGLE
 
 MIN_PERIOD, MAX_PERIOD = 1e-3, 1e6  # s: faster than 1 kHz is no reference for an arm (t / period overflowed at 1e-320)
 REFERENCE_KINDS = ("step", "square", "sine")
@@ -60,12 +60,13 @@ class ReferenceSettings:
                         fmi_name="reference")
     amplitude: tuple = setting(DEFAULTS["square"]["amplitude"], "Amplitude of the built-in reference of joint {i}; "
                                "if not set, the kind's (step, square: 0.5, 1.0; sine: 0.4, 1.25)",
-                               "rad", minimum=-MAX_ANGLE, maximum=MAX_ANGLE, fmi_name="reference_amplitude")
+                               "rad", minimum=-MAX_SETTING_ANGLE, maximum=MAX_SETTING_ANGLE,
+                               fmi_name="reference_amplitude")
     period: float = setting(DEFAULTS["square"]["period"], "Period of the square and sine references; if not set, "
                             "the kind's (square: 4 s; sine: 1.1 s)", "s",
                             minimum=MIN_PERIOD, maximum=MAX_PERIOD, fmi_name="reference_period")
     offset: tuple = setting((0.0, 0.0), "Offset of the built-in reference of joint {i}", "rad",
-                            minimum=-MAX_ANGLE, maximum=MAX_ANGLE, fmi_name="reference_offset")
+                            minimum=-MAX_SETTING_ANGLE, maximum=MAX_SETTING_ANGLE, fmi_name="reference_offset")
 
     def __post_init__(self):
         check(self)

@@ -23,6 +23,7 @@ from orchestrator.build import build_fmus as _build_fmus
 from orchestrator.cosim.description import SystemDescription
 from orchestrator.cosim.table import RunTable
 from orchestrator.registry import CONTROLLER, PLANT, checked_settings
+from orchestrator.studies.checks import warn_about
 from orchestrator.studies.metrics import summary
 from orchestrator.studies.scenario import (
     check_sampling,
@@ -56,10 +57,14 @@ class Result:
         ``max_abs_tau_mpc1``, ``max_abs_tau_mpc2`` (asked, N.m), ``max_violation`` (N.m
         beyond the limits), ``overshoot_q1``, ``overshoot_q2`` (%), ``step_time_us_median``,
         ``step_time_us_p99`` (us; NaN in process). Empty for a system that is not the loop.
+    warnings : list of str, optional
+        What the system's checks said of it (``orchestrator.studies.checks``: a model mismatch, an input
+        nothing sets, an order that delays a signal), each also issued once as a
+        :class:`~orchestrator.errors.SystemWarning`. Default: none.
     """
 
-    def __init__(self, rows: pd.DataFrame | RunTable, metrics: dict[str, float]):
-        self.rows, self.metrics = rows, metrics
+    def __init__(self, rows: pd.DataFrame | RunTable, metrics: dict[str, float], warnings: list[str] | None = None):
+        self.rows, self.metrics, self.warnings = rows, metrics, list(warnings or [])
 
     @functools.cached_property
     def frame(self) -> pd.DataFrame:
@@ -143,7 +148,7 @@ def simulate(fmu_dir: PathLike = "fmus", *, reference: str = "square", master: s
              stop_time: float = 10.0, step: float = 0.01, delay_compensation: bool | None = None,
              controller: Parameters | None = None, plant: Parameters | None = None,
              system: SystemDescription | PathLike | None = None, progress: bool = False,
-             record_every: int = 1, timing: bool = True) -> Result:
+             record_every: int = 1, timing: bool = True, strict: bool = False) -> Result:
     """Run the closed loop (or any system) through the FMUs, as ``twolink simulate`` does.
 
     Parameters
@@ -174,12 +179,15 @@ def simulate(fmu_dir: PathLike = "fmus", *, reference: str = "square", master: s
     timing : bool, optional
         False: the wall-time column ``controller.step_time_us`` is 0, so that identical runs give
         identical frames (the step-time metrics are then NaN).
+    strict : bool, optional
+        Refuse (UserError) what the system's checks would only warn of: plant and controller limits or arms
+        that differ, an input nothing sets, a Gauss-Seidel order that delays the torque (``--strict``).
 
     Returns
     -------
     Result
         The recorded outputs and, when the system has instances ``controller`` and ``plant``,
-        their metrics (plain floats).
+        their metrics (plain floats); its ``warnings`` (each also issued as a ``SystemWarning``).
 
     Raises
     ------
@@ -198,12 +206,13 @@ def simulate(fmu_dir: PathLike = "fmus", *, reference: str = "square", master: s
     0.0
     """
     description = _description(system, fmu_dir, reference, master, step, delay_compensation, controller, plant)
+    found = warn_about(description, strict)
     table = run_closed_loop_table(description, stop_time, progress=progress, record_every=record_every)
     if not timing:
         for name in table.columns:
             if name.endswith(".step_time_us"):
                 table[name][:] = 0.0
-    return Result(table, loop_metrics(description, table))
+    return Result(table, loop_metrics(description, table), found)
 
 
 def simulate_in_process(*, reference: str = "square", master: str = "gauss-seidel", stop_time: float = 10.0,
@@ -303,7 +312,7 @@ class Comparison(list[Path]):
 
 
 def compare(fmu_dir: PathLike = "fmus", out_dir: PathLike = "results", *, stop_time: float = 10.0,
-            master: str = "gauss-seidel", controller: Parameters | None = None) -> Comparison:
+            master: str = "gauss-seidel", controller: Parameters | None = None, strict: bool = False) -> Comparison:
     """The paper's comparison (Fig. 6 and 7), as ``twolink compare`` writes it.
 
     Every technique and mapping on the square and the sine reference, with both prediction
@@ -321,6 +330,8 @@ def compare(fmu_dir: PathLike = "fmus", out_dir: PathLike = "results", *, stop_t
         The co-simulation ordering.
     controller : mapping of str to value, optional
         Controller parameters common to every run (e.g. ``{"lambda": 1e-3}``).
+    strict : bool, optional
+        Refuse what the loop's checks would warn of (as for :func:`simulate`).
 
     Returns
     -------
@@ -342,6 +353,7 @@ def compare(fmu_dir: PathLike = "fmus", out_dir: PathLike = "results", *, stop_t
     """
     from orchestrator.studies.compare import foreign_files, write_comparison
 
+    warn_about(closed_loop_system(Path(fmu_dir), master=master, controller=dict(controller or {})), strict)
     output = write_comparison(Path(fmu_dir), Path(out_dir), stop_time, master, dict(controller or {}) or None)
     return Comparison(output.written, output.removed, output.refused, foreign_files(output))
 
@@ -402,7 +414,7 @@ def sweep(spec: PathLike, out_dir: PathLike, fmu_dir: PathLike = "fmus", *, work
 def export_ssp(out: PathLike, fmu_dir: PathLike = "fmus", *, reference: str = "square", master: str = "jacobi",
                step: float = 0.01, delay_compensation: bool | None = None, controller: Parameters | None = None,
                plant: Parameters | None = None, system: SystemDescription | PathLike | None = None,
-               stop_time: float | None = None) -> Path:
+               stop_time: float | None = None, strict: bool = False) -> Path:
     """Write the closed loop (or any system) as an SSP 1.0 archive, as ``twolink export-ssp`` does.
 
     Parameters
@@ -415,6 +427,8 @@ def export_ssp(out: PathLike, fmu_dir: PathLike = "fmus", *, reference: str = "s
         SSP tools step Jacobi-fashion: the system's master must be ``jacobi``.
     stop_time : float or None, optional
         The archive's default stop time, s; None: none.
+    strict : bool, optional
+        Refuse what the system's checks would warn of (as for :func:`simulate`).
 
     Returns
     -------
@@ -436,4 +450,5 @@ def export_ssp(out: PathLike, fmu_dir: PathLike = "fmus", *, reference: str = "s
 
     description = _description(system, fmu_dir, reference, master, step, delay_compensation, controller, plant)
     check_sampling(description)
+    warn_about(description, strict)
     return write_ssp(description, Path(out), stop_time=stop_time)

@@ -18,3 +18,23 @@ class Interrupted(KeyboardInterrupt):
     def __init__(self, time: float | None = None, where: str = ""):
         super().__init__(time)
         self.time, self.where = time, where
+
+
+class SystemWarning(UserWarning):
+    """A system that runs but rarely means what its user meant (orchestrator.studies.checks): a model mismatch, an
+    input nothing sets, an order that delays a signal. One line; strict=True (--strict) makes it a UserError."""
+
+
+def did_you_mean(name: str, candidates) -> str:
+    """' (did you mean X, Y?)' for the candidates closest to a mistyped `name` (difflib; case aside), or ''. An
+    array's name without its index suggests every element: 'tau_max' -> 'tau_max[1], tau_max[2]'."""
+    import difflib
+
+    candidates = list(dict.fromkeys(str(c) for c in candidates))
+    elements = [c for c in candidates if c.startswith(f"{name}[")]
+    if not elements:
+        lowered = {c.lower(): c for c in candidates}
+        close = [name.lower()] if name.lower() in lowered else \
+            difflib.get_close_matches(name.lower(), list(lowered), n=3, cutoff=0.6)
+        elements = [lowered[c] for c in close]
+    return f" (did you mean {', '.join(elements)}?)" if elements else ""

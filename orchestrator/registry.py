@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 from controller_fmu.core import ControllerSettings
 from controller_fmu.reference import ReferenceSettings
-from orchestrator.errors import UserError
+from orchestrator.errors import UserError, did_you_mean
 from plant_fmu.model import ArmParameters
 from plant_fmu.plant import PlantSettings
 from twolink_shared.declarations import Parameter, build, parameters
@@ -59,7 +59,8 @@ def checked_settings(component: str, model: str, given: dict) -> tuple:
     values = {}
     for name, value in given.items():
         if name not in declared:
-            raise UserError(f"{component}.{name}: {model} has no parameter {name!r} ('twolink parameters' lists them)")
+            raise UserError(f"{component}.{name}: {model} has no parameter {name!r}{did_you_mean(name, declared)} "
+                            "('twolink parameters' lists them)")
         parameter = declared[name]
         try:
             values[name] = parameter.parse(value) if isinstance(value, str) and parameter.kind is not str \

@@ -15,6 +15,8 @@ PAPER_TORQUE_LIMITS = (200.0, 100.0)  # N.m, |tau1| <= 200, |tau2| <= 100: the p
 # Bounds of the settings whose size drives a step's time or its round-off (one declaration for the FMU,
 # `--param` and the sweep files, each refusing a value beyond in one line):
 MAX_ANGLE = 1e3  # rad: beyond, sin and cos of the angle lose digits (ulp(1e3) ~ 1e-13; 1e308 warned)
+# rad, a turn: a start angle or reference beyond is almost surely in degrees (30 would be 30 rad, ~5 turns)
+MAX_SETTING_ANGLE = 2 * math.pi
 MAX_SPEED = 1e3  # rad/s, 160 turns a second: a 10 ms step already turns a link 10 rad
 MAX_TORQUE = 1e6  # N.m, 5000 times the paper's actuators (the controller's limits too)
 MAX_SUBSTEPS = 1000  # 10 us substeps at 10 ms, far below the arm's time constants; the cost is linear in them
@@ -33,7 +35,8 @@ class PlantSettings:
     (0.1, -0.2)
     """
 
-    q_start: tuple = setting((0.0, 0.0), "Initial angle of link {i}", "rad", minimum=-MAX_ANGLE, maximum=MAX_ANGLE)
+    q_start: tuple = setting((0.0, 0.0), "Initial angle of link {i}", "rad", minimum=-MAX_SETTING_ANGLE,
+                             maximum=MAX_SETTING_ANGLE)
     qd_start: tuple = setting((0.0, 0.0), "Initial angular velocity of link {i}", "rad/s",
                               minimum=-MAX_SPEED, maximum=MAX_SPEED)
     tau_max: tuple = setting(PAPER_TORQUE_LIMITS, "Actuator limit of joint {i}", "N.m",

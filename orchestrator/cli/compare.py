@@ -3,14 +3,14 @@ from __future__ import annotations
 
 import sys
 
-from orchestrator.cli.options import DEFAULT_FMU_DIR, MASTER_HELP, positive_number
+from orchestrator.cli.options import DEFAULT_FMU_DIR, MASTER_HELP, add_strict_option, positive_number
 
 
 def cmd_compare(args) -> int:
     from orchestrator.api import compare
     from orchestrator.cosim.outputs import OutputSet
 
-    output = compare(args.fmu_dir, args.out, stop_time=args.stop_time, master=args.master)
+    output = compare(args.fmu_dir, args.out, stop_time=args.stop_time, master=args.master, strict=args.strict)
     args.written.extend(output.written)
     for path in output.written:
         print(f"wrote {path}")
@@ -37,4 +37,5 @@ def add_parsers(sub) -> None:
                                                      "its parent must exist)")
     p.add_argument("--stop-time", type=positive_number, default=10.0, help="s, each run (default 10)")
     p.add_argument("--master", choices=MASTERS, default="gauss-seidel", help=MASTER_HELP)
+    add_strict_option(p)
     p.set_defaults(run=cmd_compare)

@@ -5,14 +5,16 @@ Each command lives in a module of this package with an `add_parsers(subparsers)`
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
+import warnings
 from pathlib import Path
 
 from orchestrator.cli import bench, compare, fmus, simulate, ssp, sweep
 from orchestrator.cli.options import OneLineErrors
 from orchestrator.cosim import interrupts
-from orchestrator.errors import EXIT_INTERRUPTED, FmuStepRefused, UserError
+from orchestrator.errors import EXIT_INTERRUPTED, FmuStepRefused, SystemWarning, UserError
 from plant_fmu import native
 
 COMMAND_MODULES = (fmus, simulate, compare, ssp, sweep, bench)  # in the order `twolink --help` lists them
@@ -34,16 +36,32 @@ def interrupted_message(interrupt: BaseException, written: list) -> str:
     return f"{at}{f' ({where})' if where else ''}; {files}"
 
 
+@contextlib.contextmanager
+def one_line_warnings(command: list[str]):
+    """A SystemWarning is one line on stderr, '<command>: warning: ...', once per message (command[0])."""
+    shown = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if not issubclass(category, SystemWarning):
+            return shown(message, category, filename, lineno, file, line)
+        print(f"{command[0]}: warning: {message}", file=sys.stderr)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("default", SystemWarning)
+        warnings.showwarning = show
+        yield
+
+
 def main(argv=None) -> int:
-    command = "twolink"
+    command = ["twolink"]  # the command's name, once parsed (a list: the warnings' hook reads it)
     written: list[Path] = []  # the files the command put in place (args.written), named if it is interrupted
-    with interrupts.installed():  # Ctrl-C, SIGTERM, SIGHUP: a flag beside the KeyboardInterrupt, which may get lost
-        try:
+    with interrupts.installed(), one_line_warnings(command):  # Ctrl-C, SIGTERM, SIGHUP: a flag beside the
+        try:                                                   # KeyboardInterrupt, which may get lost
             with interrupts.deferred():  # the start-up's imports run to their end, the interrupt taken after
                 parser = build_parser()
             args = parser.parse_args(argv)
             args.written = written
-            command = f"twolink {args.command}"
+            command[0] = f"twolink {args.command}"
             problem = native.setting_problem()
             if problem:
                 raise UserError(problem)
@@ -52,17 +70,17 @@ def main(argv=None) -> int:
                 interrupts.check()  # an interrupt that C code swallowed on the way
             return status
         except (UserError, FmuStepRefused) as error:
-            print(f"{command}: error: {error}", file=sys.stderr)
+            print(f"{command[0]}: error: {error}", file=sys.stderr)
             return 2
         except BrokenPipeError:  # stdout closed early (`twolink ... | head`): nothing more to say to anyone
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
             return 1
         except KeyboardInterrupt as interrupt:  # FMI calls defer it (orchestrator.cosim.interrupts), files are atomic
-            return _report_interrupt(command, interrupt, written)
+            return _report_interrupt(command[0], interrupt, written)
         except Exception as error:
             if not interrupts.pending():
                 raise
-            return _report_interrupt(command, error, written)  # e.g. numpy's import turned it into ImportError
+            return _report_interrupt(command[0], error, written)  # e.g. numpy's import turned it into ImportError
 
 
 def _report_interrupt(command: str, interrupt: BaseException, written: list[Path]) -> int:

@@ -5,7 +5,7 @@ import argparse
 import math
 from pathlib import Path
 
-from orchestrator.errors import UserError
+from orchestrator.errors import UserError, did_you_mean
 
 DEFAULT_FMU_DIR = Path("fmus")
 
@@ -17,10 +17,28 @@ MASTER_HELP = ("the co-simulation ordering: gauss-seidel steps the controller, t
 
 
 class OneLineErrors(argparse.ArgumentParser):
-    """An option error is one line (no usage block), exit status 2."""
+    """An option error is one line (no usage block), exit status 2; an unknown option is reported by its command
+    (`twolink simulate: error: ... (see twolink simulate --help)`), with the closest options it has."""
 
     def error(self, message):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+    def parse_args(self, args=None, namespace=None):
+        parsed, extras = self.parse_known_args(args, namespace)
+        if extras:
+            command = self._command_parser(parsed)
+            options = [o for action in command._actions for o in action.option_strings]
+            unknown = next((e for e in extras if e.startswith("-")), extras[0])
+            command.error(f"unrecognized arguments: {' '.join(extras)}"
+                          f"{did_you_mean(unknown.partition('=')[0], options)}")
+        return parsed
+
+    def _command_parser(self, parsed) -> argparse.ArgumentParser:
+        """The subcommand's parser that parsed `parsed` (this one if there is none)."""
+        for action in self._actions:
+            if isinstance(action, argparse._SubParsersAction) and getattr(parsed, action.dest, None):
+                return action.choices[getattr(parsed, action.dest)]
+        return self
 
 
 def declared_option(parameter):
@@ -82,7 +100,8 @@ def add_scenario_options(p):
     from orchestrator.cosim.master import MASTERS
     from orchestrator.registry import CONTROLLER, declared_parameters
 
-    p.add_argument("--fmu-dir", default=str(DEFAULT_FMU_DIR), help="folder of the built FMUs (default: fmus)")
+    p.add_argument("--fmu-dir", help="folder of the built FMUs (default: fmus); not with --system, whose file "
+                                      "names its FMUs")
     p.add_argument("--system", metavar="FILE.json", help="a system description (orchestrator/cosim/description.py) "
                    "instead of the scenario options below (--param and --stop-time still apply)")
     p.add_argument("--reference", choices=REFERENCE_KINDS, default="square",
@@ -98,13 +117,30 @@ def add_scenario_options(p):
                         "'twolink parameters' lists them)")
     p.add_argument("--step", type=positive_number, default=0.01, help="communication step, s (default 0.01)")
     p.add_argument("--stop-time", type=positive_number, default=10.0, help="s (default 10)")
+    add_strict_option(p)
 
 
-def scenario_from(args, fmu_dir: Path):
+def add_strict_option(p):
+    p.add_argument("--strict", action="store_true",
+                   help="refuse what is otherwise a warning: plant and controller torque limits or arms that differ, "
+                        "an input nothing sets, an order that delays the torque")
+
+
+def fmu_dir_of(args) -> Path:
+    """--fmu-dir, else the default folder; UserError beside --system (its file names the FMUs: a folder given
+    too would be ignored, and a user would believe they ran its FMUs)."""
+    if args.system and args.fmu_dir is not None:
+        raise UserError(f"--fmu-dir {args.fmu_dir} with --system {args.system}: the system file names its FMUs "
+                        "(paths relative to the file); drop --fmu-dir or edit the file's \"fmu\" paths")
+    return Path(args.fmu_dir or DEFAULT_FMU_DIR)
+
+
+def scenario_from(args):
     """The system of --system FILE.json, else the closed loop of the scenario options; then --param."""
     from orchestrator.cosim.description import SystemDescription
     from orchestrator.studies.scenario import closed_loop_system
 
+    fmu_dir = fmu_dir_of(args)
     if args.system:
         system = SystemDescription.from_json(Path(args.system))
     else:

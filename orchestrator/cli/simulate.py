@@ -26,12 +26,12 @@ def cmd_simulate(args) -> int:
     for path, what in ((out, "output file"), (args.metrics, "metrics file")):
         if path:
             checked_output(Path(path), what)
-    system = scenario_from(args, Path(args.fmu_dir))
+    system = scenario_from(args)
     if args.metrics and not is_closed_loop(system):
         raise UserError(f"--metrics {args.metrics}: the system is not the closed loop (no instances controller "
                         "and plant), there are no metrics")
-    result = simulate(args.fmu_dir, system=system, stop_time=args.stop_time, progress=True,
-                      record_every=args.record_every, timing=not args.no_timing)
+    result = simulate(system=system, stop_time=args.stop_time, progress=True,
+                      record_every=args.record_every, timing=not args.no_timing, strict=args.strict)
     if out:
         write_results(result.rows, Path(out), args.written)  # from the master's table: no pandas
         print(f"wrote {out}: {len(result.rows)} rows")

@@ -14,7 +14,8 @@ def cmd_export_ssp(args) -> int:
     from orchestrator.cosim.outputs import checked_output
 
     checked_output(Path(args.out))
-    path = export_ssp(args.out, system=scenario_from(args, Path(args.fmu_dir)), stop_time=args.stop_time)
+    path = export_ssp(args.out, system=scenario_from(args), stop_time=args.stop_time,
+                      strict=args.strict)
     args.written.append(path)
     print(f"wrote {path}")
     return 0

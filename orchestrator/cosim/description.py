@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 from orchestrator.cosim.files import checked_fmu
-from orchestrator.errors import UserError
+from orchestrator.errors import UserError, did_you_mean
 from orchestrator.registry import MODELS, checked_settings, declared_parameters
 from twolink_shared.declarations import parse_text
 
@@ -195,7 +195,8 @@ class SystemDescription:
         """The FMPy ScalarVariable `name` of the component."""
         if name not in self._variables[component]:
             path = next(c.fmu for c in self.components if c.name == component)
-            raise UserError(f"FMU {path} ({component}): no variable named {name!r}")
+            raise UserError(f"FMU {path} ({component}): no variable named {name!r}"
+                            f"{did_you_mean(name, self._variables[component])}")
         return self._variables[component][name]
 
     def _check_value(self, component: Component, name: str, value):
@@ -301,7 +302,7 @@ def _json_fields(cls, data, where: str) -> dict:
     known = {f.name: f for f in fields(cls)}
     for key, value in data.items():
         if key not in known:
-            raise UserError(f"{where}{key}: unknown key (known: {', '.join(known)})")
+            raise UserError(f"{where}{key}: unknown key{did_you_mean(key, known)} (known: {', '.join(known)})")
         expected = JSON_TYPES[key]
         if not isinstance(value, expected) or (isinstance(value, bool) and expected is numbers.Real):
             raise UserError(f"{where}{key} = {value!r}: must be a JSON {_json_type_name(expected)}")

@@ -43,7 +43,7 @@ def overshoot(frame: Table, joint: int) -> float:
     worst = 0.0
     bounds = list(jumps) + [len(r)]
     for start, end in zip(bounds[:-1], bounds[1:]):
-        change = r[start] - r[start - 1]
+        change = float(r[start] - r[start - 1])
         past = (q[start:end] - r[start]) * np.sign(change)
         worst = max(worst, float(np.max(past)) / abs(change))
     return 100.0 * worst

@@ -171,9 +171,9 @@ BEYOND_BOUNDS = [  # (model, parameter, value beyond its bound, the one line): e
     ("FLMPCController", "lambda", 1e300, "lambda = 1e+300: must be >= 0 and <= 1e+06"),
     ("FLMPCController", "tau_max[1]", 1e308, "tau_max[1] = 1e+308: must be >= -1e+06 and <= 1e+06"),
     ("FLMPCController", "reference_period", 1e-320, "reference_period = 1e-320: must be >= 0.001 and <= 1e+06"),
-    ("FLMPCController", "reference_amplitude[2]", 1e308, "reference_amplitude[2] = 1e+308: must be >= -1000"),
+    ("FLMPCController", "reference_amplitude[2]", 1e308, "reference_amplitude[2] = 1e+308: must be >= -6.28319"),
     ("TwoLinkPlant", "substeps", 1_000_000_000, "substeps = 1000000000: must be >= 1 and <= 1000"),
-    ("TwoLinkPlant", "q_start[1]", 1e308, "q_start[1] = 1e+308: must be >= -1000 and <= 1000"),
+    ("TwoLinkPlant", "q_start[1]", 1e308, "q_start[1] = 1e+308: must be >= -6.28319 and <= 6.28319"),
     ("TwoLinkPlant", "qd_start[2]", -1e308, "qd_start[2] = -1e+308: must be >= -1000 and <= 1000"),
     ("TwoLinkPlant", "atol", 1e-300, "atol = 1e-300: must be >= 1e-14 and <= 1"),
 ]

@@ -145,3 +145,14 @@ def test_summary_has_no_violation_within_the_limits_and_no_step_time_without_sam
     assert m["max_violation"] == 0.0
     assert m["max_abs_tau1"] == 150.0 and m["max_abs_tau2"] == 50.0
     assert math.isnan(m["step_time_us_median"]) and math.isnan(m["step_time_us_p99"])
+
+
+def test_every_metric_is_a_plain_float_also_past_a_jump():
+    """The square's overshoot divided by a numpy jump gave np.float64 (issue 31): the dict holds floats only."""
+    frame = table([0.0, 0.01, 0.02, 0.03, 0.04, 0.05], [0.0, 0.0, 1.0, 1.0, 1.0, 1.0], [0.0, 0.0, 0.6, 1.2, 1.1, 1.0],
+                  **{"controller.tau[1]": [0.0] * 6, "controller.tau[2]": [0.0] * 6,
+                     "controller.tau_mpc[1]": [0.0] * 6, "controller.tau_mpc[2]": [0.0] * 6,
+                     "controller.step_time_us": [3.0, 1.0, 2.0, 0.0, 0.0, 0.0]})
+    m = summary(frame, (-200.0, -100.0), (200.0, 100.0))
+    assert m["overshoot_q1"] == pytest.approx(20.0)
+    assert {name: type(value) for name, value in m.items()} == {name: float for name in m}

@@ -70,7 +70,10 @@ def test_grid_random_and_mismatch():
     ({"grid": {"reference": [{"kind": "triangle"}]}}, "reference kind = 'triangle'"),
     ({"master": "parallel"}, "master = 'parallel': must be one of"),
     ({"stop_time": -1}, "stop_time = -1: must be a number > 0"),
-    ({"grids": {}}, "grids: unknown key"),
+    ({"grids": {}}, "grids: unknown key (did you mean grid?)"),
+    ({"grid": {"controller.lamda": [1e-3]}}, "FLMPCController has no parameter 'lamda' (did you mean lambda?)"),
+    ({"grid": {"plant.tau_max": [150.0]}}, "no parameter 'tau_max' (did you mean tau_max[1], tau_max[2]?)"),
+    ({"grid": {"contoller.Nu": [2]}}, "contoller.Nu: unknown name (did you mean controller?)"),
     ({"random": {"samples": 2, "controller.lambda": {"uniform": [0, 1]}}}, "seed = None"),
     ({"random": {"samples": 2, "seed": 1, "controller.lambda": {"normal": [0, 1]}}}, "must be one of {uniform"),
 ])

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestrator.errors import UserError
+from orchestrator.errors import UserError, did_you_mean
 
 AGGREGATES: dict[str, Callable] = {"median": np.median, "mean": np.mean, "max": np.max, "min": np.min,
                                    "gmean": lambda v: float(np.exp(np.mean(np.log(v))))}
@@ -43,7 +43,9 @@ def column_name(frame, name: str, option: str) -> str:
     for candidate in (name, f"{name}.scale"):
         if candidate in frame.columns:
             return candidate
-    raise UserError(f"{option} {name}: no such column in the results (settings: {', '.join(settings_columns(frame))})")
+    settings = settings_columns(frame)
+    raise UserError(f"{option} {name}: no such column in the results{did_you_mean(name, settings)} "
+                    f"(settings: {', '.join(settings)})")
 
 
 def _matches(frame, name: str, text: str, option: str):
@@ -58,6 +60,10 @@ def _matches(frame, name: str, text: str, option: str):
             return np.isclose(column, float(text), rtol=1e-12, atol=0)
         except ValueError:
             raise UserError(f"{option} {name}={text}: {name} is a number") from None
+    present = sorted(set(column.astype(str)))
+    if text not in present:
+        raise UserError(f"{option} {name}={text}: no point has it{did_you_mean(text, present)} "
+                        f"(values: {', '.join(present)})")
     return column.astype(str) == text
 
 
@@ -72,14 +78,14 @@ def metric_frame(frame, metric: str, where: list[str], baseline: str | None):
     from pandas.api.types import is_numeric_dtype
 
     settings = settings_columns(frame)
+    metrics = ["iae"] + [c for c in frame.columns if c not in settings and c != "point"
+                         and is_numeric_dtype(frame[c])]
     frame = frame.copy()
     if metric == "iae":
         frame["iae"] = frame["iae_q1"] + frame["iae_q2"]
-    elif metric not in frame.columns:
-        raise UserError(f"--metric {metric!r}: no such column (or 'iae')")
-    if metric in settings or not is_numeric_dtype(frame[metric]):
-        raise UserError(f"--metric {metric!r}: not a number column of the results (a metric: iae, iae_q1, "
-                        "max_violation, ...)")
+    elif metric not in metrics:
+        raise UserError(f"--metric {metric!r}: not a metric of the results{did_you_mean(metric, metrics)} "
+                        f"(metrics: {', '.join(metrics)})")
     frame["ok"] = frame["status"] == "ok"
     frame["value"] = frame[metric].where(frame["ok"])
     if baseline:

@@ -58,7 +58,7 @@ from pathlib import Path
 from controller_fmu.reference import DEFAULTS as REFERENCE_DEFAULTS
 from controller_fmu.reference import REFERENCE_KINDS
 from orchestrator.cosim.description import MASTERS
-from orchestrator.errors import UserError
+from orchestrator.errors import UserError, did_you_mean
 from orchestrator.registry import CONTROLLER, MODELS, checked_settings, declared_parameters
 from plant_fmu.model import ArmParameters
 from twolink_shared.declarations import parameters
@@ -143,9 +143,11 @@ def _check_name(spec_path, where, name) -> tuple[str, str]:
     if name in ("reference", "master"):
         return name, ""
     if not dot or component not in MODEL_OF:
-        raise _fail(spec_path, where, f"{name}: unknown name (controller.NAME, plant.NAME, reference or master)")
+        raise _fail(spec_path, where, f"{name}: unknown name{did_you_mean(name, [*MODEL_OF, 'reference', 'master'])}"
+                                      " (controller.NAME, plant.NAME, reference or master)")
     if parameter not in declared_parameters(MODEL_OF[component]):
-        raise _fail(spec_path, where, f"{name}: {MODEL_OF[component]} has no parameter {parameter!r} "
+        suggestion = did_you_mean(parameter, declared_parameters(MODEL_OF[component]))
+        raise _fail(spec_path, where, f"{name}: {MODEL_OF[component]} has no parameter {parameter!r}{suggestion} "
                                       "('twolink parameters' lists them)")
     return component, parameter
 
@@ -358,7 +360,8 @@ def spec_from_dict(data: dict, path: Path = Path("<spec>"), text: str = "",
                    max_points: int | None = None) -> SweepSpec:
     unknown = set(data) - TOP_LEVEL
     if unknown:
-        raise _fail(path, "", f"{sorted(unknown)[0]}: unknown key (known: {', '.join(sorted(TOP_LEVEL))})")
+        key = sorted(unknown)[0]
+        raise _fail(path, "", f"{key}: unknown key{did_you_mean(key, TOP_LEVEL)} (known: {', '.join(sorted(TOP_LEVEL))})")
     stop_time, timeout = data.get("stop_time", 10.0), data.get("timeout", 300.0)
     _bounded(path, "stop_time", stop_time, STEP, MAX_STOP_TIME, f"the communication step {STEP:g} s")
     _bounded(path, "timeout", timeout, 0.0, MAX_TIMEOUT, "0")
