@@ -23,8 +23,7 @@ CASES = (("unconstrained", "exact"),
          ("tech1", "decoupled"), ("tech2", "decoupled"), ("variable", "decoupled"),
          ("tech1", "box"), ("tech2", "box"), ("variable", "box"),
          ("variable", "exact"))
-PLOTTED = (("unconstrained", "exact"), ("tech1", "decoupled"), ("tech2", "decoupled"),
-           ("variable", "decoupled"), ("variable", "exact"))
+PLOTTED = CASES  # the figures draw every case of the table (those that coincide as one curve)
 COLUMNS = ["reference", "technique", "mapping", "iae_q1", "iae_q2", "max_abs_tau1", "max_abs_tau2",
            "max_violation", "overshoot_q1", "overshoot_q2"]
 # The table's max |tau| is the torque the MPC asked for: the torque sent is clipped to the limits in every case.
@@ -64,6 +63,10 @@ def metrics_table(runs: dict, tau_min, tau_max) -> pd.DataFrame:
 COINCIDE_TOL = 1e-9
 TORQUE_AXIS_LIMITS = 2.5  # the torque axes span 2.5 x the limits: the limits and the clipping stay readable
 LIMIT_STYLE: dict[str, Any] = {"color": "0.35", "linestyle": "-.", "linewidth": 0.9}
+UNCONSTRAINED = CASES[0]
+# The unconstrained case is drawn wide and pale under the others: where a case follows it closely (the sine's box
+# mapping) it stays visible as a band around that curve instead of hiding beneath it.
+UNDERLAY: dict[str, Any] = {"linewidth": 4.0, "alpha": 0.4, "zorder": 1.5}
 PLOTTED_SIGNALS = ("plant.q[1]", "plant.q[2]", "controller.tau_mpc[1]", "controller.tau_mpc[2]",
                    "plant.tau_applied[1]", "plant.tau_applied[2]")
 
@@ -103,12 +106,15 @@ def figure(runs: dict, reference: str, title: str, tau_min, tau_max) -> Figure:
     colors = [f"C{i}" for i in range(len(groups))]
     for group, color in zip(groups, colors):
         frame = runs[(reference, *group[0])]
+        style = UNDERLAY if UNCONSTRAINED in group else {}
         for j, ax in zip((1, 2), axes[:2]):
-            ax.plot(frame["time"], frame[f"plant.q[{j}]"], color=color, label=group_label(group))
+            ax.plot(frame["time"], frame[f"plant.q[{j}]"], color=color, label=group_label(group),
+                    **{"linewidth": 1.5, **style})
         for j, ax in zip((1, 2), axes[2:]):
-            ax.step(frame["time"], frame[f"controller.tau_mpc[{j}]"], where="post", color=color, linewidth=0.9,
-                    linestyle="--")
-            ax.step(frame["time"], frame[f"plant.tau_applied[{j}]"], where="post", color=color, linewidth=1.1)
+            ax.step(frame["time"], frame[f"controller.tau_mpc[{j}]"], where="post", color=color, linestyle="--",
+                    **{"linewidth": 0.9, **style})
+            ax.step(frame["time"], frame[f"plant.tau_applied[{j}]"], where="post", color=color,
+                    **{"linewidth": 1.1, **style})
     frame = runs[(reference, *PLOTTED[0])]
     for j, ax in zip((1, 2), axes[:2]):
         ax.plot(frame["time"], frame[f"controller.r_used[{j}]"], "k:", linewidth=1.2, label="reference")

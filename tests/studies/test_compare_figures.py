@@ -8,9 +8,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from orchestrator.studies.compare import COINCIDE_TOL, PLOTTED, coinciding, figure
+from orchestrator.studies.compare import CASES, COINCIDE_TOL, PLOTTED, coinciding, figure
 
 LIMITS = ((-200.0, -100.0), (200.0, 100.0))
+UNCONSTRAINED, EXACT = ("unconstrained", "exact"), ("variable", "exact")
+DECOUPLED = [case for case in PLOTTED if case[1] == "decoupled"]
+BOX = [case for case in PLOTTED if case[1] == "box"]
 
 
 def run(scale: float, peak: float = 300.0) -> pd.DataFrame:
@@ -32,20 +35,38 @@ def texts(fig) -> str:
     return " | ".join(t.get_text() for t in fig.texts + [t for ax in fig.axes for t in ax.texts])
 
 
+def test_every_case_of_the_table_is_drawn():
+    assert set(PLOTTED) == set(CASES) and {UNCONSTRAINED, EXACT} | set(DECOUPLED) | set(BOX) == set(CASES)
+
+
 def test_cases_within_the_tolerance_coincide_and_no_others():
     apart = 2 * COINCIDE_TOL  # in q, on top of sin t
-    given = runs({PLOTTED[0]: 0.9, PLOTTED[4]: 1.0 + apart})
-    assert coinciding(given, "square") == [[PLOTTED[0]], list(PLOTTED[1:4]), [PLOTTED[4]]]
-    given = runs({PLOTTED[0]: 0.9, PLOTTED[4]: 1.0 + COINCIDE_TOL / 2})
-    assert coinciding(given, "square") == [[PLOTTED[0]], list(PLOTTED[1:])]
+    given = runs({UNCONSTRAINED: 0.9, EXACT: 1.0 + apart})
+    assert coinciding(given, "square") == [[UNCONSTRAINED], DECOUPLED + BOX, [EXACT]]
+    given = runs({UNCONSTRAINED: 0.9, EXACT: 1.0 + COINCIDE_TOL / 2})
+    assert coinciding(given, "square") == [[UNCONSTRAINED], DECOUPLED + BOX + [EXACT]]
 
 
 def test_figure_names_the_coinciding_cases_and_draws_each_once():
-    fig = figure(runs({PLOTTED[0]: 0.9, PLOTTED[4]: 1.1}), "square", "t", *LIMITS)
+    fig = figure(runs({UNCONSTRAINED: 0.9, EXACT: 1.1, **{case: 1.05 for case in BOX}}), "square", "t", *LIMITS)
     note = texts(fig)
-    assert "One curve for tech1, tech2, variable + decoupled" in note and f"<= {COINCIDE_TOL:g}" in note
+    assert "One curve for tech1, tech2, variable + decoupled; tech1, tech2, variable + box" in note
+    assert f"<= {COINCIDE_TOL:g}" in note
     assert [line.get_label() for line in fig.axes[0].lines] == [
-        "unconstrained", "tech1, tech2, variable + decoupled", "variable + exact", "reference"]
+        "unconstrained", "tech1, tech2, variable + decoupled", "tech1, tech2, variable + box", "variable + exact",
+        "reference"]
+
+
+def test_the_unconstrained_curve_lies_wide_under_the_others():
+    """On the sine the box mapping follows the unconstrained case within a hair: it must not hide it (issue 31)."""
+    fig = figure(runs({UNCONSTRAINED: 1.0 + 2 * COINCIDE_TOL}), "square", "t", *LIMITS)
+    for ax in fig.axes:
+        curves = [line for line in ax.lines if len(line.get_ydata()) > 2 and line.get_label() != "reference"]
+        unconstrained = [line for line in curves if line.get_color() == "C0"]  # the first group's colour
+        others = [line for line in curves if line.get_color() != "C0"]
+        assert len(unconstrained) in (1, 2) and others
+        assert min(line.get_linewidth() for line in unconstrained) > 2 * max(line.get_linewidth() for line in others)
+        assert max(line.get_zorder() for line in unconstrained) < min(line.get_zorder() for line in others)
 
 
 def test_torque_axes_draw_asked_dashed_and_applied_solid():
