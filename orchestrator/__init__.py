@@ -11,7 +11,7 @@ twolink command, a thin layer over the API).
 
 The public API (api.py, re-exported here; imported on first use, so that `twolink` starts fast):
 build_fmus, simulate, simulate_in_process, compare, sweep, export_ssp and their results (Result, Comparison); the system
-description (SystemDescription, Component) and the master that runs one (System); UserError.
+description (SystemDescription, Component) and the master that runs one (System); UserError, SystemWarning.
 """
 from __future__ import annotations
 
@@ -22,14 +22,14 @@ if TYPE_CHECKING:
     from orchestrator.api import Comparison, Result, build_fmus, compare, export_ssp, simulate, simulate_in_process, sweep
     from orchestrator.cosim.description import Component, SystemDescription
     from orchestrator.cosim.master import System
-    from orchestrator.errors import UserError
+    from orchestrator.errors import SystemWarning, UserError
 
 __all__ = ["build_fmus", "simulate", "simulate_in_process", "compare", "sweep", "export_ssp", "Result", "Comparison",
-           "SystemDescription", "Component", "System", "UserError"]
+           "SystemDescription", "Component", "System", "UserError", "SystemWarning"]
 
 _HOME = {"build_fmus": "api", "simulate": "api", "simulate_in_process": "api", "compare": "api", "sweep": "api",
          "export_ssp": "api", "Result": "api", "Comparison": "api", "SystemDescription": "cosim.description", "Component": "cosim.description",
-         "System": "cosim.master", "UserError": "errors"}
+         "System": "cosim.master", "UserError": "errors", "SystemWarning": "errors"}
 
 
 def __getattr__(name: str) -> Any:

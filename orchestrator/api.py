@@ -60,7 +60,7 @@ class Result:
     warnings : list of str, optional
         What the system's checks said of it (``orchestrator.studies.checks``: a model mismatch, an input
         nothing sets, an order that delays a signal), each also issued once as a
-        :class:`~orchestrator.errors.SystemWarning`. Default: none.
+        :class:`~orchestrator.SystemWarning`. Default: none.
     """
 
     def __init__(self, rows: pd.DataFrame | RunTable, metrics: dict[str, float], warnings: list[str] | None = None):
@@ -102,7 +102,8 @@ class Result:
         return Path(path)
 
 
-def build_fmus(out_dir: PathLike = "fmus", compiled: bool = True, standalone: bool = False) -> list[Path]:
+def build_fmus(out_dir: PathLike = "fmus", compiled: bool = True, standalone: bool = False,
+               fmi_version: int = 2) -> list[Path]:
     """Build both FMUs, ``TwoLinkPlant.fmu`` and ``FLMPCController.fmu``, as ``twolink build`` does.
 
     Parameters
@@ -114,7 +115,11 @@ def build_fmus(out_dir: PathLike = "fmus", compiled: bool = True, standalone: bo
         ``NoCompilerWarning``; C that does not compile raises ``NativeBuildError``. False: the FMUs
         run the Python steps (``twolink build --python-steps``).
     standalone : bool, optional
-        The C-only twins (``twolink build --standalone``): no Python inside, linux64 and win64 binaries.
+        The C-only twins (``twolink build --standalone``): no Python inside; Linux binaries, and Windows ones
+        where mingw-w64 is installed.
+    fmi_version : {2, 3}, optional
+        3: the standalone FMUs as FMI 3.0 co-simulation FMUs (``--fmi-version 3``; needs ``standalone=True``:
+        the pythonfmu FMUs are FMI 2.0 only). Default 2.
 
     Returns
     -------
@@ -128,7 +133,7 @@ def build_fmus(out_dir: PathLike = "fmus", compiled: bool = True, standalone: bo
     >>> sorted(path.name for path in build_fmus(tempfile.mkdtemp()))  # doctest: +SKIP
     ['FLMPCController.fmu', 'TwoLinkPlant.fmu']
     """
-    return _build_fmus(Path(out_dir), compiled, standalone=standalone)
+    return _build_fmus(Path(out_dir), compiled, standalone=standalone, fmi_version=fmi_version)
 
 
 def _description(system: SystemDescription | PathLike | None, fmu_dir: PathLike, reference: str, master: str,
