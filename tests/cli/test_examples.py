@@ -61,3 +61,21 @@ def test_notebook_runs_with_the_documented_command(fmu_dir, tmp_path):
     tables = [output for cell in notebook.cells if cell.cell_type == "code" for output in cell.outputs
               if output.output_type == "execute_result"]
     assert len(tables) == 2 and "tech1" in tables[0]["data"]["text/plain"]
+
+
+@pytest.mark.parametrize("flavour", ["fmu_dir", "standalone_dir"])
+def test_the_plain_fmpy_loop_equals_twolink_simulate(request, flavour, tmp_path):
+    """examples/fmpy_closed_loop.py, a user's own FMPy loop, gives the master's rows (Gauss-Seidel, square)."""
+    import pandas as pd
+
+    from orchestrator.api import simulate
+
+    fmus = request.getfixturevalue(flavour)
+    done = subprocess.run([sys.executable, str(EXAMPLES / "fmpy_closed_loop.py"), STOP_TIME, "loop.csv"],
+                          cwd=tmp_path, env=example_environment(fmus), capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    ours, master = pd.read_csv(tmp_path / "loop.csv"), simulate(fmus, stop_time=float(STOP_TIME)).frame
+    assert len(ours) == len(master)
+    for column in ours.columns[1:]:
+        tolerance = 1e-6 if ".tau" in column else 1e-9
+        assert abs(ours[column] - master[column]).max() <= tolerance, column
