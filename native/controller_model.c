@@ -7,7 +7,7 @@
 #include <string.h>
 
 #include "model.h"
-#include "arm.c"
+#include "rk_setup.c"
 #include "step_native.c"
 #include "mpc_setup.h"
 
@@ -178,7 +178,7 @@ static void safe_output(model *m, const double *x, int status, const char *reaso
     memset(m->c.previous_moves, 0, sizeof m->c.previous_moves);
     if (all_finite(x, 4)) {
         double beta[2][2], alpha[2];
-        linearize(c->arm, x, beta, alpha);
+        arm_linearizing_terms(c->arm, x, beta, alpha);
         if (all_finite(alpha, 2))
             for (int i = 0; i < 2; i++) tau[i] = clipped(alpha[i], c->tau_lb[i], c->tau_ub[i]);
     }

@@ -5,7 +5,7 @@
 #include <string.h>
 
 #include "model.h"
-#include "arm.c"
+#include "rk_setup.c"
 
 struct model {
     struct {                        /* the state block (model_state) */

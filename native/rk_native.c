@@ -1,7 +1,7 @@
 /* The plant's fixed-step Runge-Kutta step in C: plant_fmu/native.py loads it through ctypes.
 
    The same arithmetic, in the same order, as plant_fmu/integrators.py's unrolled Python step
-   (ButcherTableau.compiled_step) and plant_fmu/model.py's acceleration_law, so that the
+   (ButcherTableau.compiled_step) and plant_fmu/model.py's acceleration_law (arm_model.h), so that the
    trajectory is bit-identical (tests/core/test_native.py): the stage sums are added left to right
    over the nonzero tableau entries, with the coefficients h * a_ij computed by Python and
    passed in; sin and cos are the C library's, which Python's math module calls too.
@@ -9,6 +9,8 @@
    orchestrator/build.py does. twolink build bundles the library into the plant FMU; without
    it (no compiler, another platform) the pure-Python step runs. */
 #include <math.h>
+
+#include "arm_model.h"
 
 #define MAX_STAGES 16                /* native.MAX_STAGES */
 #define MAX_TERMS 128                /* native.MAX_TERMS */
@@ -32,19 +34,6 @@ int twolink_rk_limits(int *stages, int *terms)
     return (int)sizeof(rk_method);
 }
 
-static void qdd(const double *c, double q1, double qd1, double q2, double qd2,
-                double tau1, double tau2, double *a1, double *a2)
-{
-    double d = q1 - q2;
-    double s = c[3] * sin(d);
-    double m12 = c[2] * cos(d);
-    double r1 = tau1 - s * qd2 * qd2 - c[4] * sin(q1);
-    double r2 = tau2 + s * qd1 * qd1 - c[5] * sin(q2);
-    double inv_det = 1.0 / (c[0] * c[1] - m12 * m12);
-    *a1 = (c[1] * r1 - m12 * r2) * inv_det;
-    *a2 = (c[0] * r2 - m12 * r1) * inv_det;
-}
-
 /* x = [q1, q1dot, q2, q2dot], advanced in place over substeps steps of h with the torque held.
    Returns 1 if the new state is finite, 0 if not (x is then left as it was). */
 int twolink_rk_step(const rk_method *m, double tau1, double tau2, double *x)
@@ -64,7 +53,7 @@ int twolink_rk_step(const rk_method *m, double tau1, double tau2, double *x)
                 p1 = p1 + m->ha[k] * v1[m->column[k]];
             for (int k = m->row_start[i]; k < m->row_start[i + 1]; k++)
                 p2 = p2 + m->ha[k] * v2[m->column[k]];
-            qdd(m->arm, p1, s1, p2, s2, tau1, tau2, &a1[i], &a2[i]);
+            arm_acceleration(m->arm, p1, s1, p2, s2, tau1, tau2, &a1[i], &a2[i]);
         }
         double n1 = q1, n2 = w1, n3 = q2, n4 = w2;
         for (int k = 0; k < m->weights; k++) n1 = n1 + m->hb[k] * v1[m->weight_column[k]];

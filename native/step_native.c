@@ -11,6 +11,8 @@
    The caller (native.py) owns the matrices: the controller struct points at them. */
 #include <math.h>
 
+#include "arm_model.h"
+
 #define MAX_MOVES 16                /* native.MAX_MOVES: Nu <= MAX_MOVES; beyond, the Python step runs */
 #define MAX_N (2 * MAX_MOVES)       /* entries of V */
 #define MAX_ROWS (2 * MAX_N)        /* rows of S = [A; -A] */
@@ -83,16 +85,7 @@ void twolink_reference(controller *c, double t, double *now)
         reference_at(c, t + c->Ts * c->preview_steps[i], c->reference_and_state + 2 * i);
 }
 
-/* -- plant_fmu.model.linearizing_law, mappings.py -------------------------------------------- */
-
-static void linearize(const double *arm, const double *x, double beta[2][2], double alpha[2])
-{
-    double m12 = arm[2] * cos(x[0] - x[2]);
-    double s = arm[3] * sin(x[0] - x[2]);
-    beta[0][0] = arm[0]; beta[0][1] = m12; beta[1][0] = m12; beta[1][1] = arm[1];
-    alpha[0] = s * x[3] * x[3] + arm[4] * sin(x[0]);
-    alpha[1] = -s * x[1] * x[1] + arm[5] * sin(x[2]);
-}
+/* -- mappings.py (the linearizing law: arm_model.h) -------------------------------------------- */
 
 static void inverse_entries(double beta[2][2], const double *alpha, double *b, double *a)  /* _inverse_entries */
 {
@@ -172,7 +165,7 @@ static int move_constraints_of(const controller *c, const double *z, double beta
         double x[4] = {next[0], next[2], next[1], next[3]}, b[2][2], a[2];
         for (int k = 0; k < 4; k++)
             zj[k] = next[k];
-        linearize(c->arm, x, b, a);
+        arm_linearizing_terms(c->arm, x, b, a);
         map_torque_box(c, b, a, &out[j]);
     }
     return c->moves;
@@ -489,7 +482,7 @@ int twolink_controller_step(controller *c, const double *x, double *out)
     move_constraints moves[MAX_MOVES];
     if (!(isfinite(x[0]) && isfinite(x[1]) && isfinite(x[2]) && isfinite(x[3])))
         return NON_FINITE_STATE;
-    linearize(c->arm, x, beta, alpha);                              /* eq. (21) */
+    arm_linearizing_terms(c->arm, x, beta, alpha);                  /* eq. (21) */
     double *z = rz + 2 * c->outputs;                                 /* eq. (19) */
     z[0] = x[0]; z[1] = x[2]; z[2] = x[1]; z[3] = x[3];
     for (int i = 0; i < columns; i++)                                /* _unconstrained_minimum */

@@ -6,7 +6,7 @@ The C lives in the project's C tree, `native/`; this package is its Python build
 - `build.py` (the one Python module): generates each FMU's modelDescription.xml and C header (generated.h) from
   the pythonfmu slaves' declared variables and builds the binaries (linux64; win64 with mingw-w64).
 - The model layers, no FMI in them, behind model.h: plant_model.c and controller_model.c (around the compiled
-  steps rk_native.c and step_native.c, through arm.c), mpc_setup.c (the controller's
+  steps rk_native.c and step_native.c, through rk_setup.c; the arm's equations once in arm_model.h), mpc_setup.c (the controller's
   matrices), checks.c (the declared parameter rules and Python's messages), clock.c; the bench's do-nothing twin is
   orchestrator/bench/floor_model.c.
 - configuration.c: a configured copy's defaults (resources/twolink_configuration.json of the SSP writer's copies),
