@@ -11,7 +11,8 @@ The C lives in the project's C tree, `native/`; this package is its Python build
   orchestrator/bench/floor_model.c.
 - configuration.c: a configured copy's defaults (resources/twolink_configuration.json of the SSP writer's copies),
   for any glue.
-- The FMI 2.0 glue: fmi2_glue.c, one file for both models. The FMI 3.0 glue: fmi3_glue.c, a translation of the
-  FMI 3.0 calls onto fmi2_glue.c (compiled into it, its functions hidden); build.py's fmi3_description translates
-  the FMI 2.0 description.
+- The FMI 2.0 glue fmi2_glue.c and the FMI 3.0 glue fmi3_glue.c, siblings over instance.c (what they share:
+  lifecycle, values, FMU states), each written as Reference-FMUs' (a state mask per call, one precondition at the
+  top of every function), one file each for both models; build.py's fmi3_description translates the FMI 2.0
+  description.
 """

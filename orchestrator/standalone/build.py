@@ -53,12 +53,12 @@ class Glue:
     """What an FMI version changes in a standalone FMU: the glue file and the platforms' folder names."""
 
     source: str
-    includes: tuple  # further C files the glue includes (hashed into the GUID)
+    includes: tuple  # further C files compiled with the glue
     platforms: dict  # linux64 / win64 -> the folder under binaries/
 
 
-GLUES = {2: Glue("fmi2_glue.c", (), {"linux64": "linux64", "win64": "win64"}),
-         3: Glue("fmi3_glue.c", ("fmi2_glue.c",), {"linux64": "x86_64-linux", "win64": "x86_64-windows"})}
+GLUES = {2: Glue("fmi2_glue.c", ("instance.c",), {"linux64": "linux64", "win64": "win64"}),
+         3: Glue("fmi3_glue.c", ("instance.c",), {"linux64": "x86_64-linux", "win64": "x86_64-windows"})}
 
 
 def _restricted_declaration(name: str, declared: declarations.Declared) -> declarations.Declared:
@@ -478,8 +478,8 @@ def build_model(model: StandaloneModel, out_dir: Path, notes: list[str], windows
     guid_name = "guid"
     if fmi_version == 3:
         root, guid_name = fmi3_description(root), "instantiationToken"
-    sources = [SOURCE_DIR / glue.source] + [SOURCE_DIR / s for s in model.sources]
-    guid = _guid(root, sources + [SOURCE_DIR / s for s in glue.includes])
+    sources = [SOURCE_DIR / s for s in (glue.source, *glue.includes)] + [SOURCE_DIR / s for s in model.sources]
+    guid = _guid(root, sources)
     root.set(guid_name, guid)
     root.attrib = {k: root.attrib[k] for k in ("fmiVersion", "modelName", guid_name, *root.attrib) if k in root.attrib}
     identifier = model.file_name[:-4]

@@ -112,15 +112,16 @@ def test_do_step_sets_its_flags_honestly_and_logs_through_the_fmi3_logger(standa
     status, event, terminate, early, last = controller.step(STEP, 0.003)  # does not divide Ts: refused, kept
     assert (status, event, terminate, early, last) == (2, False, False, False, STEP)
     messages = [m for _, m in controller.log]
-    assert "t = 0 s: step refused: fmi3DoStep outside the step mode" in messages
+    assert "fmi3DoStep: refused: not allowed now, the instance is in initialization mode" in messages
     assert any(m.startswith("t = 0.01 s: step refused") and "0.003" in m for m in messages)
     controller.close()
     controller = Slave(standalone3_dir / registry.CONTROLLER.fmu)
     controller.set("N2", 1)
     assert controller.raw("fmi3ExitInitializationMode")(controller.slave.component) == fmi3Error
     assert controller.log == [(fmi3Error, "initialization failed: N2 = 1: must be >= N1 = 2")]
-    status, _, terminate, _, last = controller.step(0.0, STEP)
-    assert (status, terminate, last) == (fmi3Error, True, 0.0)
+    assert controller.step(0.0, STEP)[0] == fmi3Error  # its flags are meaningless then (FMI 3.0: an Error)
+    assert controller.log[-1] == (fmi3Error, "fmi3DoStep: refused: not allowed now, the instance is in error (its "
+                                             "initialization failed)")
     controller.slave.freeInstance()
 
 
