@@ -1,25 +1,21 @@
 """Builds the project's FMUs with pythonfmu, with the compiled steps when a C compiler is there."""
 from __future__ import annotations
 
-import os
-import shlex
-import shutil
-import subprocess
 import tempfile
 import warnings
 from pathlib import Path
 
 from pythonfmu import FmuBuilder
 
+from orchestrator import toolchain
 from orchestrator.errors import UserError
 from orchestrator.registry import MODELS
+from orchestrator.toolchain import find_compiler
 from plant_fmu import native
 
-ROOT = Path(__file__).resolve().parent.parent
-# The compiled steps, one library (plant_fmu/native.py, controller_fmu/native.py).
-NATIVE_SOURCES = (ROOT / "native" / "rk_native.c", ROOT / "native" / "step_native.c")
-# No -ffast-math, no fused multiply-add: the compiled steps must give the Python steps' bits.
-C_FLAGS = ("-O2", "-shared", "-fPIC", "-ffp-contract=off", "-fno-fast-math")
+ROOT = toolchain.ROOT
+# The compiled steps, one library (plant_fmu/native.py, controller_fmu/native.py): native/sources' NATIVE list.
+NATIVE_SOURCES = tuple(toolchain.sources("NATIVE"))
 
 
 NO_COMPILER = "no C compiler (cc, gcc or $CC): the FMUs will run the Python steps (about 10x slower)"
@@ -29,22 +25,7 @@ class NoCompilerWarning(UserWarning):
     """build_fmus found no C compiler: the FMUs run the Python steps."""
 
 
-class NativeBuildError(UserError):
-    """The project's C sources did not compile (or the library did not load): the compiler's first error."""
-
-
-def find_compiler() -> list[str] | None:
-    """The C compiler's command: $CC (split as a shell would), else cc or gcc on PATH; None if there is none."""
-    command = shlex.split(os.environ.get("CC", "")) or [shutil.which("cc") or shutil.which("gcc") or ""]
-    if os.name == "nt" or not shutil.which(command[0]):
-        return None
-    return command
-
-
-def _first_error(stderr: str) -> str:
-    """The compiler's first line that says error, else its first line."""
-    lines = [line.strip() for line in stderr.splitlines() if line.strip()]
-    return next((line for line in lines if "error" in line.lower()), lines[0] if lines else "no message")
+NativeBuildError = toolchain.CompileError  # the project's C did not compile (or the library did not load)
 
 
 def compile_native_step(out_dir: Path, sources=None) -> Path | None:
@@ -55,18 +36,15 @@ def compile_native_step(out_dir: Path, sources=None) -> Path | None:
     compiler = find_compiler()
     if compiler is None:
         return None
-    target = out_dir / native.LIBRARY_NAME
-    result = subprocess.run([*compiler, *C_FLAGS, "-o", str(target), *map(str, sources or NATIVE_SOURCES), "-lm"],
-                            capture_output=True, text=True)
-    if result.returncode != 0:
-        raise NativeBuildError(f"the compiled steps do not compile: {_first_error(result.stderr)}")
+    target = toolchain.compile_library(compiler, list(sources or NATIVE_SOURCES), out_dir / native.LIBRARY_NAME,
+                                       ["-fPIC", f"-I{toolchain.NATIVE_DIR}"], "the compiled steps do not compile")
     if native.load(target) is None:
         raise NativeBuildError(f"the compiled steps' library {target.name} does not load")
     return target
 
 
 def build_fmus(out_dir: Path, compiled: bool = True, standalone: bool = False, notes: list | None = None,
-               fmi_version: int = 2) -> list[Path]:
+               fmi_version: int = 2, sources: bool = True) -> list[Path]:
     """Build every FMU of the project into out_dir; returns their paths.
 
     compiled: bundle the compiled steps (the plant's Runge-Kutta step, bit-identical to the Python one, and the
@@ -74,7 +52,8 @@ def build_fmus(out_dir: Path, compiled: bool = True, standalone: bool = False, n
     project's C does not compile (compiled=False builds without it). standalone: the C-only twins instead
     (orchestrator/standalone/build.py; raises its StandaloneBuildError without a compiler), what was not built
     (win64 without mingw-w64) appended to notes.
-    fmi_version: 2, or 3 for the standalone FMUs as FMI 3.0 co-simulation FMUs (the pythonfmu ones are FMI 2.0)."""
+    fmi_version: 2, or 3 for the standalone FMUs as FMI 3.0 co-simulation FMUs (the pythonfmu ones are FMI 2.0).
+    sources: the standalone FMUs carry their C in sources/ (source FMUs too)."""
     if fmi_version != 2 and not standalone:
         raise ValueError("the pythonfmu FMUs are FMI 2.0 only: fmi_version=3 needs standalone=True")
     try:  # both flavours: a folder that cannot be made is one line, before anything is compiled
@@ -84,7 +63,7 @@ def build_fmus(out_dir: Path, compiled: bool = True, standalone: bool = False, n
     if standalone:
         from orchestrator.standalone.build import build_standalone_fmus
 
-        built, skipped = build_standalone_fmus(out_dir, fmi_version)
+        built, skipped = build_standalone_fmus(out_dir, fmi_version, sources)
         if notes is not None:
             notes.extend(skipped)
         return built

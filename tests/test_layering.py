@@ -31,8 +31,9 @@ RULES = {  # module files (glob) -> modules (prefixes) they must not import
 }
 # The rooms as the README's "How the pieces fit" lists them: each imports only those before it.
 ROOM_ORDER = ("twolink_shared", "plant_fmu", "controller_fmu", "orchestrator.errors", "orchestrator.registry",
-              "orchestrator.standalone", "orchestrator.build", "orchestrator.host_env", "orchestrator.cosim",
-              "orchestrator.ssp", "orchestrator.studies", "orchestrator.api", "orchestrator.bench", "orchestrator.cli")
+              "orchestrator.toolchain", "orchestrator.standalone", "orchestrator.build", "orchestrator.host_env",
+              "orchestrator.cosim", "orchestrator.ssp", "orchestrator.studies", "orchestrator.api", "orchestrator.bench",
+              "orchestrator.cli")
 
 
 def module_name(path: Path) -> str:

@@ -13,6 +13,8 @@ def cmd_build(args) -> int:
     from orchestrator.build import NoCompilerWarning, build_fmus
     from orchestrator.standalone.build import StandaloneBuildError
 
+    if args.no_sources and not args.standalone:
+        raise UserError("twolink build --no-sources: only the standalone FMUs carry sources (add --standalone)")
     if args.fmi_version != 2 and not args.standalone:
         raise UserError(f"twolink build --fmi-version {args.fmi_version}: only the standalone FMUs are built for FMI 3.0 "
                         "(add --standalone)")
@@ -21,7 +23,7 @@ def cmd_build(args) -> int:
         warnings.simplefilter("always", NoCompilerWarning)
         try:
             built = build_fmus(Path(args.out), compiled=not args.python_steps, standalone=args.standalone,
-                               notes=notes, fmi_version=args.fmi_version)
+                               notes=notes, fmi_version=args.fmi_version, sources=not args.no_sources)
         except StandaloneBuildError as error:
             raise UserError(f"twolink build --standalone: {error}") from None
     for warning in caught:
@@ -82,7 +84,10 @@ def add_parsers(sub) -> None:
                    help="leave the compiled steps out: the FMUs run the Python steps (else a C file that does not "
                         "compile is an error)")
     p.add_argument("--standalone", action="store_true",
-                   help="the C-only twins (no Python inside; linux64, and win64 with mingw-w64) instead of pythonfmu's")
+                   help="the C-only twins (no Python inside; linux64, win64 with mingw-w64, FMI 3.0 aarch64-linux with "
+                        "aarch64-linux-gnu-gcc; their C in sources/) instead of pythonfmu's")
+    p.add_argument("--no-sources", action="store_true",
+                   help="with --standalone: leave the C sources (sources/, the source FMU's part) out of the FMUs")
     p.add_argument("--fmi-version", type=int, choices=(2, 3), default=2,
                    help="FMI version of the standalone FMUs: 2 (default) or 3 (FMI 3.0 co-simulation)")
     p.set_defaults(run=cmd_build)

@@ -13,14 +13,11 @@ types, units, ranges, starts), fmi3_glue.c (over fmi2_glue.c) instead of fmi2_gl
 """
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import hashlib
 import inspect
 import math
-import os
-import shlex
-import shutil
-import subprocess
 import tempfile
 import uuid
 import zipfile
@@ -32,33 +29,49 @@ from controller_fmu import core, native
 from controller_fmu.core import ControllerSettings
 from controller_fmu.native import MAX_MOVES
 from controller_fmu.reference import REFERENCE_KINDS, ReferenceSettings
+from orchestrator import toolchain
 from orchestrator.registry import CONTROLLER, PLANT
 from plant_fmu.integrators import FIXED_STEP_METHODS
 from plant_fmu.model import ArmParameters
 from plant_fmu.plant import PlantSettings
 
-ROOT = Path(__file__).resolve().parent.parent.parent
-SOURCE_DIR = ROOT / "native"  # the project's C tree
+ROOT = toolchain.ROOT
+SOURCE_DIR = toolchain.NATIVE_DIR  # the project's C tree
+GENERATED_DIR = SOURCE_DIR / "generated"  # the committed headers, GENERATED_DIR / <model identifier> / generated.h
+FMI_HEADERS_DIR = SOURCE_DIR / "fmi-headers"  # the FMI 2.0 and 3.0 headers (a copy of the standard's)
 FLOOR_SOURCE = ROOT / "orchestrator" / "bench" / "floor_model.c"  # the bench's do-nothing model layer
-FMI_HEADERS_PACKAGE = "fmpy"  # ships the FMI 2.0 and 3.0 headers in fmpy/c-code
-GENERATION_TOOL = "twolink-flmpc standalone (C, FMI 2.0 glue of native/)"
+GENERATION_TOOL = "twolink-flmpc standalone (C, the FMI {} glue of native/)"
 MAX_N2 = 500  # the standalone controller's arrays are sized for N2 <= MAX_N2 (unless the declarations say less)
 STRING_SIZE = 256  # bytes of a String variable's buffer, the terminating NUL included
-C_FLAGS = ("-O2", "-shared", "-ffp-contract=off", "-fno-fast-math", "-fvisibility=hidden", "-Wall", "-Wextra")
-WINDOWS_COMPILER = "x86_64-w64-mingw32-gcc"
+REGENERATE = "python -m orchestrator.standalone.build --write-headers"  # rewrites GENERATED_DIR's headers
+
+
+@dataclasses.dataclass(frozen=True)
+class Platform:
+    """A platform a binary is built for: its compiler (None: the system's), file suffix and extra flags."""
+
+    compiler: str | None
+    suffix: str
+    flags: tuple
+    install: str = ""  # the Debian package of its compiler
+
+
+PLATFORMS = {"linux64": Platform(None, ".so", ("-fPIC",)),
+             "win64": Platform(toolchain.WINDOWS_COMPILER, ".dll", ("-static-libgcc",), "gcc-mingw-w64-x86-64"),
+             "aarch64": Platform(toolchain.AARCH64_COMPILER, ".so", ("-fPIC",), "gcc-aarch64-linux-gnu")}
 
 
 @dataclasses.dataclass(frozen=True)
 class Glue:
-    """What an FMI version changes in a standalone FMU: the glue file and the platforms' folder names."""
+    """What an FMI version changes in a standalone FMU: native/sources' list of its glue, the folder under
+    binaries/ of each platform it is built for (FMI 2.0 has no standard name for aarch64 Linux)."""
 
-    source: str
-    includes: tuple  # further C files compiled with the glue
-    platforms: dict  # linux64 / win64 -> the folder under binaries/
+    sources: str
+    platforms: dict
 
 
-GLUES = {2: Glue("fmi2_glue.c", ("instance.c",), {"linux64": "linux64", "win64": "win64"}),
-         3: Glue("fmi3_glue.c", ("instance.c",), {"linux64": "x86_64-linux", "win64": "x86_64-windows"})}
+GLUES = {2: Glue("FMI2", {"linux64": "linux64", "win64": "win64"}),
+         3: Glue("FMI3", {"linux64": "x86_64-linux", "win64": "x86_64-windows", "aarch64": "aarch64-linux"})}
 
 
 def _restricted_declaration(name: str, declared: declarations.Declared) -> declarations.Declared:
@@ -92,7 +105,17 @@ class StandaloneModel:
 
     file_name: str
     settings: tuple  # the declared settings classes whose parameters the FMU has, in the slave's order
-    sources: tuple  # C files of native/ (or paths elsewhere; the glue is added)
+    layer: Path | None = None  # another model layer in place of native/sources' first file (the bench's floor)
+
+    @property
+    def identifier(self) -> str:
+        return self.file_name[:-4]
+
+    @property
+    def sources(self) -> list[Path]:
+        """The model layer's compile units: native/sources' list of its identifier."""
+        files = toolchain.sources(self.identifier)
+        return [self.layer, *files[1:]] if self.layer else files
 
     def slave(self):
         if self.settings[0] is ArmParameters:
@@ -102,12 +125,7 @@ class StandaloneModel:
         return slave_class(instance_name="standalone", resources=None)
 
 
-MODELS = (
-    StandaloneModel(PLANT.fmu, PLANT.settings,
-                    ("plant_model.c", "checks.c", "configuration.c")),
-    StandaloneModel(CONTROLLER.fmu, CONTROLLER.settings,
-                    ("controller_model.c", "mpc_setup.c", "checks.c", "clock.c", "configuration.c")),
-)
+MODELS = (StandaloneModel(PLANT.fmu, PLANT.settings), StandaloneModel(CONTROLLER.fmu, CONTROLLER.settings))
 TYPES = {"Real": ("r", "TYPE_REAL"), "Integer": ("i", "TYPE_INTEGER"), "Boolean": ("b", "TYPE_BOOLEAN"),
          "String": ("s", "TYPE_STRING")}
 
@@ -146,7 +164,7 @@ def _model_description(slave, restricted: dict, descriptions: dict) -> Element:
     root = slave.to_xml()
     for attribute in ("generationDateAndTime", "guid"):
         root.attrib.pop(attribute, None)
-    root.set("generationTool", GENERATION_TOOL)
+    root.set("generationTool", GENERATION_TOOL.format("2.0"))
     root.find("CoSimulation").set("needsExecutionTool", "false")
     for element in root.find("ModelVariables"):
         declared = restricted.get(element.get("name"))
@@ -198,8 +216,7 @@ def fmi3_description(root: Element) -> Element:
     version works with the other."""
     attributes = {k: _fmi3_text(v) for k, v in root.attrib.items() if k not in ("fmiVersion", "guid")}
     fmi3 = Element("fmiModelDescription", {"fmiVersion": "3.0", **attributes})
-    fmi3.set("generationTool", _attribute(root, "generationTool").replace("FMI 2.0 glue",
-                                                                          "FMI 3.0 glue over the FMI 2.0 one"))
+    fmi3.set("generationTool", GENERATION_TOOL.format("3.0"))
     co_simulation = _child(root, "CoSimulation")
     SubElement(fmi3, "CoSimulation", {"modelIdentifier": _attribute(co_simulation, "modelIdentifier"),
                                       **{new: co_simulation.attrib[old] for old, new in FMI3_CO_SIMULATION.items()
@@ -364,12 +381,17 @@ def _reference_defaults(model: StandaloneModel, by_name: dict) -> list[str]:
             f"#define N_REFERENCE_DEFAULTS {len(rows)}", ""]
 
 
-def generated_header(model: StandaloneModel, variables: list[CVariable], restricted: dict, guid: str) -> str:
+GUIDS = "@GUIDS@"  # where the header's GUIDs go (they are derived from the rest)
+
+
+def _header_body(model: StandaloneModel, variables: list[CVariable], restricted: dict) -> str:
+    """The generated header with GUIDS in place of the GUIDs."""
     by_type = {t: [v for v in variables if v.type == t] for t in TYPES}
     by_name = {v.name: v for v in variables}
-    lines = [f"/* Generated by orchestrator/standalone/build.py for {model.file_name}: do not edit. */",
+    lines = [f"/* Generated for {model.file_name} by orchestrator/standalone/build.py from the declarations: do not "
+             f"edit.", f"   After a change of the declarations: {REGENERATE} */",
              "#ifndef GENERATED_H", "#define GENERATED_H", "", "#include <math.h>", "",
-             f"#define MODEL_IDENTIFIER {_c_string(model.file_name[:-4])}", f"#define MODEL_GUID {_c_string(guid)}",
+             f"#define MODEL_IDENTIFIER {_c_string(model.identifier)}", GUIDS,
              f"#define STRING_SIZE {STRING_SIZE}",
              f"#define MAX_N2 {int(restricted['N2'].maximum) if 'N2' in restricted else MAX_N2}",
              f"#define N_VARIABLES {len(variables)}", ""]
@@ -407,6 +429,58 @@ def generated_header(model: StandaloneModel, variables: list[CVariable], restric
     return "\n".join(lines)
 
 
+def _guid(root: Element, body: str) -> str:
+    """A GUID from a model description (before its build's notes) and the header: stable from build to build, new
+    when the variables or their C tables change."""
+    digest = hashlib.sha256(tostring(root) + body.encode())
+    return "{" + str(uuid.UUID(bytes=digest.digest()[:16], version=4)) + "}"
+
+
+@dataclasses.dataclass
+class Interface:
+    """What a standalone FMU is from its declarations: each FMI version's model description and GUID, the
+    generated header (both GUIDs in it: FMI_VERSION 3 picks the instantiation token)."""
+
+    descriptions: dict  # FMI version -> Element, without the GUID
+    guids: dict  # FMI version -> GUID
+    header: str
+
+
+def interface(model: StandaloneModel) -> Interface:
+    slave = model.slave()
+    variables = _variables(slave)
+    restricted, texts = {}, {}
+    for cls in model.settings:
+        for p in declarations.parameters(cls):
+            if p.name in RESTRICTED:
+                restricted[p.name] = _restricted_declaration(p.name, p.declared)
+                texts[p.name] = p.description
+    descriptions = {2: _model_description(slave, restricted, texts)}
+    descriptions[3] = fmi3_description(_model_description(slave, restricted, texts))
+    body = _header_body(model, variables, restricted)
+    guids = {version: _guid(root, body) for version, root in descriptions.items()}
+    defines = ["/* The GUID: FMI 2.0's guid, or with FMI_VERSION 3 the FMI 3.0 instantiationToken */",
+               "#if defined(FMI_VERSION) && FMI_VERSION == 3", f"#define MODEL_GUID {_c_string(guids[3])}", "#else",
+               f"#define MODEL_GUID {_c_string(guids[2])}", "#endif"]
+    return Interface(descriptions, guids, body.replace(GUIDS, "\n".join(defines)))
+
+
+def generated_header(model: StandaloneModel) -> str:
+    """The C header generated.h of a standalone FMU, as committed in GENERATED_DIR."""
+    return interface(model).header
+
+
+def write_headers(folder: Path = GENERATED_DIR) -> list[Path]:
+    """Every standalone FMU's generated.h into folder / <model identifier> (REGENERATE)."""
+    written = []
+    for model in MODELS:
+        path = folder / model.identifier / "generated.h"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(generated_header(model))
+        written.append(path)
+    return written
+
+
 # -- building ------------------------------------------------------------------------------------------------
 
 
@@ -414,110 +488,137 @@ class StandaloneBuildError(RuntimeError):
     """A standalone FMU could not be built (no compiler, a compile error): the message says which."""
 
 
-def fmi_headers() -> Path:
-    import importlib.util
-
-    spec = importlib.util.find_spec(FMI_HEADERS_PACKAGE)
-    if spec is None or spec.origin is None:
-        raise StandaloneBuildError("the FMI headers come from FMPy (fmpy/c-code): FMPy is not installed")
-    return Path(spec.origin).parent / "c-code"
-
-
-def _compile(compiler: list[str], generated: Path, sources: list[Path], target: Path, extra=()) -> None:
-    includes = [f"-I{generated}", f"-I{SOURCE_DIR}", f"-I{fmi_headers()}"]
-    command = [*compiler, *C_FLAGS, *extra, *includes, "-o", str(target), *map(str, sources), "-lm"]
-    result = subprocess.run(command, capture_output=True, text=True)
-    if result.returncode != 0:
-        raise StandaloneBuildError(f"compiling {target.name} with {' '.join(compiler)} failed:\n"
-                                   f"{result.stderr.strip()}")
-
-
-def windows_compiler() -> str | None:
-    """mingw-w64's C compiler (Debian: gcc-mingw-w64-x86-64), or None."""
-    return shutil.which(WINDOWS_COMPILER)
-
-
-def _binaries(windows: bool, notes: list[str]) -> dict:
-    """platform -> (compiler, library suffix, extra flags): linux64 always, win64 where mingw-w64 is installed."""
-    compiler = shlex.split(os.environ.get("CC", "")) or [shutil.which("cc") or shutil.which("gcc") or ""]
-    if not shutil.which(compiler[0]):
+def _binaries(glue: Glue, windows: bool, notes: list[str]) -> dict:
+    """platform -> (compiler, Platform) of the glue's platforms: linux64 always, the others where their cross
+    compiler is installed (else a note)."""
+    system = toolchain.find_compiler()
+    if system is None:
         raise StandaloneBuildError("no C compiler (cc, gcc or $CC): the standalone FMUs cannot be built")
-    binaries = {"linux64": (compiler, ".so", ("-fPIC",))}
-    mingw = windows_compiler() if windows else None
-    if mingw:
-        binaries["win64"] = ([mingw], ".dll", ("-static-libgcc",))
-    elif windows:
-        notes.append(f"win64 not built: {WINDOWS_COMPILER} not found (Debian: apt-get install gcc-mingw-w64-x86-64)")
+    binaries = {}
+    for name, folder in glue.platforms.items():
+        platform = PLATFORMS[name]
+        if platform.compiler is None:
+            binaries[name] = (system, platform)
+        elif windows or name != "win64":
+            compiler = toolchain.cross_compiler(platform.compiler)
+            if compiler:
+                binaries[name] = (compiler, platform)
+            else:
+                notes.append(f"{folder} not built: {platform.compiler} not found (Debian: apt-get install "
+                             f"{platform.install})")
     return binaries
 
 
-def _guid(root: Element, sources: list) -> str:
-    """A GUID from the description and every C source: the same build gives the same GUID."""
-    digest = hashlib.sha256(tostring(root))
-    for path in sources + [SOURCE_DIR / "rk_native.c", SOURCE_DIR / "step_native.c"]:
-        digest.update(path.read_bytes())
-    return "{" + str(uuid.UUID(bytes=digest.digest()[:16], version=4)) + "}"
+def source_files(model: StandaloneModel, glue: Glue) -> tuple[list[Path], list[Path]]:
+    """(the compile units, every file of native/ they include, generated.h aside) of one FMU."""
+    units = toolchain.sources(glue.sources) + model.sources
+    graph = toolchain.include_graph()
+    included, pending = [], [unit.name for unit in units]
+    while pending:
+        for name in graph.get(pending.pop(0), ()):
+            if name not in included and (SOURCE_DIR / name).is_file():
+                included.append(name)
+                pending.append(name)
+    return units, [SOURCE_DIR / name for name in sorted(included)]
+
+
+def _build_description(model: StandaloneModel, units: list[Path]) -> str:
+    """FMI 3.0's sources/buildDescription.xml: the compile units, C99, FMI_VERSION 3."""
+    root = Element("fmiBuildDescription", {"fmiVersion": "3.0"})
+    configuration = SubElement(root, "BuildConfiguration", {"modelIdentifier": model.identifier})
+    files = SubElement(configuration, "SourceFileSet", {"language": "C99"})
+    for unit in units:
+        SubElement(files, "SourceFile", {"name": unit.name})
+    SubElement(files, "PreprocessorDefinition", {"name": "FMI_VERSION", "value": "3"})
+    SubElement(configuration, "Library", {"name": "m"})
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="unicode")
+
+
+def _write_fmu(fmu: Path, description: Element, binaries: dict, sources: dict) -> None:
+    """The FMU archive, written whole or not at all: binaries and sources are archive name -> file or text."""
+    partial = fmu.with_name(fmu.name + ".partial")
+    try:
+        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
+            archive.writestr("modelDescription.xml", '<?xml version="1.0" encoding="UTF-8"?>\n'
+                             + tostring(description, encoding="unicode"))
+            for name, path in binaries.items():
+                archive.write(path, name)
+            for name, content in sources.items():
+                archive.writestr(name, content)
+        partial.replace(fmu)
+    finally:
+        partial.unlink(missing_ok=True)
 
 
 def build_model(model: StandaloneModel, out_dir: Path, notes: list[str], windows: bool = True,
-                fmi_version: int = 2) -> Path:
-    """One standalone FMU of FMI version 2 or 3 into out_dir (written whole or not at all)."""
-    glue = GLUES[fmi_version]
-    slave = model.slave()
-    variables = _variables(slave)
-    restricted, descriptions = {}, {}
-    for cls in model.settings:
-        for p in declarations.parameters(cls):
-            if p.name in RESTRICTED:
-                restricted[p.name] = _restricted_declaration(p.name, p.declared)
-                descriptions[p.name] = p.description
-    binaries = _binaries(windows, notes)
-    root = _model_description(slave, restricted, descriptions)
-    root.set("description", f"{root.get('description')} Standalone build (C only, no Python): binaries for "
-                            f"{', '.join(glue.platforms[p] for p in binaries)}.")
-    guid_name = "guid"
-    if fmi_version == 3:
-        root, guid_name = fmi3_description(root), "instantiationToken"
-    sources = [SOURCE_DIR / s for s in (glue.source, *glue.includes)] + [SOURCE_DIR / s for s in model.sources]
-    guid = _guid(root, sources)
-    root.set(guid_name, guid)
+                fmi_version: int = 2, sources: bool = True) -> Path:
+    """One standalone FMU of FMI version 2 or 3 into out_dir (written whole or not at all); sources: with its C
+    in sources/ (a source FMU too: FMI 2.0 <SourceFiles>, FMI 3.0 sources/buildDescription.xml)."""
+    glue, made = GLUES[fmi_version], interface(model)
+    binaries = _binaries(glue, windows, notes)
+    root, guid_name = made.descriptions[fmi_version], "guid" if fmi_version == 2 else "instantiationToken"
+    root.set(guid_name, made.guids[fmi_version])
     root.attrib = {k: root.attrib[k] for k in ("fmiVersion", "modelName", guid_name, *root.attrib) if k in root.attrib}
-    identifier = model.file_name[:-4]
-    fmu, partial = out_dir / model.file_name, out_dir / (model.file_name + ".partial")
+    root.set("description", f"{root.get('description')} Standalone build (C only, no Python): binaries for "
+                            f"{', '.join(glue.platforms[p] for p in binaries)}"
+                            f"{'; its C in sources/' if sources else ''}.")
+    units, included = source_files(model, glue)
+    if sources and fmi_version == 2:
+        files = SubElement(_child(root, "CoSimulation"), "SourceFiles")
+        for unit in units:
+            SubElement(files, "File", {"name": unit.name})
+    archived = {}
+    if sources:
+        archived = {f"sources/{path.name}": path.read_text() for path in units + included}
+        archived["sources/generated.h"] = made.header
+        if fmi_version == 3:
+            archived["sources/buildDescription.xml"] = _build_description(model, units)
     with tempfile.TemporaryDirectory(prefix="twolink_standalone_") as scratch_name:
         scratch = Path(scratch_name)
-        (scratch / "generated.h").write_text(generated_header(model, variables, restricted, guid))
-        for platform, (compiler, suffix, extra) in binaries.items():
-            target = scratch / platform / (identifier + suffix)
+        (scratch / "generated.h").write_text(made.header)
+        built = {}
+        for name, (compiler, platform) in binaries.items():
+            target = scratch / name / (model.identifier + platform.suffix)
             target.parent.mkdir()
-            _compile(compiler, scratch, sources, target, extra)
-        try:
-            with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
-                archive.writestr("modelDescription.xml", '<?xml version="1.0" encoding="UTF-8"?>\n'
-                                 + tostring(root, encoding="unicode"))
-                for platform, (_, suffix, _) in binaries.items():
-                    name = f"{identifier}{suffix}"
-                    archive.write(scratch / platform / name, f"binaries/{glue.platforms[platform]}/{name}")
-            partial.replace(fmu)
-        finally:
-            partial.unlink(missing_ok=True)
-    return fmu
+            includes = [f"-I{scratch}", f"-I{SOURCE_DIR}", f"-I{FMI_HEADERS_DIR}", f"-DFMI_VERSION={fmi_version}"]
+            toolchain.compile_library(compiler, units, target, [*platform.flags, *includes], lists=("FMU_FLAGS",))
+            built[f"binaries/{glue.platforms[name]}/{target.name}"] = target
+        _write_fmu(out_dir / model.file_name, root, built, archived)
+    return out_dir / model.file_name
 
 
-def build_standalone_fmus(out_dir: Path, fmi_version: int = 2) -> tuple[list[Path], list[str]]:
+def build_standalone_fmus(out_dir: Path, fmi_version: int = 2, sources: bool = True) -> tuple[list[Path], list[str]]:
     """Both standalone FMUs of FMI version 2 or 3 into out_dir: (their paths, notes such as a platform not built)."""
     if fmi_version not in GLUES:
         raise StandaloneBuildError(f"FMI version {fmi_version}: the standalone FMUs are built for FMI "
                                    f"{' or '.join(map(str, GLUES))}")
     out_dir.mkdir(parents=True, exist_ok=True)
     notes: list[str] = []
-    return [build_model(model, out_dir, notes, fmi_version=fmi_version) for model in MODELS], sorted(set(notes))
+    try:
+        built = [build_model(model, out_dir, notes, fmi_version=fmi_version, sources=sources) for model in MODELS]
+    except toolchain.CompileError as error:
+        raise StandaloneBuildError(str(error)) from None
+    return built, sorted(set(notes))
 
 
 def build_floor_fmus(out_dir: Path) -> Path:
     """Two do-nothing C FMUs (floor_model.c) with the standalone FMUs' variables, linux64 only: the bench's floor."""
     out_dir.mkdir(parents=True, exist_ok=True)
     for model in MODELS:
-        floor = dataclasses.replace(model, sources=(FLOOR_SOURCE, "checks.c", "configuration.c"))
-        build_model(floor, out_dir, [], windows=False)
+        build_model(dataclasses.replace(model, layer=FLOOR_SOURCE), out_dir, [], windows=False, sources=False)
     return out_dir
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m orchestrator.standalone.build",
+                                     description="Write the standalone FMUs' generated headers into native/generated/ "
+                                                 "(commit them: native/CMakeLists.txt builds from them).")
+    parser.add_argument("--write-headers", action="store_true", required=True)
+    parser.parse_args(argv)
+    for path in write_headers():
+        print(f"wrote {path.relative_to(ROOT)}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

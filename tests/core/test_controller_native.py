@@ -31,7 +31,8 @@ import controller_fmu.native as controller_native
 from controller_fmu.core import ControllerSettings, FlMpcController, Status
 from controller_fmu.qp import FEASIBILITY_TOL
 from controller_fmu.reference import ReferenceGenerator
-from orchestrator.build import C_FLAGS, NATIVE_SOURCES
+from orchestrator import toolchain
+from orchestrator.build import NATIVE_SOURCES
 from plant_fmu import native
 from plant_fmu.model import ArmParameters, linearizing_law
 from plant_fmu.plant import Plant
@@ -267,7 +268,7 @@ def test_what_the_compiled_step_does_not_cover_runs_the_python_step(lib):
 
 def test_a_library_without_the_controller_step_means_the_python_step(tmp_path, compiler):
     target = tmp_path / native.LIBRARY_NAME
-    subprocess.run([*compiler, *C_FLAGS, "-o", str(target), str(NATIVE_SOURCES[0]), "-lm"], check=True)
+    toolchain.compile_library(compiler, [NATIVE_SOURCES[0]], target, ["-fPIC"])
     plant_only = native.load(target)
     assert plant_only is not None and not controller(ControllerSettings(), plant_only).native
 

@@ -63,7 +63,8 @@ def test_the_model_descriptions_differ_only_where_documented(fmu_dir, standalone
     with zipfile.ZipFile(standalone_dir / name) as archive:
         platforms = [n.split("/")[1] for n in archive.namelist() if n.startswith("binaries/")]
     assert c.get("description") == f"{python.get('description')} Standalone build (C only, no Python): binaries " \
-                                   f"for {', '.join(platforms)}."
+                                   f"for {', '.join(platforms)}; its C in sources/."
+    assert [f.get("name") for f in c.find("CoSimulation/SourceFiles")][0] == "fmi2_glue.c"  # the one child
     python_cosim, c_cosim = dict(python.find("CoSimulation").attrib), dict(c.find("CoSimulation").attrib)
     assert (python_cosim.pop("needsExecutionTool"), c_cosim.pop("needsExecutionTool")) == ("true", "false")
     assert python_cosim == c_cosim

@@ -20,7 +20,7 @@ import test_standalone
 from controller_fmu.core import ControllerSettings
 from controller_fmu.reference import ReferenceSettings
 from helpers import missing_tool
-from orchestrator import registry
+from orchestrator import registry, toolchain
 from orchestrator.cosim.instance import FmuInstance
 from plant_fmu.model import ArmParameters
 from plant_fmu.plant import PlantSettings
@@ -58,7 +58,8 @@ def test_the_variables_are_the_fmi2_twins_under_the_same_names(standalone_dir, s
     assert {int(o.get("valueReference")) for o in fmi3.find("ModelStructure").iter("Output")} == outputs
     with zipfile.ZipFile(standalone3_dir / name) as archive:
         binaries = {n.split("/")[1] for n in archive.namelist() if n.startswith("binaries/")}
-    assert binaries == {"x86_64-linux", "x86_64-windows"}
+    assert binaries - {"aarch64-linux"} == {"x86_64-linux", "x86_64-windows"}
+    assert ("aarch64-linux" in binaries) == (shutil.which(toolchain.AARCH64_COMPILER) is not None)
 
 
 class Slave:

@@ -8,15 +8,13 @@ k cond(A) eps, k the length of the dot products (the cost rows plus the moves' e
 from __future__ import annotations
 
 import ctypes
-import shutil
-import subprocess
 
 import numpy as np
 import pytest
 
 from controller_fmu.core import ControllerSettings, FlMpcController
 from controller_fmu.prediction import prediction_matrices
-from orchestrator.standalone import build
+from orchestrator import toolchain
 
 EPS = np.finfo(float).eps
 DOUBLES = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
@@ -24,13 +22,11 @@ DOUBLES = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
 
 @pytest.fixture(scope="module")
 def setup_library(tmp_path_factory):
-    compiler = shutil.which("cc") or shutil.which("gcc")
+    compiler = toolchain.find_compiler()
     if compiler is None:
         pytest.skip("no C compiler: mpc_setup.c cannot be built")
     target = tmp_path_factory.mktemp("setup") / "mpc_setup.so"
-    result = subprocess.run([compiler, "-O2", "-shared", "-fPIC", "-ffp-contract=off", "-o", str(target),
-                             str(build.SOURCE_DIR / "mpc_setup.c"), "-lm"], capture_output=True, text=True)
-    assert result.returncode == 0, result.stderr
+    toolchain.compile_library(compiler, [toolchain.NATIVE_DIR / "mpc_setup.c"], target, ["-fPIC"])
     lib = ctypes.CDLL(str(target))
     lib.prediction_matrices.argtypes = [ctypes.c_double, ctypes.c_int, ctypes.c_int, ctypes.c_int, ctypes.c_int,
                                         DOUBLES, DOUBLES]
