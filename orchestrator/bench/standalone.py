@@ -6,7 +6,9 @@ measured in the same run, interleaved in rounds.
   bare FMPy loop of suite.floor_loop;
 - `simulate` end to end with its result file (the API `twolink simulate` runs: the FMUs loaded, the loop, the CSV
   written), its marginal cost per step between a 20 s and a 200 s run, against the same floor;
-- the same loop under libcosim through an SSP, as its real-time factor (wall clock).
+- the same loop under libcosim through an SSP, as its real-time factor (wall clock);
+- the standalone controller's own step time (its step_time_us output, the sample's FL, mapping and QP in C, wall
+  clock) over every step of the loop's rounds: median, p99 and the worst, what a real-time target budgets for.
 """
 from __future__ import annotations
 
@@ -58,9 +60,11 @@ def bench_standalone(fmu_dir: Path, rounds: int = 5, scratch: Path | None = None
         floor_dir = build_floor_fmus(scratch / "floor")
         steps = int(round(STOP_TIME / STEP))
         rounds_us: dict = {"loop": [], "simulate": [], "floor": []}
-        walls = []
+        walls, controller_steps = [], []
         for k in range(rounds):
-            rounds_us["loop"].append(timed_cosim(fmu_dir, {}, STOP_TIME)["loop_s"] / steps * 1e6)
+            timed = timed_cosim(fmu_dir, {}, STOP_TIME)
+            rounds_us["loop"].append(timed["loop_s"] / steps * 1e6)
+            controller_steps += timed["step_time_us"]
             rounds_us["simulate"].append(_simulate_end_to_end(fmu_dir, scratch / f"run{k}.csv") * 1e6)
             rounds_us["floor"].append(floor_loop(floor_dir, steps) / steps * 1e6)
             walls.append(_libcosim_wall(fmu_dir, scratch))
@@ -69,4 +73,5 @@ def bench_standalone(fmu_dir: Path, rounds: int = 5, scratch: Path | None = None
         figures[f"ratio_{name}_floor"] = figures[name]["per_step_us"] / figures["floor"]["per_step_us"]
     figures["libcosim"] = {"real_time_factor": STOP_TIME / float(np.median(walls)),
                            "wall": stats([wall * 1e6 for wall in walls])}
+    figures["controller_step"] = {**stats(controller_steps), "max_us": float(np.max(controller_steps))}
     return figures

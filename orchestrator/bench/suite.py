@@ -341,14 +341,16 @@ def bench_standalone_fmus(ctx: BenchContext) -> dict:
     if ctx.standalone_dir is None:
         return {"figures": {"skipped": "no C compiler"}, "rows": []}
     figures = bench_standalone(ctx.standalone_dir, ctx.rounds, ctx.scratch / "standalone-bench")
-    verdict = verdicts({"standalone": figures})["standalone"]
+    verdict, step = verdicts({"standalone": figures})["standalone"], figures["controller_step"]
     rows = [("standalone FMUs: the paper scenario's loop / C floor (two do-nothing C FMUs, same glue), per step",
              f"{figures['loop']['per_step_us']:.1f} / {figures['floor']['per_step_us']:.1f} us",
              f"{figures['ratio_loop_floor']:.2f}"),
             ("standalone FMUs: `simulate` end to end with its CSV (the API, in-process; 200 s against 20 s) / C floor, per step",
              f"{figures['simulate']['per_step_us']:.0f} / {figures['floor']['per_step_us']:.1f} us", met(verdict)),
             ("standalone FMUs under libcosim (SSP, Jacobi), wall", f"{figures['libcosim']['real_time_factor']:.0f}x "
-             "real time", "-")]
+             "real time", "-"),
+            ("standalone controller's step (its step_time_us: FL, mapping, QP in C), wall: median / p99 / worst",
+             f"{step['median_us']:.1f} / {step['p99_us']:.1f} / {step['max_us']:.1f} us", "-")]
     return {"figures": figures, "rows": rows}
 
 
