@@ -4,6 +4,8 @@ The FMUs bundle plant_fmu, controller_fmu and twolink_shared: they import nothin
 physics and control core imports no FMI; the settings declarations nothing at all of the project. Inside the
 orchestrator, the rooms import only rooms below them: cosim nothing of studies, bench or cli; ssp nothing of
 studies, bench or cli; studies nothing of bench or cli. No import cycle between modules anywhere.
+The C tree (native/), read from its #include lines, printed: the FMI headers only in their glue, the glues' shared
+instance layer only under them, the arm and the compiled steps on their own, no include cycle.
 """
 import ast
 from fnmatch import fnmatch
@@ -11,6 +13,7 @@ from pathlib import Path
 
 import pytest
 
+from orchestrator import toolchain
 from orchestrator.registry import MODELS
 
 ROOT = Path(__file__).parents[1]
@@ -126,3 +129,63 @@ def test_each_room_imports_only_the_rooms_before_it():
         upward += [f"{module_name(path)} imports {m}" for m in sorted(imported_modules(path))
                    if own is not None and (room(m) or 0) > own]
     assert not upward
+
+
+# -- the C tree: native/'s include graph --------------------------------------------------------------------------
+
+FMI_HEADER = "fmi[23]*.h"
+GLUES = {"fmi2_glue.c": "fmi2*.h", "fmi3_glue.c": "fmi3*.h"}
+PHYSICS = ("arm_model.h", "rk_native.c", "step_native.c")  # the arm and the compiled steps, nothing of FMI or models
+MODEL_LAYERS = ("plant_model.c", "controller_model.c", "rk_setup.c")  # the one-translation-unit model layers
+
+
+def include_violations(graph: dict[str, list[str]]) -> list[str]:
+    """What breaks the C tree's layering, one line each: each FMI header is included by its glue only; no file
+    includes a glue, and instance.h (what the glues share) is included by the glues and instance.c only; the arm
+    and the compiled steps include nothing but the arm's equations; a .c file is included by a model layer only;
+    every included project file exists; no include cycle."""
+    problems = []
+    for file, included in graph.items():
+        for name in included:
+            if fnmatch(name, FMI_HEADER) and not (file in GLUES and fnmatch(name, GLUES[file])):
+                problems.append(f"{file} includes the FMI header {name}")
+            elif name in GLUES:
+                problems.append(f"{file} includes the glue {name}")
+            elif name == "instance.h" and file not in (*GLUES, "instance.c"):
+                problems.append(f"{file} includes instance.h, the glues' shared layer")
+            elif file in PHYSICS and name != "arm_model.h":
+                problems.append(f"{file} (the arm, a compiled step) includes {name}")
+            elif name.endswith(".c") and file not in MODEL_LAYERS:
+                problems.append(f"{file} includes the C file {name}")
+            elif not fnmatch(name, FMI_HEADER) and name != "generated.h" and name not in graph:
+                problems.append(f"{file} includes {name}, which is not in native/")
+
+    def visit(name, stack):
+        if name in stack:
+            problems.append("include cycle: " + " -> ".join(stack[stack.index(name):] + [name]))
+            return
+        for other in graph.get(name, ()):
+            visit(other, stack + [name])
+
+    for name in graph:
+        visit(name, [])
+    return problems
+
+
+def test_the_c_trees_include_graph_keeps_its_layers(capsys):
+    graph = toolchain.include_graph()
+    with capsys.disabled():  # the graph, for the reader of the test log
+        print("\nnative/'s include graph:\n" + "\n".join(f"  {file} -> {', '.join(included) or '-'}"
+                                                        for file, included in graph.items()))
+    assert {"arm_model.h", "fmi2_glue.c", "fmi3_glue.c", "instance.c", "model.h"} <= set(graph)
+    assert graph["fmi3_glue.c"] == ["fmi3Functions.h", "instance.h"]
+    assert include_violations(graph) == []
+
+
+@pytest.mark.parametrize("file, planted", [("fmi3_glue.c", "fmi2_glue.c"), ("plant_model.c", "fmi2Functions.h"),
+                                           ("step_native.c", "model.h"), ("checks.c", "instance.h"),
+                                           ("model.h", "configuration.h")])
+def test_a_planted_include_violation_is_seen(file, planted):
+    graph = toolchain.include_graph()
+    graph[file] = graph[file] + [planted]
+    assert include_violations(graph), (file, planted)
