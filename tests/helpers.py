@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 from fmpy import read_model_description
 
+from orchestrator import toolchain
 from orchestrator.host_env import host_environment
 
 TYPE_CODES = {"Real": "r", "Integer": "i", "Boolean": "b", "String": "s"}  # the C host's T:VR=VALUE
@@ -26,11 +27,11 @@ def missing_tool(reason: str):
     pytest.skip(reason)
 
 
-# The optional tools' programs (README, "Optional tools"): .ci/run hides exactly these from PATH for its second run.
-WINDOWS_COMPILER = "x86_64-w64-mingw32-gcc"
-# Platform folders of the standalone FMUs by FMI version: what every machine with a C compiler builds, and what
-# mingw-w64 adds.
-PLATFORMS = {2: ("linux64", "win64"), 3: ("x86_64-linux", "x86_64-windows")}
+# Platform folders of the standalone FMUs by FMI version: what every machine with a C compiler builds, then what
+# each cross compiler adds where it is on PATH (orchestrator/toolchain.py names them; FMI 2.0 has no aarch64 name).
+PLATFORMS = {2: ("linux64", {toolchain.WINDOWS_COMPILER: "win64"}),
+             3: ("x86_64-linux", {toolchain.WINDOWS_COMPILER: "x86_64-windows",
+                                  toolchain.AARCH64_COMPILER: "aarch64-linux"})}
 
 
 def newcomer_path(folder: Path) -> str:
@@ -46,12 +47,12 @@ def newcomer_path(folder: Path) -> str:
 
 
 def expected_platforms(fmi_version: int) -> set[str]:
-    """The binaries/ folders a standalone build carries on this machine: Linux always, Windows where mingw-w64 is
-    on PATH. A test that asserts more asserts what only some machines produce (issue 26)."""
+    """The binaries/ folders a standalone build carries on this machine: Linux always, the others where their cross
+    compiler is on PATH. A test that asserts more asserts what only some machines produce (issue 26)."""
     import shutil
 
-    linux, windows = PLATFORMS[fmi_version]
-    return {linux} | ({windows} if shutil.which(WINDOWS_COMPILER) else set())
+    native, crossed = PLATFORMS[fmi_version]
+    return {native} | {platform for compiler, platform in crossed.items() if shutil.which(compiler)}
 
 
 COMPARISON_FILES = ["metrics.csv", "fig6_square.png", "fig7_sine.png",

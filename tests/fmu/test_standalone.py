@@ -20,9 +20,10 @@ import pytest
 from fmpy.fmi2 import fmi2Error, fmi2FMUstate, fmi2OK
 
 import test_fmu_state
-from helpers import WINDOWS_COMPILER, expected_platforms, newcomer_path
+from helpers import expected_platforms, newcomer_path
 from controller_fmu.core import ControllerSettings
 from controller_fmu.reference import ReferenceSettings
+from orchestrator import toolchain
 from orchestrator.cosim.instance import FmuInstance, FmuStepRefused
 from orchestrator.registry import CONTROLLER, PLANT
 from orchestrator.studies.compare import run_cases
@@ -64,7 +65,8 @@ def test_the_model_descriptions_differ_only_where_documented(fmu_dir, standalone
     with zipfile.ZipFile(standalone_dir / name) as archive:
         platforms = [n.split("/")[1] for n in archive.namelist() if n.startswith("binaries/")]
     assert c.get("description") == f"{python.get('description')} Standalone build (C only, no Python): binaries " \
-                                   f"for {', '.join(platforms)}."
+                                   f"for {', '.join(platforms)}; its C in sources/."
+    assert [f.get("name") for f in c.find("CoSimulation/SourceFiles")][0] == "fmi2_glue.c"  # the one child
     python_cosim, c_cosim = dict(python.find("CoSimulation").attrib), dict(c.find("CoSimulation").attrib)
     assert (python_cosim.pop("needsExecutionTool"), c_cosim.pop("needsExecutionTool")) == ("true", "false")
     assert python_cosim == c_cosim
@@ -110,7 +112,8 @@ def test_without_mingw_the_build_says_in_one_line_that_win64_is_not_built(tmp_pa
     monkeypatch.setenv("PATH", newcomer_path(tmp_path / "path"))
     built, notes = build_standalone_fmus(tmp_path, 2)
     assert [path.name for path in built] == [PLANT.fmu, CONTROLLER.fmu]
-    assert notes == [f"win64 not built: {WINDOWS_COMPILER} not found (Debian: apt-get install gcc-mingw-w64-x86-64)"]
+    assert notes == [f"win64 not built: {toolchain.WINDOWS_COMPILER} not found "
+                     "(Debian: apt-get install gcc-mingw-w64-x86-64)"]
     with zipfile.ZipFile(built[1]) as archive:
         assert {n.split("/")[1] for n in archive.namelist() if n.startswith("binaries/")} == {"linux64"}
 
