@@ -29,8 +29,8 @@ def recorded_inputs(settings):
     for kind in ("square", "sine"):
         reference = ReferenceGenerator.default(kind)
         frame = run_in_process(settings, reference, 2 * reference.period)
-        inputs += [(tuple(x), reference.preview(t, settings.N2, settings.Ts))
-                   for t, x in zip(frame["time"], frame[STATE].to_numpy())]
+        inputs += [(tuple(x), reference.sample_preview(k, settings.N2, settings.Ts))
+                   for k, x in enumerate(frame[STATE].to_numpy())]
     return inputs
 
 

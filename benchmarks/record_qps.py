@@ -37,8 +37,7 @@ def record(settings: ControllerSettings, reference: ReferenceGenerator, stop_tim
     controller._solver = RecordingSolver(controller._solver, log)
     plant = Plant()
     for k in range(int(round(stop_time / settings.Ts))):
-        t = k * settings.Ts
-        out = controller.step(plant.x, reference.preview(t, settings.N2, settings.Ts))
+        out = controller.step(plant.x, reference.sample_preview(k, settings.N2, settings.Ts))
         plant.step(*out.tau, settings.Ts)
 
 

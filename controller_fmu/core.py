@@ -85,6 +85,60 @@ def step_divides(step: float, Ts: float) -> bool:
     return round(ratio) >= 1 and abs(ratio - round(ratio)) < 1e-9 * ratio
 
 
+SAMPLE_TOLERANCE = 0.01  # of the communication step h: how far a host's time may lie from k Ts (sample_instant)
+MAX_SAMPLES = 2 ** 53  # beyond, k and k Ts are no longer exact in a float
+
+
+def sample_instant(t: float, h: float, Ts: float, next_sample: int) -> int | None:
+    """The sample k that the communication step [t, t + h] starts (h divides Ts), or None: the outputs are held.
+
+    A host's time is its own sum of steps: t += h gives 3.8199999999999683 for 382 steps of 0.01 s, not 3.82.
+    So the time only names a sample instant: t stands for k Ts, k = round(t / Ts), when
+    |t - k Ts| <= SAMPLE_TOLERANCE h, and everything the sample computes from time uses k Ts and (k + j) Ts,
+    never t. The tolerance is a fraction of the step, not of eps |t|: t += h drifts from k h by about n^2 eps h
+    after n steps (measured: 2e-11 h at n = 1e3, 2e-5 h at 1e6, 1.6e-3 h at 1e7, whatever h), so 1 % of h
+    accepts the round-off of ~2.5e7 summed steps (70 h of time at 10 ms) and stays far from the next
+    communication point (h away): it cannot take one point for another. A sample already computed
+    (k < next_sample: the host repeats a time) is not computed again.
+
+    Parameters
+    ----------
+    t, h : float
+        The step's start (the host's time) and size, s.
+    Ts : float
+        The sampling time, s.
+    next_sample : int
+        The first sample not computed yet.
+
+    Raises
+    ------
+    ValueError
+        A time that stands for no sample instant: the step strides over one (starts beyond the tolerance
+        before it and ends after it), or t is not finite or beyond MAX_SAMPLES Ts.
+
+    Examples
+    --------
+    >>> t = 0.0
+    >>> for _ in range(382):
+    ...     t += 0.01
+    >>> t, sample_instant(t, 0.01, 0.01, 0)
+    (3.8199999999999683, 382)
+    >>> sample_instant(0.005, 0.005, 0.01, 1) is None   # between samples: hold
+    True
+    """
+    if not abs(t) <= MAX_SAMPLES * Ts:
+        raise ValueError(f"time {t!r} s: must be finite and within {MAX_SAMPLES} Ts")
+    k, tolerance = round(t / Ts), SAMPLE_TOLERANCE * h
+    if abs(t - k * Ts) <= tolerance:
+        return k if k >= next_sample else None
+    after = math.floor(t / Ts) + 1
+    if t + h > after * Ts + tolerance:
+        raise ValueError(f"time {t!r} s stands for no sample instant: the step to {t + h!r} s strides over "
+                         f"{after} Ts = {after * Ts!r} s, and a sample is taken where a step starts, at a time "
+                         f"within {SAMPLE_TOLERANCE:g} h of k Ts")
+    return None
+
+
 # Upper (and lower) bounds of the settings whose size drives a step's memory and time, or its round-off; one
 # declaration for the FMU, `--param` and the sweep files (each refuses a value beyond in one line).
 MIN_TS, MAX_TS = 1e-4, 1.0  # s: a step costs 10-100 us, so a sample faster than 10 kHz is not served in time;
@@ -288,8 +342,7 @@ class FlMpcController:
     >>> controller, plant = FlMpcController(settings), Plant()
     >>> reference = ReferenceGenerator.default("square")
     >>> for k in range(100):                                     # 1 s at Ts = 10 ms
-    ...     t = k * settings.Ts
-    ...     out = controller.step(plant.x, reference.preview(t, settings.N2, settings.Ts))
+    ...     out = controller.step(plant.x, reference.sample_preview(k, settings.N2, settings.Ts))
     ...     x = plant.step(*out.tau, settings.Ts)
     >>> round(x[0], 2), round(x[2], 2)                           # q1, q2 (rad) near r = (0.5, 1.0)
     (0.5, 1.0)
@@ -391,8 +444,9 @@ class FlMpcController:
         start = time.perf_counter() if self.settings.max_step_time_us else 0.0
         return self._step(tuple(map(float, x)), self._reference_rows(reference), start)
 
-    def step_at(self, x, t: float, generator) -> tuple[ControlOutput, tuple[float, float]]:
-        """The step with a built-in reference: ``step(x, generator.preview(t, N2, Ts))`` and r(t).
+    def step_at(self, x, k: int, generator) -> tuple[ControlOutput, tuple[float, float]]:
+        """The step of sample k with a built-in reference: ``step(x, generator.sample_preview(k, N2, Ts))`` and
+        r(k Ts): the reference at (k + j) Ts, whatever time a host counts (sample_instant).
 
         With the compiled step the preview is evaluated in C, its rows never formed in Python
         (the FMU's sample with reference = step, square or sine).
@@ -401,22 +455,22 @@ class FlMpcController:
         ----------
         x : sequence of 4 floats
             The measured state [q1, q1dot, q2, q2dot] (rad, rad/s).
-        t : float
-            The sample's time, s.
+        k : int
+            The sample's index: its time is k Ts.
         generator : ReferenceGenerator
             The built-in reference.
 
         Returns
         -------
         tuple of (ControlOutput, tuple of 2 floats)
-            What :meth:`step` returns, and r(t) (rad).
+            What :meth:`step` returns, and r(k Ts) (rad).
         """
         if self._compiled is None:
-            rows = generator.preview(t, self.settings.N2, self.settings.Ts, now=True)  # r(t), then the preview
+            rows = generator.sample_preview(k, self.settings.N2, self.settings.Ts, now=True)  # r(k Ts), the preview
             r1, r2 = rows[0].tolist()
             return self.step(x, rows[1:]), (r1, r2)
         start = time.perf_counter() if self.settings.max_step_time_us else 0.0
-        now = self._compiled.reference(generator.settings, t)
+        now = self._compiled.reference(generator.settings, k)
         return self._step(tuple(map(float, x)), None, start), now
 
     def _step(self, x, r, start: float) -> ControlOutput:

@@ -5,13 +5,12 @@ unique to this FMU (pythonfmu imports the slave script by module name).
 """
 from __future__ import annotations
 
-import math
 import time
 
 from pythonfmu import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
-from controller_fmu.core import ControllerSettings, FlMpcController, Status, step_divides
+from controller_fmu.core import MAX_SAMPLES, ControllerSettings, FlMpcController, Status, sample_instant, step_divides
 from controller_fmu.reference import ReferenceGenerator, ReferenceSettings
 from plant_fmu import native
 from twolink_shared.data import any_real, fields, integer, real, text
@@ -20,7 +19,6 @@ from twolink_shared.slave import DeclaredSlave
 from twolink_shared.variable import Variable
 
 # ControlOutput field -> the FMU outputs of joints 1 and 2
-MAX_SAMPLES = 2 ** 53  # next_sample: beyond, k Ts is no longer exact in a float
 JOINT_OUTPUTS = tuple((name, f"{name}[1]", f"{name}[2]") for name in ("tau", "tau_mpc", "v", "v_lb", "v_ub"))
 
 
@@ -33,9 +31,12 @@ class FLMPCController(DeclaredSlave):
     description = (
         "FL-CMBPC controller of Son, Choi, Ryu, Kwon: feedback linearization (21) of the two-link arm and a "
         "constrained MPC (5)-(6) on the linearized model, torque limits mapped onto v by tech1 (13), tech2 (14) "
-        "or the variable technique (15)-(16). Timing: the controller samples at Ts; at each sample instant "
-        "t = k Ts it reads q, qd (and r) inside fmi2DoStep(t, h) and its outputs are the torque for [t, t + Ts], "
-        "held between samples. With a master that steps the controller, passes tau on and then steps the plant "
+        "or the variable technique (15)-(16). Timing: the controller samples at Ts, inside fmi2DoStep(t, h) "
+        "with h dividing Ts. A host's time t stands for the sample instant k Ts, k = round(t / Ts), when "
+        "|t - k Ts| <= 0.01 h (a host's t += h round-off is well within): the sample reads q, qd (and r), "
+        "evaluates the reference at k Ts, (k + 1) Ts, ..., never at t, and its outputs are the torque for "
+        "[k Ts, (k + 1) Ts], held between samples. A step that strides over a sample instant (no step starts "
+        "within 0.01 h of it) is refused: fmi2Discard, the time logged. With a master that steps the controller, passes tau on and then steps the plant "
         "(Gauss-Seidel) there is no delay; with a master that steps all FMUs and then exchanges (Jacobi) the "
         "plant applies the torque one step late: set delay_compensation. Reference preview: reference = input "
         "holds r[1], r[2] over the horizon; step/square/sine use the built-in generator with exact preview.")
@@ -130,12 +131,13 @@ class FLMPCController(DeclaredSlave):
         Ts = self.controller.settings.Ts
         if not step_divides(step_size, Ts):
             raise ValueError(f"communication step {step_size:g} s does not divide the sampling time Ts = {Ts:g} s")
-        if current_time >= self.next_sample * Ts - 1e-9 * Ts:  # a sample instant: compute, else hold
-            self._sample(current_time, Ts)
-            self.next_sample = math.floor(current_time / Ts + 1e-9) + 1
+        k = sample_instant(current_time, step_size, Ts, self.next_sample)  # a sample (k Ts), else hold
+        if k is not None:
+            self._sample(k, Ts)
+            self.next_sample = k + 1
         return True
 
-    def _sample(self, t: float, Ts: float):
+    def _sample(self, k: int, Ts: float):
         i = self.inputs
         x = (i["q[1]"], i["qd[1]"], i["q[2]"], i["qd[2]"])
         start = time.perf_counter()
@@ -143,14 +145,14 @@ class FLMPCController(DeclaredSlave):
             r_now = (i["r[1]"], i["r[2]"])
             out = self.controller.step(x, r_now)
         else:
-            out, r_now = self.controller.step_at(x, t, self.generator)
+            out, r_now = self.controller.step_at(x, k, self.generator)
         elapsed = (time.perf_counter() - start) * 1e6
         o = self.outputs
         for field, first, second in JOINT_OUTPUTS:
             o[first], o[second] = getattr(out, field)
         o["r_used[1]"], o["r_used[2]"] = r_now
         o["status"], o["n_dropped"], o["step_time_us"] = int(out.status), int(out.n_dropped), elapsed
-        self._report(t, out)
+        self._report(k * Ts, out)
 
     def _report(self, t: float, out):
         """Log a fault (status >= 2) once when it starts or changes, and once when it ends."""

@@ -19,7 +19,7 @@ TECHNIQUE_CODES = {"unconstrained": 0, "tech1": 1, "tech2": 2, "variable": 3}   
 MAPPING_CODES = {"box": 0, "decoupled": 1, "exact": 2}
 REFERENCE_CODES = {"step": 0, "square": 1, "sine": 2}
 MAX_MOVES = 16
-INTERFACE_VERSION = 1  # as step_native.c: a library of another version is not used
+INTERFACE_VERSION = 2  # as step_native.c: a library of another version is not used
 OUTPUTS = 11  # tau, tau_mpc, v, v_lb, v_ub (2 each), violation
 
 
@@ -50,7 +50,7 @@ def _functions(lib):
         return None
     step.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
     step.restype = ctypes.c_int
-    reference.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_void_p]
+    reference.argtypes = [ctypes.c_void_p, ctypes.c_longlong, ctypes.c_void_p]
     reference.restype = None
     return step, reference
 
@@ -80,7 +80,7 @@ class CompiledStep:
 
         gain: [K, -K F] (2 Nu x 2 (N2 - N1 + 1) + 4); metric: W = (Gamma^T Gamma)^-1 (None: not the ldp solver);
         reference_and_state: the float64 buffer the step reads; preview_steps: row i of the cost is
-        r(t + preview_steps[i] Ts).
+        r((k + preview_steps[i]) Ts) at sample k.
         """
         if metric is None or settings.solver != "ldp" or settings.Nu > MAX_MOVES:
             return None
@@ -106,15 +106,15 @@ class CompiledStep:
         self._state[:] = x
         return self._step(self._address, self._state_address, self._out_address), self._out
 
-    def reference(self, settings, t: float) -> tuple[float, float]:
-        """The cost's rows of the built-in reference `settings` (ReferenceSettings) at sample t into the
-        buffer, and r(t)."""
+    def reference(self, settings, k: int) -> tuple[float, float]:
+        """The cost's rows of the built-in reference `settings` (ReferenceSettings) of sample k into the
+        buffer (ReferenceGenerator.sample_preview's times (k + j) Ts), and r(k Ts)."""
         if settings is not self._reference_settings:
             data = self._data
             data.reference_kind, data.period = REFERENCE_CODES[settings.kind], settings.period
             data.amplitude[:], data.offset[:] = settings.amplitude, settings.offset
             self._reference_settings = settings
-        self._reference(self._address, t, self._now_address)
+        self._reference(self._address, k, self._now_address)
         return self._now[0], self._now[1]
 
     def memory(self):

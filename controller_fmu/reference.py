@@ -142,7 +142,7 @@ class ReferenceGenerator:
         self.settings = settings
         self.kind, self.period = settings.kind, settings.period
         self._amplitude, self._offset = np.array(settings.amplitude, float), np.array(settings.offset, float)
-        self._offsets: dict = {}  # (N2, Ts) -> [0, Ts, ..., N2 Ts]
+        self._step_counts: dict = {}  # N2 -> [0, 1, ..., N2]
 
     @classmethod
     def default(cls, kind: str) -> "ReferenceGenerator":
@@ -187,12 +187,12 @@ class ReferenceGenerator:
 
     def preview(self, t: float, N2: int, Ts: float, now: bool = False) -> np.ndarray:
         """r(t + Ts), ..., r(t + N2 Ts): the (N2, 2) rows FlMpcController.step takes; with `now`, r(t) first
-        (N2 + 1 rows: the FMU's sample, one evaluation of :meth:`at`).
+        (N2 + 1 rows, one evaluation of :meth:`at`). At a sample instant, :meth:`sample_preview`.
 
         Parameters
         ----------
         t : float
-            The sample's time, s.
+            The time, s.
         N2 : int
             The controller's upper cost horizon (rows).
         Ts : float
@@ -200,8 +200,30 @@ class ReferenceGenerator:
         now : bool, optional
             Also r(t), as the first row.
         """
-        offsets = self._offsets.get((N2, Ts))
-        if offsets is None:  # once per (N2, Ts): the preview runs every sample
-            offsets = self._offsets[(N2, Ts)] = np.array([Ts * j for j in range(N2 + 1)])
-        rows = self.at(t + offsets)
+        rows = self.at(t + Ts * self._steps(N2))
         return rows if now else rows[1:]
+
+    def sample_preview(self, k: int, N2: int, Ts: float, now: bool = False) -> np.ndarray:
+        """r((k + 1) Ts), ..., r((k + N2) Ts), each time one product (k + j) Ts, as step_native.c's
+        twolink_reference: the preview of sample k (with `now`, r(k Ts) first), whatever time a host counts.
+
+        Parameters
+        ----------
+        k : int
+            The sample's index.
+        N2 : int
+            The controller's upper cost horizon (rows).
+        Ts : float
+            The sampling time, s.
+        now : bool, optional
+            Also r(k Ts), as the first row.
+        """
+        rows = self.at((k + self._steps(N2)) * Ts)
+        return rows if now else rows[1:]
+
+    def _steps(self, N2: int) -> np.ndarray:
+        """[0, 1, ..., N2] (integers), made once per N2: the preview runs every sample."""
+        steps = self._step_counts.get(N2)
+        if steps is None:
+            steps = self._step_counts[N2] = np.arange(N2 + 1)
+        return steps

@@ -24,7 +24,7 @@ reference = ReferenceGenerator.default("square")  # +-0.5 rad and +-1.0 rad, per
 rows = []
 for k in range(round(stop_time / settings.Ts)):
     t = k * settings.Ts
-    out = controller.step(plant.x, reference.preview(t, settings.N2, settings.Ts))  # exact preview
+    out = controller.step(plant.x, reference.sample_preview(k, settings.N2, settings.Ts))  # exact preview
     rows.append((t, plant.x, out.tau, reference.value(t)))
     plant.step(*out.tau, settings.Ts)
 times, states, torques, targets = zip(*rows)

@@ -255,8 +255,9 @@ static void report(model *m, double t, const control_output *out, const model_lo
     snprintf(m->state.reported, sizeof m->state.reported, "%s", reason);
 }
 
-/* FLMPCController._sample: the inputs (or the built-in reference's preview) -> the step -> the outputs. */
-static void sample(model *m, double t, const model_log *log)
+/* FLMPCController._sample: sample k's inputs (or the built-in reference's preview of (k + j) Ts) -> the step ->
+   the outputs. */
+static void sample(model *m, long long k, const model_log *log)
 {
     values *v = &m->state.v;
     double x[4] = {v->r[R_Q_1], v->r[R_QD_1], v->r[R_Q_2], v->r[R_QD_2]}, r_now[2];
@@ -269,7 +270,7 @@ static void sample(model *m, double t, const model_log *log)
             m->reference_and_state[2 * i + 1] = r_now[1];
         }
     } else {
-        twolink_reference(&m->c, t, r_now);
+        twolink_reference(&m->c, k, r_now);
     }
     control_output out;
     control_step(m, x, start, &out);
@@ -285,7 +286,7 @@ static void sample(model *m, double t, const model_log *log)
     v->i[I_STATUS] = out.status;
     v->i[I_N_DROPPED] = out.n_dropped;
     v->r[R_STEP_TIME_US] = elapsed;
-    report(m, t, &out, log);
+    report(m, (double)k * m->c.Ts, &out, log);
 }
 
 /* core.step_divides: the communication step divides Ts (to round-off). */
@@ -296,20 +297,60 @@ static int step_divides(double step, double Ts)
     return nearest >= 1 && fabs(ratio - nearest) < 1e-9 * ratio;
 }
 
-/* FLMPCController.step: a sample at each instant k Ts, the outputs held between. */
+#define SAMPLE_TOLERANCE 0.01       /* core.SAMPLE_TOLERANCE: of the communication step */
+#define MAX_SAMPLES 9007199254740992.0  /* core.MAX_SAMPLES = 2^53 */
+
+enum { HOLD, SAMPLE, NO_SAMPLE_INSTANT };
+
+/* core.sample_instant: SAMPLE with *k the sample the step [t, t + h] starts (|t - k Ts| <= SAMPLE_TOLERANCE h),
+   HOLD, or NO_SAMPLE_INSTANT with the reason in why (the step strides over a sample instant, or t is not
+   finite or beyond MAX_SAMPLES Ts). */
+static int sample_instant(double t, double h, double Ts, double next_sample, double *k, char *why, size_t size)
+{
+    char time[40], end[40], instant[40];
+    python_float_repr(t, time, sizeof time);
+    if (!(fabs(t) <= MAX_SAMPLES * Ts)) {
+        snprintf(why, size, "time %s s: must be finite and within %.0f Ts", time, MAX_SAMPLES);
+        return NO_SAMPLE_INSTANT;
+    }
+    double nearest = nearbyint(t / Ts), tolerance = SAMPLE_TOLERANCE * h;
+    if (fabs(t - nearest * Ts) <= tolerance) {
+        *k = nearest;
+        return nearest >= next_sample ? SAMPLE : HOLD;
+    }
+    double after = floor(t / Ts) + 1;
+    if (t + h > after * Ts + tolerance) {
+        python_float_repr(t + h, end, sizeof end);
+        python_float_repr(after * Ts, instant, sizeof instant);
+        snprintf(why, size, "time %s s stands for no sample instant: the step to %s s strides over %.0f Ts = %s s, "
+                 "and a sample is taken where a step starts, at a time within %g h of k Ts", time, end, after,
+                 instant, SAMPLE_TOLERANCE);
+        return NO_SAMPLE_INSTANT;
+    }
+    return HOLD;
+}
+
+/* FLMPCController.step: a sample at each instant k Ts (its time k Ts, never the host's t), the outputs held
+   between; a step refused (MODEL_DISCARD, logged as such, the state kept) if h does not divide Ts or the step
+   stands for no sample instant. */
 int model_step(model *m, double t, double h, const model_log *log)
 {
-    double Ts = m->c.Ts;
-    if (!step_divides(h, Ts)) {
-        char text[200];
-        snprintf(text, sizeof text, "t = %g s: step refused, state kept: communication step %g s does not divide "
-                 "the sampling time Ts = %g s", t, h, Ts);
-        log->write(log->context, MODEL_ERROR, text);
+    double Ts = m->c.Ts, k = 0.0;
+    char text[400], why[300], time[40];
+    int found = SAMPLE;
+    if (!step_divides(h, Ts))
+        snprintf(why, sizeof why, "communication step %g s does not divide the sampling time Ts = %g s", h, Ts);
+    else
+        found = sample_instant(t, h, Ts, m->state.next_sample, &k, why, sizeof why);
+    if (!step_divides(h, Ts) || found == NO_SAMPLE_INSTANT) {
+        python_float_repr(t, time, sizeof time);
+        snprintf(text, sizeof text, "t = %s s: step refused, state kept: %s", time, why);
+        log->write(log->context, MODEL_DISCARD, text);
         return MODEL_DISCARD;
     }
-    if (t >= m->state.next_sample * Ts - 1e-9 * Ts) {
-        sample(m, t, log);
-        m->state.next_sample = floor(t / Ts + 1e-9) + 1;
+    if (found == SAMPLE) {
+        sample(m, (long long)k, log);
+        m->state.next_sample = k + 1;
     }
     return MODEL_OK;
 }

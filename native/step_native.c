@@ -44,7 +44,7 @@ typedef struct {
     double *reference_and_state;    /* [r(k+N1..k+N2) row by row; z]: the rows are the caller's or twolink_reference's */
     int reference_kind;             /* the built-in generator (controller_fmu.reference) */
     double amplitude[2], offset[2], period;
-    const int *preview_steps;       /* row i of the cost is r(t + preview_steps[i] Ts) */
+    const int *preview_steps;       /* row i of the cost is r((k + preview_steps[i]) Ts) */
     double previous_moves[MAX_N];   /* what changes between steps: the last optimal moves */
     int active[MAX_ROWS];           /* and the LDP's last active set, the NNLS's warm start */
     int n_active;
@@ -52,7 +52,7 @@ typedef struct {
 
 typedef struct { double M[2][2], lower[2], upper[2]; int identity; } move_constraints;
 
-#define INTERFACE_VERSION 1          /* native.INTERFACE_VERSION: bump on any change of the interface's meaning */
+#define INTERFACE_VERSION 2          /* native.INTERFACE_VERSION: bump on any change of the interface's meaning */
 
 int twolink_controller_layout(int *max_moves, int *version)
 {
@@ -75,12 +75,13 @@ static void reference_at(const controller *c, double time, double *r)
     r[1] = c->offset[1] + c->amplitude[1] * shape;
 }
 
-/* The cost's rows r(t + preview_steps[i] Ts) into reference_and_state, and r(t) into now. */
-void twolink_reference(controller *c, double t, double *now)
+/* ReferenceGenerator.sample_preview: sample k's cost rows r((k + preview_steps[i]) Ts) into reference_and_state,
+   and r(k Ts) into now; each time one product (k + j) Ts, never a host's time (core.sample_instant). */
+void twolink_reference(controller *c, long long k, double *now)
 {
-    reference_at(c, t + 0.0, now);
+    reference_at(c, (double)k * c->Ts, now);
     for (int i = 0; i < c->outputs; i++)
-        reference_at(c, t + c->Ts * c->preview_steps[i], c->reference_and_state + 2 * i);
+        reference_at(c, (double)(k + c->preview_steps[i]) * c->Ts, c->reference_and_state + 2 * i);
 }
 
 /* -- plant_fmu.model.linearizing_law, mappings.py -------------------------------------------- */

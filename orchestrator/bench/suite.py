@@ -107,8 +107,8 @@ def recorded_inputs(stop_periods: float = 2.0) -> list:
     for kind in ("square", "sine"):
         reference = ReferenceGenerator.default(kind)
         frame = run_in_process(settings, reference, stop_periods * reference.period)
-        inputs += [(tuple(x), reference.preview(t, settings.N2, settings.Ts))
-                   for t, x in zip(frame["time"], frame[list(STATE)].to_numpy())]
+        inputs += [(tuple(x), reference.sample_preview(k, settings.N2, settings.Ts))
+                   for k, x in enumerate(frame[list(STATE)].to_numpy())]
     return inputs
 
 

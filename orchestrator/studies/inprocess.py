@@ -64,7 +64,7 @@ def run_in_process(settings: ControllerSettings, reference: ReferenceGenerator, 
         t = k * Ts
         x = plant_model.x
         if preview:  # as the controller FMU samples: r(t) and the preview from one evaluation
-            out, r_now = controller.step_at(x, t, reference)
+            out, r_now = controller.step_at(x, k, reference)
         else:
             r_now = reference.value(t)
             out = controller.step(x, r_now)

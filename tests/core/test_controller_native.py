@@ -76,10 +76,10 @@ def closed_loop(python, compiled, kind, steps=300, with_rows=False):
     bound = Bound(python)
     for k in range(steps):
         if with_rows:
-            rows = generator.preview(k * Ts, python.settings.N2, Ts)
+            rows = generator.sample_preview(k, python.settings.N2, Ts)
             a, b = python.step(plant.x, rows), compiled.step(plant.x, rows)
         else:
-            (a, r_a), (b, r_b) = (c.step_at(plant.x, k * Ts, generator) for c in (python, compiled))
+            (a, r_a), (b, r_b) = (c.step_at(plant.x, k, generator) for c in (python, compiled))
             assert r_a == pytest.approx(r_b, rel=REFERENCE_TOL, abs=REFERENCE_TOL)
         assert_same_output(a, b, bound)
         outs.append(a)
@@ -224,7 +224,7 @@ def test_a_state_moves_between_the_two_steps(lib):
     python, compiled = pair(ControllerSettings(), lib)
     generator, plant = ReferenceGenerator.default("square"), Plant()
     for k in range(120):
-        out, _ = compiled.step_at(plant.x, 0.01 * k, generator)
+        out, _ = compiled.step_at(plant.x, k, generator)
         plant.step(*out.tau, 0.01)
     state = json.loads(json.dumps(compiled.state()))
     assert state["solver"] and any(any(move) for move in state["previous_moves"])  # something to carry over
@@ -232,8 +232,8 @@ def test_a_state_moves_between_the_two_steps(lib):
     assert python.state() == state
     bound = Bound(python)
     for k in range(120, 240):
-        a, _ = python.step_at(plant.x, 0.01 * k, generator)
-        b, _ = compiled.step_at(plant.x, 0.01 * k, generator)
+        a, _ = python.step_at(plant.x, k, generator)
+        b, _ = compiled.step_at(plant.x, k, generator)
         assert_same_output(a, b, bound)
         plant.step(*a.tau, 0.01)
     compiled.restore(python.state())

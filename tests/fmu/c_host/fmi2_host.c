@@ -1,13 +1,22 @@
 /* A small, generic FMI 2.0 co-simulation host: proves an FMU runs outside any Python process.
  *
- * usage: fmi2_host [-F] -m MODEL_IDENTIFIER -g GUID -s STEP_SIZE -n STEPS -o VR[,VR...] FMU_DIR [T:VR=VALUE ...]
+ * usage: fmi2_host [-F] -m MODEL_IDENTIFIER -g GUID -s STEP_SIZE -n STEPS -o VR[,VR...] [-t product|sum|jitter]
+ *                  [-L FMU2_DIR -M MODEL2 -G GUID2 -O VR[,VR...] -c OUT:IN[,...] -C OUT:IN[,...] [-J]]
+ *                  FMU_DIR [T:VR=VALUE ...] [2:T:VR=VALUE ...]
  *
  *   FMU_DIR   the extracted FMU (holds modelDescription.xml, binaries/, resources/)
  *   -o        value references of the Real variables printed as CSV after initialization
  *             and after every step: time,vr<VR>,...
+ *   -t        the time passed to fmi2DoStep: product t = k h (the default), sum t += h (as most hosts count),
+ *             jitter k h moved by up to 3 ulps
  *   -F        do not call pythonfmu's finalizePythonInterpreter() before exit, as third-party hosts don't
  *   T:VR=V    a start value set before initialization; T is r (Real), i (Integer),
- *             b (Boolean, 0 or 1) or s (String), e.g. r:12=0.5 s:10=rk4
+ *             b (Boolean, 0 or 1) or s (String), e.g. r:12=0.5 s:10=rk4; 2:T:VR=V for the second FMU
+ *   -L        a closed loop with the second FMU extracted in FMU2_DIR (-M, -G: its identifier and GUID; -O: its
+ *             outputs printed after the first's, as vr2.<VR>): -c OUT:IN sets the second FMU's Real input IN from
+ *             the first's output OUT, -C the first's from the second's. Each step, as orchestrator/cosim/master.py:
+ *             Gauss-Seidel (the first FMU's inputs, its step, then the second's) or with -J Jacobi (both FMUs'
+ *             inputs from the values at t, both steps).
  *
  * Exit status: 0 on success, 1 on a usage or loading error, 2 when the FMU returns fmi2Discard,
  * fmi2Error, fmi2Fatal or fmi2Pending (the message names the call, the status and the time).
@@ -45,7 +54,12 @@ typedef struct {
     void (*finalize_python)(void); /* pythonfmu only, optional: see host_exit() */
 } Fmi2Api;
 
-static Fmi2Api api; /* the FMU's functions, set by load_api */
+typedef struct {
+    Fmi2Api api;
+    fmi2Component c;
+} Fmu;
+
+static Fmu fmus[2]; /* the FMUs' functions and instances: host_exit finalizes through the first */
 
 static const char *status_name(fmi2Status status)
 {
@@ -65,9 +79,10 @@ static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status
     fputc('\n', stderr);
 }
 
-static void load_api(const char *fmu_dir, const char *model_id)
+static Fmi2Api load_api(const char *fmu_dir, const char *model_id)
 {
     void *library = open_fmu_binary(fmu_dir, PLATFORM, model_id);
+    Fmi2Api api;
     api.Instantiate = symbol(library, "fmi2Instantiate");
     api.FreeInstance = symbol(library, "fmi2FreeInstance");
     api.SetupExperiment = symbol(library, "fmi2SetupExperiment");
@@ -81,6 +96,7 @@ static void load_api(const char *fmu_dir, const char *model_id)
     api.GetReal = symbol(library, "fmi2GetReal");
     api.DoStep = symbol(library, "fmi2DoStep");
     *(void **)&api.finalize_python = library_symbol(library, "finalizePythonInterpreter");
+    return api;
 }
 
 /* file:// URI of FMU_DIR/resources. pythonfmu 0.7 decodes only %20, so only spaces are escaped. */
@@ -113,69 +129,106 @@ static int finalize = 1; /* main clears it for -F */
 /* Finalizes the interpreter (unless -F) and exits with status. */
 static void host_exit(int status)
 {
-    if (finalize && api.finalize_python)
-        api.finalize_python();
+    if (finalize && fmus[0].api.finalize_python)
+        fmus[0].api.finalize_python();
     exit(status);
 }
 
-/* Exits with status 2 unless status is fmi2OK or fmi2Warning; frees the instance unless fmi2Fatal. */
-static void check(fmi2Status status, const char *call, double time, fmi2Component c)
+/* Exits with status 2 unless status is fmi2OK or fmi2Warning; frees the instances unless fmi2Fatal. */
+static void check(fmi2Status status, const char *call, double time)
 {
     if (status == fmi2OK || status == fmi2Warning)
         return;
     fprintf(stderr, "fmi2_host: %s at t = %g s returned %s\n", call, time, status_name(status));
     if (status != fmi2Fatal)
-        api.FreeInstance(c);
+        for (int f = 0; f < 2; f++)
+            if (fmus[f].c) fmus[f].api.FreeInstance(fmus[f].c);
     host_exit(2);
 }
 
-static fmi2Status assign(fmi2Component c, const Assignment *a)
+static fmi2Status assign(const Fmu *fmu, const Assignment *a)
 {
     fmi2Integer integer = (fmi2Integer)a->number;
     fmi2Boolean boolean = a->number != 0;
     switch (a->type) {
-    case 'r': return api.SetReal(c, &a->vr, 1, &a->number);
-    case 'i': return api.SetInteger(c, &a->vr, 1, &integer);
-    case 'b': return api.SetBoolean(c, &a->vr, 1, &boolean);
-    default: return api.SetString(c, &a->vr, 1, &a->text);
+    case 'r': return fmu->api.SetReal(fmu->c, &a->vr, 1, &a->number);
+    case 'i': return fmu->api.SetInteger(fmu->c, &a->vr, 1, &integer);
+    case 'b': return fmu->api.SetBoolean(fmu->c, &a->vr, 1, &boolean);
+    default: return fmu->api.SetString(fmu->c, &a->vr, 1, &a->text);
     }
 }
 
-static void print_row(fmi2Component c, const Options *options, double time)
+/* Loads, instantiates and initializes one FMU with its start values. */
+static void start(Fmu *fmu, const FmuOptions *options)
 {
-    fmi2Real values[MAX_OUTPUTS];
-    check(api.GetReal(c, options->outputs, options->n_outputs, values), "fmi2GetReal", time, c);
-    print_values(time, values, options->n_outputs);
+    fmu->api = load_api(options->fmu_dir, options->model_id);
+    char uri[PATH_MAX + 32];
+    resource_uri(options->fmu_dir, uri, sizeof uri);
+    static const fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
+    fmu->c = fmu->api.Instantiate("host", fmi2CoSimulation, options->token, uri, &callbacks, fmi2False, fmi2True);
+    if (fmu->c == NULL)
+        fail("fmi2Instantiate failed for %s (resources %s)", options->model_id, uri);
+    for (int k = 0; k < options->n_assignments; k++)
+        check(assign(fmu, &options->assignments[k]), options->assignments[k].arg, 0.0);
+    check(fmu->api.SetupExperiment(fmu->c, fmi2False, 0.0, 0.0, fmi2False, 0.0), "fmi2SetupExperiment", 0.0);
+    check(fmu->api.EnterInitializationMode(fmu->c), "fmi2EnterInitializationMode", 0.0);
+    check(fmu->api.ExitInitializationMode(fmu->c), "fmi2ExitInitializationMode", 0.0);
+}
+
+/* The outputs of one FMU: the printed ones into printed, the connected ones (read from `other`) into linked. */
+static void read_outputs(const Fmu *fmu, const FmuOptions *options, const FmuOptions *other, double time,
+                         fmi2Real *printed, fmi2Real *linked)
+{
+    if (options->n_outputs)
+        check(fmu->api.GetReal(fmu->c, options->outputs, options->n_outputs, printed), "fmi2GetReal", time);
+    for (size_t k = 0; other && k < other->n_inputs; k++)
+        check(fmu->api.GetReal(fmu->c, &other->inputs[k].from, 1, &linked[k]), "fmi2GetReal", time);
+}
+
+/* The connected inputs of one FMU from the values linked[] read from the other. */
+static void write_inputs(const Fmu *fmu, const FmuOptions *options, const fmi2Real *linked, double time)
+{
+    for (size_t k = 0; k < options->n_inputs; k++)
+        check(fmu->api.SetReal(fmu->c, &options->inputs[k].to, 1, &linked[k]), "fmi2SetReal", time);
 }
 
 int main(int argc, char **argv)
 {
-    Options options = parse_options(argc, argv, "Fm:g:s:n:o:");
+    Options options = parse_options(argc, argv, "Fm:g:s:n:o:t:L:M:G:O:c:C:J");
+    int n = options.n_fmus;
     finalize = !options.keep_python;
     setvbuf(stdout, NULL, _IOLBF, 0); /* every row is out even if the FMU crashes the process later */
-    load_api(options.fmu_dir, options.model_id);
+    for (int f = 0; f < n; f++)
+        start(&fmus[f], &options.fmus[f]);
 
-    char uri[PATH_MAX + 32];
-    resource_uri(options.fmu_dir, uri, sizeof uri);
-    fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
-    fmi2Component c = api.Instantiate("host", fmi2CoSimulation, options.token, uri, &callbacks, fmi2False, fmi2True);
-    if (c == NULL)
-        fail("fmi2Instantiate failed for %s (resources %s)", options.model_id, uri);
-
-    for (int k = 0; k < options.n_assignments; k++)
-        check(assign(c, &options.assignments[k]), options.assignments[k].arg, 0.0, c);
-    check(api.SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0), "fmi2SetupExperiment", 0.0, c);
-    check(api.EnterInitializationMode(c), "fmi2EnterInitializationMode", 0.0, c);
-    check(api.ExitInitializationMode(c), "fmi2ExitInitializationMode", 0.0, c);
-
+    /* printed[f]: FMU f's printed outputs; linked[f]: the other FMU's outputs into FMU f's inputs */
+    fmi2Real printed[2][MAX_OUTPUTS], linked[2][MAX_CONNECTIONS], now[2][MAX_CONNECTIONS];
+    const FmuOptions *opts = options.fmus;
     print_header(&options);
-    print_row(c, &options, 0.0);
-    for (long k = 0; k < options.steps; k++) {
-        double time = k * options.step_size;
-        check(api.DoStep(c, time, options.step_size, fmi2True), "fmi2DoStep", time, c);
-        print_row(c, &options, (k + 1) * options.step_size);
+    printf("0");
+    for (int f = 0; f < n; f++) {
+        read_outputs(&fmus[f], &opts[f], n == 2 ? &opts[1 - f] : NULL, 0.0, printed[f], linked[1 - f]);
+        print_values(printed[f], opts[f].n_outputs);
     }
-    check(api.Terminate(c), "fmi2Terminate", options.steps * options.step_size, c);
-    api.FreeInstance(c);
+    putchar('\n');
+    double sum = 0.0, time = 0.0;
+    for (long k = 0; k < options.steps; k++) {
+        time = host_time(options.time_mode, k, options.step_size, &sum);
+        memcpy(now, linked, sizeof now);  /* Jacobi: every FMU's inputs from the values at t */
+        for (int f = 0; f < n; f++) {
+            write_inputs(&fmus[f], &opts[f], options.jacobi ? now[f] : linked[f], time);
+            check(fmus[f].api.DoStep(fmus[f].c, time, options.step_size, fmi2True), "fmi2DoStep", time);
+            read_outputs(&fmus[f], &opts[f], n == 2 ? &opts[1 - f] : NULL, time, printed[f], linked[1 - f]);
+        }
+        printf("%.17g", host_time(options.time_mode, k + 1, options.step_size, &(double){sum}));
+        for (int f = 0; f < n; f++)
+            print_values(printed[f], opts[f].n_outputs);
+        putchar('\n');
+    }
+    for (int f = 0; f < n; f++) {
+        check(fmus[f].api.Terminate(fmus[f].c), "fmi2Terminate", time);
+        fmus[f].api.FreeInstance(fmus[f].c);
+        fmus[f].c = NULL;
+    }
     host_exit(0);
 }

@@ -1,0 +1,144 @@
+"""The closed loop in hosts that count time their own way: the project's C hosts (tests/fmu/c_host) run both FMUs
+(controller, then plant: the master's Gauss-Seidel order; and Jacobi) with the time as t = k h, as t += h (after 382
+steps of 0.01 s: 3.8199999999999683) and as k h moved by up to 3 ulps, and must give the master's numbers
+(`twolink simulate`: orchestrator.cosim.master.System) for the standalone FMI 2.0 and 3.0 FMUs and the pythonfmu
+FMUs. The controller samples at k Ts whatever the host's float (core.sample_instant); before, t += h put the
+square's preview 18 Ts ahead on the other side of its edge at 4 s: 0.076 rad, 153 N.m off.
+
+The tolerances: the loop's computations are the same, so only the order of floating-point operations may differ
+(none does here: the C host and FMPy make the same calls); 1e-9 rad and 1e-6 N.m are round-off's 1e-16 relative
+amplified by the loop's sensitivity over 1000 steps, far below any other trajectory (a torque saturating one
+step early differs by up to 300 N.m).
+"""
+from __future__ import annotations
+
+import csv
+import io
+import shutil
+import subprocess
+import zipfile
+from pathlib import Path
+
+import fmpy
+import numpy as np
+import pytest
+from fmpy import read_model_description
+
+from orchestrator.cosim.master import System
+from orchestrator.host_env import host_environment
+from orchestrator.registry import CONTROLLER, PLANT
+from orchestrator.studies.scenario import CONNECTIONS, closed_loop_system
+
+C_HOST = Path(__file__).parent / "c_host"
+STEP, STEPS = 0.01, 1000  # the square's edges at 2, 4, 6, 8 s
+Q_TOL, TAU_TOL = 1e-9, 1e-6
+CONTROLLER_OUTPUTS, PLANT_OUTPUTS = ["tau[1]", "tau[2]"], ["q[1]", "q[2]", "qd[1]", "qd[2]"]
+EXIT_AFTER_THE_RESULTS = (0, -6, -11)  # pythonfmu's use after free at exit (test_c_host.py): every row is out
+
+
+@pytest.fixture(scope="module")
+def hosts(tmp_path_factory) -> dict:
+    """fmi2_host and fmi3_host, compiled against FMPy's FMI headers."""
+    compiler = shutil.which("cc") or shutil.which("gcc")
+    if compiler is None:
+        pytest.skip("no C compiler (cc or gcc) on PATH: the C hosts cannot be built")
+    out, built = tmp_path_factory.mktemp("hosts"), {}
+    for version in (2, 3):
+        source, binary = C_HOST / f"fmi{version}_host.c", out / f"fmi{version}_host"
+        build = subprocess.run([compiler, "-std=c99", "-Wall", "-Wextra", "-Werror",
+                                f"-I{Path(fmpy.__file__).parent / 'c-code'}", "-o", str(binary), str(source), "-ldl"],
+                               capture_output=True, text=True)
+        assert build.returncode == 0, f"compiling {source.name} failed:\n{build.stderr}"
+        built[version] = binary
+    return built
+
+
+class Extracted:
+    """An FMU unzipped for the C host: its identifier, token and value references by name."""
+
+    def __init__(self, fmu: Path, folder: Path):
+        with zipfile.ZipFile(fmu) as archive:
+            archive.extractall(folder)
+        self.folder, description = folder, read_model_description(str(fmu))
+        self.identifier, self.token = description.coSimulation.modelIdentifier, description.guid
+        self.variables = {v.name: v for v in description.modelVariables}
+
+    def vr(self, name: str) -> int:
+        return self.variables[name].valueReference
+
+    def assignment(self, name: str, value, prefix: str = "") -> str:
+        var = self.variables[name]
+        text = (repr(float(value)) if var.type in ("Real", "Float64") else value if var.type == "String"
+                else str(int(value)))
+        code = {"Real": "r", "Float64": "r", "Integer": "i", "Int32": "i", "Boolean": "b", "String": "s"}[var.type]
+        return f"{prefix}{code}:{var.valueReference}={text}"
+
+
+def loop_command(host: Path, controller: Extracted, plant: Extracted, system, time_mode: str) -> list[str]:
+    """The host's closed loop of `system` (closed_loop_system's): the controller first, its parameters set."""
+    to_plant = [(c.split(".", 1)[1], p.split(".", 1)[1]) for c, p in CONNECTIONS if c.startswith("controller.")]
+    to_controller = [(p.split(".", 1)[1], c.split(".", 1)[1]) for p, c in CONNECTIONS if p.startswith("plant.")]
+    parameters = system.components[0].parameters
+    return [str(host), "-m", controller.identifier, "-g", controller.token, "-s", repr(STEP), "-n", str(STEPS),
+            "-o", ",".join(str(controller.vr(n)) for n in CONTROLLER_OUTPUTS), "-t", time_mode,
+            "-L", str(plant.folder), "-M", plant.identifier, "-G", plant.token,
+            "-O", ",".join(str(plant.vr(n)) for n in PLANT_OUTPUTS),
+            "-c", ",".join(f"{controller.vr(a)}:{plant.vr(b)}" for a, b in to_plant),
+            "-C", ",".join(f"{plant.vr(a)}:{controller.vr(b)}" for a, b in to_controller),
+            *(["-J"] if system.master == "jacobi" else []), str(controller.folder),
+            *(controller.assignment(name, value) for name, value in parameters.items())]
+
+
+def host_rows(command: list[str], env: dict | None) -> np.ndarray:
+    result = subprocess.run(command, env=env, capture_output=True, text=True, timeout=300)
+    rows = list(csv.reader(io.StringIO(result.stdout)))
+    assert len(rows) == STEPS + 2, f"exit {result.returncode}, {len(rows)} lines: {result.stderr[-2000:]}"
+    assert result.returncode in ((0,) if env == {} else EXIT_AFTER_THE_RESULTS), result.stderr[-2000:]
+    return np.array(rows[1:], dtype=float)
+
+
+def master_rows(system) -> np.ndarray:
+    with System(system) as running:
+        frame = running.run(STEPS * STEP)
+    return frame[["time", *(f"controller.{n}" for n in CONTROLLER_OUTPUTS),
+                  *(f"plant.{n}" for n in PLANT_OUTPUTS)]].to_numpy()
+
+
+def assert_same_loop(host: np.ndarray, master: np.ndarray):
+    """Every row: the host's time within its own round-off of k h, q (and qd) within Q_TOL, tau within TAU_TOL."""
+    assert host.shape == master.shape
+    np.testing.assert_allclose(host[:, 0], master[:, 0], rtol=0, atol=1e-9)
+    tau_error = np.abs(host[:, 1:3] - master[:, 1:3]).max(axis=1)
+    q_error = np.abs(host[:, 3:] - master[:, 3:]).max(axis=1)
+    worst = int(np.argmax(np.maximum(tau_error / TAU_TOL, q_error / Q_TOL)))
+    assert tau_error.max() <= TAU_TOL and q_error.max() <= Q_TOL, (
+        f"max |tau| error {tau_error.max():.3g} N.m, |q| error {q_error.max():.3g} rad; worst at "
+        f"t = {master[worst, 0]:.2f} s")
+
+
+def run_case(fmu_dir: Path, host: Path, tmp_path: Path, reference: str, master: str, env: dict | None):
+    system = closed_loop_system(fmu_dir, reference=reference, master=master)
+    controller = Extracted(fmu_dir / CONTROLLER.fmu, tmp_path / "controller")
+    plant = Extracted(fmu_dir / PLANT.fmu, tmp_path / "plant")
+    expected = master_rows(system)
+    assert np.abs(expected[:, 1]).max() == 200.0  # driven into the limits, not at rest
+    for time_mode in ("sum", "product", "jitter"):
+        assert_same_loop(host_rows(loop_command(host, controller, plant, system, time_mode), env), expected)
+
+
+CASES = [(reference, master) for reference in ("square", "sine", "step") for master in ("gauss-seidel", "jacobi")]
+
+
+@pytest.mark.parametrize("reference, master", CASES)
+@pytest.mark.parametrize("version", [2, 3])
+def test_a_standalone_loop_in_a_host_counting_its_own_time_equals_the_master(
+        standalone_dir, standalone3_dir, hosts, tmp_path, version, reference, master):
+    fmu_dir = standalone_dir if version == 2 else standalone3_dir
+    run_case(fmu_dir, hosts[version], tmp_path, reference, master, env={})
+
+
+@pytest.mark.parametrize("reference, master", [case for case in CASES if case[1] == "gauss-seidel"]
+                         + [("square", "jacobi")])
+def test_the_pythonfmu_loop_in_a_host_counting_its_own_time_equals_the_master(fmu_dir, hosts, tmp_path,
+                                                                              reference, master):
+    run_case(fmu_dir, hosts[2], tmp_path, reference, master, env=host_environment())
