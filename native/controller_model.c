@@ -336,15 +336,14 @@ static int sample_instant(double t, double h, double Ts, double next_sample, dou
 int model_step(model *m, double t, double h, const model_log *log)
 {
     double Ts = m->c.Ts, k = 0.0;
-    char text[400], why[300], time[40];
+    char text[400], why[300];
     int found = SAMPLE;
     if (!step_divides(h, Ts))
         snprintf(why, sizeof why, "communication step %g s does not divide the sampling time Ts = %g s", h, Ts);
     else
         found = sample_instant(t, h, Ts, m->state.next_sample, &k, why, sizeof why);
     if (!step_divides(h, Ts) || found == NO_SAMPLE_INSTANT) {
-        python_float_repr(t, time, sizeof time);
-        snprintf(text, sizeof text, "t = %s s: step refused, state kept: %s", time, why);
+        snprintf(text, sizeof text, "t = %g s: step refused, state kept: %s", t, why);
         log->write(log->context, MODEL_DISCARD, text);
         return MODEL_DISCARD;
     }

@@ -36,6 +36,7 @@ typedef struct instance {
     char *name, *resources;         /* resources: its URI, for a configured copy's defaults (configuration.c) */
     char configuration_error[512];  /* why the configuration cannot be used: initialization fails with it */
     int phase;
+    double last_successful_time;    /* the end of the last step completed (fmi2LastSuccessfulTime) */
     saved_state **states;           /* the live states this instance handed out */
     size_t n_states, capacity;
     model *model;
@@ -179,8 +180,10 @@ void fmi2FreeInstance(fmi2Component component)
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
                                fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime)
 {
-    (void)toleranceDefined; (void)tolerance; (void)startTime; (void)stopTimeDefined; (void)stopTime;
-    return ((instance *)c)->phase == INSTANTIATED ? fmi2OK : fmi2Error;
+    (void)toleranceDefined; (void)tolerance; (void)stopTimeDefined; (void)stopTime;
+    if (((instance *)c)->phase != INSTANTIATED) return fmi2Error;
+    ((instance *)c)->last_successful_time = startTime;
+    return fmi2OK;
 }
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component component)
@@ -343,12 +346,14 @@ fmi2Status fmi2DoStep(fmi2Component component, fmi2Real t, fmi2Real h, fmi2Boole
     if (!(isfinite(h) && h > 0)) {
         char size[40];
         python_float_repr(h, size, sizeof size);
-        log_printf(c, fmi2Error, "t = %g s: step refused: communication step size %s must be a finite number > 0",
+        log_printf(c, fmi2Discard, "t = %g s: step refused: communication step size %s must be a finite number > 0",
                    t, size);
         return fmi2Discard;
     }
     model_log log = logger_of(c);
-    return FMI_STATUS[model_step(c->model, t, h, &log)];
+    fmi2Status status = FMI_STATUS[model_step(c->model, t, h, &log)];
+    if (status == fmi2OK || status == fmi2Warning) c->last_successful_time = t + h;
+    return status;
 }
 
 fmi2Status fmi2CancelStep(fmi2Component c) { (void)c; return fmi2Error; }
@@ -361,12 +366,23 @@ static fmi2Status no_status(fmi2Component component)
 
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
 { (void)s; (void)value; return no_status(c); }
+/* FMI 2.0 section 4.2.3: after a refused step (fmi2Discard) a host may ask fmi2LastSuccessfulTime, the end of the
+   last step completed (the start time before any), and fmi2Terminated, true only for an instance that cannot go
+   on (its initialization failed: every step is refused); the other kinds are of asynchronous steps. */
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value)
-{ (void)s; (void)value; return no_status(c); }
+{
+    if (s != fmi2LastSuccessfulTime || value == NULL) return no_status(c);
+    *value = ((instance *)c)->last_successful_time;
+    return fmi2OK;
+}
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value)
 { (void)s; (void)value; return no_status(c); }
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value)
-{ (void)s; (void)value; return no_status(c); }
+{
+    if (s != fmi2Terminated || value == NULL) return no_status(c);
+    *value = ((instance *)c)->phase == FAILED;
+    return fmi2OK;
+}
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
 { (void)s; (void)value; return no_status(c); }
 

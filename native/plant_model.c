@@ -107,7 +107,7 @@ static int refuse(model *m, const model_log *log, double t, const char *reason)
 {
     char text[768];
     snprintf(text, sizeof text, "t = %g s: step refused, state kept: %s", t, reason);
-    log->write(log->context, MODEL_ERROR, text);
+    log->write(log->context, MODEL_DISCARD, text);
     m->state.last_step_refused = 1;
     write_outputs(m);
     return MODEL_DISCARD;

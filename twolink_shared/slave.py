@@ -292,20 +292,21 @@ class DeclaredSlave(Fmi2Slave):
             self.log_error(self.initialization_error)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
-        """Calls `step`; an exception is logged and the step refused (fmi2Discard), never fmi2Fatal."""
+        """Calls `step`; an exception is logged and the step refused (fmi2Discard, logged as such), never
+        fmi2Fatal."""
         self.last_step_refused = True
         refusal = self.initialization_error or self.state_error
         if refusal:
-            self.log_error(f"t = {current_time:g} s: step refused: {refusal}")
+            self.log(f"t = {current_time:g} s: step refused: {refusal}", Fmi2Status.discard)
             return False
         if not (math.isfinite(step_size) and step_size > 0):
-            self.log_error(f"t = {current_time:g} s: step refused: communication step size {step_size!r} "
-                           f"must be a finite number > 0")
+            self.log(f"t = {current_time:g} s: step refused: communication step size {step_size!r} "
+                     f"must be a finite number > 0", Fmi2Status.discard)
             return False
         try:
             self.last_step_refused = not self.step(current_time, step_size)
         except Exception as error:  # the host must never lose the instance to a Python error
-            self.log_error(f"t = {current_time:g} s: step refused, state kept: {error}")
+            self.log(f"t = {current_time:g} s: step refused, state kept: {error}", Fmi2Status.discard)
         pin_uarray_functions()  # scipy arrives at the first step (dop853); a no-op until more modules come
         return not self.last_step_refused
 

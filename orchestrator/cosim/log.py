@@ -17,9 +17,9 @@ class FmuLog:
         self.messages.append(entry)
 
     def last_problem(self) -> str | None:
-        """The last message of status error or fatal, on one line."""
+        """The last message of status discard (a refused step), error or fatal, on one line."""
         for instance, status, message in reversed(self.messages):
-            if status in ("error", "fatal"):
+            if status in ("discard", "error", "fatal"):
                 return f"{instance}: {_unwrapped(' '.join(message.split()))}"
         return None
 

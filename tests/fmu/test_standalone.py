@@ -17,7 +17,7 @@ from xml.etree import ElementTree
 
 import numpy as np
 import pytest
-from fmpy.fmi2 import fmi2Error, fmi2FMUstate, fmi2OK
+from fmpy.fmi2 import fmi2Error, fmi2FMUstate, fmi2LastSuccessfulTime, fmi2OK, fmi2Terminated
 
 import test_fmu_state
 from controller_fmu.core import ControllerSettings
@@ -334,6 +334,31 @@ def test_states_that_are_not_this_fmus_are_refused(standalone_dir):
         for handle in (restored, state):
             controller.free_state(handle)
         plant.free_state(plant_state)
+
+
+@pytest.mark.parametrize("name", [CONTROLLER.fmu, PLANT.fmu])
+def test_after_a_refused_step_the_status_queries_fmi2_allows_are_answered(standalone_dir, name):
+    """FMI 2.0 section 4.2.3: after fmi2Discard a host may ask fmi2LastSuccessfulTime (the end of the last step
+    completed) and fmi2Terminated (false: the instance goes on); the refusal is logged as a Discard."""
+    with FmuInstance(standalone_dir / name, "refusing") as instance:
+        instance.initialize()
+        slave = instance.slave
+        assert slave.getRealStatus(fmi2LastSuccessfulTime) == 0.0  # the start time, before any step
+        for k in range(3):
+            instance.do_step(k * STEP, STEP)
+        # the controller refuses a step that does not divide Ts, the plant a non-finite torque
+        refused_step, bad_inputs = (0.003, {}) if name == CONTROLLER.fmu else (STEP, {"tau[1]": math.nan})
+        for variable, value in bad_inputs.items():
+            instance.set(variable, value)
+        with pytest.raises(FmuStepRefused, match="step refused"):
+            instance.do_step(3 * STEP, refused_step)
+        assert instance.log.messages[-1][1] == "discard"
+        assert slave.getRealStatus(fmi2LastSuccessfulTime) == 2 * STEP + STEP
+        assert slave.getBooleanStatus(fmi2Terminated) == 0
+        for variable in bad_inputs:
+            instance.set(variable, 0.0)
+        instance.do_step(3 * STEP, STEP)  # it goes on
+        assert slave.getRealStatus(fmi2LastSuccessfulTime) == 3 * STEP + STEP
 
 
 def test_freed_null_and_foreign_states_are_errors_not_crashes(standalone_dir):

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description
-from fmpy.fmi3 import FMU3Slave, fmi3Error, fmi3FMUState, fmi3OK
+from fmpy.fmi3 import FMU3Slave, fmi3Discard, fmi3Error, fmi3FMUState, fmi3OK
 from fmpy.validation import validate_fmu
 
 import test_standalone
@@ -109,11 +109,13 @@ def test_do_step_sets_its_flags_honestly_and_logs_through_the_fmi3_logger(standa
     assert controller.step(0.0, STEP)[0] == fmi3Error  # before initialization: cannot go on
     controller.slave.exitInitializationMode()
     assert controller.step(0.0, STEP) == (fmi3OK, False, False, False, STEP)
+    before = controller.outputs()
     status, event, terminate, early, last = controller.step(STEP, 0.003)  # does not divide Ts: refused, kept
-    assert (status, event, terminate, early, last) == (2, False, False, False, STEP)
-    messages = [m for _, m in controller.log]
-    assert "t = 0 s: step refused: fmi3DoStep outside the step mode" in messages
-    assert any(m.startswith("t = 0.01 s: step refused") and "0.003" in m for m in messages)
+    assert (status, event, terminate, early, last) == (fmi3Discard, False, False, False, STEP)
+    assert controller.outputs() == before  # fmi3GetFloat64 after the refusal: the outputs of the last step
+    assert (fmi3Error, "t = 0 s: step refused: fmi3DoStep outside the step mode") in controller.log
+    refusals = [(status, m) for status, m in controller.log if m.startswith("t = 0.01 s: step refused")]
+    assert len(refusals) == 1 and refusals[0][0] == fmi3Discard and "0.003" in refusals[0][1]  # logged as returned
     controller.close()
     controller = Slave(standalone3_dir / registry.CONTROLLER.fmu)
     controller.set("N2", 1)
