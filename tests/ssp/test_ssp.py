@@ -138,6 +138,28 @@ def test_plain_fmpy_simulate_ssp_runs_the_closed_loop(fmu_dir, tmp_path):
     ours = run_ssp_fmpy(path, 1.0, STEP)
     assert max_dq(frame[list(ours.columns)], master_run(description, 1.0)) <= 1e-9
     assert frame["controller.tau[1]"].abs().max() == 200.0 and frame["plant.q[1]"].abs().max() > 0.1  # it moves
+def test_plain_fmpy_simulate_ssp_of_the_exported_square_equals_twolink_simulate(fmu_dir, tmp_path):
+    """A user's two commands: `twolink export-ssp --reference square`, run by FMPy's plain simulate_ssp over 10 s,
+    against `twolink simulate --master jacobi`. FMPy adds up its time (t += h: 3.8199999999999683 after 382
+    steps), and the controller samples at k Ts whatever the float: the square's edges at 2, 4, 6 and 8 s fall
+    inside the 0.2 s preview where a sum would put them on the other side (0.075 rad before)."""
+    from fmpy.ssp.simulation import simulate_ssp
+
+    ssp, csv_file = tmp_path / "square.ssp", tmp_path / "jacobi.csv"
+    common = ["--fmu-dir", str(fmu_dir), "--reference", "square", "--stop-time", "10"]
+    for command in (["export-ssp", *common, "--out", str(ssp)],
+                    ["simulate", *common, "--master", "jacobi", "--no-timing", "--out", str(csv_file)]):
+        result = twolink(*command)
+        assert result.returncode == 0, result.stderr
+    master = pd.read_csv(csv_file).iloc[1:].reset_index(drop=True)  # FMPy's rows: from t = h on
+    result = simulate_ssp(str(ssp), stop_time=10.0, step_size=STEP)
+    assert len(result) >= len(master) == 1000  # it steps while its sum is below the stop time
+    for column in ("plant.q[1]", "plant.q[2]"):
+        error = float(np.abs(result[column][:len(master)] - master[column].to_numpy()).max())
+        assert error <= 1e-9, f"{column}: {error:.3g} rad from the Jacobi master"
+    assert np.abs(result["controller.tau[1]"]).max() == 200.0  # driven into the limits
+
+
 @pytest.mark.parametrize("system", [single, coupled])
 def test_ssd_validates_against_the_ssp_1_0_schema(fmu_dir, tmp_path, system):
     from fmpy.ssp.ssd import validate_tree  # the SSP 1.0 schema FMPy ships
