@@ -30,7 +30,7 @@ from orchestrator.registry import CONTROLLER, PLANT
 from orchestrator.studies.scenario import CONNECTIONS, closed_loop_system
 
 C_HOST = Path(__file__).parent / "c_host"
-STEP, STEPS = 0.01, 1000  # the square's edges at 2, 4, 6, 8 s
+STEP, STOP = 0.01, 10.0  # the square's edges at 2, 4, 6, 8 s
 Q_TOL, TAU_TOL = 1e-9, 1e-6
 CONTROLLER_OUTPUTS, PLANT_OUTPUTS = ["tau[1]", "tau[2]"], ["q[1]", "q[2]", "qd[1]", "qd[2]"]
 EXIT_AFTER_THE_RESULTS = (0, -6, -11)  # pythonfmu's use after free at exit (test_c_host.py): every row is out
@@ -79,7 +79,8 @@ def loop_command(host: Path, controller: Extracted, plant: Extracted, system, ti
     to_plant = [(c.split(".", 1)[1], p.split(".", 1)[1]) for c, p in CONNECTIONS if c.startswith("controller.")]
     to_controller = [(p.split(".", 1)[1], c.split(".", 1)[1]) for p, c in CONNECTIONS if p.startswith("plant.")]
     parameters = system.components[0].parameters
-    return [str(host), "-m", controller.identifier, "-g", controller.token, "-s", repr(STEP), "-n", str(STEPS),
+    return [str(host), "-m", controller.identifier, "-g", controller.token, "-s", repr(system.step),
+            "-n", str(round(STOP / system.step)),
             "-o", ",".join(str(controller.vr(n)) for n in CONTROLLER_OUTPUTS), "-t", time_mode,
             "-L", str(plant.folder), "-M", plant.identifier, "-G", plant.token,
             "-O", ",".join(str(plant.vr(n)) for n in PLANT_OUTPUTS),
@@ -89,17 +90,17 @@ def loop_command(host: Path, controller: Extracted, plant: Extracted, system, ti
             *(controller.assignment(name, value) for name, value in parameters.items())]
 
 
-def host_rows(command: list[str], env: dict | None) -> np.ndarray:
+def host_rows(command: list[str], env: dict | None, steps: int) -> np.ndarray:
     result = subprocess.run(command, env=env, capture_output=True, text=True, timeout=300)
     rows = list(csv.reader(io.StringIO(result.stdout)))
-    assert len(rows) == STEPS + 2, f"exit {result.returncode}, {len(rows)} lines: {result.stderr[-2000:]}"
+    assert len(rows) == steps + 2, f"exit {result.returncode}, {len(rows)} lines: {result.stderr[-2000:]}"
     assert result.returncode in ((0,) if env == {} else EXIT_AFTER_THE_RESULTS), result.stderr[-2000:]
     return np.array(rows[1:], dtype=float)
 
 
 def master_rows(system) -> np.ndarray:
     with System(system) as running:
-        frame = running.run(STEPS * STEP)
+        frame = running.run(STOP)
     return frame[["time", *(f"controller.{n}" for n in CONTROLLER_OUTPUTS),
                   *(f"plant.{n}" for n in PLANT_OUTPUTS)]].to_numpy()
 
@@ -116,14 +117,16 @@ def assert_same_loop(host: np.ndarray, master: np.ndarray):
         f"t = {master[worst, 0]:.2f} s")
 
 
-def run_case(fmu_dir: Path, host: Path, tmp_path: Path, reference: str, master: str, env: dict | None):
-    system = closed_loop_system(fmu_dir, reference=reference, master=master)
+def run_case(fmu_dir: Path, host: Path, tmp_path: Path, reference: str, master: str, env: dict | None,
+             step: float = STEP):
+    system = closed_loop_system(fmu_dir, reference=reference, master=master, step=step)
     controller = Extracted(fmu_dir / CONTROLLER.fmu, tmp_path / "controller")
     plant = Extracted(fmu_dir / PLANT.fmu, tmp_path / "plant")
     expected = master_rows(system)
     assert np.abs(expected[:, 1]).max() == 200.0  # driven into the limits, not at rest
     for time_mode in ("sum", "product", "jitter"):
-        assert_same_loop(host_rows(loop_command(host, controller, plant, system, time_mode), env), expected)
+        command = loop_command(host, controller, plant, system, time_mode)
+        assert_same_loop(host_rows(command, env, round(STOP / step)), expected)
 
 
 CASES = [(reference, master) for reference in ("square", "sine", "step") for master in ("gauss-seidel", "jacobi")]
@@ -142,3 +145,12 @@ def test_a_standalone_loop_in_a_host_counting_its_own_time_equals_the_master(
 def test_the_pythonfmu_loop_in_a_host_counting_its_own_time_equals_the_master(fmu_dir, hosts, tmp_path,
                                                                               reference, master):
     run_case(fmu_dir, hosts[2], tmp_path, reference, master, env=host_environment())
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_a_step_of_half_the_sampling_time_holds_between_samples_whatever_the_time(
+        standalone_dir, standalone3_dir, hosts, tmp_path, version):
+    """h = Ts / 2: every other communication point is a sample instant, the others hold the torque; t += h
+    drifts off both kinds of point."""
+    fmu_dir = standalone_dir if version == 2 else standalone3_dir
+    run_case(fmu_dir, hosts[version], tmp_path, "square", "gauss-seidel", env={}, step=STEP / 2)

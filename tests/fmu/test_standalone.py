@@ -190,7 +190,8 @@ HOSTILE_CONTROLLER = (
     {"reference": "input", "max_step_time_us": 0.0, "delay_compensation": True, "technique": "tech1"},
     [({"q[1]": 0.1, "r[1]": 0.5}, STEP), ({"q[1]": math.nan}, STEP), ({"q[1]": math.nan}, STEP),
      ({"q[1]": 0.2}, STEP), ({"r[2]": math.inf}, STEP), ({"r[2]": 1.0, "qd[2]": 1e200}, STEP),
-     ({"qd[2]": 0.0}, 0.003), ({"qd[2]": 0.5}, 0.005), ({}, 0.005), ({"q[2]": -1e9}, STEP), ({"q[2]": 0.0}, STEP)])
+     ({"qd[2]": 0.0}, 0.003), ({"qd[2]": 0.5}, 0.005), ({}, STEP), ({}, 0.005), ({"q[2]": -1e9}, STEP),
+     ({"q[2]": 0.0}, STEP)])  # 0.003: does not divide Ts; STEP after 0.005: strides over a sample instant
 HOSTILE_PLANT = (
     {"q_start[1]": 0.3, "saturate": False, "integrator": "rk4", "substeps": 3},
     [({"tau[1]": 10.0}, STEP), ({"tau[1]": math.nan}, STEP), ({"tau[1]": 0.0, "tau[2]": -math.inf}, STEP),
