@@ -113,7 +113,8 @@ fmi2Status fmi2SetupExperiment(fmi2Component component, fmi2Boolean toleranceDef
                                fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime)
 {
     PRECONDITION(fmi2SetupExperiment);
-    (void)c; (void)toleranceDefined; (void)tolerance; (void)startTime; (void)stopTimeDefined; (void)stopTime;
+    (void)toleranceDefined; (void)tolerance; (void)stopTimeDefined; (void)stopTime;
+    c->last_successful_time = startTime;
     return fmi2OK;
 }
 
@@ -214,12 +215,25 @@ static fmi2Status no_status(instance *c)
 
 fmi2Status fmi2GetStatus(fmi2Component component, const fmi2StatusKind s, fmi2Status *value)
 { PRECONDITION(fmi2GetStatus, ARG(value)); (void)s; return no_status(c); }
+/* FMI 2.0 section 4.2.3: after a refused step (fmi2Discard) a host may ask fmi2LastSuccessfulTime, the end of the
+   last step completed (the start time before any), and fmi2Terminated, true only for an instance that cannot go
+   on (its initialization failed: every step is refused); the other kinds are of asynchronous steps. */
 fmi2Status fmi2GetRealStatus(fmi2Component component, const fmi2StatusKind s, fmi2Real *value)
-{ PRECONDITION(fmi2GetRealStatus, ARG(value)); (void)s; return no_status(c); }
+{
+    PRECONDITION(fmi2GetRealStatus, ARG(value));
+    if (s != fmi2LastSuccessfulTime) return no_status(c);
+    *value = c->last_successful_time;
+    return fmi2OK;
+}
 fmi2Status fmi2GetIntegerStatus(fmi2Component component, const fmi2StatusKind s, fmi2Integer *value)
 { PRECONDITION(fmi2GetIntegerStatus, ARG(value)); (void)s; return no_status(c); }
 fmi2Status fmi2GetBooleanStatus(fmi2Component component, const fmi2StatusKind s, fmi2Boolean *value)
-{ PRECONDITION(fmi2GetBooleanStatus, ARG(value)); (void)s; return no_status(c); }
+{
+    PRECONDITION(fmi2GetBooleanStatus, ARG(value));
+    if (s != fmi2Terminated) return no_status(c);
+    *value = c->phase == FAILED;
+    return fmi2OK;
+}
 fmi2Status fmi2GetStringStatus(fmi2Component component, const fmi2StatusKind s, fmi2String *value)
 { PRECONDITION(fmi2GetStringStatus, ARG(value)); (void)s; return no_status(c); }
 

@@ -198,8 +198,9 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance_, fmi3Boolean toler
                                        fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime)
 {
     PRECONDITION(fmi3EnterInitializationMode);
-    (void)toleranceDefined; (void)tolerance; (void)startTime; (void)stopTimeDefined; (void)stopTime;
+    (void)toleranceDefined; (void)tolerance; (void)stopTimeDefined; (void)stopTime;
     c->phase = INITIALIZATION;
+    c->last_successful_time = startTime;
     return fmi3OK;
 }
 
@@ -355,7 +356,7 @@ fmi3Status fmi3DoStep(fmi3Instance instance_, fmi3Float64 t, fmi3Float64 h,
     *eventHandlingNeeded = false;
     *earlyReturn = false;
     *terminateSimulation = false;
-    *lastSuccessfulTime = status == MODEL_OK || status == MODEL_WARNING ? t + h : t;
+    *lastSuccessfulTime = c->last_successful_time;  /* t + h, or refused: the end of the last step completed */
     return (fmi3Status)status;
 }
 

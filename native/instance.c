@@ -163,6 +163,7 @@ void instance_reset(instance *c)
     memset(c->model, 0, model_size());
     start(c, &configured);
     c->phase = INSTANTIATED;
+    c->last_successful_time = 0.0;
 }
 
 int instance_initialize(instance *c)
@@ -186,12 +187,14 @@ int instance_do_step(instance *c, double t, double h)
     if (!(isfinite(h) && h > 0)) {
         char size[40];
         python_float_repr(h, size, sizeof size);
-        log_printf(c, MODEL_ERROR, "t = %g s: step refused: communication step size %s must be a finite number > 0",
+        log_printf(c, MODEL_DISCARD, "t = %g s: step refused: communication step size %s must be a finite number > 0",
                    t, size);
         return MODEL_DISCARD;
     }
     model_log log = logger_of(c);
-    return model_step(c->model, t, h, &log);
+    int status = model_step(c->model, t, h, &log);
+    if (status == MODEL_OK || status == MODEL_WARNING) c->last_successful_time = t + h;
+    return status;
 }
 
 /* -- values by value reference -------------------------------------------------------------------------- */

@@ -33,6 +33,8 @@ struct instance {
     char *name, *resources;         /* resources: its URI, for a configured copy's defaults (configuration.c) */
     char configuration_error[512];  /* why the configuration cannot be used: initialization fails with it */
     int phase;
+    double last_successful_time;    /* the end of the last step completed, the start time before any (FMI 2.0
+                                       fmi2LastSuccessfulTime, FMI 3.0 fmi3DoStep's lastSuccessfulTime) */
     saved_state **states;           /* the live states this instance handed out */
     size_t n_states, capacity;
     model *model;
@@ -68,8 +70,8 @@ void instance_reset(instance *c);
 /* DeclaredSlave.exit_initialization_mode: the configuration and the parameters checked (the message logged),
    STEPPING; else FAILED. MODEL_OK or MODEL_ERROR. */
 int instance_initialize(instance *c);
-/* DeclaredSlave.do_step: a step size that is not finite and > 0 refused (MODEL_DISCARD, logged), else the
-   model's step. */
+/* DeclaredSlave.do_step: a step size that is not finite and > 0 refused (MODEL_DISCARD, logged as such), else the
+   model's step; a step completed moves last_successful_time to t + h. */
 int instance_do_step(instance *c, double t, double h);
 
 /* -- values by value reference ---------------------------------------------------------------------------- */

@@ -17,7 +17,7 @@ from xml.etree import ElementTree
 
 import numpy as np
 import pytest
-from fmpy.fmi2 import fmi2Error, fmi2FMUstate, fmi2OK
+from fmpy.fmi2 import fmi2Error, fmi2FMUstate, fmi2LastSuccessfulTime, fmi2OK, fmi2Terminated
 
 import test_fmu_state
 from helpers import expected_platforms, newcomer_path
@@ -218,7 +218,8 @@ HOSTILE_CONTROLLER = (
     {"reference": "input", "max_step_time_us": 0.0, "delay_compensation": True, "technique": "tech1"},
     [({"q[1]": 0.1, "r[1]": 0.5}, STEP), ({"q[1]": math.nan}, STEP), ({"q[1]": math.nan}, STEP),
      ({"q[1]": 0.2}, STEP), ({"r[2]": math.inf}, STEP), ({"r[2]": 1.0, "qd[2]": 1e200}, STEP),
-     ({"qd[2]": 0.0}, 0.003), ({"qd[2]": 0.5}, 0.005), ({}, 0.005), ({"q[2]": -1e9}, STEP), ({"q[2]": 0.0}, STEP)])
+     ({"qd[2]": 0.0}, 0.003), ({"qd[2]": 0.5}, 0.005), ({}, STEP), ({}, 0.005), ({"q[2]": -1e9}, STEP),
+     ({"q[2]": 0.0}, STEP)])  # 0.003: does not divide Ts; STEP after 0.005: strides over a sample instant
 HOSTILE_PLANT = (
     {"q_start[1]": 0.3, "saturate": False, "integrator": "rk4", "substeps": 3},
     [({"tau[1]": 10.0}, STEP), ({"tau[1]": math.nan}, STEP), ({"tau[1]": 0.0, "tau[2]": -math.inf}, STEP),
@@ -362,6 +363,31 @@ def test_states_that_are_not_this_fmus_are_refused(standalone_dir):
         for handle in (restored, state):
             controller.free_state(handle)
         plant.free_state(plant_state)
+
+
+@pytest.mark.parametrize("name", [CONTROLLER.fmu, PLANT.fmu])
+def test_after_a_refused_step_the_status_queries_fmi2_allows_are_answered(standalone_dir, name):
+    """FMI 2.0 section 4.2.3: after fmi2Discard a host may ask fmi2LastSuccessfulTime (the end of the last step
+    completed) and fmi2Terminated (false: the instance goes on); the refusal is logged as a Discard."""
+    with FmuInstance(standalone_dir / name, "refusing") as instance:
+        instance.initialize()
+        slave = instance.slave
+        assert slave.getRealStatus(fmi2LastSuccessfulTime) == 0.0  # the start time, before any step
+        for k in range(3):
+            instance.do_step(k * STEP, STEP)
+        # the controller refuses a step that does not divide Ts, the plant a non-finite torque
+        refused_step, bad_inputs = (0.003, {}) if name == CONTROLLER.fmu else (STEP, {"tau[1]": math.nan})
+        for variable, value in bad_inputs.items():
+            instance.set(variable, value)
+        with pytest.raises(FmuStepRefused, match="step refused"):
+            instance.do_step(3 * STEP, refused_step)
+        assert instance.log.messages[-1][1] == "discard"
+        assert slave.getRealStatus(fmi2LastSuccessfulTime) == 2 * STEP + STEP
+        assert slave.getBooleanStatus(fmi2Terminated) == 0
+        for variable in bad_inputs:
+            instance.set(variable, 0.0)
+        instance.do_step(3 * STEP, STEP)  # it goes on
+        assert slave.getRealStatus(fmi2LastSuccessfulTime) == 3 * STEP + STEP
 
 
 def test_freed_null_and_foreign_states_are_errors_not_crashes(standalone_dir):
