@@ -8,9 +8,9 @@
 #define MODEL_IDENTIFIER "FLMPCController"
 /* The GUID: FMI 2.0's guid, or with FMI_VERSION 3 the FMI 3.0 instantiationToken */
 #if defined(FMI_VERSION) && FMI_VERSION == 3
-#define MODEL_GUID "{20775a6d-209c-45ab-94c8-6ab51e1226f4}"
+#define MODEL_GUID "{67fed875-923a-4c00-be7b-59140c5024ec}"
 #else
-#define MODEL_GUID "{95d94a44-9cba-40ff-942f-77371a9f1a38}"
+#define MODEL_GUID "{7ecc7142-66e6-4383-ae60-cf9c2388763f}"
 #endif
 #define STRING_SIZE 256
 #define MAX_N2 500
