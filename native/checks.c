@@ -178,3 +178,68 @@ int check_controller_horizons(message_buffer *out, int N1, int N2, int Nu, doubl
     }
     return 0;
 }
+
+/* -- a restored state's fields: twolink_shared/data.py's checks, with its messages ------------------------- */
+
+/* data.real: a finite number (or, not `finite`, any but NaN) within [low, high]. */
+int check_state_real(message_buffer *out, const char *name, double value, double low, double high, int finite)
+{
+    char text[40];
+    python_float_repr(value, text, sizeof text);
+    if (finite && !isfinite(value)) {
+        message_append(out, "%s = %s: must be a finite number", name, text);
+        return 1;
+    }
+    if (low <= value && value <= high) return 0;  /* a NaN fails */
+    message_append(out, "%s = %s: must be within [%g, %g]", name, text, low, high);
+    return 1;
+}
+
+/* data.integer for a count kept in a double: an integer within [low, high]. */
+int check_state_count(message_buffer *out, const char *name, double value, double low, double high)
+{
+    char text[40];
+    python_float_repr(value, text, sizeof text);
+    if (!(isfinite(value) && value == floor(value))) {
+        message_append(out, "%s = %s: must be an integer", name, text);
+        return 1;
+    }
+    if (low <= value && value <= high) return 0;
+    message_append(out, "%s = %s: must be within [%.17g, %.17g]", name, text, low, high);
+    return 1;
+}
+
+/* data.integer: within [low, high]. */
+int check_state_integer(message_buffer *out, const char *name, int value, int low, int high)
+{
+    if (low <= value && value <= high) return 0;
+    message_append(out, "%s = %d: must be within [%d, %d]", name, value, low, high);
+    return 1;
+}
+
+/* data.text: a NUL within the buffer. */
+int check_state_text(message_buffer *out, const char *name, const char *value, size_t size)
+{
+    if (memchr(value, '\0', size) != NULL) return 0;
+    message_append(out, "%s: must be a string of at most %zu bytes", name, size - 1);
+    return 1;
+}
+
+/* The values of a restored state as the FMI types allow them (data.boolean, data.text): each Boolean 0 or 1
+   (fmi2SetBoolean stores no other), each String ended within its buffer, each given flag 0 or 1. */
+int check_state_values(message_buffer *out, const values *v)
+{
+    for (int k = 0; k < N_VARIABLES; k++) {
+        const variable_info *info = &VARIABLES[k];
+        if (info->type == TYPE_BOOLEAN && v->b[info->slot] != 0 && v->b[info->slot] != 1) {
+            message_append(out, "%s = %d: must be true or false", info->name, v->b[info->slot]);
+            return 1;
+        }
+        if (info->type == TYPE_STRING && check_state_text(out, info->name, v->s[info->slot], STRING_SIZE)) return 1;
+        if (v->given[k] > 1) {
+            message_append(out, "%s: its given flag = %d: must be 0 or 1", info->name, v->given[k]);
+            return 1;
+        }
+    }
+    return 0;
+}

@@ -25,4 +25,10 @@ int check_arm_lengths(message_buffer *out, double lc1, double l1, double lc2, do
 int check_controller_horizons(message_buffer *out, int N1, int N2, int Nu, double lam, double tau_min1,
                               double tau_min2, double tau_max1, double tau_max2, const char *backend);
 
+/* A restored state's fields (twolink_shared/data.py): 1 and the message in out if the value does not fit. */
+int check_state_real(message_buffer *out, const char *name, double value, double low, double high, int finite);
+int check_state_count(message_buffer *out, const char *name, double value, double low, double high);
+int check_state_integer(message_buffer *out, const char *name, int value, int low, int high);
+int check_state_text(message_buffer *out, const char *name, const char *value, size_t size);
+
 #endif

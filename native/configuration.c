@@ -1,6 +1,7 @@
 /* A configured copy's defaults (orchestrator/ssp/configured.py): resources/twolink_configuration.json, read as
    twolink_shared.slave.read_configuration reads it, its "parameters" set as start values. FMI-free apart from
    the resource URI, for any glue (configuration.h). */
+#include <ctype.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -10,7 +11,19 @@
 #define FILE_NAME "twolink_configuration.json"
 #define MAX_TEXT 65536
 
-/* The local path of a file: URI (file:///p, file:/p, file://localhost/p), percent-decoded; 0 if it is none. */
+/* The value of the n hex digits at p, or -1 if p holds fewer (a NUL ends the text: nothing is read past it). */
+static long hex_digits(const char *p, int n)
+{
+    long value = 0;
+    for (int k = 0; k < n; k++) {
+        if (!isxdigit((unsigned char)p[k])) return -1;
+        value = 16 * value + (isdigit((unsigned char)p[k]) ? p[k] - '0' : tolower((unsigned char)p[k]) - 'a' + 10);
+    }
+    return value;
+}
+
+/* The local path of a file: URI (file:///p, file:/p, file://localhost/p), percent-decoded (urllib's unquote: a
+   '%' without two hex digits stays as it is); 0 if it is none. */
 static int uri_path(const char *uri, char *path, size_t size)
 {
     const char *p;
@@ -23,8 +36,8 @@ static int uri_path(const char *uri, char *path, size_t size)
     if (p[0] == '/' && p[1] && p[2] == ':') p++;   /* /C:/... */
 #endif
     for (; *p && n + 1 < size; p++) {
-        unsigned code;
-        if (*p == '%' && sscanf(p + 1, "%2x", &code) == 1) {
+        long code = *p == '%' ? hex_digits(p + 1, 2) : -1;
+        if (code >= 0) {
             path[n++] = (char)code;
             p += 2;
         } else {
@@ -41,7 +54,8 @@ static const char *blank(const char *p)
     return p;
 }
 
-/* A JSON string at p into out (escapes decoded; \u beyond ASCII as '?'): the text after it, or NULL. */
+/* A JSON string at p into out (escapes decoded; \u and exactly 4 hex digits, beyond ASCII as '?'): the text
+   after it, or NULL. */
 static const char *json_string(const char *p, char *out, size_t size)
 {
     size_t n = 0;
@@ -52,8 +66,8 @@ static const char *json_string(const char *p, char *out, size_t size)
             static const char from[] = "\"\\/bfnrt", to[] = "\"\\/\b\f\n\r\t";
             const char *k = strchr(from, *++p);
             if (*p == 'u') {
-                unsigned code;
-                if (sscanf(p + 1, "%4x", &code) != 1) return NULL;
+                long code = hex_digits(p + 1, 4);
+                if (code < 0) return NULL;
                 c = code < 0x80 ? (char)code : '?';
                 p += 4;
             } else if (k && *p) {

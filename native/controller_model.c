@@ -16,14 +16,14 @@ typedef char moves_fit_step_native[MAX_MOVES == MAX_MOVES_DECLARED ? 1 : -1];
 #define MAX_COST_ROWS (2 * MAX_N2)
 
 struct model {
-    struct {                        /* the state block (model_state) */
+    struct {                        /* the state block (model_state): no padding after values (see below) */
         values v;
         double previous_moves[MAX_N];  /* step_native's controller memory: the last optimal moves, */
-        int active[MAX_ROWS], n_active; /* the LDP's active set */
         double last_tau[2];
         double next_sample;         /* the next sample's index k (t = k Ts) */
         char reported[256];         /* the fault last logged ("" none) */
-        int initialized;
+        int active[MAX_ROWS], n_active; /* the LDP's active set */
+        int initialized;            /* the last bytes: a corrupted last byte is refused, not padding */
     } state;
     controller c;                   /* step_native.c's, pointing at the arrays below */
     double gain[MAX_N * (MAX_COST_ROWS + 4)], metric[MAX_N * MAX_N], work[MAX_N * MAX_N];
@@ -33,6 +33,12 @@ struct model {
     rk_method predictor;            /* delay compensation: the controller's arm model, one step of Ts */
     int input_reference;            /* reference = input */
 };
+
+typedef char state_has_no_padding[sizeof(((model *)0)->state) == sizeof(values) + (MAX_N + 3) * sizeof(double)
+                                  + 256 + (MAX_ROWS + 2) * sizeof(int) ? 1 : -1];
+
+#define MAX_SAMPLES 9007199254740992.0  /* flmpc_controller_slave.MAX_SAMPLES: beyond, k Ts is not exact */
+#define RESTORE_FAILED "fmi2SetFMUstate failed, no state restored: "  /* DeclaredSlave._set_fmu_state's words */
 
 size_t model_size(void) { return sizeof(model); }
 values *model_values(model *m) { return &m->state.v; }
@@ -71,11 +77,12 @@ static void resolve_reference(values *v)
 }
 
 /* FlMpcController.__init__ (and FLMPCController.initialize's reference, its values in force written back as
-   the slave does): everything derived from the parameters, the memory untouched. */
-static int derive(model *m, const model_log *log)
+   the slave does): everything derived from the parameters, the memory untouched; a failure logged after `failed`. */
+static int derive(model *m, const model_log *log, const char *failed)
 {
     values resolved = m->state.v;
-    message_buffer message = {"initialization failed: "};
+    message_buffer message;
+    snprintf(message.text, sizeof message.text, "%s", failed);
     resolve_reference(&resolved);
     if (!parameters_valid(&resolved, &message, log)) return MODEL_ERROR;
     m->state.v = resolved;
@@ -119,7 +126,7 @@ static int derive(model *m, const model_log *log)
 /* FLMPCController.initialize: a new controller (FlMpcController.reset), the first sample next. */
 int model_initialize(model *m, const model_log *log)
 {
-    if (derive(m, log) != MODEL_OK) return MODEL_ERROR;
+    if (derive(m, log, "initialization failed: ") != MODEL_OK) return MODEL_ERROR;
     memset(m->c.previous_moves, 0, sizeof m->c.previous_moves);
     m->c.n_active = 0;
     m->state.last_tau[0] = m->state.last_tau[1] = 0.0;
@@ -130,29 +137,95 @@ int model_initialize(model *m, const model_log *log)
     return MODEL_OK;
 }
 
-/* FLMPCController.restore_state -> FlMpcController.restore: the memory checked (qp.LdpSolver.restore). */
+/* FLMPCController._checked_outputs and restore_state's checks of the outputs, next_sample and the fault text. */
+static int outputs_invalid(const model *m, message_buffer *out)
+{
+    const values *v = &m->state.v;
+    char name[40];
+    for (int i = 0; i < 2; i++) {
+        snprintf(name, sizeof name, "tau[%d]", i + 1);
+        if (check_state_real(out, name, v->r[R_TAU_1 + i], m->c.tau_lb[i], m->c.tau_ub[i], 1)) return 1;
+        snprintf(name, sizeof name, "tau_mpc[%d]", i + 1);
+        if (check_state_real(out, name, v->r[R_TAU_MPC_1 + i], -INFINITY, INFINITY, 1)) return 1;
+        snprintf(name, sizeof name, "v[%d]", i + 1);
+        if (check_state_real(out, name, v->r[R_V_1 + i], -INFINITY, INFINITY, 1)) return 1;
+        snprintf(name, sizeof name, "v_lb[%d]", i + 1);
+        if (check_state_real(out, name, v->r[R_V_LB_1 + i], -INFINITY, INFINITY, 0)) return 1;
+        snprintf(name, sizeof name, "v_ub[%d]", i + 1);
+        if (check_state_real(out, name, v->r[R_V_UB_1 + i], -INFINITY, INFINITY, 0)) return 1;
+    }
+    int status = v->i[I_STATUS], n_dropped = v->i[I_N_DROPPED];
+    if (check_state_integer(out, "status", status, OK_STATUS, OVERTIME_STATUS)
+        || check_state_integer(out, "n_dropped", n_dropped, 0, m->c.moves - 1))
+        return 1;
+    if ((n_dropped > 0) != (status == RELAXED_STATUS)) {
+        message_append(out, "n_dropped = %d with status %d: moves are dropped exactly when the status is %d",
+                       n_dropped, status, RELAXED_STATUS);
+        return 1;
+    }
+    if (check_state_real(out, "step_time_us", v->r[R_STEP_TIME_US], 0.0, INFINITY, 1)
+        || check_state_count(out, "next_sample", m->state.next_sample, 0.0, MAX_SAMPLES)
+        || check_state_text(out, "reported", m->state.reported, sizeof m->state.reported))
+        return 1;
+    if ((m->state.reported[0] != '\0') != (status >= FALLBACK_STATUS)) {
+        char text[100];
+        python_str_repr(m->state.reported, text, sizeof text);
+        message_append(out, "reported = %s with status %d: a fault is reported exactly when the status is %d or "
+                       "more", text, status, FALLBACK_STATUS);
+        return 1;
+    }
+    return 0;
+}
+
+/* FlMpcController.restore's checks of its memory: Nu finite moves (the unused rest zero), a last torque within
+   the limits, the LDP's active set (qp.LdpSolver.restore: distinct rows of S). */
+static int memory_invalid(const model *m, message_buffer *out)
+{
+    int moves = m->c.moves, rows = 4 * moves, n = m->state.n_active, seen[MAX_ROWS] = {0};
+    char name[40];
+    for (int k = 0; k < MAX_N; k++) {
+        double move = m->state.previous_moves[k];
+        snprintf(name, sizeof name, "previous_moves[%d][%d]", k / 2 + 1, k % 2 + 1);
+        if (k < 2 * moves ? check_state_real(out, name, move, -INFINITY, INFINITY, 1)
+                          : check_state_real(out, name, move, 0.0, 0.0, 1))  /* beyond Nu: 0 as reset */
+            return 1;
+    }
+    for (int i = 0; i < 2; i++) {
+        snprintf(name, sizeof name, "last_tau[%d]", i + 1);
+        if (check_state_real(out, name, m->state.last_tau[i], m->c.tau_lb[i], m->c.tau_ub[i], 1)) return 1;
+    }
+    if (check_state_integer(out, "the active set's size", n, 0, rows)) return 1;
+    for (int k = 0; k < n; k++) {
+        int row = m->state.active[k];
+        if (check_state_integer(out, "active set row", row, 0, rows - 1)) return 1;
+        if (seen[row]) {
+            message_append(out, "active set row %d twice: must be distinct rows of S", row);
+            return 1;
+        }
+        seen[row] = 1;
+    }
+    return 0;
+}
+
+/* DeclaredSlave._restore -> FLMPCController.restore_state -> FlMpcController.restore: every field checked (the
+   values' types, the parameters, the outputs, the memory) before the memory is taken; else the message logged. */
 int model_restored(model *m, const model_log *log)
 {
-    if (!m->state.initialized || derive(m, log) != MODEL_OK) {
-        if (!m->state.initialized)
-            log->write(log->context, MODEL_ERROR, "fmi2SetFMUstate: the state is of an uninitialized instance");
-        return MODEL_ERROR;
+    message_buffer message = {RESTORE_FAILED};
+    if (m->state.initialized != 1) {
+        message_append(&message, "initialized = %d: the state is not of an initialized instance",
+                       m->state.initialized);
+    } else if (!check_state_values(&message, &m->state.v)) {
+        if (derive(m, log, RESTORE_FAILED) != MODEL_OK) return MODEL_ERROR;
+        if (!outputs_invalid(m, &message) && !memory_invalid(m, &message)) {
+            memcpy(m->c.previous_moves, m->state.previous_moves, sizeof m->c.previous_moves);
+            memcpy(m->c.active, m->state.active, sizeof m->c.active);
+            m->c.n_active = m->state.n_active;
+            return MODEL_OK;
+        }
     }
-    int rows = 4 * m->c.moves, n = m->state.n_active, seen[MAX_ROWS] = {0};
-    int valid = n >= 0 && n <= rows && memchr(m->state.reported, '\0', sizeof m->state.reported) != NULL;
-    for (int k = 0; valid && k < n; k++) {
-        int row = m->state.active[k];
-        valid = row >= 0 && row < rows && !seen[row];
-        if (valid) seen[row] = 1;
-    }
-    if (!valid) {
-        log->write(log->context, MODEL_ERROR, "fmi2SetFMUstate: the state's active set or fault text is not valid");
-        return MODEL_ERROR;
-    }
-    memcpy(m->c.previous_moves, m->state.previous_moves, sizeof m->c.previous_moves);
-    memcpy(m->c.active, m->state.active, sizeof m->c.active);
-    m->c.n_active = n;
-    return MODEL_OK;
+    log->write(log->context, MODEL_ERROR, message.text);
+    return MODEL_ERROR;
 }
 
 double monotonic_us(void);  /* clock.c */

@@ -46,6 +46,9 @@ typedef struct {
 #include "checks.h"
 #include "generated.h"
 
+/* A restored state's values as the FMI types allow them (checks.c): 1 and the message if one does not fit. */
+int check_state_values(message_buffer *out, const values *v);
+
 /* DeclaredSlave.exit_initialization_mode's message: 0 and the first failed check logged, else 1. */
 static inline int parameters_valid(const values *v, message_buffer *message, const model_log *log)
 {

@@ -19,6 +19,12 @@ struct model {
     double method_step;             /* the communication step `method` was prepared for (0: none) */
 };
 
+typedef char state_has_no_padding[sizeof(((model *)0)->state) == sizeof(values) + 6 * sizeof(double)
+                                  + 2 * sizeof(int) ? 1 : -1];
+
+#define MAX_STEP 0.1  /* plant_fmu.plant.MAX_STEP: the longest communication step the plant takes, s */
+#define RESTORE_FAILED "fmi2SetFMUstate failed, no state restored: "  /* DeclaredSlave._set_fmu_state's words */
+
 size_t model_size(void) { return sizeof(model); }
 values *model_values(model *m) { return &m->state.v; }
 
@@ -57,11 +63,13 @@ void model_reset(model *m)
     model_values_changed(m);
 }
 
-/* Plant.__init__ from the parameters (ArmParameters, PlantSettings), without touching the state. */
-static int derive(model *m, const model_log *log)
+/* Plant.__init__ from the parameters (ArmParameters, PlantSettings), without touching the state; a failure
+   logged after `failed`. */
+static int derive(model *m, const model_log *log, const char *failed)
 {
     const values *v = &m->state.v;
-    message_buffer message = {"initialization failed: "};
+    message_buffer message;
+    snprintf(message.text, sizeof message.text, "%s", failed);
     if (!parameters_valid(v, &message, log)) return MODEL_ERROR;
     arm_coefficients(v->r[R_M1], v->r[R_M2], v->r[R_L1], v->r[R_L2], v->r[R_LC1], v->r[R_LC2], v->r[R_I1],
                      v->r[R_I2], v->r[R_G], m->coefficients);
@@ -72,7 +80,7 @@ static int derive(model *m, const model_log *log)
 /* DeclaredSlave.exit_initialization_mode -> TwoLinkPlant.initialize. */
 int model_initialize(model *m, const model_log *log)
 {
-    if (derive(m, log) != MODEL_OK) return MODEL_ERROR;
+    if (derive(m, log, "initialization failed: ") != MODEL_OK) return MODEL_ERROR;
     const values *v = &m->state.v;
     double x0[4] = {v->r[R_Q_START_1], v->r[R_QD_START_1], v->r[R_Q_START_2], v->r[R_QD_START_2]};
     memcpy(m->state.x, x0, sizeof x0);
@@ -83,13 +91,45 @@ int model_initialize(model *m, const model_log *log)
     return MODEL_OK;
 }
 
+/* TwoLinkPlant.restore_state's checks: a finite x, the torque applied within the actuators' limits when they
+   saturate (the torque input any number: the step refuses a non-finite one). */
+static int state_invalid(const model *m, message_buffer *out)
+{
+    const values *v = &m->state.v;
+    char name[40];
+    for (int i = 0; i < 4; i++) {
+        snprintf(name, sizeof name, "x[%d]", i + 1);
+        if (check_state_real(out, name, m->state.x[i], -INFINITY, INFINITY, 1)) return 1;
+    }
+    for (int i = 0; i < 2; i++) {
+        double limit = v->b[B_SATURATE] ? v->r[R_TAU_MAX_1 + i] : INFINITY;
+        snprintf(name, sizeof name, "tau_applied[%d]", i + 1);
+        if (check_state_real(out, name, m->state.tau_applied[i], -limit, limit, 1)) return 1;
+    }
+    if (m->state.last_step_refused != 0 && m->state.last_step_refused != 1) {
+        message_append(out, "last_step_refused = %d: must be true or false", m->state.last_step_refused);
+        return 1;
+    }
+    return 0;
+}
+
+/* DeclaredSlave._restore -> TwoLinkPlant.restore_state: the values' types, the parameters, the state checked;
+   the outputs follow from the state (TwoLinkPlant's getters). Else the message logged. */
 int model_restored(model *m, const model_log *log)
 {
-    if (!m->state.initialized) {
-        log->write(log->context, MODEL_ERROR, "fmi2SetFMUstate: the state is of an uninitialized instance");
-        return MODEL_ERROR;
+    message_buffer message = {RESTORE_FAILED};
+    if (m->state.initialized != 1) {
+        message_append(&message, "initialized = %d: the state is not of an initialized instance",
+                       m->state.initialized);
+    } else if (!check_state_values(&message, &m->state.v)) {
+        if (derive(m, log, RESTORE_FAILED) != MODEL_OK) return MODEL_ERROR;
+        if (!state_invalid(m, &message)) {
+            write_outputs(m);
+            return MODEL_OK;
+        }
     }
-    return derive(m, log);
+    log->write(log->context, MODEL_ERROR, message.text);
+    return MODEL_ERROR;
 }
 
 static void repr_tuple(char *out, size_t size, const double *values, int n)  /* repr(tuple of floats) */
@@ -113,12 +153,17 @@ static int refuse(model *m, const model_log *log, double t, const char *reason)
     return MODEL_DISCARD;
 }
 
-/* TwoLinkPlant.step -> Plant.step: refuses a non-finite torque and a diverged state, the state kept. */
+/* TwoLinkPlant.step -> Plant.step: refuses a step beyond MAX_STEP, a non-finite torque and a diverged state, the state kept. */
 int model_step(model *m, double t, double h, const model_log *log)
 {
     values *v = &m->state.v;
     double tau[2] = {v->r[R_TAU_1], v->r[R_TAU_2]};
     char reason[512], number[40];
+    if (h > MAX_STEP) {             /* TwoLinkPlant.step */
+        python_float_repr(h, number, sizeof number);
+        snprintf(reason, sizeof reason, "communication step size %s must be <= %g s", number, MAX_STEP);
+        return refuse(m, log, t, reason);
+    }
     for (int i = 0; i < 2; i++)
         if (!isfinite(tau[i])) {
             python_float_repr(tau[i], number, sizeof number);

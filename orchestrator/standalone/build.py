@@ -460,8 +460,9 @@ def _guid(root: Element, sources: list) -> str:
 
 
 def build_model(model: StandaloneModel, out_dir: Path, notes: list[str], windows: bool = True,
-                fmi_version: int = 2) -> Path:
-    """One standalone FMU of FMI version 2 or 3 into out_dir (written whole or not at all)."""
+                fmi_version: int = 2, extra_flags: tuple = ()) -> Path:
+    """One standalone FMU of FMI version 2 or 3 into out_dir (written whole or not at all); extra_flags go to the
+    linux64 compiler after the others (a sanitized build for the tests: "-fsanitize=address,undefined")."""
     glue = GLUES[fmi_version]
     slave = model.slave()
     variables = _variables(slave)
@@ -490,7 +491,7 @@ def build_model(model: StandaloneModel, out_dir: Path, notes: list[str], windows
         for platform, (compiler, suffix, extra) in binaries.items():
             target = scratch / platform / (identifier + suffix)
             target.parent.mkdir()
-            _compile(compiler, scratch, sources, target, extra)
+            _compile(compiler, scratch, sources, target, (*extra, *(extra_flags if platform == "linux64" else ())))
         try:
             with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
                 archive.writestr("modelDescription.xml", '<?xml version="1.0" encoding="UTF-8"?>\n'

@@ -5,6 +5,10 @@ runs the same 1 s again: the outputs must be bit-identical (the wall-time output
 in a fresh instance that deserialized the bytes.
 """
 import math
+import re
+import sys
+from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pytest
@@ -30,7 +34,7 @@ def controller_inputs(t):
 
 
 CASES = {PLANT.fmu: ({"q_start[1]": 0.4, "qd_start[2]": -1.0}, plant_inputs),
-         CONTROLLER.fmu: ({"reference": "sine", "delay_compensation": True, "Nu": 3, "tail": "hold"},
+         CONTROLLER.fmu: ({"reference": "sine", "delay_compensation": True, "Nu": 3, "tail": "hold", "technique": "variable"},
                           controller_inputs)}
 
 
@@ -130,35 +134,144 @@ def test_the_fmus_declare_the_state_capabilities(fmu_dir):
 
 
 # -- a restored state cannot poison the torque: every field checked, else refused and nothing changed ------------
+# The same forgeries on the pythonfmu FMUs (an edited JSON state) and on the standalone ones, FMI 2.0 and 3.0 (an
+# edited field of the C state block, its checksum recomputed: tests/fmu/c_host/state_layout.c says where each
+# field lies). Each is refused for its own reason, the instance keeps what it had, and whatever follows, the
+# torque output is finite and within the limits.
 
-NAN = math.nan
-CORRUPTIONS = {  # (FMU, path into the state's JSON, value): each was accepted before the checks
-    "NaN last torque": (CONTROLLER.fmu, ("state", "controller", "last_tau"), [NAN, NAN]),
-    "last torque beyond the limits": (CONTROLLER.fmu, ("state", "controller", "last_tau"), [250.0, 0.0]),
-    "NaN torque output": (CONTROLLER.fmu, ("state", "outputs", "tau[1]"), NAN),
-    "1e308 torque output": (CONTROLLER.fmu, ("state", "outputs", "tau[2]"), 1e308),
-    "a string for a Real output": (CONTROLLER.fmu, ("state", "outputs", "v[1]"), "1.0"),
-    "NaN move output": (CONTROLLER.fmu, ("state", "outputs", "tau_mpc[1]"), NAN),
-    "a Real for the Integer status": (CONTROLLER.fmu, ("state", "outputs", "status"), 0.5),
-    "status beyond the codes": (CONTROLLER.fmu, ("state", "outputs", "status"), 7),
-    "moves dropped with status 0": (CONTROLLER.fmu, ("state", "outputs", "n_dropped"), 1),
-    "a fault reported with status 0": (CONTROLLER.fmu, ("state", "reported"), "non-finite state"),
-    "a number for reported": (CONTROLLER.fmu, ("state", "reported"), 3),
-    "next_sample negative": (CONTROLLER.fmu, ("state", "next_sample"), -4),
-    "next_sample a float": (CONTROLLER.fmu, ("state", "next_sample"), 2.5),
-    "last_step_refused a string": (CONTROLLER.fmu, ("last_step_refused",), "no"),
-    "an infinite previous move": (CONTROLLER.fmu, ("state", "controller", "previous_moves"), [[1e400, 0], [0, 0]]),
-    "an active set of strings": (CONTROLLER.fmu, ("state", "controller", "solver"), ["3"]),
-    "an unknown field": (CONTROLLER.fmu, ("state", "extra"), 1),
-    "a parameter out of its range": (CONTROLLER.fmu, ("parameters", "N2"), 0),
-    "a parameter of the wrong type": (CONTROLLER.fmu, ("parameters", "lambda"), "1e-4"),
-    "a string in the plant's x": (PLANT.fmu, ("state", "x"), ["0.4", 0.0, 0.0, 0.0]),
-    "NaN in the plant's x": (PLANT.fmu, ("state", "x"), [NAN, 0.0, 0.0, 0.0]),
-    "applied torque beyond the actuator": (PLANT.fmu, ("state", "tau_applied"), [1e308, 0.0]),
+NAN, INF = math.nan, math.inf
+FLAVOURS = {"pythonfmu": "fmu_dir", "standalone FMI 2.0": "standalone_dir", "standalone FMI 3.0": "standalone3_dir"}
+
+
+class Forgery(NamedTuple):
+    fmu: str
+    reason: str  # a regular expression of what the refusal names
+    json: tuple = ()  # the pythonfmu state's JSON path and the value put there (none: not expressible in JSON)
+    c: tuple = ()  # the standalone state's (field or variable, element, value)... (none: no such field in C)
+
+
+def controller(reason, json=(), c=()):
+    return Forgery(CONTROLLER.fmu, reason, json, c)
+
+
+def plant(reason, json=(), c=()):
+    return Forgery(PLANT.fmu, reason, json, c)
+
+
+FORGERIES = {  # each was accepted before the checks (the pythonfmu ones before issue 23, the C ones before 29)
+    "NaN last torque": controller(r"last_tau\[1\] = nan: must be a finite number",
+                                  (("state", "controller", "last_tau"), [NAN, NAN]), (("last_tau", 0, NAN),)),
+    "last torque beyond the limits": controller(r"last_tau\[1\] = 250.0: must be within \[-200, 200\]",
+                                                (("state", "controller", "last_tau"), [250.0, 0.0]),
+                                                (("last_tau", 0, 250.0),)),
+    "NaN torque output": controller(r"tau\[1\] = nan: must be a finite number",
+                                    (("state", "outputs", "tau[1]"), NAN), (("tau[1]", 0, NAN),)),
+    "1e308 torque output": controller(r"tau\[2\] = 1e\+308: must be within \[-100, 100\]",
+                                      (("state", "outputs", "tau[2]"), 1e308), (("tau[2]", 0, 1e308),)),
+    "NaN move output": controller(r"tau_mpc\[1\] = nan: must be a finite number",
+                                  (("state", "outputs", "tau_mpc[1]"), NAN), (("tau_mpc[1]", 0, NAN),)),
+    "NaN bound output": controller(r"v_ub\[2\] = nan: must be within \[-inf, inf\]",
+                                   (("state", "outputs", "v_ub[2]"), NAN), (("v_ub[2]", 0, NAN),)),
+    "a negative step time": controller(r"step_time_us = -1.0: must be within",
+                                       (("state", "outputs", "step_time_us"), -1.0), (("step_time_us", 0, -1.0),)),
+    "a string for a Real output": controller(r"v\[1\] = '1.0': must be a number", (("state", "outputs", "v[1]"), "1.0")),
+    "a Real for the Integer status": controller(r"status = 0.5: must be an integer",
+                                                (("state", "outputs", "status"), 0.5)),
+    "status beyond the codes": controller(r"status = 7: must be within \[0, 4\]",
+                                          (("state", "outputs", "status"), 7), (("status", 0, 7),)),
+    "moves dropped with status 0": controller(r"n_dropped = 1 with status 0: moves are dropped exactly",
+                                              (("state", "outputs", "n_dropped"), 1), (("n_dropped", 0, 1),)),
+    "more moves dropped than Nu - 1": controller(r"n_dropped = 3: must be within \[0, 2\]",
+                                                 (("state", "outputs", "n_dropped"), 3), (("n_dropped", 0, 3),)),
+    "a fault reported with status 0": controller(r"reported = 'non-finite state' with status 0: a fault is reported",
+                                                 (("state", "reported"), "non-finite state"),
+                                                 (("reported", 0, b"non-finite state\0"),)),
+    "reported without its end": controller(r"reported: must be a string of at most 255",
+                                           c=(("reported", 0, b"x" * 256),)),
+    "a number for reported": controller(r"reported = '3': must be a string", (("state", "reported"), 3)),
+    "next_sample negative": controller(r"next_sample = -4(\.0)?: must be within \[0, 9007199254740992\]",
+                                       (("state", "next_sample"), -4), (("next_sample", 0, -4.0),)),
+    "next_sample a fraction": controller(r"next_sample = 2.5: must be an integer", (("state", "next_sample"), 2.5),
+                                         (("next_sample", 0, 2.5),)),
+    "next_sample NaN": controller(r"next_sample = nan: must be an integer", (("state", "next_sample"), NAN),
+                                  (("next_sample", 0, NAN),)),
+    "next_sample 1e308": controller(r"next_sample = 1e\+308: must be (an integer|within)",
+                                    (("state", "next_sample"), 1e308), (("next_sample", 0, 1e308),)),
+    "last_step_refused a string": controller(r"last_step_refused = 'no': must be true or false",
+                                             (("last_step_refused",), "no")),
+    "an infinite previous move": controller(r"previous_moves\[1\]\[1\] = inf: must be a finite number",
+                                            (("state", "controller", "previous_moves"), [[INF, 0], [0, 0], [0, 0]]),
+                                            (("previous_moves", 0, INF),)),
+    "a previous move beyond Nu": controller(r"previous_moves(\[4\]\[1\] = 1.0: must be within \[0, 0\]|: must be Nu = 3)",
+                                            (("state", "controller", "previous_moves"), [[0, 0]] * 4),
+                                            (("previous_moves", 6, 1.0),)),
+    "an active set row out of range": controller(r"active set row = 12: must be within \[0, 11\]",
+                                                 (("state", "controller", "solver"), [12]),
+                                                 (("n_active", 0, 1), ("active", 0, 12))),
+    "an active set row twice": controller(r"must be distinct rows of S", (("state", "controller", "solver"), [1, 1]),
+                                          (("n_active", 0, 2), ("active", 0, 1), ("active", 1, 1))),
+    "an active set larger than S": controller(r"the active set's size = 13: must be within \[0, 12\]",
+                                              c=(("n_active", 0, 13),)),
+    "an active set of strings": controller(r"active set row = '3': must be an integer",
+                                           (("state", "controller", "solver"), ["3"])),
+    "an unknown field": controller(r"fields extra missing or unknown", (("state", "extra"), 1)),
+    "a parameter out of its range": controller(r"N2 = 0: must be", (("parameters", "N2"), 0), (("N2", 0, 0),)),
+    "a parameter of the wrong type": controller(r"lambda = '1e-4'", (("parameters", "lambda"), "1e-4")),
+    "a Boolean neither true nor false": controller(r"delay_compensation = 2", (("parameters", "delay_compensation"), 2),
+                                                   (("delay_compensation", 0, 2),)),
+    "a String without its end": controller(r"technique: must be a string of at most 255 bytes",
+                                           c=(("technique", 0, b"v" * 256),)),
+    "a given flag neither 0 nor 1": controller(r"its given flag = 2: must be 0 or 1", c=(("given", 0, 2),)),
+    "a state of an uninitialized instance": controller(r"initialized = 0: the state is not of an initialized",
+                                                       c=(("initialized", 0, 0),)),
+    "the controller's last payload byte": controller(r"initialized = 16777217: the state is not",
+                                                     c=(("payload", -1, 1),)),
+    "a string in the plant's x": plant(r"x\[1\] = '0.4': must be a number", (("state", "x"), ["0.4", 0.0, 0.0, 0.0])),
+    "NaN in the plant's x": plant(r"x\[1\] = nan: must be a finite number", (("state", "x"), [NAN, 0.0, 0.0, 0.0]),
+                                  (("x", 0, NAN),)),
+    "an infinite speed in the plant's x": plant(r"x\[4\] = -inf: must be a finite number",
+                                                (("state", "x"), [0.0, 0.0, 0.0, -INF]), (("x", 3, -INF),)),
+    "applied torque beyond the actuator": plant(r"tau_applied\[2\] = 1e\+308: must be within \[-100, 100\]",
+                                                (("state", "tau_applied"), [0.0, 1e308]),
+                                                (("tau_applied", 1, 1e308),)),
+    "the plant's arm lengths": plant(r"lc2 = 2.0: must be <= l2 = 1.0", (("parameters", "lc2"), 2.0),
+                                     (("lc2", 0, 2.0),)),
+    "last_step_refused neither true nor false": plant(r"last_step_refused = 2: must be true or false",
+                                                      (("last_step_refused",), 2), (("last_step_refused", 0, 2),)),
+    "the plant's last payload byte": plant(r"last_step_refused = 1677721[67]: must be true or false",
+                                           c=(("payload", -1, 1),)),
 }
 
+HEADER = 64  # fmi2_glue.c's state_header: magic, format, payload size, GUID; then the payload and an FNV-1a sum
 
-def corrupted(data: bytes, path, value) -> bytes:
+
+def fnv1a(data: bytes) -> bytes:
+    value = 1469598103934665603
+    for byte in data:
+        value = ((value ^ byte) * 1099511628211) % 2 ** 64
+    return value.to_bytes(8, sys.byteorder)
+
+
+def forged_c_state(data: bytes, layout: dict, edits) -> bytes:
+    """The serialized standalone state with each (field or variable, element, value) edited, its checksum
+    recomputed: the bytes of a host that forges a state."""
+    import struct
+    payload = bytearray(data[HEADER:-8])
+    assert len(payload) == layout["size"]
+    for name, element, value in edits:
+        if name == "payload":
+            payload[element] = value
+            continue
+        offset, kind, size = layout["fields"].get(name) or layout["variables"][name]
+        width = {"d": 8, "i": 4, "u": 1, "b": 4, "s": 1}[kind]
+        packed = value if kind == "s" else struct.pack({"d": "d", "i": "i", "b": "i", "u": "B"}[kind], value)
+        assert (element + 1) * width <= size and len(packed) <= size
+        payload[offset + element * width:offset + element * width + len(packed)] = packed
+    body = data[:HEADER] + bytes(payload)
+    return body + fnv1a(body)
+
+
+def forged_json_state(data: bytes, path, value) -> bytes:
     import json
     state = json.loads(data)
     inner = state
@@ -168,29 +281,91 @@ def corrupted(data: bytes, path, value) -> bytes:
     return json.dumps(state).encode()
 
 
-@pytest.mark.parametrize("case", CORRUPTIONS)
-def test_a_state_with_a_field_out_of_type_or_range_is_refused_and_changes_nothing(fmu_dir, case):
-    fmu_name, path, value = CORRUPTIONS[case]
-    parameters, inputs = CASES[fmu_name]
-    with started(fmu_dir / fmu_name, parameters) as fmu:
+@pytest.fixture(scope="session")
+def state_layouts(tmp_path_factory) -> dict:
+    """FMU name -> where each field of its standalone state block lies (tests/fmu/c_host/state_layout.c, built
+    in place of the model layer's file by the standalone build)."""
+    import ctypes
+    import dataclasses
+    import json
+    import zipfile
+
+    from orchestrator.standalone.build import MODELS, build_model
+    layouts = {}
+    for model in MODELS:
+        out = tmp_path_factory.mktemp("layout")
+        which = "CONTROLLER" if model.file_name == CONTROLLER.fmu else "PLANT"
+        source = Path(__file__).parent / "c_host" / "state_layout.c"
+        fmu = build_model(dataclasses.replace(model, sources=(source, *model.sources[1:])), out, [], windows=False,
+                          extra_flags=(f"-DLAYOUT_OF_{which}",))
+        identifier = model.file_name[:-4]
+        with zipfile.ZipFile(fmu) as archive:
+            archive.extract(f"binaries/linux64/{identifier}.so", out)
+        text = ctypes.create_string_buffer(1 << 16)
+        ctypes.CDLL(str(out / "binaries" / "linux64" / f"{identifier}.so")).twolink_state_layout(text, len(text))
+        layouts[model.file_name] = json.loads(text.value)
+    return layouts
+
+
+def open_started(path, parameters):
+    from orchestrator.cosim.fmi3 import open_instance
+    fmu = open_instance(path, "under_test")
+    for name, value in parameters.items():
+        fmu.set(name, value)
+    return fmu.initialize()
+
+
+def forged(flavour: str, fmu, good, forgery: Forgery, request) -> bytes:
+    """The forgery's bytes for this flavour."""
+    data = fmu.serialize_state(good)
+    if flavour == "pythonfmu":
+        return forged_json_state(data, *forgery.json)
+    return forged_c_state(data, request.getfixturevalue("state_layouts")[forgery.fmu], forgery.c)
+
+
+def torque_is_safe(fmu) -> bool:
+    """The invariant: the torque output finite and within the limits (the controller), the state finite (the plant)."""
+    if "tau_max[1]" not in fmu.vars or "tau[1]" not in fmu.vars or fmu.vars["tau[1]"].causality != "output":
+        return all(math.isfinite(fmu.get(name)) for name in ("q[1]", "qd[1]", "q[2]", "qd[2]"))
+    return all(math.isfinite(fmu.get(f"tau[{i}]")) and fmu.get(f"tau_min[{i}]") <= fmu.get(f"tau[{i}]")
+               <= fmu.get(f"tau_max[{i}]") for i in (1, 2))
+
+
+@pytest.mark.parametrize("flavour, case", [(flavour, case) for flavour in FLAVOURS for case, forgery in FORGERIES.items()
+                                           if (forgery.json if flavour == "pythonfmu" else forgery.c)])
+def test_a_state_with_a_field_out_of_type_or_range_is_refused_and_changes_nothing(request, flavour, case):
+    forgery = FORGERIES[case]
+    parameters, inputs = CASES[forgery.fmu]
+    with open_started(request.getfixturevalue(FLAVOURS[flavour]) / forgery.fmu, parameters) as fmu:
         names = [v.name for v in fmu.description.modelVariables if v.causality == "output" and v.type == "Real"]
         outputs_over(fmu, inputs, 0.0, steps=10)
         good = fmu.get_state()
-        bad = fmu.deserialize_state(corrupted(fmu.serialize_state(good), path, value))
+        bad = fmu.deserialize_state(forged(flavour, fmu, good, forgery, request))
         for name in ("q[1]", "tau[1]", "r[1]"):  # a NaN input beside the state (the issue's NaN torque)
             if name in fmu.vars and fmu.vars[name].causality == "input":
                 fmu.set(name, NAN)
         before = [fmu.get(name) for name in names]
-        fmu.set_state(bad)
-        assert any(status == "error" and "fmi2SetFMUstate failed, no state restored" in message
-                   for _, status, message in fmu.log.messages), fmu.log.messages
-        assert fmu.get("status") == -2
+        first = len(fmu.log.messages)
+        if flavour == "pythonfmu":  # pythonfmu returns fmi2OK (raising would lose the instance): the steps refuse
+            fmu.set_state(bad)
+        else:
+            with pytest.raises(FmuStepRefused):
+                fmu.set_state(bad)
+        errors = [m for _, status, m in fmu.log.messages[first:] if status == "error"]
+        assert len(errors) == 1 and re.search(r"SetFMU[sS]tate failed, no state restored: .*" + forgery.reason,
+                                              errors[0]), errors
         np.testing.assert_array_equal([fmu.get(name) for name in names], before)  # nothing changed
-        with pytest.raises(FmuStepRefused, match="fmi2SetFMUstate failed"):
-            fmu.do_step(0.1, STEP)
+        if flavour == "pythonfmu":
+            assert fmu.get("status") == -2
+            with pytest.raises(FmuStepRefused, match="fmi2SetFMUstate failed"):
+                fmu.do_step(0.1, STEP)
+        else:  # the standalone instance goes on from where it was
+            outputs_over(fmu, inputs, 0.1, steps=1)
+        assert torque_is_safe(fmu)
         fmu.set_state(good)
         outputs_over(fmu, inputs, 0.1, steps=1)
-        assert fmu.get("status") in (0, 1) and all(map(math.isfinite, (fmu.get(n) for n in names if "v_" not in n)))
+        assert fmu.get("status") in (0, 1) and torque_is_safe(fmu)
+        assert all(map(math.isfinite, (fmu.get(n) for n in names if "v_" not in n)))
         for state in (good, bad):
             fmu.free_state(state)
 

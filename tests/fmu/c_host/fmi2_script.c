@@ -4,6 +4,7 @@
  * usage: fmi2_script FMU_DIR MODEL_IDENTIFIER GUID COMMAND...
  *
  *   new | badguid       fmi2Instantiate (badguid: with a GUID not the FMU's; NULL expected)
+ *   uri:URI             the resource URI of the next instantiations (default file://FMU_DIR/resources)
  *   T:VR=VALUE          a set, T one of r i b s (Real, Integer, Boolean, String); VALUE nan and inf allowed
  *   init                fmi2SetupExperiment, fmi2EnterInitializationMode, fmi2ExitInitializationMode
  *   step:H              fmi2DoStep(t, H); t advances by H when the step was not refused
@@ -11,7 +12,10 @@
  *   setfreed:K          fmi2SetFMUstate with the pointer slot K held before it was freed
  *   setnull             fmi2SetFMUstate(NULL)
  *   ser:K des:K         fmi2SerializeFMUstate of slot K into the buffer, fmi2DeSerializeFMUstate of it into K
+ *   short:K             fmi2SerializeFMUstate of slot K into a buffer one byte shorter than its size
  *   cut:N flip:I noise  the buffer cut to N bytes, its byte I flipped, its bytes replaced by pseudo-random ones
+ *   poke:I:V            the buffer's byte I set to V (0-255) and its checksum (the last 8 bytes, FNV-1a as
+ *                       fmi2_glue.c computes it) recomputed: a forged state
  *   reset delete        fmi2Reset, fmi2FreeInstance
  *
  * Prints "COMMAND STATUS" per command (STATUS an fmi2Status number, or NULL / instance for fmi2Instantiate).
@@ -34,6 +38,7 @@ typedef struct {
     fmi2FMUstate slots[SLOTS], freed[SLOTS];
     unsigned char buffer[BUFFER];
     size_t size;
+    char uri[4096];
     double t;
     unsigned seed;
 } Host;
@@ -82,14 +87,28 @@ static int set(Host *h, const char *command)
     }
 }
 
-static int run(Host *h, const char *command, const char *directory, const char *guid)
+/* poke:I:V: the byte set, the checksum over the rest recomputed (FNV-1a, in the byte order of this machine). */
+static int poke(Host *h, const char *command)
+{
+    size_t i = strtoul(command + 5, NULL, 10);
+    unsigned long long hash = 1469598103934665603ull;
+    if (h->size < 8 || i >= h->size - 8) return 1;
+    h->buffer[i] = (unsigned char)strtoul(strchr(command + 5, ':') + 1, NULL, 10);
+    for (size_t k = 0; k < h->size - 8; k++) hash = (hash ^ h->buffer[k]) * 1099511628211ull;
+    memcpy(h->buffer + h->size - 8, &hash, 8);
+    return 0;
+}
+
+static int run(Host *h, const char *command, const char *guid)
 {
     static const fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
-    char uri[4096];
-    snprintf(uri, sizeof uri, "file://%s/resources", directory);
+    if (!strncmp(command, "uri:", 4)) {
+        snprintf(h->uri, sizeof h->uri, "%s", command + 4);
+        return 0;
+    }
     if (!strcmp(command, "new") || !strcmp(command, "badguid")) {
         h->c = CALL(fmi2Instantiate, "script", fmi2CoSimulation, strcmp(command, "new") ? "{not-this-one}" : guid,
-                    uri, &callbacks, fmi2False, fmi2False);
+                    h->uri, &callbacks, fmi2False, fmi2False);
         return h->c ? 0 : -1;
     }
     if (strchr("ribs", command[0]) && command[1] == ':') return set(h, command);
@@ -118,6 +137,12 @@ static int run(Host *h, const char *command, const char *directory, const char *
         if (status != fmi2OK || h->size > BUFFER) return status == fmi2OK ? (int)fmi2Error : status;
         return CALL(fmi2SerializeFMUstate, h->c, h->slots[k], (fmi2Byte *)h->buffer, h->size);
     }
+    if (!strncmp(command, "short:", 6)) {
+        int k = slot_of(command), status = CALL(fmi2SerializedFMUstateSize, h->c, h->slots[k], &h->size);
+        if (status != fmi2OK || h->size > BUFFER) return status == fmi2OK ? (int)fmi2Error : status;
+        return CALL(fmi2SerializeFMUstate, h->c, h->slots[k], (fmi2Byte *)h->buffer, h->size - 1);
+    }
+    if (!strncmp(command, "poke:", 5)) return poke(h, command);
     if (!strncmp(command, "des:", 4))
         return CALL(fmi2DeSerializeFMUstate, h->c, (const fmi2Byte *)h->buffer, h->size, &h->slots[slot_of(command)]);
     if (!strncmp(command, "cut:", 4)) {
@@ -160,8 +185,9 @@ int main(int argc, char **argv)
         return 1;
     }
     host.seed = 17;
+    snprintf(host.uri, sizeof host.uri, "file://%s/resources", argv[1]);
     for (int k = 4; k < argc; k++) {
-        int status = run(&host, argv[k], argv[1], argv[3]);
+        int status = run(&host, argv[k], argv[3]);
         if (status == -1) printf("%s NULL\n", argv[k]);
         else printf("%s %d\n", argv[k], status);
     }
