@@ -113,6 +113,14 @@ PLANT_CASES = [{"lc2": 3.0}, {"m1": -1.0}, {"g": math.inf}, {"integrator": "dop8
 def python_message(classes, values: dict) -> str:
     """What the pythonfmu FMU logs: the first ValueError of building the declared settings, the standalone's
     narrower declarations (solver, integrator, Nu) applied as the C applies them."""
+    message = python_verdict(classes, values)
+    if message is None:
+        raise AssertionError(f"{values}: valid in Python")
+    return message
+
+
+def python_verdict(classes, values: dict) -> str | None:
+    """python_message, or None if the values are valid."""
     from orchestrator.standalone.build import RESTRICTED, _restricted_declaration
 
     for cls in classes:
@@ -131,7 +139,7 @@ def python_message(classes, values: dict) -> str:
             declarations.build(cls, given)
         except ValueError as error:
             return f"initialization failed: {error}"
-    raise AssertionError(f"{values}: valid in Python")
+    return None
 
 
 def initialization_error(fmu: Path, values: dict) -> str:
@@ -148,6 +156,73 @@ def initialization_error(fmu: Path, values: dict) -> str:
         return errors[0]
     finally:
         instance.close()
+
+
+def initialization_outcome(fmu: Path, values: dict) -> str | None:
+    """The error initialization logs, or None if it succeeds (and a step then runs)."""
+    with FmuInstance(fmu, "checked") as instance:
+        for name, value in values.items():
+            instance.set(name, value)
+        try:
+            instance.initialize()
+        except FmuStepRefused:
+            errors = [m for _, status, m in instance.log.messages if status == "error"]
+            assert len(errors) == 1
+            return errors[0]
+        instance.do_step(0.0, instance.get("Ts") if "Ts" in instance.vars else STEP)  # a step of Ts divides it
+        return None
+
+
+def at_and_past_the_bounds(classes) -> list[dict]:
+    """Each declared bound of the standalone parameters (their narrowed declarations): the value at it and the
+    nearest value past it, one parameter at a time."""
+    from orchestrator.standalone.build import RESTRICTED, _restricted_declaration
+
+    cases = []
+    for cls in classes:
+        for p in declarations.parameters(cls):
+            declared = _restricted_declaration(p.name, p.declared) if p.name in RESTRICTED else p.declared
+            if declared.kind not in (int, float):
+                continue
+            step = (lambda x, d: x + d) if declared.kind is int else (lambda x, d: math.nextafter(x, d * math.inf))
+            bounds = [(declared.minimum, -1), (declared.maximum, 1)]
+            for bound, outward in bounds:
+                if bound is None:
+                    continue
+                bound = declared.kind(bound)
+                inside = step(bound, -outward) if outward < 0 and declared.exclusive_minimum else bound
+                cases += [{p.name: inside}, {p.name: step(inside, outward)}]
+    return cases
+
+
+# Checks that bite only when two parameters leave their equal defaults (l1 = l2, lc1 = lc2, tau_min = -tau_max):
+# each length against its own link, each torque limit against its own joint's; and the horizons at their bounds.
+CROSS_CONTROLLER = [{"arm.l1": 0.4}, {"arm.l2": 0.4}, {"arm.lc1": 0.9, "arm.l2": 0.6}, {"arm.lc2": 0.9, "arm.l1": 0.6},
+                    {"tau_min[1]": 150.0}, {"tau_min[2]": 150.0}, {"tau_min[1]": 200.0}, {"tau_min[2]": 100.0},
+                    {"tau_max[2]": -100.0}, {"N1": 20}, {"N1": 21}, {"N2": 16, "Nu": 16}, {"N2": 15, "Nu": 16},
+                    {"lambda": 0.0, "N1": 19, "Nu": 2}, {"lambda": 0.0, "N1": 20, "Nu": 2}, {"lambda": 0.0},
+                    {"lambda": 0.0, "N1": 6, "Nu": 16}]
+CROSS_PLANT = [{"l1": 0.4}, {"l2": 0.4}, {"lc1": 0.9, "l2": 0.6}, {"lc2": 0.9, "l1": 0.6}, {"lc1": 1.0, "lc2": 1.0}]
+
+
+@pytest.mark.parametrize("name, classes, cases", [
+    (CONTROLLER.fmu, (ControllerSettings, ReferenceSettings), CROSS_CONTROLLER),
+    (PLANT.fmu, (ArmParameters, PlantSettings), CROSS_PLANT)])
+def test_parameters_at_and_just_past_each_bound_get_the_python_verdict(standalone_dir, name, classes, cases):
+    """Valid values exactly at a declared bound initialize, the nearest past it fail with the Python message."""
+    cases = at_and_past_the_bounds(classes) + cases
+    verdicts = [(values, python_verdict(classes, values)) for values in cases]
+    assert any(v is None for _, v in verdicts) and any(v is not None for _, v in verdicts)
+    for values, expected in verdicts:
+        assert initialization_outcome(standalone_dir / name, values) == expected, values
+
+
+@pytest.mark.xfail(strict=True, reason="mpc_setup.c factors H^T H (its condition number squared: beyond 1e16 here), "
+                   "Python takes the SVD of Gamma: a valid lambda = 0 with Nu = 16 fails initialization in C")
+def test_lambda_zero_with_sixteen_moves_at_the_bound_initializes(standalone_dir):
+    values = {"lambda": 0.0, "N1": 5, "Nu": 16}  # N2 - N1 + 1 = Nu: valid in Python
+    assert python_verdict((ControllerSettings, ReferenceSettings), values) is None
+    assert initialization_outcome(standalone_dir / CONTROLLER.fmu, values) is None
 
 
 @pytest.mark.parametrize("values", CONTROLLER_CASES)
@@ -194,7 +269,8 @@ HOSTILE_CONTROLLER = (
 HOSTILE_PLANT = (
     {"q_start[1]": 0.3, "saturate": False, "integrator": "rk4", "substeps": 3},
     [({"tau[1]": 10.0}, STEP), ({"tau[1]": math.nan}, STEP), ({"tau[1]": 0.0, "tau[2]": -math.inf}, STEP),
-     ({"tau[2]": 1e300}, STEP), ({"tau[2]": 0.0}, -STEP), ({}, math.nan), ({}, STEP)])
+     ({"tau[2]": 1e300}, STEP), ({"tau[2]": 0.0}, -STEP), ({}, math.nan), ({}, 0.2), ({}, 0.1),
+     ({}, math.nextafter(0.1, 1.0)), ({}, STEP)])
 
 
 def hostile_run(fmu: Path, parameters: dict, script) -> tuple[list, list]:
