@@ -89,6 +89,7 @@ def lib(library_or_none):
 
 
 HOST_SOURCE = Path(__file__).parent / "fmu" / "c_host" / "fmi2_host.c"
+STATE_LAYOUT_SOURCE = Path(__file__).parent / "fmu" / "c_host" / "state_layout.c"  # the state_layouts fixture's
 
 
 @pytest.fixture(scope="session")
@@ -105,6 +106,37 @@ def host_binary(tmp_path_factory) -> Path:
     return binary
 
 
+@pytest.fixture(scope="session")
+def state_layouts(tmp_path_factory) -> dict:
+    """Standalone FMU name -> where each field of its state block lies, as JSON {"size", "fields", "variables"}
+    (tests/fmu/c_host/state_layout.c, built in place of the model layer's file): for tests that forge states."""
+    import ctypes
+    import dataclasses
+    import json
+    import zipfile
+
+    from orchestrator.standalone.build import MODELS, StandaloneBuildError, build_model
+
+    layouts = {}
+    for model in MODELS:
+        out = tmp_path_factory.mktemp("layout")
+        which = "CONTROLLER" if model.file_name.startswith("FLMPC") else "PLANT"
+        try:
+            fmu = build_model(dataclasses.replace(model, sources=(STATE_LAYOUT_SOURCE, *model.sources[1:])), out, [],
+                              windows=False, extra_flags=(f"-DLAYOUT_OF_{which}",))
+        except StandaloneBuildError as error:
+            if "no C compiler" not in str(error):
+                raise
+            skip_without_compiler()
+        library = f"binaries/linux64/{model.file_name[:-4]}.so"
+        with zipfile.ZipFile(fmu) as archive:
+            archive.extract(library, out)
+        text = ctypes.create_string_buffer(1 << 16)
+        ctypes.CDLL(str(out / library)).twolink_state_layout(text, len(text))
+        layouts[model.file_name] = json.loads(text.value)
+    return layouts
+
+
 @pytest.fixture
 def compiler():
     """The C compiler's command (find_compiler); the test is skipped without one (skip_without_compiler)."""
@@ -116,7 +148,8 @@ def compiler():
 
 # Markers (declared in pyproject.toml, --strict-markers) from what a test needs, so that subsets are chosen by
 # marker (`-m "not fmu"`, mutmut's selection in setup.cfg) rather than by lists of files.
-FIXTURE_MARKERS = {"fmu_dir": "fmu", "standalone_dir": "fmu", "standalone3_dir": "fmu", "lib": "compiled",
+FIXTURE_MARKERS = {"fmu_dir": "fmu", "standalone_dir": "fmu", "standalone3_dir": "fmu", "state_layouts": "fmu",
+                   "lib": "compiled",
                    "library_or_none": "compiled", "compiler": "compiled"}
 
 

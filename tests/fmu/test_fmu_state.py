@@ -281,32 +281,6 @@ def forged_json_state(data: bytes, path, value) -> bytes:
     return json.dumps(state).encode()
 
 
-@pytest.fixture(scope="session")
-def state_layouts(tmp_path_factory) -> dict:
-    """FMU name -> where each field of its standalone state block lies (tests/fmu/c_host/state_layout.c, built
-    in place of the model layer's file by the standalone build)."""
-    import ctypes
-    import dataclasses
-    import json
-    import zipfile
-
-    from orchestrator.standalone.build import MODELS, build_model
-    layouts = {}
-    for model in MODELS:
-        out = tmp_path_factory.mktemp("layout")
-        which = "CONTROLLER" if model.file_name == CONTROLLER.fmu else "PLANT"
-        source = Path(__file__).parent / "c_host" / "state_layout.c"
-        fmu = build_model(dataclasses.replace(model, sources=(source, *model.sources[1:])), out, [], windows=False,
-                          extra_flags=(f"-DLAYOUT_OF_{which}",))
-        identifier = model.file_name[:-4]
-        with zipfile.ZipFile(fmu) as archive:
-            archive.extract(f"binaries/linux64/{identifier}.so", out)
-        text = ctypes.create_string_buffer(1 << 16)
-        ctypes.CDLL(str(out / "binaries" / "linux64" / f"{identifier}.so")).twolink_state_layout(text, len(text))
-        layouts[model.file_name] = json.loads(text.value)
-    return layouts
-
-
 def open_started(path, parameters):
     from orchestrator.cosim.fmi3 import open_instance
     fmu = open_instance(path, "under_test")

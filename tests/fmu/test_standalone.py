@@ -9,6 +9,7 @@ from __future__ import annotations
 import ctypes
 import math
 import random
+import re
 import subprocess
 import sys
 import zipfile
@@ -22,6 +23,7 @@ from fmpy.fmi2 import fmi2Error, fmi2FMUstate, fmi2OK
 import test_fmu_state
 from controller_fmu.core import ControllerSettings
 from controller_fmu.reference import ReferenceSettings
+from orchestrator.cosim.fmi3 import Fmu3Instance, open_instance
 from orchestrator.cosim.instance import FmuInstance, FmuStepRefused
 from orchestrator.registry import CONTROLLER, PLANT
 from orchestrator.studies.compare import run_cases
@@ -260,6 +262,48 @@ def test_closed_loops_equal_the_pythonfmu_ones(fmu_dir, standalone_dir):
         assert np.max(np.abs(jacobi[0][column].to_numpy() - jacobi[1][column].to_numpy())) <= tolerance, column
 
 
+GEOMETRY = {"l1": 1.2, "lc1": 0.7, "l2": 0.8, "lc2": 0.3}  # lc1 != lc2, l1 != l2: a swapped length shows
+
+
+@pytest.mark.parametrize("controller, plant", [
+    ({f"arm.{k}": v for k, v in GEOMETRY.items()}, GEOMETRY),
+    ({"tau_min[2]": -150.0, "tau_max[2]": 150.0}, {"tau_max[2]": 60.0})])  # joint 2 beyond the plant's actuator
+def test_closed_loops_off_the_default_arm_equal_the_pythonfmu_ones(fmu_dir, standalone_dir, controller, plant):
+    frames = [run_closed_loop(closed_loop_system(fmus, reference="square", controller=controller, plant=plant), 5.0)
+              for fmus in (fmu_dir, standalone_dir)]
+    for column, tolerance in (("plant.q[1]", 1e-9), ("plant.q[2]", 1e-9), ("plant.tau_applied[2]", 1e-6),
+                              ("controller.tau[1]", 1e-6), ("controller.tau[2]", 1e-6)):
+        assert np.max(np.abs(frames[0][column].to_numpy() - frames[1][column].to_numpy())) <= tolerance, column
+    if "tau_max[2]" in plant:  # the plant saturates what the controller asks beyond its limit
+        assert frames[1]["controller.tau[2]"].abs().max() > 60.0 == frames[1]["plant.tau_applied[2]"].abs().max()
+
+
+# Steps of changing size (the plant prepares its integrator again at each change; the controller samples at k Ts).
+CHANGING_STEPS = [STEP] * 10 + [0.005] * 10 + [0.02] * 5 + [0.1] * 3 + [0.0025] * 8 + [STEP] * 5
+
+
+@pytest.mark.parametrize("name, parameters, inputs", [
+    (PLANT.fmu, {"integrator": "rk4", "q_start[1]": 0.4}, lambda t: {"tau[1]": 80.0 * math.sin(4 * t), "tau[2]": 20.0}),
+    (CONTROLLER.fmu, {"reference": "sine", "technique": "variable"},
+     lambda t: {"q[1]": 0.3 * math.sin(2 * t), "qd[2]": -0.5 * math.cos(t)})])
+def test_a_step_size_changed_mid_run_gives_the_pythonfmu_numbers(fmu_dir, standalone_dir, name, parameters, inputs):
+    steps = [step for step in CHANGING_STEPS if name == PLANT.fmu or step <= STEP]  # the controller's divide Ts
+    runs = []
+    for folder in (fmu_dir, standalone_dir):
+        with test_fmu_state.started(folder / name, parameters) as fmu:
+            outputs = [v.name for v in fmu.description.modelVariables
+                       if v.causality == "output" and v.type == "Real" and v.name != "step_time_us"]
+            rows, t = [], 0.0
+            for step in steps:
+                for variable, value in inputs(t).items():
+                    fmu.set(variable, value)
+                fmu.do_step(t, step)
+                t += step
+                rows.append([fmu.get(n) for n in outputs])
+            runs.append(np.array(rows))
+    np.testing.assert_allclose(runs[1], runs[0], rtol=1e-12, atol=1e-12)
+
+
 # Bad input, one step each: (parameters, [(inputs, step size)]), run through both flavours.
 HOSTILE_CONTROLLER = (
     {"reference": "input", "max_step_time_us": 0.0, "delay_compensation": True, "technique": "tech1"},
@@ -380,15 +424,26 @@ def test_closed_loop_restores_bit_identically_through_the_master(standalone_dir,
     test_fmu_state.test_closed_loop_restores_bit_identically_through_the_master(standalone_dir, master)
 
 
+def edited(data: bytes, offset: int) -> bytes:
+    """data with its byte at offset changed (its checksum not recomputed)."""
+    changed = bytearray(data)
+    changed[offset] ^= 0x10
+    return bytes(changed)
+
+
 def corrupted_states(good: bytes, other_model: bytes) -> dict:
+    """Bytes that are not a state of this FMU, and the reason each is refused for."""
     rng = random.Random(17)
-    flipped = bytearray(good)
-    flipped[len(good) // 2] ^= 0x10
-    other_format = bytearray(good)
-    other_format[8] += 1  # the header's format number
-    return {"empty": b"", "truncated": good[:-1], "one byte more": good + b"\0", "header only": good[:64],
-            "random bytes": bytes(rng.randrange(256) for _ in range(len(good))), "a bit flipped": bytes(flipped),
-            "another format": bytes(other_format), "the other model's": other_model}
+    checksum = "the state's checksum does not match"
+    return {"empty": (b"", "too few bytes"), "truncated": (good[:-1], "truncated or too many"),
+            "one byte more": (good + b"\0", "truncated or too many"), "header only": (good[:64], "truncated"),
+            "random bytes": (bytes(rng.randrange(256) for _ in range(len(good))), "not an FMU state of this project"),
+            "a bit flipped": (edited(good, len(good) // 2), checksum),
+            "the last payload byte": (edited(good, len(good) - 9), checksum),
+            "the checksum's last byte": (edited(good, len(good) - 1), checksum),
+            "another format": (edited(good, 8), "another format or size"),  # the header's format number
+            "another size": (edited(good, 12), "another format or size"),  # the header's payload size
+            "another GUID": (edited(good, 20), "its GUID differs"), "the other model's": (other_model, "GUID differs")}
 
 
 def test_states_that_are_not_this_fmus_are_refused(standalone_dir):
@@ -401,8 +456,8 @@ def test_states_that_are_not_this_fmus_are_refused(standalone_dir):
         plant_bytes = plant.serialize_state(plant_state)
         state = controller.get_state()
         good = controller.serialize_state(state)
-        for what, data in corrupted_states(good, plant_bytes).items():
-            with pytest.raises(FmuStepRefused, match="fmi2DeSerializeFMUstate: refused"):
+        for what, (data, reason) in corrupted_states(good, plant_bytes).items():
+            with pytest.raises(FmuStepRefused, match=f"fmi2DeSerializeFMUstate: refused: .*{reason}"):
                 controller.deserialize_state(data)
         restored = controller.deserialize_state(good)
         controller.set_state(restored)
@@ -410,6 +465,64 @@ def test_states_that_are_not_this_fmus_are_refused(standalone_dir):
         for handle in (restored, state):
             controller.free_state(handle)
         plant.free_state(plant_state)
+
+
+@pytest.mark.parametrize("directory", ["standalone_dir", "standalone3_dir"])
+def test_a_buffer_one_byte_short_and_a_value_reference_past_the_last_are_errors(request, directory):
+    with open_instance(request.getfixturevalue(directory) / CONTROLLER.fmu, "edges") as fmu:
+        fmu.initialize()
+        fmu.do_step(0.0, STEP)
+        prefix = "fmi3" if isinstance(fmu, Fmu3Instance) else "fmi2"
+        state = fmu.get_state()
+        size = len(fmu.serialize_state(state))
+        serialize = fmu.slave._functions[f"{prefix}SerializeFMU{'S' if prefix == 'fmi3' else 's'}tate"]
+        buffer = (serialize.argtypes[2]._type_ * size)()
+        assert serialize(fmu.slave.component, state, buffer, size - 1) == fmi2Error
+        assert "the buffer is smaller than" in fmu.log.messages[-1][2] and bytes(buffer) == bytes(size)
+        assert serialize(fmu.slave.component, state, buffer, size) == fmi2OK and bytes(buffer) != bytes(size)
+        fmu.free_state(state)
+        count = len(fmu.description.modelVariables)
+        real = "Float64" if prefix == "fmi3" else "Real"
+        for accessor in fmu.ACCESSORS["Real"]:
+            with pytest.raises(FmuStepRefused):
+                fmu._call(getattr(fmu.slave, accessor), [count], *([[1.0]] if accessor.startswith("set") else []))
+            # (FMI 3.0 says "Real" here: fmi3_glue.c renames only the call's name in a message; the glue's to mend)
+            assert re.search(f": no (Real|{real}) variable with valueReference {count}$", fmu.log.messages[-1][2])
+        assert fmu.get("status") == 0
+
+
+def test_a_restore_while_constraints_are_active_continues_bit_for_bit(standalone_dir, state_layouts):
+    """The LDP's active set (the NNLS's warm start) and the previous moves of the variable technique come back
+    with the state: a restore in the middle of a saturated stretch continues as the run did, also in a fresh
+    instance."""
+    parameters = {"reference": "square", "technique": "variable", "Nu": 4, "tail": "hold", "mapping": "exact"}
+    layout = state_layouts[CONTROLLER.fmu]["fields"]
+
+    def drive(fmu, start, steps):
+        rows = []
+        for k in range(start, start + steps):
+            fmu.set("q[1]", 0.3 * math.sin(0.05 * k))
+            fmu.set("qd[1]", 2.0 * math.cos(0.05 * k))
+            fmu.do_step(k * STEP, STEP)
+            rows.append([fmu.get(n) for n in ("tau[1]", "tau[2]", "v[1]", "v[2]", "v_lb[1]", "v_ub[2]")])
+        return rows
+
+    with test_fmu_state.started(standalone_dir / CONTROLLER.fmu, parameters) as fmu:
+        drive(fmu, 0, 3)
+        state = fmu.get_state()
+        data = fmu.serialize_state(state)
+        payload = data[test_fmu_state.HEADER:]
+        n_active = int.from_bytes(payload[layout["n_active"][0]:layout["n_active"][0] + 4], sys.byteorder)
+        assert n_active > 0  # constraints active at the saved instant
+        first = drive(fmu, 3, 30)
+        fmu.set_state(state)
+        assert drive(fmu, 3, 30) == first
+        fmu.free_state(state)
+    with test_fmu_state.started(standalone_dir / CONTROLLER.fmu, {}) as fresh:
+        restored = fresh.deserialize_state(data)
+        fresh.set_state(restored)
+        assert drive(fresh, 3, 30) == first
+        fresh.free_state(restored)
 
 
 def test_freed_null_and_foreign_states_are_errors_not_crashes(standalone_dir):

@@ -184,11 +184,11 @@ def test_states_resume_bit_identically_and_hostile_ones_are_refused(standalone_d
     assert run_steps(one, 30 * STEP, 40) == first
     twin = fmi2_serialized_state(standalone_dir / name)  # another instantiation token
     deserialize = one.raw("fmi3DeserializeFMUState")
-    for what, bytes_ in corrupted_states(data, twin).items():
+    for what, (bytes_, reason) in corrupted_states(data, twin).items():
         handle = fmi3FMUState()
         buffer = (ctypes.c_uint8 * max(len(bytes_), 1)).from_buffer_copy(bytes_ or b"\0")
         assert deserialize(one.slave.component, buffer, len(bytes_), ctypes.byref(handle)) == fmi3Error, what
-        assert "fmi3DeserializeFMUState: refused" in one.log[-1][1], what
+        assert one.log[-1][1].startswith("fmi3DeserializeFMUState: refused: ") and reason in one.log[-1][1], what
     set_state = one.raw("fmi3SetFMUState")
     foreign, freed = two.slave.getFMUState(), fmi3FMUState(restored.value)
     one.slave.freeFMUState(restored)

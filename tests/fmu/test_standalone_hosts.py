@@ -10,6 +10,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import os
 import shutil
 import subprocess
 import zipfile
@@ -30,16 +31,18 @@ from orchestrator.ssp.libcosim_runner import run_ssp_libcosim
 from orchestrator.ssp.writer import write_ssp
 from orchestrator.studies.scenario import closed_loop_system
 
+from test_fmu_state import HEADER
+
 C_HOST = Path(__file__).parent / "c_host"
 HEADERS = Path(fmpy.__file__).parent / "c-code"
 STEP = 0.01
 
 
-def compiled(compiler: str | None, source: str, target: Path, libraries=()) -> Path:
+def compiled(compiler: str | None, source: str, target: Path, libraries=(), flags=()) -> Path:
     if compiler is None:
         pytest.skip(f"no C compiler for {source}")
-    build = subprocess.run([compiler, "-std=c99", "-Wall", "-Wextra", "-Werror", f"-I{HEADERS}", "-o", str(target),
-                            str(C_HOST / source), *libraries], capture_output=True, text=True)
+    build = subprocess.run([compiler, "-std=c99", "-Wall", "-Wextra", "-Werror", *flags, f"-I{HEADERS}", "-o",
+                            str(target), str(C_HOST / source), *libraries], capture_output=True, text=True)
     assert build.returncode == 0, f"compiling {source} failed:\n{build.stderr}"
     return target
 
@@ -94,8 +97,9 @@ def test_the_c_host_runs_them_with_an_empty_environment(standalone_dir, host, tm
     assert not np.array_equal(rows[1, 1:], rows[-1, 1:])
 
 
-def hostile_script(fmu: Extracted, technique: str, mapping: str) -> list[str]:
-    """Invalid parameters; then every kind of bad input and state the standalone FMUs must survive."""
+def hostile_script(fmu: Extracted, technique: str, mapping: str, forged=()) -> list[str]:
+    """Invalid parameters; then every kind of bad input and state the standalone FMUs must survive (`forged`:
+    commands that forge states, run after a state was serialized into slot 0)."""
     a = fmu.assignment
     if fmu.identifier == "TwoLinkPlant":
         bad, setting = [a("lc1", 2.0)], [a("q_start[1]", 0.3), a("saturate", 0), a("substeps", 2)]
@@ -109,7 +113,8 @@ def hostile_script(fmu: Extracted, technique: str, mapping: str) -> list[str]:
     for step_inputs in inputs:
         script += [*step_inputs, "step:0.01", "step:0.003", "step:-1", "step:nan"]
     script += ["get:1", "ser:1", "des:2", "set:2", "free:1", "setfreed:1", "setnull", "set:0", "step:0.01",
-               "ser:0", "flip:70", "des:3", "ser:0", "cut:63", "des:3", "noise", "des:3", "free:2", "reset",
+               "ser:0", "flip:70", "des:3", "ser:0", "cut:63", "des:3", "noise", "des:3", "short:0", *forged,
+               "step:0.01", "free:2", "reset",
                a("Nu" if fmu.identifier != "TwoLinkPlant" else "substeps", 2), "init", "step:0.01", "delete"]
     return script
 
@@ -125,14 +130,25 @@ def memcheck(tmp_path_factory) -> list[str]:
     return [valgrind, "--tool=memcheck", "-q", "--error-exitcode=99", "--leak-check=full", str(script_host)]
 
 
-@pytest.mark.parametrize("name", [CONTROLLER.fmu, PLANT.fmu])
-def test_valgrind_finds_no_error_or_leak_over_a_hostile_run(standalone_dir, tmp_path, memcheck, name):
-    """One valgrind run per FMU: the hostile script for every technique x mapping (the controller) in turn."""
-    fmu = Extracted(standalone_dir / name, tmp_path / "extracted")
-    cases = [(t, m) for t in TECHNIQUES for m in MAPPINGS] if name == CONTROLLER.fmu else [(None, None)]
-    script = [command for technique, mapping in cases for command in hostile_script(fmu, technique, mapping)]
-    result = subprocess.run([*memcheck, str(fmu.folder), fmu.identifier, fmu.description.guid, *script],
-                            capture_output=True, text=True, timeout=600)
+def forged_states(layout: dict) -> list[str]:
+    """Script commands that forge the state serialized last (its checksum recomputed), set each and expect the
+    refusal: the top byte of each int and the last byte of each double of the state block, the last byte."""
+    commands = []
+    for offset, kind, size in layout["fields"].values():
+        width = {"d": 8, "i": 4, "u": 1, "s": 1}[kind]
+        if kind in "di":
+            commands += ["ser:0", f"poke:{HEADER + offset + width - 1}:127", "des:4", "set:4", "free:4"]
+    return commands + ["ser:0", f"poke:{HEADER + layout['size'] - 1}:1", "des:4", "set:4", "free:4"]
+
+
+def hostile_script_run(runner: list[str], fmu: Extracted, layout: dict, env=None) -> subprocess.CompletedProcess:
+    """The hostile script, forged states included, for every technique x mapping (the controller) in turn, in
+    one run of the script host `runner` (`env`: added to the environment); its statuses checked."""
+    cases = [(t, m) for t in TECHNIQUES for m in MAPPINGS] if fmu.identifier == "FLMPCController" else [(None, None)]
+    script = [command for technique, mapping in cases
+              for command in hostile_script(fmu, technique, mapping, forged_states(layout))]
+    result = subprocess.run([*runner, str(fmu.folder), fmu.identifier, fmu.description.guid, *script],
+                            capture_output=True, text=True, timeout=900, env={**os.environ, **(env or {})})
     assert result.returncode == 0, result.stderr[-3000:]
     lines = result.stdout.splitlines()
     assert len(lines) == len(script)
@@ -142,8 +158,54 @@ def test_valgrind_finds_no_error_or_leak_over_a_hostile_run(standalone_dir, tmp_
         assert statuses["badguid"] == "NULL" and statuses["init"] == "0"  # the last init: valid parameters
         assert statuses["setfreed:1"] == statuses["setnull"] == "3" and statuses["set:2"] == "0"
         assert statuses["des:3"] == "3" and statuses["step:-1"] == statuses["step:nan"] == "2"
-        assert statuses["step:0.003"] == ("0" if name == PLANT.fmu else "2")  # does not divide Ts
+        assert statuses["step:0.003"] == ("0" if fmu.identifier == "TwoLinkPlant" else "2")  # does not divide Ts
+        assert statuses["set:4"] == "3" and statuses["short:0"] == "3"  # a forged state; a buffer one byte short
     assert "step refused" in result.stderr and "initialization failed" in result.stderr
+    assert "fmi2SetFMUstate failed, no state restored" in result.stderr
+    return result
+
+
+@pytest.mark.parametrize("name", [CONTROLLER.fmu, PLANT.fmu])
+def test_valgrind_finds_no_error_or_leak_over_a_hostile_run(standalone_dir, tmp_path, memcheck, state_layouts, name):
+    """One valgrind run per FMU: the hostile script for every technique x mapping (the controller) in turn."""
+    hostile_script_run(memcheck, Extracted(standalone_dir / name, tmp_path / "extracted"), state_layouts[name])
+
+
+SANITIZERS = ("-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer", "-g")
+SANITIZER_ENV = {"ASAN_OPTIONS": "detect_leaks=1:abort_on_error=0:exitcode=98",
+                 "UBSAN_OPTIONS": "print_stacktrace=1:halt_on_error=1:exitcode=97"}
+
+
+@pytest.fixture(scope="module")
+def sanitized(tmp_path_factory) -> tuple[Path, list[str]]:
+    """The standalone FMUs (FMI 2.0, linux64) and the script host built with ASan and UBSan: (their folder, the
+    host's command); skipped where the compiler cannot build or run a sanitized program."""
+    from orchestrator.standalone.build import MODELS, build_model
+
+    out = tmp_path_factory.mktemp("sanitized")
+    compiler = shutil.which("cc") or shutil.which("gcc")
+    probe = out / "probe.c"
+    probe.write_text("int main(void) { return 0; }\n")
+    if compiler is None or subprocess.run([compiler, *SANITIZERS, "-o", str(out / "probe"), str(probe)],
+                                          capture_output=True).returncode != 0 \
+            or subprocess.run([str(out / "probe")], capture_output=True).returncode != 0:
+        missing_tool(f"{compiler} cannot build or run a program with {SANITIZERS[0]}")
+    for model in MODELS:
+        build_model(model, out, [], windows=False, extra_flags=SANITIZERS)
+    host = compiled(compiler, "fmi2_script.c", out / "fmi2_script", ["-ldl"], SANITIZERS)
+    return out, [str(host)]
+
+
+def sanitizer_clean(result: subprocess.CompletedProcess) -> None:
+    for finding in ("ERROR: AddressSanitizer", "ERROR: LeakSanitizer", "runtime error:"):
+        assert finding not in result.stderr, result.stderr[-3000:]
+
+
+@pytest.mark.parametrize("name", [CONTROLLER.fmu, PLANT.fmu])
+def test_asan_and_ubsan_find_nothing_over_a_hostile_run(sanitized, tmp_path, state_layouts, name):
+    folder, host = sanitized
+    fmu = Extracted(folder / name, tmp_path / "extracted")
+    sanitizer_clean(hostile_script_run(host, fmu, state_layouts[name], SANITIZER_ENV))
 
 
 def test_the_win64_controller_under_wine_equals_the_linux64_one(standalone_dir, host, tmp_path):
@@ -174,25 +236,41 @@ def test_an_ssp_of_them_runs_like_the_jacobi_master(standalone_dir, tmp_path, ru
     assert frame["controller.tau[1]"].abs().max() == 200.0  # driven hard, not at rest
 
 
-@pytest.mark.parametrize("configuration, init", [
+CONFIGURATIONS = [  # (resources/twolink_configuration.json, the resource URI, badguid's and init's statuses)
     ('{"configured_from": "GUID", "parameters": {"q_start[1]": 0.25, "integrator": "rk4", "saturate": false,'
-     ' "substeps": 3}}', "0"),
-    ('{"configured_from": "GUID", "parameters": {"substeps": 2.5}}', "3"),
-    ('{"configured_from": "GUID", "parameters": {"b\\u00e9gus": 1, "integrator": "r\\"k\\\\4"}}', "3"),
-    ('{"configured_from": "GUID", "parameters": {"m1": ', "3"),
-    ('[1, 2]', "3")])
-def test_valgrind_finds_no_error_reading_a_configuration(standalone_dir, tmp_path, memcheck, configuration, init):
-    """A configured copy's resources/twolink_configuration.json, well formed or not: read within bounds, its GUID
-    accepted only through configured_from, a bad file an initialization error."""
-    fmu = Extracted(standalone_dir / PLANT.fmu, tmp_path / "extracted")
+     ' "substeps": 3}}', "file://DIR/resources", "0", "0"),
+    ('{"configured_from": "GUID", "parameters": {"substeps": 2.5}}', "file://DIR/resources", "0", "3"),
+    ('{"configured_from": "GUID", "parameters": {"b\\u00e9gus": 1, "integrator": "r\\"k\\\\4"}}',
+     "file://DIR/resources", "0", "3"),
+    ('{"configured_from": "GUID", "parameters": {"m1": ', "file://DIR/resources", "0", "3"),
+    ('{"configured_from": "GUID", "parameters": {"integrator": "rk4\\u1', "file://DIR/resources", "0", "3"),
+    ('{"configured_from": "GUID", "parameters": {"integrator": "\\u12"}}', "file://DIR/resources", "0", "3"),
+    ('[1, 2]', "file://DIR/resources", "NULL", "3"),
+    ('{"configured_from": "OTHER", "parameters": {}}', "file://DIR/resources", "NULL", "0"),  # another FMU's
+    ('{"configured_from": "GUID", "parameters": {}}', "file://localhost/DIR/resources", "0", "0"),
+    ('{"configured_from": "GUID", "parameters": {}}', "file:DIR/resource%73", "0", "0"),  # %73: s
+    ('{"configured_from": "GUID", "parameters": {}}', "file://DIR/resources%A", "NULL", "0"),  # no such folder
+    ('{"configured_from": "GUID", "parameters": {}}', "file://DIR/resources%", "NULL", "0")]
+
+
+@pytest.mark.parametrize("runner", ["memcheck", "sanitized"])
+@pytest.mark.parametrize("configuration, uri, badguid, init", CONFIGURATIONS)
+def test_a_configuration_is_read_within_bounds(standalone_dir, standalone3_dir, tmp_path, request, runner,
+                                               configuration, uri, badguid, init):
+    """A configured copy's resources/twolink_configuration.json, well formed or not, at a resource URI of any
+    form: read within bounds (valgrind, ASan + UBSan), its GUID accepted only through configured_from naming
+    this FMU, a bad file an initialization error."""
+    folder, host = (standalone_dir, request.getfixturevalue("memcheck")) if runner == "memcheck" \
+        else request.getfixturevalue("sanitized")
+    fmu = Extracted(folder / PLANT.fmu, tmp_path / "extracted")
     (fmu.folder / "resources").mkdir(exist_ok=True)
-    text = configuration.replace("GUID", fmu.description.guid)
+    other = read_model_description(str(standalone3_dir / CONTROLLER.fmu)).guid
+    text = configuration.replace("GUID", fmu.description.guid).replace("OTHER", other)
     (fmu.folder / "resources" / "twolink_configuration.json").write_text(text)
-    script = ["badguid", "delete", "new", "init", "step:0.01", "delete"]
-    result = subprocess.run([*memcheck, str(fmu.folder), fmu.identifier, fmu.description.guid, *script],
-                            capture_output=True, text=True, timeout=300)
+    script = [f"uri:{uri.replace('DIR', str(fmu.folder))}", "badguid", "delete", "new", "init", "step:0.01", "delete"]
+    result = subprocess.run([*host, str(fmu.folder), fmu.identifier, fmu.description.guid, *script],
+                            capture_output=True, text=True, timeout=300, env={**os.environ, **SANITIZER_ENV})
     assert result.returncode == 0, result.stderr[-3000:]
+    sanitizer_clean(result)
     statuses = dict(line.rsplit(" ", 1) for line in result.stdout.splitlines())
-    configured_from = "configured_from" in configuration and configuration.count("{") > 1
-    assert statuses["badguid"] == ("0" if configured_from else "NULL")
-    assert statuses["init"] == init
+    assert (statuses["badguid"], statuses["init"]) == (badguid, init), result.stderr
