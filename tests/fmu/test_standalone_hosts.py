@@ -236,7 +236,9 @@ def test_an_ssp_of_them_runs_like_the_jacobi_master(standalone_dir, tmp_path, ru
     assert frame["controller.tau[1]"].abs().max() == 200.0  # driven hard, not at rest
 
 
-CONFIGURATIONS = [  # (resources/twolink_configuration.json, the resource URI, badguid's and init's statuses)
+# (resources/twolink_configuration.json, the resource URI, badguid's and init's statuses); PAD: spaces up to
+# the largest file read, 64 kB, so that a read past its end leaves the buffer (ASan sees it)
+CONFIGURATIONS = [
     ('{"configured_from": "GUID", "parameters": {"q_start[1]": 0.25, "integrator": "rk4", "saturate": false,'
      ' "substeps": 3}}', "file://DIR/resources", "0", "0"),
     ('{"configured_from": "GUID", "parameters": {"substeps": 2.5}}', "file://DIR/resources", "0", "3"),
@@ -245,6 +247,7 @@ CONFIGURATIONS = [  # (resources/twolink_configuration.json, the resource URI, b
     ('{"configured_from": "GUID", "parameters": {"m1": ', "file://DIR/resources", "0", "3"),
     ('{"configured_from": "GUID", "parameters": {"integrator": "rk4\\u1', "file://DIR/resources", "0", "3"),
     ('{"configured_from": "GUID", "parameters": {"integrator": "\\u12"}}', "file://DIR/resources", "0", "3"),
+    ('{PAD"configured_from": "GUID", "parameters": {"integrator": "rk4\\u1', "file://DIR/resources", "0", "3"),
     ('[1, 2]', "file://DIR/resources", "NULL", "3"),
     ('{"configured_from": "OTHER", "parameters": {}}', "file://DIR/resources", "NULL", "0"),  # another FMU's
     ('{"configured_from": "GUID", "parameters": {}}', "file://localhost/DIR/resources", "0", "0"),
@@ -266,6 +269,7 @@ def test_a_configuration_is_read_within_bounds(standalone_dir, standalone3_dir, 
     (fmu.folder / "resources").mkdir(exist_ok=True)
     other = read_model_description(str(standalone3_dir / CONTROLLER.fmu)).guid
     text = configuration.replace("GUID", fmu.description.guid).replace("OTHER", other)
+    text = text.replace("PAD", " " * (65536 - len(text) + len("PAD")))
     (fmu.folder / "resources" / "twolink_configuration.json").write_text(text)
     script = [f"uri:{uri.replace('DIR', str(fmu.folder))}", "badguid", "delete", "new", "init", "step:0.01", "delete"]
     result = subprocess.run([*host, str(fmu.folder), fmu.identifier, fmu.description.guid, *script],
