@@ -1,7 +1,12 @@
-"""A text-mutation pass over the compiled steps' C (make mutate-c; docs/mutation.md): one small change at a time
-(+ / -, * / /, < / <=, > / >=, == / !=, && / ||, a dropped !, a numeric constant changed), planted in the file
-into a copy of the checkout (the files git knows, committed or not: the checkout itself is never touched), the
-library recompiled, the tests of the compiled steps run there; the copy's file is restored after each mutant.
+"""A text-mutation pass over the project's C, every file of native/ (make mutate-c; docs/mutation.md): one small
+change at a time (+ / -, * / /, < / <=, > / >=, == / !=, && / ||, a dropped !, a numeric constant changed), planted
+in the file into a copy of the checkout (the files git knows, committed or not: the checkout itself is never
+touched), the C recompiled, the tests that build it run there; the copy's file is restored after each mutant.
+
+Every file of native/ is in the standalone FMUs (the compiled steps through arm.c and controller_model.c): each
+mutant is compiled into them (linux64, FMI 2.0 and 3.0) and STANDALONE_TESTS run against it (they build the
+standalone C from the copy's native/); a mutant of a compiled step (NATIVE_SOURCES) is compiled into its library
+too and STEP_TESTS run first.
 
 killed: the tests fail (or time out), or the library is refused at load (its layout check: the build fails);
 survived: they pass; stillborn: the mutant does not compile (not counted).
@@ -28,8 +33,22 @@ sys.path.insert(0, str(ROOT))
 
 from orchestrator.build import NATIVE_SOURCES, NativeBuildError, compile_native_step  # noqa: E402
 
-TESTS = ("tests/core/test_controller_native.py", "tests/core/test_native.py")
-TIMEOUT = 300  # s per mutant; an unmutated run takes about 20 s
+STEP_TESTS = ("tests/core/test_controller_native.py", "tests/core/test_native.py")
+# The tests that build the standalone C, the quick ones first (-x stops at the first failure).
+STANDALONE_TESTS = ("tests/fmu/test_standalone_setup.py", "tests/fmu/test_fmu_state.py", "tests/fmu/test_standalone.py",
+                    "tests/fmu/test_standalone_fmi3.py", "tests/fmu/test_standalone_hosts.py",
+                    "tests/fmu/test_standalone_fmi3_cosim.py",
+                    "-k", "not ten_thousand and not valgrind and not wine")  # the slowest: ASan sees what valgrind does
+C_FILES = tuple(sorted((ROOT / "native").glob("*.c")))
+STEP_FILES = tuple(source.relative_to(ROOT) for source in NATIVE_SOURCES)
+TIMEOUT = 1800  # s per mutant's tests; an unmutated run of STANDALONE_TESTS takes about 10 minutes here
+BUILD = """import sys
+from pathlib import Path
+from orchestrator.standalone.build import MODELS, build_model
+for version in (2, 3):
+    for model in MODELS:
+        build_model(model, Path(sys.argv[1]), [], windows=False, fmi_version=version)
+"""
 SWAPS = {" + ": " - ", " - ": " + ", " * ": " / ", " / ": " * ", "<=": "<", ">=": ">", "==": "!=", "!=": "==",
          "&&": "||", "||": "&&", "!(": "("}
 # Operators as whole tokens: < and > not part of <=, >=, ->, <<, >>, #include <...>.
@@ -75,26 +94,40 @@ def copy_of_checkout(to: Path) -> Path:
     return to
 
 
+def compiles(workspace: Path, path: Path) -> str | None:
+    """None if the copy's C builds (the compiled steps' library for a file of theirs, the standalone FMUs), else
+    the outcome: refused (the library's layout check refuses it) or stillborn (it does not compile)."""
+    with tempfile.TemporaryDirectory(prefix="twolink_mutant_") as scratch:
+        if path.relative_to(workspace) in STEP_FILES:
+            try:
+                compile_native_step(Path(scratch), [workspace / s.relative_to(ROOT) for s in NATIVE_SOURCES])
+            except NativeBuildError as error:  # a library whose layout check refuses it fails the build: killed
+                return "refused" if "does not load" in str(error) else "stillborn"
+        built = subprocess.run([sys.executable, "-c", BUILD, scratch], cwd=workspace, capture_output=True)
+        return None if built.returncode == 0 else "stillborn"
+
+
 def run_mutant(workspace: Path, path: Path, offset: int, original: str, replacement: str) -> str:
-    """killed, survived, timeout or stillborn, of the mutant in the copy `workspace`; its file restored after."""
-    sources = [workspace / source.relative_to(ROOT) for source in NATIVE_SOURCES]
-    path = workspace / path.relative_to(ROOT)
+    """killed, survived, timeout, refused or stillborn, of the mutant in the copy `workspace`; its file restored."""
+    relative = path.relative_to(ROOT)
+    path = workspace / relative
     text = path.read_text()
     assert text[offset:offset + len(original)] == original
     try:
         path.write_text(text[:offset] + replacement + text[offset + len(original):])
-        with tempfile.TemporaryDirectory(prefix="twolink_mutant_") as scratch:
-            try:
-                compile_native_step(Path(scratch), sources)
-            except NativeBuildError as error:  # a library whose layout check refuses it fails the build: killed
-                return "refused" if "does not load" in str(error) else "stillborn"
-        command = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *TESTS]
+        failed_build = compiles(workspace, path)
+        if failed_build:
+            return failed_build
         env = {**os.environ, "TWOLINK_REQUIRE_COMPILED": "1"}
-        try:
-            done = subprocess.run(command, cwd=workspace, env=env, capture_output=True, timeout=TIMEOUT)
-        except subprocess.TimeoutExpired:
-            return "timeout"
-        return "survived" if done.returncode == 0 else "killed"
+        for tests in ((STEP_TESTS,) if relative in STEP_FILES else ()) + (STANDALONE_TESTS,):
+            command = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests]
+            try:
+                done = subprocess.run(command, cwd=workspace, env=env, capture_output=True, timeout=TIMEOUT)
+            except subprocess.TimeoutExpired:
+                return "timeout"
+            if done.returncode != 0:
+                return "killed"
+        return "survived"
     finally:
         path.write_text(text)
 
@@ -103,11 +136,11 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sample", type=int, default=0, help="run this many mutants, drawn at random (0: all)")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--file", action="append", type=Path, help="a C file (default: both compiled steps)")
+    parser.add_argument("--file", action="append", type=Path, help="a C file (default: every file of native/)")
     parser.add_argument("--out", type=Path, default=ROOT / "mutants-c.jsonl")
     args = parser.parse_args()
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # the copy is removed on the way out
-    every = [m for path in (args.file or NATIVE_SOURCES) for m in mutants(Path(path).resolve())]
+    every = [m for path in (args.file or C_FILES) for m in mutants(Path(path).resolve())]
     chosen = sorted(random.Random(args.seed).sample(every, args.sample)) if 0 < args.sample < len(every) else every
     print(f"{len(every)} mutants, running {len(chosen)}", flush=True)
     counts = {"killed": 0, "timeout": 0, "refused": 0, "survived": 0, "stillborn": 0}
