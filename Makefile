@@ -79,8 +79,9 @@ mutate: $(BIN)/.mutmut
 	TWOLINK_NATIVE=0 $(BIN)/mutmut run --max-children $(CHILDREN) $(MUTANTS) > mutants-run.log 2>&1 || (tail -c 2000 mutants-run.log; false)
 	$(BIN)/python tools/mutation_scores.py
 
-# A text-mutation pass over the compiled steps' C (tools/mutate_c.py, survivors in docs/mutation.md): not part of
-# `make test` or CI. C_SAMPLE=N runs N mutants drawn at random (0: all, about 900, several hours); C_SEED picks them.
+# A text-mutation pass over every C file of native/ (tools/mutate_c.py, survivors in docs/mutation.md), each mutant
+# built into the standalone FMUs (and the compiled steps' library) and the tests that build them run: not part of
+# `make test` or CI. C_SAMPLE=N runs N mutants drawn at random (0: all, about 2,200, days); C_SEED picks them.
 C_SAMPLE ?= 0
 C_SEED ?= 0
 

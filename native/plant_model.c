@@ -153,7 +153,8 @@ static int refuse(model *m, const model_log *log, double t, const char *reason)
     return MODEL_DISCARD;
 }
 
-/* TwoLinkPlant.step -> Plant.step: refuses a step beyond MAX_STEP, a non-finite torque and a diverged state, the state kept. */
+/* TwoLinkPlant.step -> Plant.step: refuses a step beyond MAX_STEP, a non-finite torque and a diverged state, the
+   state kept. */
 int model_step(model *m, double t, double h, const model_log *log)
 {
     values *v = &m->state.v;

@@ -34,7 +34,8 @@ def controller_inputs(t):
 
 
 CASES = {PLANT.fmu: ({"q_start[1]": 0.4, "qd_start[2]": -1.0}, plant_inputs),
-         CONTROLLER.fmu: ({"reference": "sine", "delay_compensation": True, "Nu": 3, "tail": "hold", "technique": "variable"},
+         CONTROLLER.fmu: ({"reference": "sine", "delay_compensation": True, "Nu": 3, "tail": "hold",
+                           "technique": "variable"},
                           controller_inputs)}
 
 
@@ -174,7 +175,8 @@ FORGERIES = {  # each was accepted before the checks (the pythonfmu ones before 
                                    (("state", "outputs", "v_ub[2]"), NAN), (("v_ub[2]", 0, NAN),)),
     "a negative step time": controller(r"step_time_us = -1.0: must be within",
                                        (("state", "outputs", "step_time_us"), -1.0), (("step_time_us", 0, -1.0),)),
-    "a string for a Real output": controller(r"v\[1\] = '1.0': must be a number", (("state", "outputs", "v[1]"), "1.0")),
+    "a string for a Real output": controller(r"v\[1\] = '1.0': must be a number",
+                                             (("state", "outputs", "v[1]"), "1.0")),
     "a Real for the Integer status": controller(r"status = 0.5: must be an integer",
                                                 (("state", "outputs", "status"), 0.5)),
     "status beyond the codes": controller(r"status = 7: must be within \[0, 4\]",
@@ -202,7 +204,8 @@ FORGERIES = {  # each was accepted before the checks (the pythonfmu ones before 
     "an infinite previous move": controller(r"previous_moves\[1\]\[1\] = inf: must be a finite number",
                                             (("state", "controller", "previous_moves"), [[INF, 0], [0, 0], [0, 0]]),
                                             (("previous_moves", 0, INF),)),
-    "a previous move beyond Nu": controller(r"previous_moves(\[4\]\[1\] = 1.0: must be within \[0, 0\]|: must be Nu = 3)",
+    "a previous move beyond Nu": controller(r"previous_moves(\[4\]\[1\] = 1.0: must be within \[0, 0\]"
+                                            r"|: must be Nu = 3)",
                                             (("state", "controller", "previous_moves"), [[0, 0]] * 4),
                                             (("previous_moves", 6, 1.0),)),
     "an active set row out of range": controller(r"active set row = 12: must be within \[0, 11\]",
@@ -305,7 +308,8 @@ def torque_is_safe(fmu) -> bool:
                <= fmu.get(f"tau_max[{i}]") for i in (1, 2))
 
 
-@pytest.mark.parametrize("flavour, case", [(flavour, case) for flavour in FLAVOURS for case, forgery in FORGERIES.items()
+@pytest.mark.parametrize("flavour, case", [(flavour, case) for flavour in FLAVOURS
+                                           for case, forgery in FORGERIES.items()
                                            if (forgery.json if flavour == "pythonfmu" else forgery.c)])
 def test_a_state_with_a_field_out_of_type_or_range_is_refused_and_changes_nothing(request, flavour, case):
     forgery = FORGERIES[case]
