@@ -4,7 +4,9 @@ Each test runs 1 s, saves the state (and separately serializes it), records the 
 runs the same 1 s again: the outputs must be bit-identical (the wall-time output step_time_us aside), also
 in a fresh instance that deserialized the bytes.
 """
+import functools
 import math
+import os
 import re
 import sys
 from pathlib import Path
@@ -12,6 +14,8 @@ from typing import NamedTuple
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from orchestrator.cosim.instance import FmuInstance, FmuStepRefused
 from orchestrator.cosim.master import System
@@ -409,3 +413,91 @@ def test_a_null_state_is_fmi2fatal_from_pythonfmu_and_no_crash(fmu_dir):
     assert run.returncode == 0, (run.returncode, run.stdout[-2000:], run.stderr[-2000:])
     assert "set: fmi2SetFMUstate failed with status 4 (fatal)" in run.stdout
     assert "step: ok" in run.stdout and "done" in run.stdout
+
+
+# -- the standalone controller: any sequence of FMI calls and forged states, the torque finite and within limits --
+
+STANDALONE_SETUPS = ({"technique": "variable", "mapping": "exact", "Nu": 3, "tail": "hold"},
+                     {"technique": "tech1", "mapping": "box", "Nu": 2, "delay_compensation": True})
+HOSTILE_NUMBERS = {"d": (NAN, INF, -INF, 1e308, -1e308, 2.0 ** 70, 250.0, -4.0, 0.5),
+                   "i": (-1, 2 ** 31 - 1, 7, 13, 3, 1), "b": (-1, 2, 7), "u": (2, 255)}
+
+
+@functools.lru_cache(maxsize=None)
+def standalone_controller(folder: Path, setup: int):
+    """An initialized standalone controller and its start state, kept for the process (one per FMU and setup)."""
+    fmu = open_started(folder / CONTROLLER.fmu, STANDALONE_SETUPS[setup])
+    return fmu, fmu.get_state()
+
+
+def forgery_of(layout: dict, field: int, element: int, choice: int, data: bytes) -> bytes:
+    """data (a serialized state) with one field of the layout (in name order) given a hostile value."""
+    named = {**layout["fields"], **layout["variables"]}
+    name = sorted(named)[field % len(named)]
+    _, kind, size = named[name]
+    if kind == "s":
+        return forged_c_state(data, layout, [(name, 0, b"x" * size)])
+    values = HOSTILE_NUMBERS[kind]
+    width = {"d": 8, "i": 4, "b": 4, "u": 1}[kind]
+    return forged_c_state(data, layout, [(name, element % (size // width), values[choice % len(values)])])
+
+
+forge_action = st.one_of(
+    st.tuples(st.just("input"), st.sampled_from(["q[1]", "qd[1]", "q[2]", "qd[2]", "r[1]", "r[2]"]),
+              st.one_of(st.floats(-1e3, 1e3), st.sampled_from([NAN, INF, -INF, 1e150, -1e300]))),
+    st.tuples(st.just("step"), st.integers(1, 3)), st.tuples(st.just("get")), st.tuples(st.just("bytes")),
+    st.tuples(st.just("set"), st.integers(0, 10)),
+    st.tuples(st.just("forge"), st.integers(0, 10), st.integers(0, 500), st.integers(0, 40), st.integers(0, 10)),
+    st.tuples(st.just("garbage"), st.binary(max_size=40)))
+
+
+@pytest.mark.parametrize("folder", ["standalone_dir", "standalone3_dir"])
+@pytest.mark.parametrize("setup", range(len(STANDALONE_SETUPS)))
+def test_the_standalone_torque_is_finite_and_within_the_limits_after_any_sequence(request, state_layouts, folder,
+                                                                                   setup):
+    """FMI calls, inputs, steps, states saved, serialized, forged (a field of the C state block given a hostile
+    value, the checksum recomputed) and random bytes, in any order: after each the torque output is finite and
+    within the limits, and a state the FMU saved is always accepted back."""
+    fmu, start = standalone_controller(request.getfixturevalue(folder), setup)
+    layout = state_layouts[CONTROLLER.fmu]
+    limits = [(fmu.get(f"tau_min[{i}]"), fmu.get(f"tau_max[{i}]")) for i in (1, 2)]
+
+    @settings(max_examples=int(os.environ.get("STATE_EXAMPLES", 150)), deadline=None,
+              suppress_health_check=[HealthCheck.too_slow])
+    @given(actions=st.lists(forge_action, min_size=1, max_size=25))
+    def sequence(actions):
+        fmu.set_state(start)
+        saved, t, handles = [(start, 0.0)], 0.0, []
+        try:
+            for kind, *args in actions:
+                if kind == "input":
+                    fmu.set(args[0], args[1])
+                elif kind == "step":
+                    for _ in range(args[0]):
+                        fmu.do_step(t, STEP)
+                        t += STEP
+                elif kind == "get":
+                    handles.append(fmu.get_state())
+                    saved.append((handles[-1], t))
+                elif kind == "bytes":
+                    handles.append(fmu.deserialize_state(fmu.serialize_state(saved[-1][0])))
+                    saved.append((handles[-1], saved[-1][1]))
+                elif kind == "set":
+                    state, t = saved[args[0] % len(saved)]
+                    fmu.set_state(state)  # its own states are always accepted (a refusal raises)
+                else:
+                    data = fmu.serialize_state(saved[args[0] % len(saved)][0]) if kind == "forge" else None
+                    try:
+                        bad = fmu.deserialize_state(forgery_of(layout, *args[1:], data) if data else args[0])
+                        handles.append(bad)
+                        fmu.set_state(bad)
+                    except FmuStepRefused:
+                        pass  # refused: the instance goes on from where it was
+                assert all(math.isfinite(v) and lo <= v <= hi for v, (lo, hi) in
+                           zip((fmu.get("tau[1]"), fmu.get("tau[2]")), limits)), (kind, args)
+                assert fmu.get("status") in range(0, 5)
+        finally:
+            for handle in handles:
+                fmu.free_state(handle)
+
+    sequence()
