@@ -551,9 +551,10 @@ def _write_fmu(fmu: Path, description: Element, binaries: dict, sources: dict) -
 
 
 def build_model(model: StandaloneModel, out_dir: Path, notes: list[str], windows: bool = True,
-                fmi_version: int = 2, sources: bool = True) -> Path:
+                fmi_version: int = 2, sources: bool = True, extra_flags: tuple = ()) -> Path:
     """One standalone FMU of FMI version 2 or 3 into out_dir (written whole or not at all); sources: with its C
-    in sources/ (a source FMU too: FMI 2.0 <SourceFiles>, FMI 3.0 sources/buildDescription.xml)."""
+    in sources/ (a source FMU too: FMI 2.0 <SourceFiles>, FMI 3.0 sources/buildDescription.xml); extra_flags go to
+    the linux64 compiler after the others (the tests' sanitized and state-layout builds)."""
     glue, made = GLUES[fmi_version], interface(model)
     binaries = _binaries(glue, windows, notes)
     root, guid_name = made.descriptions[fmi_version], "guid" if fmi_version == 2 else "instantiationToken"
@@ -581,7 +582,9 @@ def build_model(model: StandaloneModel, out_dir: Path, notes: list[str], windows
             target = scratch / name / (model.identifier + platform.suffix)
             target.parent.mkdir()
             includes = [f"-I{scratch}", f"-I{SOURCE_DIR}", f"-I{FMI_HEADERS_DIR}", f"-DFMI_VERSION={fmi_version}"]
-            toolchain.compile_library(compiler, units, target, [*platform.flags, *includes], lists=("FMU_FLAGS",))
+            extra = extra_flags if name == "linux64" else ()
+            toolchain.compile_library(compiler, units, target, [*platform.flags, *includes, *extra],
+                                      lists=("FMU_FLAGS",))
             built[f"binaries/{glue.platforms[name]}/{target.name}"] = target
         _write_fmu(out_dir / model.file_name, root, built, archived)
     return out_dir / model.file_name
