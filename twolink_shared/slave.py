@@ -46,6 +46,7 @@ STATE_FORMAT = 1  # of the FMU state dict (and its serialized JSON): bump when s
 # FMI name that replace the start values of parameters and inputs, for hosts that set none (its modelDescription
 # says the same).
 CONFIGURATION_FILE = "twolink_configuration.json"
+MAX_CONFIGURATION = 65536  # bytes of the configuration file read, as the standalone FMUs' reader (configuration.c)
 
 
 def read_configuration(resources: str | None) -> tuple[dict, str | None]:
@@ -55,10 +56,16 @@ def read_configuration(resources: str | None) -> tuple[dict, str | None]:
     if resources is None or not path.is_file():
         return {}, None
     try:
-        configured = json.loads(path.read_text(encoding="utf-8"))["parameters"]
+        with open(path, "rb") as file:
+            text = file.read(MAX_CONFIGURATION + 1)
+        if len(text) > MAX_CONFIGURATION:
+            raise ValueError(f"larger than {MAX_CONFIGURATION} bytes")
+        configured = json.loads(text.decode("utf-8"))["parameters"]
         if not isinstance(configured, dict):
             raise ValueError("'parameters' is not an object")
         return configured, None
+    except RecursionError:
+        return {}, f"{CONFIGURATION_FILE}: unreadable (nested too deeply)"
     except (OSError, ValueError, KeyError, TypeError) as error:
         return {}, f"{CONFIGURATION_FILE}: unreadable ({error})"
 

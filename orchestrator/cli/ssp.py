@@ -23,17 +23,20 @@ def cmd_export_ssp(args) -> int:
 def cmd_run_ssp(args) -> int:
     from orchestrator.cosim.outputs import checked_output, write_results
     from orchestrator.errors import UserError
+    from orchestrator.ssp.archive import check_archive, checked_steps
     from orchestrator.ssp.writer import experiment
 
     path, out = Path(args.file), Path(args.out)
-    if not path.is_file():
-        raise UserError(f"SSP {path}: no such file")
+    check_archive(path)
     checked_output(out)
-    step, stop_time = experiment(path)
-    step, stop_time = args.step or step, args.stop_time or stop_time
-    if step is None or stop_time is None:
-        missing = "--step" if step is None else "--stop-time"
-        raise UserError(f"SSP {path}: its DefaultExperiment gives no {missing[2:].replace('-', ' ')}: pass {missing}")
+    archive_step, archive_stop = experiment(path)
+    step = ("--step", args.step) if args.step else ("the archive's baseStepSize", archive_step)
+    stop_time = ("--stop-time", args.stop_time) if args.stop_time else ("the archive's stopTime", archive_stop)
+    for (_, value), option in ((step, "--step"), (stop_time, "--stop-time")):
+        if value is None:
+            raise UserError(f"SSP {path}: its DefaultExperiment gives no {option[2:].replace('-', ' ')}: pass {option}")
+    checked_steps(path, step, stop_time)
+    step, stop_time = step[1], stop_time[1]
     frame = _runner(args.runner)(path, stop_time, step)
     write_results(frame, out, args.written)
     print(f"wrote {out}: {len(frame)} rows ({args.runner}, step {step:g} s, stop time {stop_time:g} s)")

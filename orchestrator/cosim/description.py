@@ -23,12 +23,13 @@ from dataclasses import MISSING, asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple
 
-from orchestrator.cosim.files import checked_fmu
+from orchestrator.cosim.files import checked_fmu, read_bounded
 from orchestrator.errors import UserError
 from orchestrator.registry import MODELS, checked_settings, declared_parameters
 from twolink_shared.declarations import parse_text
 
 MASTERS = ("gauss-seidel", "jacobi")
+MAX_SYSTEM_FILE = 1 << 24  # bytes of a system file: a few kB describe a system
 SMALLEST_STEP = 1e-9  # s: libcosim counts time in nanoseconds, and FMI times of smaller steps lose their digits
 CONNECTED_TYPES = ("Real", "Integer")  # what the master exchanges and records
 
@@ -266,11 +267,10 @@ class SystemDescription:
     def from_json(cls, path: Path) -> "SystemDescription":
         """The system in the JSON file at `path`; every problem is a UserError naming the file (and the key)."""
         path = Path(path)
+        text = read_bounded(path, "system file", MAX_SYSTEM_FILE, "a system file")
         try:
-            data = json.loads(path.read_bytes().decode("utf-8"), object_pairs_hook=_unique_keys)
+            data = json.loads(text.decode("utf-8"), object_pairs_hook=_unique_keys)
             return cls.from_dict(data, path.parent)
-        except OSError as error:
-            raise UserError(f"system file {path}: cannot read it ({error.strerror})") from None
         except UnicodeDecodeError as error:
             raise UserError(f"system file {path}: not UTF-8 text (byte {error.object[error.start]:#04x} at "
                             f"offset {error.start})") from None

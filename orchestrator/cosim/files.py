@@ -19,7 +19,7 @@ def checked_fmu(path: Path, model_name: str | None = None):
     Read once per file version (path, size, modification time) and process: a sweep runner describes the
     same two FMUs for every point (about 20 ms each)."""
     path = Path(path)
-    kind = _not_a_file(path)
+    kind = not_a_file(path)
     if kind:
         raise UserError(f"FMU file {path}: {kind}")
     status = path.stat()
@@ -30,6 +30,11 @@ def checked_fmu(path: Path, model_name: str | None = None):
 def _checked_fmu(path: Path, size: int, mtime_ns: int, model_name: str | None):
     if not zipfile.is_zipfile(path):
         raise UserError(f"FMU file {path}: not an FMU (not a zip archive)")
+    try:
+        with zipfile.ZipFile(path) as archive:
+            extracted_size(archive, f"FMU file {path}", MAX_EXTRACTED)
+    except (OSError, zipfile.BadZipFile) as error:
+        raise UserError(f"FMU file {path}: not an FMU ({error})") from None
     try:
         description = read_model_description(str(path))
     except Exception as error:
@@ -60,22 +65,78 @@ def _fmi2_type_names(description):
 
 _SPECIAL_FILES = ((stat.S_ISDIR, "a folder"), (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
                   (stat.S_ISFIFO, "a FIFO"), (stat.S_ISSOCK, "a socket"))
+MAX_FMU_SIZE = 1 << 30  # bytes of an FMU file read whole (a sweep ships its FMUs): the project's are about 5 MB
 
 
-def _not_a_file(path: Path) -> str:
+MAX_EXTRACTED = 1 << 28  # bytes an FMU or an SSP archive may unpack to (the project's: 1-2 MB)
+
+
+def extracted_size(archive: zipfile.ZipFile, what: str, limit: int) -> int:
+    """The bytes the entries of `archive` unpack to (zipfile never writes more than an entry declares); a
+    one-line UserError "{what}: ..." if that is more than `limit`, or an entry's name could land outside the
+    folder it is unpacked into or is spelt so that some tools refuse it (FMPy: a backslash, a drive letter)."""
+    total = 0
+    for info in archive.infolist():
+        name = info.filename
+        parts = name.split("/")
+        if name.startswith("/") or "\\" in name or ":" in name or ".." in parts or "\0" in name:
+            raise UserError(f"{what}: entry {name!r}: must be a relative path with forward slashes, no '..', "
+                            "no drive letter")
+        total += info.file_size
+    if total > limit:
+        raise UserError(f"{what}: its entries unpack to {size_text(total)}, more than {size_text(limit)}")
+    return total
+
+
+def _kind_of(mode: int) -> str:
+    """"a folder", "a FIFO", ... for a mode that is no regular file; "" for a regular file."""
+    for test, name in _SPECIAL_FILES:
+        if test(mode):
+            return name
+    return "" if stat.S_ISREG(mode) else "not a regular file"
+
+
+def not_a_file(path: Path, what: str = "an FMU file") -> str:
     """"" if `path` is (a symlink to) a regular file, else what it is, never opening it (/dev/zero never ends)."""
     try:
         mode = os.stat(path).st_mode
     except FileNotFoundError:
         broken = " (a symlink to a missing file)" if path.is_symlink() else ""
-        return f"not found{broken} (run 'twolink build' first?)"
+        return f"not found{broken}" + (" (run 'twolink build' first?)" if what == "an FMU file" else "")
     except OSError as error:
         return f"cannot be read ({error.strerror})"
     target = f" (a symlink to {os.path.realpath(path)})" if path.is_symlink() else ""
-    for test, name in _SPECIAL_FILES:
-        if test(mode):
-            return f"is {name}{target}, not an FMU file"
-    return "" if stat.S_ISREG(mode) else f"is not a regular file{target}"
+    kind = _kind_of(mode)
+    return f"is {kind}{target}, not {what}" if kind else ""
+
+
+def read_bounded(path: Path, what: str, limit: int, kind: str = "a file") -> bytes:
+    """The bytes of the regular file (or symlink to one) at `path`, at most `limit` of them; else a one-line
+    UserError "{what} {path}: ..." saying what it is (a device, a FIFO, a folder: never read, never waited on)
+    or how large. Opened without blocking (a FIFO put there after the check), its size checked on the open file."""
+    problem = not_a_file(Path(path), kind)
+    if problem:
+        raise UserError(f"{what} {path}: {problem}")
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    except OSError as error:
+        raise UserError(f"{what} {path}: cannot read it ({error.strerror})") from None
+    with os.fdopen(fd, "rb") as file:
+        status = os.fstat(fd)
+        if _kind_of(status.st_mode):
+            raise UserError(f"{what} {path}: is {_kind_of(status.st_mode)}, not {kind}")
+        data = file.read(limit + 1) if status.st_size <= limit else b""
+    if status.st_size > limit or len(data) > limit:
+        raise UserError(f"{what} {path}: larger than {size_text(limit)}, the most it may hold")
+    return data
+
+
+def size_text(size: int) -> str:
+    """A size in bytes as people say it: 16 MiB, 64 KiB, 300 bytes."""
+    for unit, scale in (("TiB", 1 << 40), ("GiB", 1 << 30), ("MiB", 1 << 20), ("KiB", 1 << 10)):
+        if size >= scale:
+            return f"{size / scale:.3g} {unit}"
+    return f"{size} bytes"
 
 
 def file_problem(path: Path) -> str | None:

@@ -77,6 +77,15 @@ def extracted(path: Path) -> Path:
     return folder
 
 
+def logging_callbacks(log: FmuLog) -> fmi2CallbackFunctions:
+    """FMI 2.0 callbacks that send every message to `log` (keep them alive as long as the instance)."""
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(log)
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    return callbacks
+
+
 def binary_path(path: Path, unzip_dir: Path, model_identifier: str, platform: str = fmpy.platform) -> Path:
     """The FMU's shared library for this platform (its FMI version's folder name) in `unzip_dir`, which must be there."""
     relative = f"binaries/{platform}/{model_identifier}{fmpy.sharedLibraryExtension}"
@@ -163,10 +172,7 @@ class FmuInstance:
 
     def _start(self):
         """Instantiate and enter initialization mode."""
-        self._callbacks = fmi2CallbackFunctions()
-        self._callbacks.logger = fmi2CallbackLoggerTYPE(self.log)
-        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        self._callbacks = logging_callbacks(self.log)
         self._call(self.slave.instantiate, callbacks=self._callbacks, loggingOn=True)
         self._instantiated = True
         self._call(self.slave.setupExperiment, startTime=0.0)

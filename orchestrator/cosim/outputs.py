@@ -234,6 +234,7 @@ class OutputSet:
     """
 
     MANIFEST = ".twolink-files"
+    MANIFEST_LIMIT = 1 << 20  # bytes: a line for each file of a comparison
 
     def __init__(self, folder: Path, owned: tuple[str, ...] = ("*",)):
         self.folder = checked_output_folder(folder)
@@ -257,8 +258,13 @@ class OutputSet:
         return self._stage / name
 
     def previous(self) -> list[str]:
+        from orchestrator.cosim.files import read_bounded
+
         manifest = self.folder / self.MANIFEST
-        return manifest.read_text().split("\n")[:-1] if manifest.is_file() else []
+        if not manifest.is_file():
+            return []
+        text = read_bounded(manifest, "manifest", self.MANIFEST_LIMIT).decode(errors="surrogateescape")
+        return text.split("\n")[:-1]
 
     def _ours(self, name: str) -> bool:
         """Whether the manifest line `name` may name a file of the set: a plain owned name, no link, no folder."""

@@ -5,12 +5,18 @@ all (typed values, strings set by hand). Archives of orchestrator.ssp.writer als
 reads archives of other writers too."""
 from __future__ import annotations
 
+import contextlib
+import shutil
+import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from orchestrator.cosim import interrupts
+from orchestrator.cosim.instance import extraction_folder, logging_callbacks
+from orchestrator.cosim.log import FmuLog
 from orchestrator.cosim.master import communication_steps
 from orchestrator.errors import FmuStepRefused, UserError
 from orchestrator.ssp.writer import output_connectors
@@ -22,7 +28,6 @@ def run_ssp_fmpy(path: Path, stop_time: float, step: float) -> pd.DataFrame:
     FMPy 0.3.32 starts every connector at 0.0, so in the first step a connected input
     sees 0.0 where libcosim and our master pass the output's value at t = 0.
     """
-    from fmpy.fmi1 import FMICallException
     from fmpy.ssp import simulation
     from fmpy.ssp.ssd import find_components
 
@@ -30,17 +35,84 @@ def run_ssp_fmpy(path: Path, stop_time: float, step: float) -> pd.DataFrame:
     outputs = output_connectors(path)
     components = find_components(_fmpy_ssd(path).system)
     parameters = _fmpy_parameter_set(components)
-    with _fmpy_sets_strings(simulation):
+    with _fmpy_patched(simulation, path), interrupts.deferred():
         # it steps while t < stop_time with t summed up: half a step short gives exactly `steps` steps
-        try:
-            result = simulation.simulate_ssp(str(path), stop_time=(steps - 0.5) * step, step_size=step,
-                                             parameter_set=parameters)
-        except FMICallException as error:  # FMPy's runner keeps no log: the FMI call and its status
-            raise FmuStepRefused(f"SSP {path}: FMPy: {error}") from None
+        result = simulation.simulate_ssp(str(path), stop_time=(steps - 0.5) * step, step_size=step,
+                                         parameter_set=parameters)
     # its rows are stamped with the time a step started, not the time of the values
     frame = pd.DataFrame({column: result[column] for column, *_ in outputs})
     frame.insert(0, "time", step * np.arange(1, steps + 1))
     return frame
+
+
+@contextmanager
+def _fmpy_patched(simulation, path: Path):
+    """FMPy 0.3.32's SSP runner made safe to run: it raises on String variables (here it sets String
+    parameters); it unpacks the archive and each FMU into folders of the temporary folder that it never
+    removes when a call fails (here: all under one folder, removed on every way out); it raises a bare
+    Exception when an FMU does not instantiate (here: a one-line error naming the component); it
+    steps on through an interrupt (here: taken between two steps, as our master does, so that a SIGTERM
+    never lands inside a pythonfmu slave)."""
+    from fmpy.fmi1 import FMICallException
+    from fmpy.fmi2 import fmi2Fatal
+
+    original = simulation.set_value, simulation.instantiate_fmu, simulation.do_step, simulation.FMU2Slave
+    instances, log = [], FmuLog()
+    logged = logging_callbacks(log)
+
+    def logged_slave(**kwargs):
+        """FMPy's slave, its messages kept in `log` (FMPy's runner gives it no logger)."""
+        slave = original[3](**kwargs)
+        plain = slave.instantiate
+
+        def instantiate(visible=False, callbacks=None, loggingOn=False):
+            plain(visible, logged, True)  # pythonfmu sends nothing when logging is off
+            instances.append(slave)
+
+        slave.instantiate = instantiate
+        return slave
+
+    def failed(what: str, error: Exception) -> FmuStepRefused:
+        if getattr(error, "status", None) == fmi2Fatal:
+            instances.clear()  # FMI 2.0: no call after fmi2Fatal, fmi2FreeInstance included
+        reason = log.last_problem() or f"FMPy: {str(error).splitlines()[0]}"
+        return FmuStepRefused(f"SSP {path}: {what}: {reason}")
+
+    def set_value(component, name, value):
+        variable = component.variables[name]
+        if variable.type == "String":
+            component.fmu.setString([variable.valueReference], [value])
+        else:
+            original[0](component, name, value)
+
+    def instantiate_fmu(component, *args, **kwargs):
+        try:
+            original[1](component, *args, **kwargs)
+        except Exception as error:  # FMPy raises a bare Exception when fmi2Instantiate returns NULL
+            raise failed(f"component {component.name!r} ({component.source})", error) from None
+
+    def do_step(component, time, step_size):
+        interrupts.check(time)
+        try:
+            original[2](component, time, step_size)
+        except FMICallException as error:
+            raise failed(f"component {component.name!r} at t = {time:g} s", error) from None
+
+    scratch = extraction_folder()
+    simulation.set_value, simulation.instantiate_fmu, simulation.do_step = set_value, instantiate_fmu, do_step
+    simulation.FMU2Slave = logged_slave
+    saved_tempdir, tempfile.tempdir = tempfile.tempdir, str(scratch)  # FMPy's extract() calls mkdtemp()
+    try:
+        yield
+    except BaseException:
+        for fmu in instances:  # those FMPy did not free; the extracted files go with the folder
+            with contextlib.suppress(Exception):
+                fmu.freeInstance()
+        raise
+    finally:
+        tempfile.tempdir = saved_tempdir
+        simulation.set_value, simulation.instantiate_fmu, simulation.do_step, simulation.FMU2Slave = original
+        shutil.rmtree(scratch, ignore_errors=True)
 
 
 def _fmpy_ssd(path: Path):
@@ -81,22 +153,3 @@ def _python_value(kind: str, text: str):
     if kind == "Boolean":
         return text in ("true", "1")
     return text
-
-
-@contextmanager
-def _fmpy_sets_strings(simulation):
-    """FMPy 0.3.32's SSP runner raises on String variables; while it runs, let it set String parameters."""
-    original = simulation.set_value
-
-    def set_value(component, name, value):
-        variable = component.variables[name]
-        if variable.type == "String":
-            component.fmu.setString([variable.valueReference], [value])
-        else:
-            original(component, name, value)
-
-    simulation.set_value = set_value
-    try:
-        yield
-    finally:
-        simulation.set_value = original

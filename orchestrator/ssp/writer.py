@@ -29,6 +29,7 @@ from orchestrator.errors import UserError
 from orchestrator.ssp.configured import start_text, write_configured_copy
 
 SSD_NAME = "SystemStructure.ssd"
+MAX_SSD = 1 << 24  # bytes of an SSD read (ours: about 7 kB)
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
       "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
       "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
@@ -160,17 +161,21 @@ def _default_experiment(step: float, stop_time: float | None) -> ET.Element:
     return experiment
 
 
-def _read_ssd(path: Path) -> ET.Element:
+def read_ssd(path: Path) -> ET.Element:
+    """The archive's SSD (at most MAX_SSD bytes), parsed; a one-line UserError if it has none that can be read."""
     try:
         with zipfile.ZipFile(path) as archive:
+            size = archive.getinfo(SSD_NAME).file_size
+            if size > MAX_SSD:
+                raise UserError(f"SSP {path}: its {SSD_NAME} holds {size:,} bytes, more than {MAX_SSD:,}")
             return ET.fromstring(archive.read(SSD_NAME))
-    except (OSError, KeyError, zipfile.BadZipFile, ET.ParseError) as error:
+    except (OSError, EOFError, KeyError, zipfile.BadZipFile, ET.ParseError) as error:
         raise UserError(f"SSP {path}: no readable {SSD_NAME} ({error})") from None
 
 
 def experiment(path: Path) -> tuple[float | None, float | None]:
     """(communication step, stop time) of the archive's DefaultExperiment, each None if it gives none."""
-    found = _read_ssd(path).find("ssd:DefaultExperiment", NS)
+    found = read_ssd(path).find("ssd:DefaultExperiment", NS)
     if found is None:
         return None, None
     algorithm = found.find("ssd:Annotations/ssc:Annotation/osp:Algorithm/osp:FixedStepAlgorithm", NS)
@@ -187,7 +192,7 @@ def experiment(path: Path) -> tuple[float | None, float | None]:
 def output_connectors(path: Path) -> list[tuple[str, str, str, str]]:
     """(column, component, variable, type) of every Real and Integer output connector of the archive's
     SSD, per component Real before Integer, as the master orders its columns."""
-    root = _read_ssd(path)
+    root = read_ssd(path)
     outputs = []
     for component in root.iterfind("ssd:System/ssd:Elements/ssd:Component", NS):
         connectors = []

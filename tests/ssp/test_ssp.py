@@ -274,7 +274,7 @@ def test_cli_run_ssp_names_what_is_missing(fmu_dir, tmp_path):
     assert result.returncode == 2 and result.stderr.count("\n") == 1, result.stderr
     assert "gives no stop time: pass --stop-time" in result.stderr and not (tmp_path / "out.csv").exists()
     result = twolink("run-ssp", str(tmp_path / "none.ssp"), "--stop-time", "1", "--out", str(tmp_path / "out.csv"))
-    assert result.returncode == 2 and "none.ssp: no such file" in result.stderr
+    assert result.returncode == 2 and "none.ssp: not found" in result.stderr
 
 
 def test_configured_copy_with_an_unknown_name_fails_initialization_naming_it(fmu_dir, tmp_path):

@@ -116,7 +116,7 @@ def test_a_torn_last_line_of_our_table_is_cut_off(tmp_path):
     (lambda p: p.write_bytes(p.read_bytes() + b"\n"), "line 2: 0 fields where the header has"),
     (lambda p: p.write_bytes(p.read_bytes() + b"\xff\xfe,x\n"), "not UTF-8 text"),
     (lambda p: p.write_bytes(p.read_bytes() + b'"unclosed,1\n'), "unclosed quote"),
-    (lambda p: (p.unlink(), p.mkdir()), "is not a file"),
+    (lambda p: (p.unlink(), p.mkdir()), "not a file"),
 ])
 def test_a_damaged_results_csv_is_one_line(tmp_path, damage, message):
     spec = spec_from_dict(LAMBDA)
@@ -164,17 +164,59 @@ def test_workers_are_capped_by_cores_and_memory_in_one_line():
     assert runner_count(None, said.append) <= cores and len(said) == 1
 
 
+MAKE_LOCKED_FOLDER = ("import sys, time; from orchestrator.studies.sweep import driver; "
+                      "print(driver.locked_folder(driver.PRIVATE_PREFIX, sys.argv[1])[0], flush=True); "
+                      "time.sleep(float(sys.argv[2]))")
+
+
+def locked_folder_of_a_process(base: Path, lives: float) -> tuple[Path, subprocess.Popen]:
+    """A private sweep folder made by another process, which holds its lock for `lives` seconds."""
+    process = subprocess.Popen([sys.executable, "-c", MAKE_LOCKED_FOLDER, str(base), str(lives)],
+                               stdout=subprocess.PIPE, text=True)
+    return Path(process.stdout.readline().strip()), process
+
+
 def test_stale_fmu_copies_of_dead_sweeps_are_removed_live_ones_kept(tmp_path, monkeypatch):
     monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
-    dead = subprocess.Popen([sys.executable, "-c", "pass"])
-    dead.wait()
-    stale = tmp_path / f"{driver.PRIVATE_PREFIX}{dead.pid}-abc"
-    live = tmp_path / f"{driver.PRIVATE_PREFIX}{os.getpid()}-abc"
-    other = tmp_path / f"{driver.PRIVATE_PREFIX}nopid"
-    for folder in (stale, live, other):
-        folder.mkdir()
+    dead, process = locked_folder_of_a_process(tmp_path, 0)
+    process.wait()
+    live, process = locked_folder_of_a_process(tmp_path, 60)  # e.g. in another PID namespace: the lock is what counts
+    ours, lock = driver.locked_folder(driver.PRIVATE_PREFIX)
+    unlocked = tmp_path / f"{driver.PRIVATE_PREFIX}1-abc"  # an older version's (a PID in its name), or one being made
+    unlocked.mkdir()
+    try:
+        remove_stale_folders()
+        assert not dead.exists() and live.exists() and Path(ours).exists() and unlocked.exists()
+    finally:
+        process.kill()
+        process.wait()
+        os.close(lock)
     remove_stale_folders()
-    assert not stale.exists() and live.exists() and other.exists()
+    assert not live.exists() and not Path(ours).exists() and unlocked.exists()
+
+
+def test_a_folder_name_with_a_huge_number_breaks_no_sweep(tmp_path, monkeypatch):
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    planted = tmp_path / f"{driver.PRIVATE_PREFIX}99999999999999999999-x"  # any local user can make it
+    planted.mkdir()
+    remove_stale_folders()  # was: OverflowError (Python int too large to convert to C long), every sweep
+    assert planted.exists()
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="giving a folder to another user needs root")
+def test_the_cleanup_leaves_other_users_folders_and_links_alone(tmp_path, monkeypatch):
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    theirs, process = locked_folder_of_a_process(tmp_path, 0)
+    process.wait()  # dead, its lock free: only the owner differs
+    for path in (theirs, theirs / driver.FOLDER_LOCK):
+        os.chown(path, 65534, 65534)
+    (tmp_path / "elsewhere").mkdir()
+    target, process = locked_folder_of_a_process(tmp_path / "elsewhere", 0)
+    process.wait()
+    link = tmp_path / f"{driver.PRIVATE_PREFIX}link"
+    link.symlink_to(target)
+    remove_stale_folders()  # was: theirs removed (no owner check)
+    assert theirs.exists() and link.is_symlink() and target.exists()
 
 
 # --- progress --------------------------------------------------------------------------------------

@@ -43,6 +43,7 @@ import os
 import select
 import shutil
 import socket
+import stat
 import subprocess
 import sys
 import tempfile
@@ -61,17 +62,73 @@ TEXT_COLUMNS = ("point", "status", "worker")  # read as text whatever they hold
 READY_TIMEOUT = 120.0  # s for a runner to start (import, load the FMUs)
 PARQUET_EVERY = 30.0   # s between rewrites of results.parquet
 PROGRESS_EVERY = 30.0  # s between progress lines at the most (and every 10 % of the points)
+MAX_RESULTS_FILE = 1 << 31  # bytes of a results.csv read back (about 2 million points)
 MAX_POINTS = 100_000   # a SPEC of more points is refused unless the caller allows more (--max-points)
 CONNECT_TIMEOUT = 5.0  # s for a Dask scheduler to answer (--connect-timeout)
 RUNNER_MEMORY = 150e6  # bytes a runner takes, about (resident: the interpreter, numpy, FMPy, both FMUs)
-PRIVATE_PREFIX = "twolink-sweep-fmus-"  # + the sweep's pid: the FMU copies of a local sweep
+PRIVATE_PREFIX = "twolink-sweep-fmus-"  # the FMU copies of a local sweep
+FOLDER_LOCK = ".twolink-alive"  # in a sweep's private folders: locked while the process that made them lives
 
 
-def runner_tmpdir(base: str | None = None) -> str:
-    """A private folder for a runner's FMU extractions: under `base`, else on tmpfs if there is one (fast rmdir)."""
+def runner_tmpdir(base: str | None = None) -> tuple[str, int]:
+    """A private folder for a runner's FMU extractions, under `base`, else on tmpfs if there is one (fast rmdir),
+    and the descriptor of its lock (locked_folder)."""
     if base is None and os.path.isdir("/dev/shm") and os.access("/dev/shm", os.W_OK):
         base = "/dev/shm"
-    return tempfile.mkdtemp(prefix=f"{SCRATCH_PREFIX}{os.getpid()}-", dir=base)
+    return locked_folder(SCRATCH_PREFIX, base)
+
+
+def locked_folder(prefix: str, base: str | None = None) -> tuple[str, int]:
+    """A new private folder under `base` (the temporary folder) and the descriptor of the lock on its file
+    FOLDER_LOCK, which this process holds until it closes it or ends, however it ends (fcntl.flock: no PID,
+    which another PID namespace sharing the folder could reuse). The lock file is locked before it takes its
+    name: a folder whose FOLDER_LOCK can be locked is one whose maker is gone (remove_stale_folders)."""
+    import fcntl
+
+    folder = tempfile.mkdtemp(prefix=prefix, dir=base)
+    fd, held = tempfile.mkstemp(dir=folder)
+    fcntl.flock(fd, fcntl.LOCK_EX)
+    os.rename(held, os.path.join(folder, FOLDER_LOCK))
+    return folder, fd
+
+
+def remove_stale_folders():
+    """Removes the FMU copies and runner folders of sweeps whose process is gone (killed: kill -9, a crash): a
+    folder of this user's whose FOLDER_LOCK nobody holds. Anything else is left alone: another user's folders,
+    links, folders without a lock (of older versions, or made an instant ago)."""
+    for base in {tempfile.gettempdir(), "/dev/shm"}:
+        try:
+            entries = list(os.scandir(base))
+        except OSError:
+            continue
+        for entry in entries:
+            if entry.name.startswith((PRIVATE_PREFIX, SCRATCH_PREFIX)):
+                lock = _lock_of_dead_folder(entry)
+                if lock is not None:
+                    shutil.rmtree(entry.path, ignore_errors=True)
+                    os.close(lock)
+
+
+def _lock_of_dead_folder(entry: os.DirEntry) -> int | None:
+    """The descriptor of the lock of `entry`, taken, if it is a folder of this user's (not a link) whose maker
+    is gone; else None."""
+    import fcntl
+
+    try:
+        if not entry.is_dir(follow_symlinks=False) or entry.stat(follow_symlinks=False).st_uid != os.geteuid():
+            return None
+        fd = os.open(os.path.join(entry.path, FOLDER_LOCK), os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK)
+    except OSError:
+        return None
+    try:
+        status = os.fstat(fd)
+        if stat.S_ISREG(status.st_mode) and status.st_uid == os.geteuid():
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            return fd
+    except OSError:
+        pass  # held: its maker lives
+    os.close(fd)
+    return None
 
 
 class Runner:
@@ -83,13 +140,14 @@ class Runner:
     def __init__(self, fmu_dir: Path, stderr=None, scratch_base: str | None = None):
         self.fmu_dir, self.stderr, self.scratch_base = Path(fmu_dir), stderr, scratch_base
         self.process: Any = None  # the runner's subprocess.Popen, with pipes
-        self.tmpdir = None
+        self.tmpdir: str | None = None
+        self._tmpdir_lock: int | None = None
         self.ready = False
         self._lock = threading.Lock()  # stop() may come from another thread (an interrupted sweep)
 
     def launch(self):
         """Starts the runner process without waiting for it: it imports and loads the FMUs meanwhile."""
-        self.tmpdir = runner_tmpdir(self.scratch_base)
+        self.tmpdir, self._tmpdir_lock = runner_tmpdir(self.scratch_base)
         # One BLAS thread unless the user chose: a runner computes one point at a time, one a core, and
         # OpenBLAS's own pool costs 0.1 s of CPU at numpy's import (its threads spin), taken from the others.
         env = {"OPENBLAS_NUM_THREADS": "1", **os.environ, "TMPDIR": self.tmpdir}
@@ -144,6 +202,7 @@ class Runner:
         with self._lock:
             process, self.process = self.process, None
             tmpdir, self.tmpdir = self.tmpdir, None
+            lock, self._tmpdir_lock = self._tmpdir_lock, None
             self.ready = False
         if process is not None:
             if process.poll() is None:
@@ -156,6 +215,8 @@ class Runner:
                     pass
         if tmpdir:
             shutil.rmtree(tmpdir, ignore_errors=True)
+        if lock is not None:
+            os.close(lock)
 
 
 class ResultTable:
@@ -199,7 +260,7 @@ class ResultTable:
         if _stored_key(out_dir) != spec.key:
             raise UserError(f"{out_dir} holds the results of another SPEC (or no sweep's: {out_dir}/{SPEC_KEY} "
                             f"differs or is missing): use another --out")
-        data = self.path.read_bytes()
+        data = _read_table(self.path)
         complete = data[:data.rfind(b"\n") + 1]
         rows = _parsed_rows(self.path, complete)
         if rows and rows[0] != self.columns:
@@ -256,24 +317,32 @@ def _locked(out_dir: Path) -> int:
     """An exclusive lock on DIR/.twolink-sweep.lock (released when the process ends, however it ends)."""
     import fcntl
 
-    fd = os.open(out_dir / LOCK, os.O_RDWR | os.O_CREAT, 0o644)
+    try:  # never through a link (it would create or lock a file outside DIR), never waiting on a FIFO
+        fd = os.open(out_dir / LOCK, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_NONBLOCK, 0o644)
+    except OSError as error:
+        kind = "is a symlink" if os.path.islink(out_dir / LOCK) else f"cannot open it ({error.strerror})"
+        raise UserError(f"{out_dir / LOCK}: {kind}: remove it (a sweep makes its own)") from None
     try:
-        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        if stat.S_ISREG(os.fstat(fd).st_mode):
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            return fd
+        problem = f"{out_dir / LOCK}: is not a regular file: remove it (a sweep makes its own)"
     except OSError:
-        os.close(fd)
-        raise UserError(f"{out_dir}: another sweep is running into it: wait for it, or use another --out") from None
-    return fd
+        problem = f"{out_dir}: another sweep is running into it: wait for it, or use another --out"
+    os.close(fd)
+    raise UserError(problem)
 
 
 def _stored_key(out_dir: Path) -> str | None:
     """The SPEC key a sweep folder was made for; a folder of a version before the key: that of its spec.toml."""
-    from orchestrator.studies.sweep.spec import spec_hash
+    from orchestrator.cosim.files import read_bounded
+    from orchestrator.studies.sweep.spec import MAX_SPEC_FILE, spec_hash
 
     try:
         if (out_dir / SPEC_KEY).is_file():
-            return (out_dir / SPEC_KEY).read_text().strip()
-        return spec_hash(tomllib.loads((out_dir / SPEC_COPY).read_text()))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+            return read_bounded(out_dir / SPEC_KEY, "sweep key", 1024).decode().strip()
+        return spec_hash(tomllib.loads(read_bounded(out_dir / SPEC_COPY, "sweep spec", MAX_SPEC_FILE).decode()))
+    except (UserError, UnicodeDecodeError, tomllib.TOMLDecodeError):
         return None
 
 
@@ -304,24 +373,32 @@ def read_results(out_dir: Path):
     path = Path(out_dir) / RESULTS_CSV
     if not os.path.lexists(path):
         raise UserError(f"{path}: not found (no sweep in {out_dir}?)")
-    if not path.is_file():
-        raise UserError(f"{path}: is not a file")
-    rows = _parsed_rows(path, path.read_bytes())
+    data = _read_table(path)
+    rows = _parsed_rows(path, data)
     missing = [c for c in ("point", *METRIC_COLUMNS) if not rows or c not in rows[0]]
     if missing:
         raise UserError(f"{path}: not a sweep's result table (no column {missing[0]!r})")
-    return pd.read_csv(path, dtype={name: str for name in TEXT_COLUMNS})
+    return pd.read_csv(io.BytesIO(data), dtype={name: str for name in TEXT_COLUMNS})
+
+
+def _read_table(path: Path) -> bytes:
+    """The bytes of a sweep's results.csv, a regular file of at most MAX_RESULTS_FILE bytes (else one line)."""
+    from orchestrator.cosim.files import read_bounded
+
+    return read_bounded(path, "sweep results", MAX_RESULTS_FILE, "a file")
 
 
 def fmu_blobs(fmu_dir: Path) -> dict[str, bytes]:
     """The contents of the FMU files of `fmu_dir` (read only: check_fmus checks them); a missing or unreadable
     one is checked at once, for its one-line error."""
+    from orchestrator.cosim.files import MAX_FMU_SIZE, read_bounded
     from orchestrator.registry import MODELS
 
     try:
-        return {model.fmu: (fmu_dir / model.fmu).read_bytes() for model in MODELS.values()}
-    except OSError:
-        check_fmus(fmu_dir)
+        return {model.fmu: read_bounded(fmu_dir / model.fmu, "FMU file", MAX_FMU_SIZE, "an FMU file")
+                for model in MODELS.values()}
+    except UserError:
+        check_fmus(fmu_dir)  # the error of a missing FMU says to build it
         raise
 
 
@@ -507,31 +584,6 @@ def available_memory() -> float:
     return float("inf")
 
 
-def remove_stale_folders():
-    """Removes the FMU copies and runner folders of sweeps whose process is gone (killed: kill -9, a crash)."""
-    bases = {tempfile.gettempdir(), "/dev/shm"}
-    for base in bases:
-        try:
-            entries = list(os.scandir(base))
-        except OSError:
-            continue
-        for entry in entries:
-            for prefix in (PRIVATE_PREFIX, SCRATCH_PREFIX):
-                owner = entry.name.removeprefix(prefix).split("-")[0]
-                if entry.name.startswith(prefix) and owner.isdigit() and not _alive(int(owner)):
-                    shutil.rmtree(entry.path, ignore_errors=True)
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
 class Progress:
     """Done, failed, rate and time left on stderr: a bar on a terminal, else a line every 10 % or 30 s."""
 
@@ -585,7 +637,7 @@ def run_sweep(spec_path: Path, out_dir: Path, fmu_dir: Path, workers: int | None
 
         check_fmus(Path(fmu_dir))
         out_dir = checked_output_folder(Path(out_dir), "sweep folder --out")
-        spec = load_spec(spec_path, max_points or MAX_POINTS)
+        spec = load_spec(spec_path, max_points or MAX_POINTS, say)
         client = stack.enter_context(dask_client(scheduler, connect_timeout)) if scheduler else None
         created = not out_dir.exists()
         try:
@@ -605,7 +657,10 @@ def _launched_runners(stack: contextlib.ExitStack, blobs, workers, say) -> tuple
     """The local runners, started (stopped, and their private FMU copies removed, when `stack` closes), and the
     file their stderr goes to."""
     remove_stale_folders()
-    private = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix=f"{PRIVATE_PREFIX}{os.getpid()}-")))
+    folder, lock = locked_folder(PRIVATE_PREFIX)
+    stack.callback(os.close, lock)
+    stack.callback(shutil.rmtree, folder, ignore_errors=True)
+    private = Path(folder)
     fmus = write_fmus(blobs, str(private))
     log = stack.enter_context(open(private / RUNNERS_LOG, "ab"))
     runners = [Runner(fmus, log) for _ in range(runner_count(workers, say))]

@@ -51,6 +51,7 @@ import hashlib
 import itertools
 import json
 import math
+import time
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -58,6 +59,7 @@ from pathlib import Path
 from controller_fmu.reference import DEFAULTS as REFERENCE_DEFAULTS
 from controller_fmu.reference import REFERENCE_KINDS
 from orchestrator.cosim.description import MASTERS
+from orchestrator.cosim.files import read_bounded
 from orchestrator.errors import UserError
 from orchestrator.registry import CONTROLLER, MODELS, checked_settings, declared_parameters
 from plant_fmu.model import ArmParameters
@@ -72,6 +74,9 @@ MODEL_OF = {model.instance: model.name for model in MODELS.values()}  # the clos
 STEP = 0.01                # s, the communication step of every point (closed_loop_system's)
 MAX_STOP_TIME = 1e5        # s: 10^7 steps, a result frame of about 2 GB in the runner
 MAX_TIMEOUT = 86_400.0     # s per point
+POINT_MEMORY = 2048        # bytes a listed point takes, about (1.1 kB measured with 5 settings columns)
+LISTING_SAID = 100_000     # points from which listing them is said (they are listed at about 3,000-10,000 a second)
+MAX_SPEC_FILE = 1 << 24    # bytes of a SPEC file (and its copy in a sweep folder): a few kB describe a study
 
 
 @dataclass(frozen=True)
@@ -83,7 +88,7 @@ class Point:
     master: str
     stop_time: float
 
-    @property
+    @functools.cached_property
     def key(self) -> str:
         """A short stable id of the settings: equal settings, equal key."""
         text = json.dumps(self.settings, sort_keys=True)
@@ -326,20 +331,20 @@ def _settings_of(assignment: dict, spec_path) -> Point:
     return Point(settings, controller, plant, master, 0.0)
 
 
-def load_spec(path: Path, max_points: int | None = None) -> SweepSpec:
-    """The SPEC at `path`, every point checked; UserError (one line, naming the file) on any problem."""
+def load_spec(path: Path, max_points: int | None = None, say=None) -> SweepSpec:
+    """The SPEC at `path`, every point checked; UserError (one line, naming the file) on any problem.
+
+    `say(line)`: told how far the listing is, every 10 % or 30 s, for a SPEC of LISTING_SAID points or more."""
     path = Path(path)
     try:
-        text = path.read_bytes().decode()
-    except OSError as error:
-        raise UserError(f"sweep spec {path}: cannot read it ({error.strerror})") from None
+        text = read_bounded(path, "sweep spec", MAX_SPEC_FILE, "a SPEC file").decode()
     except UnicodeDecodeError as error:
         raise UserError(f"sweep spec {path}: not UTF-8 text (byte {error.start})") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise UserError(f"sweep spec {path}: not TOML ({error})") from None
-    return spec_from_dict(data, path, text, max_points)
+    return spec_from_dict(data, path, text, max_points, say)
 
 
 def spec_hash(data: dict) -> str:
@@ -354,8 +359,36 @@ def _bounded(path, name, value, low, high, low_text):
         raise _fail(path, "", f"{name} = {value!r}: must be at least {low_text} and at most {high:g} s")
 
 
+def _check_listable(path, count: int):
+    """A one-line UserError if the points of a SPEC, all listed at once, would take more than half the memory."""
+    from orchestrator.cosim.master import available_memory
+    from orchestrator.cosim.files import size_text
+
+    available = available_memory()
+    if available is not None and count * POINT_MEMORY > available // 2:
+        raise _fail(path, "", f"{count:,} points: listing them would take about {size_text(count * POINT_MEMORY)}, "
+                              f"more than half the memory available ({size_text(available)}): split the study")
+
+
+class _Listing:
+    """Progress of listing a SPEC's points, for `say` (one line every 10 % or 30 s) when there are many."""
+
+    def __init__(self, total: int, say=None):
+        self.total, self.say, self.done = total, say if total >= LISTING_SAID else None, 0
+        self.next_tenth, self.last = 1, time.monotonic()
+
+    def update(self):
+        self.done += 1
+        if self.say is None:
+            return
+        now = time.monotonic()
+        if self.done * 10 >= self.next_tenth * self.total or now - self.last >= 30:
+            self.next_tenth, self.last = self.done * 10 // self.total + 1, now
+            self.say(f"listing the SPEC's points: {self.done:,}/{self.total:,} ({100 * self.done // self.total} %)")
+
+
 def spec_from_dict(data: dict, path: Path = Path("<spec>"), text: str = "",
-                   max_points: int | None = None) -> SweepSpec:
+                   max_points: int | None = None, say=None) -> SweepSpec:
     unknown = set(data) - TOP_LEVEL
     if unknown:
         raise _fail(path, "", f"{sorted(unknown)[0]}: unknown key (known: {', '.join(sorted(TOP_LEVEL))})")
@@ -376,6 +409,7 @@ def spec_from_dict(data: dict, path: Path = Path("<spec>"), text: str = "",
     if max_points is not None and count > max_points:
         raise _fail(path, "", f"{count:,} points, more than {max_points:,}: split the study, or allow it "
                               f"with --max-points {count}")
+    _check_listable(path, count)
     axes = [_grid_axis(path, name, value) for name, value in grid.items()]
     if "random" in data:
         random_axes = _random_axes(path, data["random"])
@@ -384,7 +418,9 @@ def spec_from_dict(data: dict, path: Path = Path("<spec>"), text: str = "",
                 raise _fail(path, "[random] ", f"{name}: also in [grid]")
         axes += random_axes
     points, seen = [], set()
+    listing = _Listing(count, say)
     for combination in itertools.product(*(axis.values for axis in axes)):
+        listing.update()
         assignment: dict = {}
         for axis, value in zip(axes, combination):
             if isinstance(axis.name, tuple):
