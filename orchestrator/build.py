@@ -11,7 +11,7 @@ from pathlib import Path
 
 from pythonfmu import FmuBuilder
 
-from orchestrator.errors import UserError
+from orchestrator.errors import UserError, kind_of
 from orchestrator.registry import MODELS
 from plant_fmu import native
 
@@ -35,10 +35,43 @@ class NativeBuildError(UserError):
 
 def find_compiler() -> list[str] | None:
     """The C compiler's command: $CC (split as a shell would), else cc or gcc on PATH; None if there is none."""
-    command = shlex.split(os.environ.get("CC", "")) or [shutil.which("cc") or shutil.which("gcc") or ""]
+    command = _cc_command() or [shutil.which("cc") or shutil.which("gcc") or ""]
     if os.name == "nt" or not shutil.which(command[0]):
         return None
     return command
+
+
+def _cc_command() -> list[str]:
+    """$CC split as a shell would; a one-line UserError for one no shell would take (an unclosed quote)."""
+    try:
+        return shlex.split(os.environ.get("CC", ""))
+    except ValueError as error:
+        raise UserError(f"CC = {os.environ['CC']!r}: not a command line ({error})") from None
+
+
+def check_outputs(out_dir: Path, names) -> None:
+    """Before anything is compiled, for both flavours: `out_dir` (created if missing) must take new files, and
+    nothing at out_dir/NAME may be anything but a regular file: a link, a FIFO, a folder named X.fmu are never
+    replaced nor written into. Also checks $CC."""
+    _cc_command()
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise UserError(f"output folder {out_dir}: cannot create it ({error.strerror})") from None
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".twolink-probe.", dir=out_dir)  # the only test that holds for root
+        os.close(fd)
+        os.remove(probe)
+    except OSError as error:
+        raise UserError(f"output folder {out_dir}: cannot write in it ({error.strerror})") from None
+    for name in names:
+        try:
+            kind = kind_of(os.lstat(out_dir / name).st_mode)
+        except FileNotFoundError:
+            continue
+        if kind:
+            raise UserError(f"output file {out_dir / name}: is {kind}: not replacing it with an FMU (remove it, or "
+                            "build into another folder)")
 
 
 def _first_error(stderr: str) -> str:
@@ -77,10 +110,7 @@ def build_fmus(out_dir: Path, compiled: bool = True, standalone: bool = False, n
     fmi_version: 2, or 3 for the standalone FMUs as FMI 3.0 co-simulation FMUs (the pythonfmu ones are FMI 2.0)."""
     if fmi_version != 2 and not standalone:
         raise ValueError("the pythonfmu FMUs are FMI 2.0 only: fmi_version=3 needs standalone=True")
-    try:  # both flavours: a folder that cannot be made is one line, before anything is compiled
-        out_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as error:
-        raise UserError(f"output folder {out_dir}: cannot create it ({error.strerror})") from None
+    check_outputs(out_dir, [model.fmu for model in MODELS.values()])
     if standalone:
         from orchestrator.standalone.build import build_standalone_fmus
 

@@ -1,4 +1,5 @@
 """User errors: reported by the CLI as one line, without a traceback; and the other ends a run can meet."""
+import stat
 
 
 EXIT_INTERRUPTED = 130  # the twolink command's exit status after Ctrl-C (128 + SIGINT, as a shell reports it)
@@ -18,3 +19,15 @@ class Interrupted(KeyboardInterrupt):
     def __init__(self, time: float | None = None, where: str = ""):
         super().__init__(time)
         self.time, self.where = time, where
+
+
+_SPECIAL_FILES = ((stat.S_ISLNK, "a symlink"), (stat.S_ISDIR, "a folder"), (stat.S_ISCHR, "a character device"),
+                  (stat.S_ISBLK, "a block device"), (stat.S_ISFIFO, "a FIFO"), (stat.S_ISSOCK, "a socket"))
+
+
+def kind_of(mode: int) -> str:
+    """What a file of `mode` (os.stat's st_mode) is, for a message ("a folder", "a FIFO", ...); "" for a regular file."""
+    for test, name in _SPECIAL_FILES:
+        if test(mode):
+            return name
+    return "" if stat.S_ISREG(mode) else "not a regular file"

@@ -34,8 +34,15 @@ def interrupted_message(interrupt: BaseException, written: list) -> str:
     return f"{at}{f' ({where})' if where else ''}; {files}"
 
 
+def printable(text: str) -> str:
+    """`text` with every character that is not printable escaped as Python writes it (a newline in a file name
+    as \\n, a byte of a name that is not UTF-8 as \\udcff): a message stays one line, and prints anywhere."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 def main(argv=None) -> int:
     command = "twolink"
+    sys.stdout.reconfigure(errors="backslashreplace")  # `wrote NAME` for a name that is not UTF-8
     written: list[Path] = []  # the files the command put in place (args.written), named if it is interrupted
     with interrupts.installed():  # Ctrl-C, SIGTERM, SIGHUP: a flag beside the KeyboardInterrupt, which may get lost
         try:
@@ -52,7 +59,7 @@ def main(argv=None) -> int:
                 interrupts.check()  # an interrupt that C code swallowed on the way
             return status
         except (UserError, FmuStepRefused) as error:
-            print(f"{command}: error: {error}", file=sys.stderr)
+            print(f"{command}: error: {printable(str(error))}", file=sys.stderr)
             return 2
         except BrokenPipeError:  # stdout closed early (`twolink ... | head`): nothing more to say to anyone
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())

@@ -3,14 +3,13 @@ from __future__ import annotations
 
 import functools
 import os
-import stat
 import zipfile
 from pathlib import Path
 
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from orchestrator.errors import UserError
+from orchestrator.errors import UserError, kind_of
 
 
 def checked_fmu(path: Path, model_name: str | None = None):
@@ -63,11 +62,7 @@ def _fmi2_type_names(description):
     return description
 
 
-_SPECIAL_FILES = ((stat.S_ISDIR, "a folder"), (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
-                  (stat.S_ISFIFO, "a FIFO"), (stat.S_ISSOCK, "a socket"))
 MAX_FMU_SIZE = 1 << 30  # bytes of an FMU file read whole (a sweep ships its FMUs): the project's are about 5 MB
-
-
 MAX_EXTRACTED = 1 << 28  # bytes an FMU or an SSP archive may unpack to (the project's: 1-2 MB)
 
 
@@ -88,14 +83,6 @@ def extracted_size(archive: zipfile.ZipFile, what: str, limit: int) -> int:
     return total
 
 
-def _kind_of(mode: int) -> str:
-    """"a folder", "a FIFO", ... for a mode that is no regular file; "" for a regular file."""
-    for test, name in _SPECIAL_FILES:
-        if test(mode):
-            return name
-    return "" if stat.S_ISREG(mode) else "not a regular file"
-
-
 def not_a_file(path: Path, what: str = "an FMU file") -> str:
     """"" if `path` is (a symlink to) a regular file, else what it is, never opening it (/dev/zero never ends)."""
     try:
@@ -106,7 +93,7 @@ def not_a_file(path: Path, what: str = "an FMU file") -> str:
     except OSError as error:
         return f"cannot be read ({error.strerror})"
     target = f" (a symlink to {os.path.realpath(path)})" if path.is_symlink() else ""
-    kind = _kind_of(mode)
+    kind = kind_of(mode)
     return f"is {kind}{target}, not {what}" if kind else ""
 
 
@@ -123,8 +110,8 @@ def read_bounded(path: Path, what: str, limit: int, kind: str = "a file") -> byt
         raise UserError(f"{what} {path}: cannot read it ({error.strerror})") from None
     with os.fdopen(fd, "rb") as file:
         status = os.fstat(fd)
-        if _kind_of(status.st_mode):
-            raise UserError(f"{what} {path}: is {_kind_of(status.st_mode)}, not {kind}")
+        if kind_of(status.st_mode):
+            raise UserError(f"{what} {path}: is {kind_of(status.st_mode)}, not {kind}")
         data = file.read(limit + 1) if status.st_size <= limit else b""
     if status.st_size > limit or len(data) > limit:
         raise UserError(f"{what} {path}: larger than {size_text(limit)}, the most it may hold")

@@ -206,7 +206,8 @@ def write_results(frame: Table, path: Path, written: list[Path] | None = None):
         else:
             import pyarrow.csv
 
-            pyarrow.csv.write_csv(table, str(tmp))
+            with open(tmp, "wb") as file:  # opened here: pyarrow refuses a path that is not UTF-8
+                pyarrow.csv.write_csv(table, file)
 
 
 def write_json(data: dict, path: Path, written: list[Path] | None = None):

@@ -65,6 +65,7 @@ PROGRESS_EVERY = 30.0  # s between progress lines at the most (and every 10 % of
 MAX_RESULTS_FILE = 1 << 31  # bytes of a results.csv read back (about 2 million points)
 MAX_POINTS = 100_000   # a SPEC of more points is refused unless the caller allows more (--max-points)
 CONNECT_TIMEOUT = 5.0  # s for a Dask scheduler to answer (--connect-timeout)
+MAX_CONNECT_TIMEOUT = 3600.0  # s: the socket's time-out must fit the platform's time_t (1e308 overflowed)
 RUNNER_MEMORY = 150e6  # bytes a runner takes, about (resident: the interpreter, numpy, FMPy, both FMUs)
 PRIVATE_PREFIX = "twolink-sweep-fmus-"  # the FMU copies of a local sweep
 FOLDER_LOCK = ".twolink-alive"  # in a sweep's private folders: locked while the process that made them lives
@@ -301,10 +302,11 @@ class ResultTable:
         from orchestrator.cosim.outputs import atomic_output
 
         text = pyarrow.csv.ConvertOptions(column_types={name: pyarrow.string() for name in TEXT_COLUMNS})
-        table = pyarrow.csv.read_csv(self.path, convert_options=text)
+        with open(self.path, "rb") as source:  # files opened here: pyarrow refuses a path that is not UTF-8
+            table = pyarrow.csv.read_csv(source, convert_options=text)
         try:
-            with atomic_output(self.path.parent / RESULTS_PARQUET) as tmp:
-                pyarrow.parquet.write_table(table, tmp)
+            with atomic_output(self.path.parent / RESULTS_PARQUET) as tmp, open(tmp, "wb") as sink:
+                pyarrow.parquet.write_table(table, sink)
         except OSError as error:
             raise UserError(f"{self.path.parent / RESULTS_PARQUET}: cannot write it ({error.strerror or error}); "
                             f"{self.path} holds every result") from None
@@ -625,6 +627,8 @@ def run_sweep(spec_path: Path, out_dir: Path, fmu_dir: Path, workers: int | None
     """
     if scheduler:
         scheduler_address(scheduler)
+    if not 0 < connect_timeout <= MAX_CONNECT_TIMEOUT:
+        raise UserError(f"--connect-timeout {connect_timeout:g}: must be > 0 and at most {MAX_CONNECT_TIMEOUT:g} s")
     blobs = fmu_blobs(Path(fmu_dir))
     quiet = progress is False
     say = (lambda line: None) if quiet else (lambda line: print(f"sweep: {line}", file=sys.stderr, flush=True))
