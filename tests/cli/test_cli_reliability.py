@@ -3,6 +3,7 @@
 Each failure: one line on stderr naming the file or value, exit 2 (130 for Ctrl-C), no traceback,
 no result file half-written, no extraction folder left behind.
 """
+import contextlib
 import json
 import os
 import shutil
@@ -17,6 +18,8 @@ import pandas as pd
 import pytest
 
 from helpers import COMPARISON_FILES, previous_comparison
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def run(*args, env=None, cwd=None, umask=None, timeout=600):
@@ -79,22 +82,28 @@ def test_simulate_plant_checks_its_output_before_the_run(tmp_path):
     assert_one_line_error(result, "does not exist")
 
 
-def test_an_output_folder_without_write_permission(tmp_path):
-    # Tests run as root here, which ignores permission bits: an immutable folder (chattr +i) refuses root too.
-    folder = tmp_path / "locked"
+@contextlib.contextmanager
+def unwritable_folder(folder: Path):
+    """`folder`, made so that this user cannot write in it while the block runs. Tests run as root here, which
+    ignores permission bits: an immutable folder (chattr +i) refuses root too."""
     folder.mkdir()
     if os.geteuid() != 0:
         folder.chmod(0o555)
     elif shutil.which("chattr") is None or subprocess.run(["chattr", "+i", str(folder)]).returncode != 0:
         pytest.skip("root, and this file system does not support chattr +i: no folder refuses root")
     try:
-        for command, out in (("simulate", folder / "x.csv"), ("compare", folder)):
-            result = run(command, "--fmu-dir", "/nonexistent", "--out", str(out))
-            assert_one_line_error(result, f"cannot write in {folder}")
+        yield folder
     finally:
         if os.geteuid() == 0:
             subprocess.run(["chattr", "-i", str(folder)])
         folder.chmod(0o755)
+
+
+def test_an_output_folder_without_write_permission(tmp_path):
+    with unwritable_folder(tmp_path / "locked") as folder:
+        for command, out in (("simulate", folder / "x.csv"), ("compare", folder)):
+            result = run(command, "--fmu-dir", "/nonexistent", "--out", str(out))
+            assert_one_line_error(result, f"cannot write in {folder}")
 
 
 # --- non-finite numbers ---
@@ -365,3 +374,81 @@ def test_an_interrupt_swallowed_before_the_fmus_ran_stops_the_run_at_its_first_c
         with pytest.raises(Interrupted):
             with interrupts.deferred():
                 interrupts.check(0.0)
+
+
+# --- round three: files the tool reads, build outputs, names, numbers (issue 29) ---
+
+@pytest.mark.parametrize("command", ["simulate", "sweep"])
+@pytest.mark.parametrize("kind, message", [
+    ("device", "is a character device (a symlink to /dev/zero), not a"),
+    ("fifo", "is a FIFO, not a"),
+    ("17 MiB", "larger than 16 MiB, the most it may hold"),
+])
+def test_a_file_the_tool_reads_is_refused_as_what_it_is(fmu_dir, tmp_path, command, kind, message):
+    path = tmp_path / "input"
+    if kind == "device":
+        path.symlink_to("/dev/zero")  # was: 1 GB/s until the OOM killer came
+    elif kind == "fifo":
+        os.mkfifo(path)  # was: the sweep blocked silently
+    else:
+        with open(path, "wb") as file:
+            file.truncate(17 << 20)  # sparse: no disk taken
+    args = (["simulate", "--system", str(path)] if command == "simulate"
+            else ["sweep", str(path), "--out", str(tmp_path / "out")])
+    result = run(*args, "--fmu-dir", str(fmu_dir), timeout=60)
+    assert_one_line_error(result, message)
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("standalone", [False, True], ids=["pythonfmu", "standalone"])
+@pytest.mark.parametrize("kind", ["symlink", "fifo", "folder"])
+def test_build_never_replaces_what_is_not_a_regular_file(tmp_path, standalone, kind):
+    out = tmp_path / "fmus"
+    out.mkdir()
+    path = out / "TwoLinkPlant.fmu"
+    if kind == "symlink":
+        path.symlink_to(tmp_path / "victim.fmu")
+    elif kind == "fifo":
+        os.mkfifo(path)
+    else:
+        path.mkdir()  # was: pythonfmu printed `built D/X.fmu` and wrote D/X.fmu/X.fmu; the standalone a traceback
+    result = run("build", *(["--standalone"] if standalone else []), "--out", str(out))
+    names = {"symlink": "a symlink", "fifo": "a FIFO", "folder": "a folder"}
+    assert_one_line_error(result, f"output file {path}: is {names[kind]}: not replacing it with an FMU")
+    assert sorted(p.name for p in out.iterdir()) == ["TwoLinkPlant.fmu"] and not (tmp_path / "victim.fmu").exists()
+    assert not path.is_dir() or list(path.iterdir()) == []
+
+
+@pytest.mark.parametrize("standalone", [False, True], ids=["pythonfmu", "standalone"])
+def test_build_refuses_a_cc_no_shell_would_take_and_a_folder_it_cannot_write_in(tmp_path, standalone):
+    flavour = ["--standalone"] if standalone else []
+    result = run("build", *flavour, "--out", str(tmp_path / "fmus"), env={"CC": "gcc -DBAD='"})
+    assert_one_line_error(result, "CC = \"gcc -DBAD='\": not a command line (No closing quotation)")
+    with unwritable_folder(tmp_path / "locked") as folder:
+        assert_one_line_error(run("build", *flavour, "--out", str(folder)), f"output folder {folder}: cannot write in it")
+
+
+NOT_UTF8 = os.fsdecode(b"r\xffsult")  # a name of bytes that are not UTF-8, as the command line passes it
+
+
+@pytest.mark.parametrize("command", ["simulate", "simulate-plant", "run-ssp", "sweep"])
+def test_an_output_name_that_is_not_utf8_is_written(fmu_dir, tmp_path, command):
+    from orchestrator.ssp.writer import write_ssp
+    from orchestrator.studies.scenario import closed_loop_system
+
+    out = NOT_UTF8 + ("" if command == "sweep" else ".csv")
+    args = {"simulate": ["simulate", "--fmu-dir", str(fmu_dir), "--stop-time", "0.05"],
+            "simulate-plant": ["simulate-plant", "--fmu", str(fmu_dir / "TwoLinkPlant.fmu"), "--stop-time", "0.05"],
+            "run-ssp": ["run-ssp", str(tmp_path / "loop.ssp"), "--stop-time", "0.05"],
+            "sweep": ["sweep", str(ROOT / "examples" / "sweep-small.toml"), "--fmu-dir", str(fmu_dir)]}[command]
+    if command == "run-ssp":
+        write_ssp(closed_loop_system(fmu_dir, master="jacobi"), tmp_path / "loop.ssp")
+    result = run(*args, "--out", out, cwd=tmp_path)  # was: UnicodeEncodeError (pyarrow's path) after the run
+    assert result.returncode == 0 and "Traceback" not in result.stderr, result.stderr
+    written = tmp_path / out / "results.csv" if command == "sweep" else tmp_path / out
+    assert written.is_file() and "\\udcff" in result.stdout
+
+
+def test_a_name_with_a_newline_is_escaped_and_the_error_stays_one_line(tmp_path):
+    result = run("simulate", "--system", str(tmp_path / "a\nb.json"))
+    assert_one_line_error(result, f"system file {tmp_path}/a\\nb.json: not found")

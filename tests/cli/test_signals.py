@@ -102,6 +102,18 @@ def test_export_ssp(fmu_dir, tmp_path, temp_dir):
     assert list(tmp_path.iterdir()) == [temp_dir] and list(temp_dir.iterdir()) == []
 
 
+def test_run_ssp_with_pythonfmu_fmus(fmu_dir, tmp_path, temp_dir):
+    from orchestrator.ssp.writer import write_ssp
+    from orchestrator.studies.scenario import closed_loop_system
+
+    archive = write_ssp(closed_loop_system(fmu_dir, master="jacobi"), tmp_path / "loop.ssp")
+    both_loaded = lambda pid, tmp_path: mapped(pid, str(temp_dir)) >= 2  # noqa: E731 (FMPy's runner's folders too)
+    status, stdout, stderr = signalled(["run-ssp", str(archive), "--stop-time", "1000", "--out", "run.csv"],
+                                       both_loaded, signal.SIGTERM, tmp_path, temp_dir)
+    assert_one_line(status, stderr, signal.SIGTERM, "nothing written")  # was: exit 2, "fmi2GetReal ... (fatal)"
+    assert sorted(tmp_path.iterdir()) == sorted([temp_dir, archive]) and list(temp_dir.iterdir()) == []
+
+
 def test_bench(tmp_path, temp_dir):
     status, stdout, stderr = signalled(["bench", "--quick", "--rounds", "1"], None, signal.SIGTERM, tmp_path,
                                        temp_dir, line_first=True)

@@ -16,6 +16,7 @@ from helpers import twolink
 
 from orchestrator.errors import UserError
 from orchestrator.studies.sweep import driver
+from orchestrator.studies.sweep import spec as spec_module
 from orchestrator.studies.sweep.driver import ResultTable, read_results, remove_stale_folders, runner_count
 from orchestrator.studies.sweep.spec import load_spec, spec_from_dict
 
@@ -43,6 +44,23 @@ def test_huge_sweeps_are_counted_and_refused_before_any_point_is_made():
             max_points=100_000)
     assert time.perf_counter() - start < 1.0  # counted, not enumerated (the 10^9 grid took minutes)
     assert len(spec_from_dict(LAMBDA, max_points=2).points) == 2
+
+
+def test_a_sweep_allowed_more_points_than_the_memory_lists_is_refused_at_once():
+    start = time.perf_counter()  # was: still listing after 60 s, silent (--max-points 99999999999)
+    refused({"random": {"samples": 99_999_999_999, "seed": 1, "controller.lambda": {"uniform": [0, 1]}}},
+            "99,999,999,999 points: listing them would take about 186 TiB, more than half the memory available",
+            max_points=99_999_999_999)
+    assert time.perf_counter() - start < 5
+
+
+def test_listing_many_points_says_how_far_it_is(monkeypatch):
+    monkeypatch.setattr(spec_module, "LISTING_SAID", 20)
+    lines = []
+    spec = spec_from_dict({"grid": {"controller.lambda": [1e-4 * (1 + i) for i in range(20)]}}, say=lines.append)
+    assert len(spec.points) == 20
+    assert lines[0] == "listing the SPEC's points: 2/20 (10 %)" and lines[-1] == "listing the SPEC's points: 20/20 (100 %)"
+    assert len(lines) == 10
 
 
 @pytest.mark.parametrize("data, message", [
@@ -97,6 +115,19 @@ def test_a_second_sweep_into_the_folder_is_refused_while_the_first_runs(tmp_path
     finally:
         first.close()
     ResultTable(tmp_path, spec).close()
+
+
+@pytest.mark.parametrize("kind", ["symlink", "fifo"])
+def test_a_lock_file_that_is_a_link_or_a_fifo_is_refused_and_nothing_made_outside(tmp_path, kind):
+    out, lock = tmp_path / "out", tmp_path / "out" / driver.LOCK
+    out.mkdir()
+    if kind == "symlink":
+        lock.symlink_to(tmp_path / "elsewhere.lock")  # was: elsewhere.lock created (and locked) outside DIR
+    else:
+        os.mkfifo(lock)
+    with pytest.raises(UserError, match=rf"{driver.LOCK}: is (a symlink|not a regular file): remove it"):
+        ResultTable(out, spec_from_dict(LAMBDA))
+    assert not (tmp_path / "elsewhere.lock").exists() and sorted(p.name for p in out.iterdir()) == [driver.LOCK]
 
 
 def test_a_torn_last_line_of_our_table_is_cut_off(tmp_path):
@@ -257,6 +288,13 @@ def silent_server():
     return server
 
 
+def test_a_connect_timeout_beyond_an_hour_is_one_line(fmu_dir, tmp_path):
+    result = twolink("sweep", str(SMALL), "--out", str(tmp_path / "out"), "--fmu-dir", str(fmu_dir),
+                     "--scheduler", "tcp://127.0.0.1:1", "--connect-timeout", "1e308", timeout=60)
+    assert_one_line(result, "--connect-timeout 1e+308: must be > 0 and at most 3600 s")  # was: OverflowError
+    assert not (tmp_path / "out").exists()
+
+
 def test_a_silent_or_refused_scheduler_is_one_line_within_the_connect_timeout(fmu_dir, tmp_path):
     server = silent_server()
     closed = socket.socket()
@@ -317,7 +355,12 @@ def test_a_runner_has_one_blas_thread_unless_the_user_chose(fmu_dir, monkeypatch
     runner = driver.Runner(fmu_dir)
     runner.launch()
     try:
-        environ = Path(f"/proc/{runner.process.pid}/environ").read_bytes().split(b"\0")
+        environ = [b""]
+        for _ in range(500):  # the kernel shows a process's environment a moment after its exec
+            environ = Path(f"/proc/{runner.process.pid}/environ").read_bytes().split(b"\0")
+            if environ != [b""]:
+                break
+            time.sleep(0.01)
         assert f"OPENBLAS_NUM_THREADS={expected}".encode() in environ
     finally:
         runner.stop()
