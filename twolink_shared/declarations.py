@@ -15,8 +15,19 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import reprlib
 from dataclasses import dataclass
 from typing import Any, Mapping
+
+_SHOWN = reprlib.Repr()
+_SHOWN.maxlist = _SHOWN.maxtuple = _SHOWN.maxdict = 8
+_SHOWN.maxstring = _SHOWN.maxother = 80
+
+
+def shown(value) -> str:
+    """`value` as Python writes it, cut short where long (a list of 20,000 numbers shows its first 8): a message
+    about it stays readable on one line."""
+    return _SHOWN.repr(value)
 
 __all__ = ["Declared", "Parameter", "setting", "nested", "check", "parameters", "build", "values", "parse_text"]
 
@@ -54,11 +65,11 @@ class Declared:
         if kind is float and isinstance(value, int) and not isinstance(value, bool):
             value = float(value)
         if type(value) is not kind:
-            raise ValueError(f"{name} = {value!r}: must be {_KIND_TEXT[kind]}")
+            raise ValueError(f"{name} = {shown(value)}: must be {_KIND_TEXT[kind]}")
         if isinstance(value, float) and not math.isfinite(value):  # type(value) is kind: kind is float
-            raise ValueError(f"{name} = {value!r}: must be a finite number")
+            raise ValueError(f"{name} = {shown(value)}: must be a finite number")
         if not self._in_range(value):
-            raise ValueError(f"{name} = {value!r}: must be {self.range_text()}")
+            raise ValueError(f"{name} = {shown(value)}: must be {self.range_text()}")
         return value
 
     def _in_range(self, value) -> bool:
@@ -115,7 +126,7 @@ class Parameter:
         try:
             value = parse_text(kind, text)
         except ValueError:
-            raise ValueError(f"{self.name} = {text!r}: must be {_KIND_TEXT[kind]}") from None
+            raise ValueError(f"{self.name} = {shown(text)}: must be {_KIND_TEXT[kind]}") from None
         return self.declared.checked(self.name, value)
 
 
@@ -139,13 +150,13 @@ def check(instance) -> None:
         if "nested" in field.metadata:
             cls = field.metadata["nested"][0]
             if not isinstance(value, cls):
-                raise ValueError(f"{field.name} = {value!r}: must be an {cls.__name__}")
+                raise ValueError(f"{field.name} = {shown(value)}: must be an {cls.__name__}")
             continue
         declared: Declared = field.metadata["declared"]
         name = declared.fmi_name or field.name
         if declared.pair:
             if not isinstance(value, (tuple, list)) or len(value) != 2:
-                raise ValueError(f"{name} = {value!r}: must be two values (joint 1, joint 2)")
+                raise ValueError(f"{name} = {shown(value)}: must be two values (joint 1, joint 2)")
             value = tuple(declared.checked(f"{name}[{i}]", v) for i, v in enumerate(value, start=1))
         else:
             value = declared.checked(name, value)

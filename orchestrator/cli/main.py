@@ -5,6 +5,7 @@ Each command lives in a module of this package with an `add_parsers(subparsers)`
 """
 from __future__ import annotations
 
+import io
 import os
 import sys
 from pathlib import Path
@@ -42,7 +43,8 @@ def printable(text: str) -> str:
 
 def main(argv=None) -> int:
     command = "twolink"
-    sys.stdout.reconfigure(errors="backslashreplace")  # `wrote NAME` for a name that is not UTF-8
+    if isinstance(sys.stdout, io.TextIOWrapper):
+        sys.stdout.reconfigure(errors="backslashreplace")  # `wrote NAME` for a name that is not UTF-8
     written: list[Path] = []  # the files the command put in place (args.written), named if it is interrupted
     with interrupts.installed():  # Ctrl-C, SIGTERM, SIGHUP: a flag beside the KeyboardInterrupt, which may get lost
         try:

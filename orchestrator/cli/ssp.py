@@ -22,7 +22,6 @@ def cmd_export_ssp(args) -> int:
 
 def cmd_run_ssp(args) -> int:
     from orchestrator.cosim.outputs import checked_output, write_results
-    from orchestrator.errors import UserError
     from orchestrator.ssp.archive import check_archive, checked_steps
     from orchestrator.ssp.writer import experiment
 
@@ -30,17 +29,25 @@ def cmd_run_ssp(args) -> int:
     check_archive(path)
     checked_output(out)
     archive_step, archive_stop = experiment(path)
-    step = ("--step", args.step) if args.step else ("the archive's baseStepSize", archive_step)
-    stop_time = ("--stop-time", args.stop_time) if args.stop_time else ("the archive's stopTime", archive_stop)
-    for (_, value), option in ((step, "--step"), (stop_time, "--stop-time")):
-        if value is None:
-            raise UserError(f"SSP {path}: its DefaultExperiment gives no {option[2:].replace('-', ' ')}: pass {option}")
-    checked_steps(path, step, stop_time)
-    step, stop_time = step[1], stop_time[1]
+    chosen_step = _chosen(path, args.step, "--step", archive_step, "baseStepSize")
+    chosen_stop = _chosen(path, args.stop_time, "--stop-time", archive_stop, "stopTime")
+    checked_steps(path, chosen_step, chosen_stop)
+    step, stop_time = chosen_step[1], chosen_stop[1]
     frame = _runner(args.runner)(path, stop_time, step)
     write_results(frame, out, args.written)
     print(f"wrote {out}: {len(frame)} rows ({args.runner}, step {step:g} s, stop time {stop_time:g} s)")
     return 0
+
+
+def _chosen(path: Path, given: float | None, option: str, archived: float | None, attribute: str) -> tuple[str, float]:
+    """(where it came from, value): the option's value, else the archive's; a UserError if neither gives one."""
+    from orchestrator.errors import UserError
+
+    if given:
+        return option, given
+    if archived is None:
+        raise UserError(f"SSP {path}: its DefaultExperiment gives no {option[2:].replace('-', ' ')}: pass {option}")
+    return f"the archive's {attribute}", archived
 
 
 def _runner(name: str):

@@ -63,6 +63,7 @@ def run_ssp(path, *options, temp_dir):
 def assert_refused(result, message, temp_dir, out):
     assert result.returncode == 2, result.stderr
     assert "Traceback" not in result.stderr and len(result.stderr.strip().splitlines()) == 1, result.stderr
+    assert len(result.stderr) < 500, result.stderr
     assert message in result.stderr, result.stderr
     assert not out.exists() and list(temp_dir.iterdir()) == []
 
@@ -90,7 +91,7 @@ HOSTILE = {  # name: (archive edit as rewritten's keywords, extra options, the m
         f"{CONFIGURATION_FILE}: unreadable (nested too deeply)"),
     "a configuration with a huge array": (dict(entry=(COPY, configuration(
         lambda c: json.dumps({**c, "parameters": {**c["parameters"], "lambda": [0] * 20_000}}).encode()))), [],
-        "lambda"),
+        "initialization failed: lambda = [0, 0, 0, 0, 0, 0, 0, 0, ...]: must be a number"),  # was: 40 kB of zeros
 }
 
 

@@ -37,7 +37,8 @@ The result records the factor as the column `plant.X.scale`.
 The result also gets a column `reference`, a label such as "square 0.5/1".
 
 Bounded work: the points are counted before any is made; a SPEC of more than `max_points` is refused
-(`twolink sweep`: 100,000 unless `--max-points N` allows more). `stop_time` must be at least
+(`twolink sweep`: 100,000 unless `--max-points N` allows more), and so is one whose points, listed, would
+take more than half the memory available (POINT_MEMORY a point); listing LISTING_SAID points or more is said. `stop_time` must be at least
 one communication step (10 ms) and at most 1e5 s (10^7 steps a point); `timeout` at most a day.
 
 Every point is checked against the declarations before anything runs: an unknown name, a value of the
