@@ -65,3 +65,18 @@ def test_validate_says_what_a_path_is_and_reports_every_fmu(fmu_dir, tmp_path):
     assert f"FMU file {paths[3]}: not found" in out
     assert f"{fmu_dir / PLANT.fmu}: 0 problem(s)" in out and out.count("1 problem(s)") == 4
     assert os.path.exists("/dev/zero")  # untouched
+
+
+@pytest.mark.parametrize("extra, problem", [
+    (("../evil.txt", b"x"), "entry '../evil.txt': must be a relative path with forward slashes, no '..'"),
+    (("resources/zeros.bin", bytes(300_000_000)), "its entries unpack to 287 MiB, more than 256 MiB"),
+])
+def test_an_fmu_that_would_unpack_outside_its_folder_or_beyond_the_limit_is_never_extracted(fmu_dir, tmp_path,
+                                                                                            extra, problem):
+    """Was: extracted (`..` entries are dropped by zipfile, 300 MB written to TMPDIR), then run or validated."""
+    fmu = tmp_path / PLANT.fmu
+    shutil.copy(fmu_dir / PLANT.fmu, fmu)
+    with zipfile.ZipFile(fmu, "a", zipfile.ZIP_DEFLATED) as archive:
+        archive.writestr(*extra)
+    result = twolink("validate", str(fmu), timeout=180)
+    assert result.returncode == 1 and f"FMU file {fmu}: {problem}" in result.stdout, result.stdout + result.stderr
