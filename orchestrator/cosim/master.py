@@ -60,15 +60,17 @@ def available_memory() -> int | None:
         return None
 
 
-def check_result_size(rows: int, columns: int, stop_time: float, value_size: int = 8):
-    """A one-line UserError if a result of `rows` x `columns` values of `value_size` bytes (8: a float in an
-    array) would take more than half the memory available (the frame and the file's writer need it about twice)."""
+def check_result_size(rows: int, columns: int, stop_time: float, value_size: int = 8,
+                      remedy: str = "record fewer rows (record_every, --record-every N) or run shorter"):
+    """A one-line UserError, ending in `remedy`, if a result of `rows` x `columns` values of `value_size` bytes
+    (8: a float in an array) would take more than half the memory available (the frame and the file's writer
+    need it about twice)."""
     size, available = rows * columns * value_size, available_memory()
     if available is not None and size > available // 2:
         count = f"{rows:,}" if rows < 1e15 else f"{rows:.3g}"
         raise UserError(f"stop time {stop_time:g} s: the result would hold {count} rows x {columns} columns "
                         f"({size / 2**30:.3g} GiB), more than half the memory available ({available / 2**30:.3g} "
-                        "GiB): record fewer rows (record_every, --record-every N) or run shorter")
+                        f"GiB): {remedy}")
 
 
 def result_columns(system: SystemDescription) -> int:

@@ -55,5 +55,5 @@ def checked_steps(path: Path, step: tuple[str, float], stop_time: tuple[str, flo
         raise UserError(f"SSP {path}: step {step[1]:g} s ({step[0]}): must be >= {SMALLEST_STEP:g} s (a nanosecond)")
     steps = communication_steps(stop_time[1], step[1])
     connectors = sum(1 for _ in read_ssd(path).iter(f"{{{NS['ssd']}}}Connector"))
-    check_result_size(steps, 1 + connectors, stop_time[1], VALUE_SIZE)
+    check_result_size(steps, 1 + connectors, stop_time[1], VALUE_SIZE, "run shorter (--stop-time)")
     return steps
