@@ -148,6 +148,7 @@ class Runner:
 
     def launch(self):
         """Starts the runner process without waiting for it: it imports and loads the FMUs meanwhile."""
+        self.stop()  # a runner that died: its folder and lock go before a new one is made
         self.tmpdir, self._tmpdir_lock = runner_tmpdir(self.scratch_base)
         # One BLAS thread unless the user chose: a runner computes one point at a time, one a core, and
         # OpenBLAS's own pool costs 0.1 s of CPU at numpy's import (its threads spin), taken from the others.
