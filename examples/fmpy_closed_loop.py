@@ -21,7 +21,7 @@ out = Path(sys.argv[2] if len(sys.argv) > 2 else "fmpy_closed_loop.csv")
 fmu_dir = Path(os.environ.get("TWOLINK_FMU_DIR", Path(__file__).resolve().parents[1] / "fmus"))
 
 
-extracted = []  # the FMUs' folders, removed at the end
+extracted: list[str] = []  # the FMUs' folders, removed at the end
 
 
 def instantiated(path: Path, name: str):

@@ -103,7 +103,7 @@ class Result:
 
 
 def build_fmus(out_dir: PathLike = "fmus", compiled: bool = True, standalone: bool = False,
-               fmi_version: int = 2) -> list[Path]:
+               fmi_version: int = 2, sources: bool = True) -> list[Path]:
     """Build both FMUs, ``TwoLinkPlant.fmu`` and ``FLMPCController.fmu``, as ``twolink build`` does.
 
     Parameters
@@ -120,6 +120,9 @@ def build_fmus(out_dir: PathLike = "fmus", compiled: bool = True, standalone: bo
     fmi_version : {2, 3}, optional
         3: the standalone FMUs as FMI 3.0 co-simulation FMUs (``--fmi-version 3``; needs ``standalone=True``:
         the pythonfmu FMUs are FMI 2.0 only). Default 2.
+    sources : bool, optional
+        The standalone FMUs carry their C in ``sources/`` (source FMUs too; default); False: binaries only
+        (``--no-sources``).
 
     Returns
     -------
@@ -133,7 +136,7 @@ def build_fmus(out_dir: PathLike = "fmus", compiled: bool = True, standalone: bo
     >>> sorted(path.name for path in build_fmus(tempfile.mkdtemp()))  # doctest: +SKIP
     ['FLMPCController.fmu', 'TwoLinkPlant.fmu']
     """
-    return _build_fmus(Path(out_dir), compiled, standalone=standalone, fmi_version=fmi_version)
+    return _build_fmus(Path(out_dir), compiled, standalone=standalone, fmi_version=fmi_version, sources=sources)
 
 
 def _description(system: SystemDescription | PathLike | None, fmu_dir: PathLike, reference: str, master: str,

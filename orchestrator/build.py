@@ -1,6 +1,7 @@
 """Builds the project's FMUs with pythonfmu, with the compiled steps when a C compiler is there."""
 from __future__ import annotations
 
+import os
 import tempfile
 import warnings
 from pathlib import Path
@@ -8,7 +9,7 @@ from pathlib import Path
 from pythonfmu import FmuBuilder
 
 from orchestrator import toolchain
-from orchestrator.errors import UserError
+from orchestrator.errors import UserError, kind_of
 from orchestrator.registry import MODELS
 from orchestrator.toolchain import find_compiler
 from plant_fmu import native
@@ -26,6 +27,31 @@ class NoCompilerWarning(UserWarning):
 
 
 NativeBuildError = toolchain.CompileError  # the project's C did not compile (or the library did not load)
+
+
+def check_outputs(out_dir: Path, names) -> None:
+    """Before anything is compiled, for both flavours: `out_dir` (created if missing) must take new files, and
+    nothing at out_dir/NAME may be anything but a regular file: a link, a FIFO, a folder named X.fmu are never
+    replaced nor written into. Also checks $CC."""
+    toolchain.find_compiler()  # $CC: a command line, or a one-line error before anything is written
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise UserError(f"output folder {out_dir}: cannot create it ({error.strerror})") from None
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".twolink-probe.", dir=out_dir)  # the only test that holds for root
+        os.close(fd)
+        os.remove(probe)
+    except OSError as error:
+        raise UserError(f"output folder {out_dir}: cannot write in it ({error.strerror})") from None
+    for name in names:
+        try:
+            kind = kind_of(os.lstat(out_dir / name).st_mode)
+        except FileNotFoundError:
+            continue
+        if kind:
+            raise UserError(f"output file {out_dir / name}: is {kind}: not replacing it with an FMU (remove it, or "
+                            "build into another folder)")
 
 
 def compile_native_step(out_dir: Path, sources=None) -> Path | None:
@@ -56,10 +82,7 @@ def build_fmus(out_dir: Path, compiled: bool = True, standalone: bool = False, n
     sources: the standalone FMUs carry their C in sources/ (source FMUs too)."""
     if fmi_version != 2 and not standalone:
         raise ValueError("the pythonfmu FMUs are FMI 2.0 only: fmi_version=3 needs standalone=True")
-    try:  # both flavours: a folder that cannot be made is one line, before anything is compiled
-        out_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as error:
-        raise UserError(f"output folder {out_dir}: cannot create it ({error.strerror})") from None
+    check_outputs(out_dir, [model.fmu for model in MODELS.values()])
     if standalone:
         from orchestrator.standalone.build import build_standalone_fmus
 

@@ -25,12 +25,12 @@ class CompileError(UserError):
 
 
 def find_compiler() -> list[str] | None:
-    """The system C compiler's command: $CC (split as a shell would), else cc or gcc on PATH; None if there is none
-    (or $CC cannot be split)."""
+    """The system C compiler's command: $CC (split as a shell would), else cc or gcc on PATH; None if there is none.
+    A $CC no shell would take (an unclosed quote) is a one-line UserError."""
     try:
         command = shlex.split(os.environ.get("CC", ""))
-    except ValueError:
-        return None
+    except ValueError as error:
+        raise UserError(f"CC = {os.environ['CC']!r}: not a command line ({error})") from None
     command = command or [shutil.which("cc") or shutil.which("gcc") or ""]
     if os.name == "nt" or not shutil.which(command[0]):
         return None

@@ -6,6 +6,7 @@ Each command lives in a module of this package with an `add_parsers(subparsers)`
 from __future__ import annotations
 
 import contextlib
+import io
 import os
 import sys
 import warnings
@@ -36,6 +37,12 @@ def interrupted_message(interrupt: BaseException, written: list) -> str:
     return f"{at}{f' ({where})' if where else ''}; {files}"
 
 
+def printable(text: str) -> str:
+    """`text` with every character that is not printable escaped as Python writes it (a newline in a file name
+    as \\n, a byte of a name that is not UTF-8 as \\udcff): a message stays one line, and prints anywhere."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 @contextlib.contextmanager
 def one_line_warnings(command: list[str]):
     """A SystemWarning is one line on stderr, '<command>: warning: ...', once per message (command[0])."""
@@ -54,6 +61,8 @@ def one_line_warnings(command: list[str]):
 
 def main(argv=None) -> int:
     command = ["twolink"]  # the command's name, once parsed (a list: the warnings' hook reads it)
+    if isinstance(sys.stdout, io.TextIOWrapper):
+        sys.stdout.reconfigure(errors="backslashreplace")  # `wrote NAME` for a name that is not UTF-8
     written: list[Path] = []  # the files the command put in place (args.written), named if it is interrupted
     with interrupts.installed(), one_line_warnings(command):  # Ctrl-C, SIGTERM, SIGHUP: a flag beside the
         try:                                                   # KeyboardInterrupt, which may get lost
@@ -70,7 +79,7 @@ def main(argv=None) -> int:
                 interrupts.check()  # an interrupt that C code swallowed on the way
             return status
         except (UserError, FmuStepRefused) as error:
-            print(f"{command[0]}: error: {error}", file=sys.stderr)
+            print(f"{command[0]}: error: {printable(str(error))}", file=sys.stderr)
             return 2
         except BrokenPipeError:  # stdout closed early (`twolink ... | head`): nothing more to say to anyone
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())

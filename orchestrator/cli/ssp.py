@@ -23,22 +23,32 @@ def cmd_export_ssp(args) -> int:
 
 def cmd_run_ssp(args) -> int:
     from orchestrator.cosim.outputs import checked_output, write_results
-    from orchestrator.errors import UserError
+    from orchestrator.ssp.archive import check_archive, checked_steps
     from orchestrator.ssp.writer import experiment
 
     path, out = Path(args.file), Path(args.out)
-    if not path.is_file():
-        raise UserError(f"SSP {path}: no such file")
+    check_archive(path)
     checked_output(out)
-    step, stop_time = experiment(path)
-    step, stop_time = args.step or step, args.stop_time or stop_time
-    if step is None or stop_time is None:
-        missing = "--step" if step is None else "--stop-time"
-        raise UserError(f"SSP {path}: its DefaultExperiment gives no {missing[2:].replace('-', ' ')}: pass {missing}")
+    archive_step, archive_stop = experiment(path)
+    chosen_step = _chosen(path, args.step, "--step", archive_step, "baseStepSize")
+    chosen_stop = _chosen(path, args.stop_time, "--stop-time", archive_stop, "stopTime")
+    checked_steps(path, chosen_step, chosen_stop)
+    step, stop_time = chosen_step[1], chosen_stop[1]
     frame = _runner(args.runner)(path, stop_time, step)
     write_results(frame, out, args.written)
     print(f"wrote {out}: {len(frame)} rows ({args.runner}, step {step:g} s, stop time {stop_time:g} s)")
     return 0
+
+
+def _chosen(path: Path, given: float | None, option: str, archived: float | None, attribute: str) -> tuple[str, float]:
+    """(where it came from, value): the option's value, else the archive's; a UserError if neither gives one."""
+    from orchestrator.errors import UserError
+
+    if given:
+        return option, given
+    if archived is None:
+        raise UserError(f"SSP {path}: its DefaultExperiment gives no {option[2:].replace('-', ' ')}: pass {option}")
+    return f"the archive's {attribute}", archived
 
 
 def _runner(name: str):

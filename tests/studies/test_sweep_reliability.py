@@ -16,6 +16,7 @@ from helpers import twolink
 
 from orchestrator.errors import UserError
 from orchestrator.studies.sweep import driver
+from orchestrator.studies.sweep import spec as spec_module
 from orchestrator.studies.sweep.driver import ResultTable, read_results, remove_stale_folders, runner_count
 from orchestrator.studies.sweep.spec import load_spec, spec_from_dict
 
@@ -43,6 +44,23 @@ def test_huge_sweeps_are_counted_and_refused_before_any_point_is_made():
             max_points=100_000)
     assert time.perf_counter() - start < 1.0  # counted, not enumerated (the 10^9 grid took minutes)
     assert len(spec_from_dict(LAMBDA, max_points=2).points) == 2
+
+
+def test_a_sweep_allowed_more_points_than_the_memory_lists_is_refused_at_once():
+    start = time.perf_counter()  # was: still listing after 60 s, silent (--max-points 99999999999)
+    refused({"random": {"samples": 99_999_999_999, "seed": 1, "controller.lambda": {"uniform": [0, 1]}}},
+            "99,999,999,999 points: listing them would take about 186 TiB, more than half the memory available",
+            max_points=99_999_999_999)
+    assert time.perf_counter() - start < 5
+
+
+def test_listing_many_points_says_how_far_it_is(monkeypatch):
+    monkeypatch.setattr(spec_module, "LISTING_SAID", 20)
+    lines = []
+    spec = spec_from_dict({"grid": {"controller.lambda": [1e-4 * (1 + i) for i in range(20)]}}, say=lines.append)
+    assert len(spec.points) == 20
+    assert lines[0] == "listing the SPEC's points: 2/20 (10 %)" and lines[-1] == "listing the SPEC's points: 20/20 (100 %)"
+    assert len(lines) == 10
 
 
 @pytest.mark.parametrize("data, message", [
@@ -99,6 +117,19 @@ def test_a_second_sweep_into_the_folder_is_refused_while_the_first_runs(tmp_path
     ResultTable(tmp_path, spec).close()
 
 
+@pytest.mark.parametrize("kind", ["symlink", "fifo"])
+def test_a_lock_file_that_is_a_link_or_a_fifo_is_refused_and_nothing_made_outside(tmp_path, kind):
+    out, lock = tmp_path / "out", tmp_path / "out" / driver.LOCK
+    out.mkdir()
+    if kind == "symlink":
+        lock.symlink_to(tmp_path / "elsewhere.lock")  # was: elsewhere.lock created (and locked) outside DIR
+    else:
+        os.mkfifo(lock)
+    with pytest.raises(UserError, match=rf"{driver.LOCK}: is (a symlink|not a regular file): remove it"):
+        ResultTable(out, spec_from_dict(LAMBDA))
+    assert not (tmp_path / "elsewhere.lock").exists() and sorted(p.name for p in out.iterdir()) == [driver.LOCK]
+
+
 def test_a_torn_last_line_of_our_table_is_cut_off(tmp_path):
     spec = spec_from_dict(LAMBDA)
     table = ResultTable(tmp_path, spec)
@@ -116,7 +147,7 @@ def test_a_torn_last_line_of_our_table_is_cut_off(tmp_path):
     (lambda p: p.write_bytes(p.read_bytes() + b"\n"), "line 2: 0 fields where the header has"),
     (lambda p: p.write_bytes(p.read_bytes() + b"\xff\xfe,x\n"), "not UTF-8 text"),
     (lambda p: p.write_bytes(p.read_bytes() + b'"unclosed,1\n'), "unclosed quote"),
-    (lambda p: (p.unlink(), p.mkdir()), "is not a file"),
+    (lambda p: (p.unlink(), p.mkdir()), "not a file"),
 ])
 def test_a_damaged_results_csv_is_one_line(tmp_path, damage, message):
     spec = spec_from_dict(LAMBDA)
@@ -164,17 +195,59 @@ def test_workers_are_capped_by_cores_and_memory_in_one_line():
     assert runner_count(None, said.append) <= cores and len(said) == 1
 
 
+MAKE_LOCKED_FOLDER = ("import sys, time; from orchestrator.studies.sweep import driver; "
+                      "print(driver.locked_folder(driver.PRIVATE_PREFIX, sys.argv[1])[0], flush=True); "
+                      "time.sleep(float(sys.argv[2]))")
+
+
+def locked_folder_of_a_process(base: Path, lives: float) -> tuple[Path, subprocess.Popen]:
+    """A private sweep folder made by another process, which holds its lock for `lives` seconds."""
+    process = subprocess.Popen([sys.executable, "-c", MAKE_LOCKED_FOLDER, str(base), str(lives)],
+                               stdout=subprocess.PIPE, text=True)
+    return Path(process.stdout.readline().strip()), process
+
+
 def test_stale_fmu_copies_of_dead_sweeps_are_removed_live_ones_kept(tmp_path, monkeypatch):
     monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
-    dead = subprocess.Popen([sys.executable, "-c", "pass"])
-    dead.wait()
-    stale = tmp_path / f"{driver.PRIVATE_PREFIX}{dead.pid}-abc"
-    live = tmp_path / f"{driver.PRIVATE_PREFIX}{os.getpid()}-abc"
-    other = tmp_path / f"{driver.PRIVATE_PREFIX}nopid"
-    for folder in (stale, live, other):
-        folder.mkdir()
+    dead, process = locked_folder_of_a_process(tmp_path, 0)
+    process.wait()
+    live, process = locked_folder_of_a_process(tmp_path, 60)  # e.g. in another PID namespace: the lock is what counts
+    ours, lock = driver.locked_folder(driver.PRIVATE_PREFIX)
+    unlocked = tmp_path / f"{driver.PRIVATE_PREFIX}1-abc"  # an older version's (a PID in its name), or one being made
+    unlocked.mkdir()
+    try:
+        remove_stale_folders()
+        assert not dead.exists() and live.exists() and Path(ours).exists() and unlocked.exists()
+    finally:
+        process.kill()
+        process.wait()
+        os.close(lock)
     remove_stale_folders()
-    assert not stale.exists() and live.exists() and other.exists()
+    assert not live.exists() and not Path(ours).exists() and unlocked.exists()
+
+
+def test_a_folder_name_with_a_huge_number_breaks_no_sweep(tmp_path, monkeypatch):
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    planted = tmp_path / f"{driver.PRIVATE_PREFIX}99999999999999999999-x"  # any local user can make it
+    planted.mkdir()
+    remove_stale_folders()  # was: OverflowError (Python int too large to convert to C long), every sweep
+    assert planted.exists()
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="giving a folder to another user needs root")
+def test_the_cleanup_leaves_other_users_folders_and_links_alone(tmp_path, monkeypatch):
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    theirs, process = locked_folder_of_a_process(tmp_path, 0)
+    process.wait()  # dead, its lock free: only the owner differs
+    for path in (theirs, theirs / driver.FOLDER_LOCK):
+        os.chown(path, 65534, 65534)
+    (tmp_path / "elsewhere").mkdir()
+    target, process = locked_folder_of_a_process(tmp_path / "elsewhere", 0)
+    process.wait()
+    link = tmp_path / f"{driver.PRIVATE_PREFIX}link"
+    link.symlink_to(target)
+    remove_stale_folders()  # was: theirs removed (no owner check)
+    assert theirs.exists() and link.is_symlink() and target.exists()
 
 
 # --- progress --------------------------------------------------------------------------------------
@@ -213,6 +286,13 @@ def silent_server():
     accepted = []
     threading.Thread(target=lambda: accepted.extend(server.accept() for _ in range(8)), daemon=True).start()
     return server
+
+
+def test_a_connect_timeout_beyond_an_hour_is_one_line(fmu_dir, tmp_path):
+    result = twolink("sweep", str(SMALL), "--out", str(tmp_path / "out"), "--fmu-dir", str(fmu_dir),
+                     "--scheduler", "tcp://127.0.0.1:1", "--connect-timeout", "1e308", timeout=60)
+    assert_one_line(result, "--connect-timeout 1e+308: must be > 0 and at most 3600 s")  # was: OverflowError
+    assert not (tmp_path / "out").exists()
 
 
 def test_a_silent_or_refused_scheduler_is_one_line_within_the_connect_timeout(fmu_dir, tmp_path):
@@ -275,7 +355,12 @@ def test_a_runner_has_one_blas_thread_unless_the_user_chose(fmu_dir, monkeypatch
     runner = driver.Runner(fmu_dir)
     runner.launch()
     try:
-        environ = Path(f"/proc/{runner.process.pid}/environ").read_bytes().split(b"\0")
+        environ = [b""]
+        for _ in range(500):  # the kernel shows a process's environment a moment after its exec
+            environ = Path(f"/proc/{runner.process.pid}/environ").read_bytes().split(b"\0")
+            if environ != [b""]:
+                break
+            time.sleep(0.01)
         assert f"OPENBLAS_NUM_THREADS={expected}".encode() in environ
     finally:
         runner.stop()
