@@ -361,8 +361,8 @@ def compare(fmu_dir: PathLike = "fmus", out_dir: PathLike = "results", *, stop_t
     """
     from orchestrator.studies.compare import foreign_files, write_comparison
 
-    warn_about(closed_loop_system(Path(fmu_dir), master=master, controller=dict(controller or {})), strict)
-    output = write_comparison(Path(fmu_dir), Path(out_dir), stop_time, master, dict(controller or {}) or None)
+    output = write_comparison(Path(fmu_dir), Path(out_dir), stop_time, master, dict(controller or {}) or None,
+                              strict=strict)
     return Comparison(output.written, output.removed, output.refused, foreign_files(output))
 
 

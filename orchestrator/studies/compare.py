@@ -13,6 +13,7 @@ from orchestrator.cosim import interrupts
 from orchestrator.cosim.outputs import OutputSet
 from orchestrator.errors import Interrupted
 from orchestrator.registry import torque_limits
+from orchestrator.studies.checks import warn_about
 from orchestrator.studies.metrics import summary
 from orchestrator.studies.scenario import closed_loop_system, run_closed_loop
 
@@ -180,8 +181,9 @@ OUTPUT_PATTERNS = ("metrics*.csv", "fig*.png")
 
 
 def write_comparison(fmu_dir: Path, out_dir: Path, stop_time: float = 10.0, master: str = "gauss-seidel",
-                     controller: dict | None = None) -> OutputSet:
-    """Runs every case with both prediction tails; the default tail gives metrics.csv and the figures.
+                     controller: dict | None = None, strict: bool = False) -> OutputSet:
+    """Runs every case with both prediction tails; the default tail gives metrics.csv and the figures. The loop's
+    checks (studies/checks.py) warn once, after the output folder's, before the first run (strict: refuse).
 
     The whole set goes into `out_dir` only once every run and figure succeeded (cosim.outputs.OutputSet):
     then the files a previous comparison wrote there and this one did not are removed.
@@ -192,6 +194,7 @@ def write_comparison(fmu_dir: Path, out_dir: Path, stop_time: float = 10.0, mast
     default_tail = ControllerSettings().tail
     tau_min, tau_max = torque_limits(controller or {})
     with OutputSet(out_dir, owned=OUTPUT_PATTERNS) as output:
+        warn_about(closed_loop_system(fmu_dir, master=master, controller=controller), strict)
         for tail in sorted(TAILS, key=lambda t: t != default_tail):
             suffix = "" if tail == default_tail else f"_tail-{tail}"
             runs = run_cases(fmu_dir, tail, stop_time, master, controller)

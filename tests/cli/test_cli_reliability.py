@@ -393,9 +393,9 @@ def test_a_file_the_tool_reads_is_refused_as_what_it_is(fmu_dir, tmp_path, comma
     else:
         with open(path, "wb") as file:
             file.truncate(17 << 20)  # sparse: no disk taken
-    args = (["simulate", "--system", str(path)] if command == "simulate"
-            else ["sweep", str(path), "--out", str(tmp_path / "out")])
-    result = run(*args, "--fmu-dir", str(fmu_dir), timeout=60)
+    args = (["simulate", "--system", str(path)] if command == "simulate"  # (a system file names its FMUs)
+            else ["sweep", str(path), "--out", str(tmp_path / "out"), "--fmu-dir", str(fmu_dir)])
+    result = run(*args, timeout=60)
     assert_one_line_error(result, message)
     assert not (tmp_path / "out").exists()
 

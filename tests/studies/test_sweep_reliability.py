@@ -335,7 +335,7 @@ def test_plot_sweep_on_bad_columns_or_a_foreign_table_is_one_line(tmp_path):
         table.add(point, {"status": "ok", "iae_q1": 1.0, "iae_q2": 1.0})
     table.close()
     common = ("plot-sweep", str(tmp_path), "--x", "controller.lambda", "--y", "master")
-    assert_one_line(twolink(*common, "--metric", "status"), "--metric 'status': not a number column")
+    assert_one_line(twolink(*common, "--metric", "status"), "--metric 'status': not a metric of the results")
     assert_one_line(twolink(*common, "--metric", "iae", "--where", "controller.lambda=abc"),
                     "--where controller.lambda=abc: controller.lambda is a number")
     foreign = tmp_path / "foreign"
