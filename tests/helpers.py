@@ -47,6 +47,29 @@ def twolink(*args, cwd=None, timeout=600, env=None):
                           text=True, cwd=cwd, timeout=timeout, env=env)
 
 
+def rewritten_fmus(fmu_dir: Path, out: Path, entry) -> Path:
+    """Copies of fmu_dir's FMUs in out, each archive entry's bytes as entry(fmu name, entry name, bytes) says
+    (None: left out)."""
+    out.mkdir()
+    for fmu in sorted(fmu_dir.glob("*.fmu")):
+        with zipfile.ZipFile(fmu) as original, zipfile.ZipFile(out / fmu.name, "w") as copy:
+            for item in original.infolist():
+                data = entry(fmu.name, item.filename, original.read(item))
+                if data is not None:
+                    copy.writestr(item, data)
+    return out
+
+
+def simulated_csv(fmu_dir: Path, out: Path, stop_time: float):
+    """`twolink simulate` of the FMUs in fmu_dir, without timing columns: its result file as a DataFrame."""
+    import pandas as pd
+
+    run = twolink("simulate", "--fmu-dir", str(fmu_dir), "--stop-time", str(stop_time), "--no-timing",
+                  "--out", str(out))
+    assert run.returncode == 0, run.stderr
+    return pd.read_csv(out)
+
+
 class HostedFmu:
     """An FMU extracted to a folder, driven by the C host by variable name."""
 

@@ -56,3 +56,14 @@ def test_the_aarch64_binaries_under_qemu_equal_x86_64s(standalone_dir, standalon
     assert rows.shape == expected.shape == (301, len(outputs) + 1)
     assert not np.array_equal(expected[1, 1:], expected[-1, 1:])
     np.testing.assert_allclose(rows, expected, rtol=0, atol=1e-9)
+
+
+def test_without_the_cross_compiler_the_build_says_so_in_one_line(tmp_path, monkeypatch):
+    from orchestrator.standalone.build import MODELS, build_model
+
+    monkeypatch.setattr(toolchain, "cross_compiler", lambda name: None)
+    notes: list[str] = []
+    fmu = build_model(MODELS[0], tmp_path, notes, windows=False, fmi_version=3, sources=False)
+    assert notes == ["aarch64-linux not built: aarch64-linux-gnu-gcc not found (Debian: apt-get install "
+                     "gcc-aarch64-linux-gnu)"]
+    assert fmu.is_file()

@@ -6,16 +6,13 @@ from __future__ import annotations
 import os
 import shutil
 import subprocess
-import zipfile
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
-import pytest
 
-from helpers import missing_tool, twolink
+from helpers import missing_tool, rewritten_fmus, simulated_csv
 from orchestrator import toolchain
-from orchestrator.registry import CONTROLLER, PLANT
+from orchestrator.registry import PLANT
 from orchestrator.standalone import build
 
 PLATFORM_FOLDERS = {2: "linux64", 3: "x86_64-linux"}
@@ -73,20 +70,11 @@ def cmake_build(tmp_path: Path) -> Path:
 
 def with_binaries(fmu_dir: Path, binaries: Path, version: int, out: Path) -> Path:
     """Copies of the standalone FMUs whose binary for this machine is CMake's."""
-    out.mkdir()
-    for name in (PLANT.fmu, CONTROLLER.fmu):
-        with zipfile.ZipFile(fmu_dir / name) as original, zipfile.ZipFile(out / name, "w") as copy:
-            own = f"binaries/{PLATFORM_FOLDERS[version]}/{name[:-4]}.so"
-            for item in original.infolist():
-                copy.writestr(item, original.read(item) if item.filename != own else
-                              (binaries / f"fmi{version}" / f"{name[:-4]}.so").read_bytes())
-    return out
+    def entry(fmu: str, name: str, data: bytes) -> bytes:
+        own = f"binaries/{PLATFORM_FOLDERS[version]}/{fmu[:-4]}.so"
+        return (binaries / f"fmi{version}" / f"{fmu[:-4]}.so").read_bytes() if name == own else data
 
-
-def simulated(fmu_dir: Path, out: Path) -> pd.DataFrame:
-    run = twolink("simulate", "--fmu-dir", str(fmu_dir), "--stop-time", "2", "--no-timing", "--out", str(out))
-    assert run.returncode == 0, run.stderr
-    return pd.read_csv(out)
+    return rewritten_fmus(fmu_dir, out, entry)
 
 
 def test_cmake_builds_without_python_and_its_binaries_give_twolink_simulates_numbers(
@@ -94,9 +82,9 @@ def test_cmake_builds_without_python_and_its_binaries_give_twolink_simulates_num
     binaries = cmake_build(tmp_path)
     assert (binaries / f"twolink_native{'.dll' if os.name == 'nt' else '.so'}").is_file()
     for version, fmu_dir in ((2, standalone_dir), (3, standalone3_dir)):
-        reference = simulated(fmu_dir, tmp_path / f"reference{version}.csv")
-        cmake = simulated(with_binaries(fmu_dir, binaries, version, tmp_path / f"cmake{version}"),
-                          tmp_path / f"cmake{version}.csv")
+        reference = simulated_csv(fmu_dir, tmp_path / f"reference{version}.csv", 2.0)
+        cmake = simulated_csv(with_binaries(fmu_dir, binaries, version, tmp_path / f"cmake{version}"),
+                              tmp_path / f"cmake{version}.csv", 2.0)
         assert list(cmake.columns) == list(reference.columns)
         assert len(reference) > 100
         np.testing.assert_array_equal(cmake.to_numpy(), reference.to_numpy())  # the same flags: the same bits

@@ -8,14 +8,12 @@ import shutil
 import subprocess
 import sys
 import zipfile
-from pathlib import Path
 
 import numpy as np
-import pandas as pd
 import pytest
 from fmpy import read_model_description
 
-from helpers import missing_tool, twolink
+from helpers import missing_tool, rewritten_fmus, simulated_csv, twolink
 from orchestrator.registry import CONTROLLER, PLANT
 from orchestrator.standalone.build import MODELS, build_model
 
@@ -49,22 +47,6 @@ def test_no_sources_leaves_them_out(tmp_path):
     assert read_model_description(str(fmu)).buildConfigurations == []
 
 
-def without_binaries(fmu_dir: Path, out: Path) -> Path:
-    out.mkdir()
-    for name in NAMES:
-        with zipfile.ZipFile(fmu_dir / name) as original, zipfile.ZipFile(out / name, "w") as copy:
-            for item in original.infolist():
-                if not item.filename.startswith("binaries/"):
-                    copy.writestr(item, original.read(item))
-    return out
-
-
-def simulated(fmu_dir: Path, out: Path) -> pd.DataFrame:
-    run = twolink("simulate", "--fmu-dir", str(fmu_dir), "--stop-time", "5", "--no-timing", "--out", str(out))
-    assert run.returncode == 0, run.stderr
-    return pd.read_csv(out)
-
-
 @pytest.mark.parametrize("version", [2, 3])
 def test_fmpy_compile_builds_them_and_the_loop_equals_the_prebuilt_one(standalone_dir, standalone3_dir, tmp_path,
                                                                        version):
@@ -73,14 +55,23 @@ def test_fmpy_compile_builds_them_and_the_loop_equals_the_prebuilt_one(standalon
     if shutil.which("cmake") is None:
         missing_tool("cmake is not installed (Debian: apt-get install cmake): fmpy compile needs it")
     prebuilt = fmu_dirs(standalone_dir, standalone3_dir)[version]
-    sources = without_binaries(prebuilt, tmp_path / "sources")
+    sources = rewritten_fmus(prebuilt, tmp_path / "sources",
+                             lambda fmu, name, data: None if name.startswith("binaries/") else data)
     for name in NAMES:
         result = subprocess.run([sys.executable, "-c", "from fmpy.cli import main; main()", "compile",
                                  str(sources / name)], capture_output=True, text=True)
         assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-2000:]
-    compiled, reference = simulated(sources, tmp_path / "compiled.csv"), simulated(prebuilt, tmp_path / "prebuilt.csv")
+    compiled = simulated_csv(sources, tmp_path / "compiled.csv", 5.0)
+    reference = simulated_csv(prebuilt, tmp_path / "prebuilt.csv", 5.0)
     assert len(compiled) == len(reference) == 501
     angles = [c for c in reference.columns if c.startswith("plant.q[")]
     torques = [c for c in reference.columns if c.startswith("controller.tau")]
     assert np.max(np.abs(compiled[angles].to_numpy() - reference[angles].to_numpy())) <= 1e-9
     assert np.max(np.abs(compiled[torques].to_numpy() - reference[torques].to_numpy())) <= 1e-6
+
+
+def test_no_sources_without_standalone_is_one_line(tmp_path):
+    run = twolink("build", "--no-sources", "--out", str(tmp_path / "fmus"))
+    assert run.returncode == 2 and "Traceback" not in run.stderr
+    assert run.stderr.strip() == ("twolink build: error: twolink build --no-sources: only the standalone FMUs carry "
+                                  "sources (add --standalone)")
