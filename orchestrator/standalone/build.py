@@ -6,10 +6,13 @@ one, except for the documented differences (`RESTRICTED`: what the C step does n
 same variables this module generates each FMU's C header `generated.h`: the value references, the
 start values, the parameters' declared rules (the checks of declarations.Declared.checked, in the
 order Python's construction runs them, and the hand-written cross-field rules of checks.c, named in
-CROSS_RULES), and the Runge-Kutta tableaus. The binaries: fmi2_glue.c + the model layer, compiled for
-linux64 with the system compiler and for win64 with mingw-w64 when it is installed. FMI 3.0 (fmi_version=3):
-the FMI 2.0 description translated element by element (fmi3_description: the same names, value references,
-types, units, ranges, starts), fmi3_glue.c (over fmi2_glue.c) instead of fmi2_glue.c, the FMI 3.0 platforms.
+CROSS_RULES), the Runge-Kutta tableaus, and the GUIDs; the headers are committed in native/generated/ for
+native/'s CMake build (REGENERATE rewrites them). The binaries: native/sources' glue list (fmi2_glue.c and
+instance.c) + the model layer's, compiled for linux64 with the system compiler and for win64 with mingw-w64
+when it is installed (orchestrator/toolchain.py); the sources in sources/ (a source FMU too). FMI 3.0
+(fmi_version=3): the FMI 2.0 description translated element by element (fmi3_description: the same names, value
+references, types, units, ranges, starts), fmi3_glue.c instead of fmi2_glue.c, the FMI 3.0 platforms (aarch64-linux
+with aarch64-linux-gnu-gcc) and sources/buildDescription.xml.
 """
 from __future__ import annotations
 
