@@ -23,7 +23,8 @@ from orchestrator.ssp.writer import output_connectors
 
 
 def run_ssp_fmpy(path: Path, stop_time: float, step: float) -> pd.DataFrame:
-    """The archive run in FMPy's SSP runner: "time" and every output connector at t = step, 2 step, .., stop_time.
+    """The archive run in FMPy's SSP runner: "time" and every output connector at t = 0, step, .., stop_time (the
+    result files' convention, orchestrator.cosim.outputs: the row at t = 0 holds the outputs after initialization).
 
     FMPy 0.3.32 starts every connector at 0.0, so in the first step a connected input
     sees 0.0 where libcosim and our master pass the output's value at t = 0.
@@ -35,20 +36,22 @@ def run_ssp_fmpy(path: Path, stop_time: float, step: float) -> pd.DataFrame:
     outputs = output_connectors(path)
     components = find_components(_fmpy_ssd(path).system)
     parameters = _fmpy_parameter_set(components)
-    with _fmpy_patched(simulation, path), interrupts.deferred():
+    initial: dict[str, float] = {}
+    with _fmpy_patched(simulation, path, initial), interrupts.deferred():
         # it steps while t < stop_time with t summed up: half a step short gives exactly `steps` steps
         result = simulation.simulate_ssp(str(path), stop_time=(steps - 0.5) * step, step_size=step,
                                          parameter_set=parameters)
-    # its rows are stamped with the time a step started, not the time of the values
-    frame = pd.DataFrame({column: result[column] for column, *_ in outputs})
-    frame.insert(0, "time", step * np.arange(1, steps + 1))
+    # its rows are stamped with the time a step started, not the time of the values; it records no row at t = 0
+    frame = pd.DataFrame({column: np.concatenate([[initial[column]], result[column]]) for column, *_ in outputs})
+    frame.insert(0, "time", step * np.arange(0, steps + 1))
     return frame
 
 
 @contextmanager
-def _fmpy_patched(simulation, path: Path):
-    """FMPy 0.3.32's SSP runner made safe to run: it raises on String variables (here it sets String
-    parameters); it unpacks the archive and each FMU into folders of the temporary folder that it never
+def _fmpy_patched(simulation, path: Path, initial: dict):
+    """FMPy 0.3.32's SSP runner made safe to run, and `initial` filled with each output connector's value after
+    initialization ("component.connector"; FMPy's rows start after the first step): it raises on String
+    variables (here it sets String parameters); it unpacks the archive and each FMU into folders of the temporary folder that it never
     removes when a call fails (here: all under one folder, removed on every way out); it raises a bare
     Exception when an FMU does not instantiate (here: a one-line error naming the component); it
     steps on through an interrupt (here: taken between two steps, as our master does, so that a SIGTERM
@@ -90,6 +93,9 @@ def _fmpy_patched(simulation, path: Path):
             original[1](component, *args, **kwargs)
         except Exception as error:  # FMPy raises a bare Exception when fmi2Instantiate returns NULL
             raise failed(f"component {component.name!r} ({component.source})", error) from None
+        for connector in component.connectors:
+            if connector.kind == "output":
+                initial[f"{component.name}.{connector.name}"] = simulation.get_value(component, connector.name)
 
     def do_step(component, time, step_size):
         interrupts.check(time)

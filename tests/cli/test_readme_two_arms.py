@@ -41,7 +41,8 @@ def test_readme_two_arm_snippet_runs_with_every_command_the_readme_gives(fmu_dir
     assert ran == ["simulate", "export-ssp", "run-ssp"]
     simulated, from_ssp = pd.read_csv(tmp_path / "two.csv"), pd.read_csv(tmp_path / "two-ssp.csv")
     q = [c for c in from_ssp.columns if ".q[" in c]
-    assert len(q) == 4 and np.allclose(from_ssp[q], simulated[q].iloc[1:], rtol=0, atol=1e-9)  # both jacobi
+    assert len(from_ssp) == len(simulated) and from_ssp["time"].equals(simulated["time"])  # one convention
+    assert len(q) == 4 and np.allclose(from_ssp[q], simulated[q], rtol=0, atol=1e-9)  # both jacobi
 
 
 def test_two_controllers_of_one_fmu_keep_their_own_references_in_a_runner_without_bindings(fmu_dir, tmp_path):

@@ -229,7 +229,7 @@ def test_an_ssp_of_them_runs_like_the_jacobi_master(standalone_dir, tmp_path, ru
     description = closed_loop_system(standalone_dir, reference="sine", master="jacobi")  # what export-ssp writes
     frame = runner(write_ssp(description, tmp_path / "loop.ssp"), 1.0, STEP)
     with System(description) as system:
-        reference = system.run(1.0).iloc[1:].reset_index(drop=True)  # the SSP runners' frames start at t = step
+        reference = system.run(1.0)  # rows at t = 0, step, ..: the result files' convention, the runners' too
     assert np.array_equal(frame["time"], reference["time"])
     q = [c for c in reference.columns if ".q[" in c]
     assert float((frame[q] - reference[q]).abs().to_numpy().max()) <= 1e-9

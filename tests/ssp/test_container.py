@@ -44,7 +44,7 @@ def test_container_of_the_exported_loop_runs_the_scenario_in_a_c_host(fmu_dir, h
     assert len(rows) == STEPS + 1
     ours = run_ssp_fmpy(ssp, STEPS * STEP, STEP)
     for column in columns[:2]:
-        hosted_q = np.array([row[names[column]] for row in rows[1:]])
+        hosted_q = np.array([row[names[column]] for row in rows])  # both from t = 0
         assert np.allclose(hosted_q, ours[f"plant.{column}"], rtol=0, atol=1e-9), column
     assert max(abs(row[names["tau[1]"]]) for row in rows) == 200.0  # driven hard: the sine's parameters are in force
 

@@ -52,8 +52,9 @@ def master_run(description, stop_time=STOP):
 
 
 def max_dq(frame, reference) -> float:
-    """Largest |q difference| over the run; the SSP runners' frames start at t = step."""
-    reference = reference.iloc[1:].reset_index(drop=True)
+    """Largest |q difference| over the run: the runners' frames start at t = 0 as the master's (the result files'
+    convention), FMPy's plain simulate_ssp's at t = step (it records no row at t = 0)."""
+    reference = reference.iloc[len(reference) - len(frame):].reset_index(drop=True)
     assert list(frame.columns) == list(reference.columns)
     assert np.array_equal(frame["time"], reference["time"])
     q = [c for c in reference.columns if ".q[" in c]
@@ -127,8 +128,8 @@ def test_plain_fmpy_simulate_ssp_runs_the_parameters(fmu_dir, tmp_path, system):
     path = write_ssp(description, tmp_path / "s.ssp")
     frame, ours = plain_fmpy(path), run_ssp_fmpy(path, 1.0, STEP)
     q = [c for c in ours.columns if ".q[" in c]
-    assert len(frame) == len(ours) == 100
-    assert np.allclose(frame[q], ours[q], rtol=0, atol=1e-12)  # the same FMPy loop: round-off at most
+    assert len(frame) + 1 == len(ours) == 101 and ours["time"].iloc[0] == 0.0  # ours from t = 0, FMPy's from h
+    assert np.allclose(frame[q], ours[q].iloc[1:].reset_index(drop=True), rtol=0, atol=1e-12)  # the same FMPy loop
 
 
 def test_plain_fmpy_simulate_ssp_runs_the_closed_loop(fmu_dir, tmp_path):
@@ -195,15 +196,16 @@ def test_ssd_types_connectors_and_parameters_and_gives_the_step(fmu_dir, tmp_pat
 @pytest.mark.parametrize("system", [single, coupled])
 def test_runners_give_the_q_of_the_jacobi_master(fmu_dir, tmp_path, system, runner):
     description = system(fmu_dir)
-    frame = runner(write_ssp(description, tmp_path / "s.ssp"), STOP, STEP)
-    assert len(frame) == round(STOP / STEP)
-    assert max_dq(frame, master_run(description)) <= 1e-9
+    frame, master = runner(write_ssp(description, tmp_path / "s.ssp"), STOP, STEP), master_run(description)
+    assert len(frame) == round(STOP / STEP) + 1 == len(master)  # t = 0 .. STOP, as the master's rows
+    assert np.array_equal(frame["time"], master["time"])
+    assert max_dq(frame, master) <= 1e-9
 
 
 @pytest.mark.parametrize("runner", [run_ssp_fmpy, run_ssp_libcosim])
 def test_runners_apply_a_boolean_parameter(fmu_dir, tmp_path, runner):
     frame = runner(write_ssp(single(fmu_dir), tmp_path / "s.ssp"), 0.1, STEP)
-    assert (frame["plant.tau_applied[1]"] == 300.0).all()  # saturate=False, not FMPy's "false" != 0.0
+    assert (frame["plant.tau_applied[1]"].iloc[1:] == 300.0).all()  # saturate=False, not FMPy's "false" != 0.0
 
 
 def test_libcosim_passes_outputs_of_t0_in_the_first_step(fmu_dir, tmp_path):
@@ -218,8 +220,8 @@ def test_fmpy_passes_zero_in_the_first_step(fmu_dir, tmp_path):
     frame = run_ssp_fmpy(write_ssp(description, tmp_path / "s.ssp"), 0.05, STEP)
     reference = master_run(description, 0.05)
     assert reference.loc[1, "a.tau_applied[2]"] == 0.5
-    assert frame.loc[0, "a.tau_applied[2]"] == 0.0
-    assert frame.loc[1, "a.tau_applied[2]"] == reference.loc[2, "a.tau_applied[2]"]
+    assert frame.loc[1, "a.tau_applied[2]"] == 0.0  # the row of t = step: what the first step applied
+    assert frame.loc[2, "a.tau_applied[2]"] == reference.loc[2, "a.tau_applied[2]"]
 
 
 def test_libcosim_takes_the_step_from_the_osp_annotation(fmu_dir, tmp_path):
@@ -344,3 +346,19 @@ def test_an_archive_into_a_fifo_opens_it_write_only(fmu_dir, tmp_path, monkeypat
     reader.join(timeout=60)
     assert not [mode for file, mode in modes if file == str(fifo) and "+" in mode], modes
     assert SSD_NAME in zipfile.ZipFile(io.BytesIO(received[0])).namelist()
+
+
+@pytest.mark.parametrize("runner", ["fmpy", "libcosim"])
+def test_run_ssp_writes_the_rows_simulate_writes(fmu_dir, tmp_path, runner):
+    """One result-file convention (issue 31): `run-ssp` and `simulate` both write t = 0, 0.01, .., the stop time."""
+    ssp, ours, master = tmp_path / "loop.ssp", tmp_path / "ssp.csv", tmp_path / "master.csv"
+    common = ["--fmu-dir", str(fmu_dir), "--stop-time", "0.1"]
+    for command in (["export-ssp", *common, "--out", str(ssp)],
+                    ["simulate", *common, "--master", "jacobi", "--no-timing", "--out", str(master)],
+                    ["run-ssp", str(ssp), "--runner", runner, "--out", str(ours)]):
+        result = twolink(*command)
+        assert result.returncode == 0, result.stderr
+    from_ssp, simulated = pd.read_csv(ours), pd.read_csv(master)
+    assert np.array_equal(from_ssp["time"], simulated["time"]) and len(from_ssp) == 11
+    q = [c for c in from_ssp.columns if ".q[" in c]
+    assert np.allclose(from_ssp[q], simulated[q], rtol=0, atol=1e-9)
