@@ -92,7 +92,7 @@ MAX_SAMPLES = 2 ** 53  # beyond, k and k Ts are no longer exact in a float
 def sample_instant(t: float, h: float, Ts: float, next_sample: int) -> int | None:
     """The sample k that the communication step [t, t + h] starts (h divides Ts), or None: the outputs are held.
 
-    A host's time is its own sum of steps: t += h gives 3.8199999999999683 for 382 steps of 0.01 s, not 3.82.
+    A host's time is its own sum of steps: t += h gives 3.8199999999999625 for 382 steps of 0.01 s, not 3.82.
     So the time only names a sample instant: t stands for k Ts, k = round(t / Ts), when
     |t - k Ts| <= SAMPLE_TOLERANCE h, and everything the sample computes from time uses k Ts and (k + j) Ts,
     never t. The tolerance is a fraction of the step, not of eps |t|: t += h drifts from k h by about n^2 eps h
@@ -122,7 +122,7 @@ def sample_instant(t: float, h: float, Ts: float, next_sample: int) -> int | Non
     >>> for _ in range(382):
     ...     t += 0.01
     >>> t, sample_instant(t, 0.01, 0.01, 0)
-    (3.8199999999999683, 382)
+    (3.8199999999999625, 382)
     >>> sample_instant(0.005, 0.005, 0.01, 1) is None   # between samples: hold
     True
     """

@@ -10,7 +10,8 @@ import time
 from pythonfmu import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
-from controller_fmu.core import MAX_SAMPLES, ControllerSettings, FlMpcController, Status, sample_instant, step_divides
+from controller_fmu.core import (MAX_SAMPLES, ControllerSettings, FlMpcController, Status, sample_instant,
+                                 step_divides)
 from controller_fmu.reference import ReferenceGenerator, ReferenceSettings
 from plant_fmu import native
 from twolink_shared.data import any_real, fields, integer, real, text
@@ -36,10 +37,11 @@ class FLMPCController(DeclaredSlave):
         "|t - k Ts| <= 0.01 h (a host's t += h round-off is well within): the sample reads q, qd (and r), "
         "evaluates the reference at k Ts, (k + 1) Ts, ..., never at t, and its outputs are the torque for "
         "[k Ts, (k + 1) Ts], held between samples. A step that strides over a sample instant (no step starts "
-        "within 0.01 h of it) is refused: fmi2Discard, the time logged. With a master that steps the controller, passes tau on and then steps the plant "
-        "(Gauss-Seidel) there is no delay; with a master that steps all FMUs and then exchanges (Jacobi) the "
-        "plant applies the torque one step late: set delay_compensation. Reference preview: reference = input "
-        "holds r[1], r[2] over the horizon; step/square/sine use the built-in generator with exact preview.")
+        "within 0.01 h of it) is refused: fmi2Discard, the time logged. With a master that steps the "
+        "controller, passes tau on and then steps the plant (Gauss-Seidel) there is no delay; with a master "
+        "that steps all FMUs and then exchanges (Jacobi) the plant applies the torque one step late: set "
+        "delay_compensation. Reference preview: reference = input holds r[1], r[2] over the horizon; "
+        "step/square/sine use the built-in generator with exact preview.")
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=10.0, step_size=0.01)
 
     def __init__(self, **kwargs):

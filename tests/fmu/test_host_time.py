@@ -1,6 +1,6 @@
 """The closed loop in hosts that count time their own way: the project's C hosts (tests/fmu/c_host) run both FMUs
 (controller, then plant: the master's Gauss-Seidel order; and Jacobi) with the time as t = k h, as t += h (after 382
-steps of 0.01 s: 3.8199999999999683) and as k h moved by up to 3 ulps, and must give the master's numbers
+steps of 0.01 s: 3.8199999999999625) and as k h moved by up to 3 ulps, and must give the master's numbers
 (`twolink simulate`: orchestrator.cosim.master.System) for the standalone FMI 2.0 and 3.0 FMUs and the pythonfmu
 FMUs. The controller samples at k Ts whatever the host's float (core.sample_instant); before, t += h put the
 square's preview 18 Ts ahead on the other side of its edge at 4 s: 0.076 rad, 153 N.m off.
@@ -23,6 +23,7 @@ import fmpy
 import numpy as np
 import pytest
 from fmpy import read_model_description
+from helpers import missing_tool
 
 from orchestrator.cosim.master import System
 from orchestrator.host_env import host_environment
@@ -90,11 +91,11 @@ def loop_command(host: Path, controller: Extracted, plant: Extracted, system, ti
             *(controller.assignment(name, value) for name, value in parameters.items())]
 
 
-def host_rows(command: list[str], env: dict | None, steps: int) -> np.ndarray:
+def host_rows(command: list[str], env: dict | None, steps: int, pythonfmu: bool) -> np.ndarray:
     result = subprocess.run(command, env=env, capture_output=True, text=True, timeout=300)
     rows = list(csv.reader(io.StringIO(result.stdout)))
     assert len(rows) == steps + 2, f"exit {result.returncode}, {len(rows)} lines: {result.stderr[-2000:]}"
-    assert result.returncode in ((0,) if env == {} else EXIT_AFTER_THE_RESULTS), result.stderr[-2000:]
+    assert result.returncode in (EXIT_AFTER_THE_RESULTS if pythonfmu else (0,)), result.stderr[-2000:]
     return np.array(rows[1:], dtype=float)
 
 
@@ -117,16 +118,18 @@ def assert_same_loop(host: np.ndarray, master: np.ndarray):
         f"t = {master[worst, 0]:.2f} s")
 
 
-def run_case(fmu_dir: Path, host: Path, tmp_path: Path, reference: str, master: str, env: dict | None,
-             step: float = STEP):
+def run_case(fmu_dir: Path, host: list[str], tmp_path: Path, reference: str, master: str, env: dict,
+             step: float = STEP, pythonfmu: bool = False, time_modes=("sum", "product", "jitter")):
+    """The host (its command's start: the binary, or wine and the binary) over the loop of `fmu_dir`'s FMUs, with
+    each way of counting time, against the master."""
     system = closed_loop_system(fmu_dir, reference=reference, master=master, step=step)
     controller = Extracted(fmu_dir / CONTROLLER.fmu, tmp_path / "controller")
     plant = Extracted(fmu_dir / PLANT.fmu, tmp_path / "plant")
     expected = master_rows(system)
     assert np.abs(expected[:, 1]).max() == 200.0  # driven into the limits, not at rest
-    for time_mode in ("sum", "product", "jitter"):
-        command = loop_command(host, controller, plant, system, time_mode)
-        assert_same_loop(host_rows(command, env, round(STOP / step)), expected)
+    for time_mode in time_modes:
+        command = host[:-1] + loop_command(Path(host[-1]), controller, plant, system, time_mode)
+        assert_same_loop(host_rows(command, env, round(STOP / step), pythonfmu), expected)
 
 
 CASES = [(reference, master) for reference in ("square", "sine", "step") for master in ("gauss-seidel", "jacobi")]
@@ -137,14 +140,14 @@ CASES = [(reference, master) for reference in ("square", "sine", "step") for mas
 def test_a_standalone_loop_in_a_host_counting_its_own_time_equals_the_master(
         standalone_dir, standalone3_dir, hosts, tmp_path, version, reference, master):
     fmu_dir = standalone_dir if version == 2 else standalone3_dir
-    run_case(fmu_dir, hosts[version], tmp_path, reference, master, env={})
+    run_case(fmu_dir, [str(hosts[version])], tmp_path, reference, master, env={})
 
 
 @pytest.mark.parametrize("reference, master", [case for case in CASES if case[1] == "gauss-seidel"]
                          + [("square", "jacobi")])
 def test_the_pythonfmu_loop_in_a_host_counting_its_own_time_equals_the_master(fmu_dir, hosts, tmp_path,
                                                                               reference, master):
-    run_case(fmu_dir, hosts[2], tmp_path, reference, master, env=host_environment())
+    run_case(fmu_dir, [str(hosts[2])], tmp_path, reference, master, env=host_environment(), pythonfmu=True)
 
 
 @pytest.mark.parametrize("version", [2, 3])
@@ -153,4 +156,20 @@ def test_a_step_of_half_the_sampling_time_holds_between_samples_whatever_the_tim
     """h = Ts / 2: every other communication point is a sample instant, the others hold the torque; t += h
     drifts off both kinds of point."""
     fmu_dir = standalone_dir if version == 2 else standalone3_dir
-    run_case(fmu_dir, hosts[version], tmp_path, "square", "gauss-seidel", env={}, step=STEP / 2)
+    run_case(fmu_dir, [str(hosts[version])], tmp_path, "square", "gauss-seidel", env={}, step=STEP / 2)
+
+
+@pytest.mark.optional_tools
+def test_the_win64_loop_under_wine_counting_its_own_time_equals_the_master(standalone_dir, tmp_path):
+    """The win64 binaries (mingw-w64) in the FMI 2.0 host cross-compiled alike, under wine: another C library's
+    sin and cos, the same numbers to round-off (measured: 1.3e-15 rad, 2.1e-12 N.m on the square)."""
+    mingw, wine = shutil.which("x86_64-w64-mingw32-gcc"), shutil.which("wine64") or shutil.which("wine")
+    if mingw is None or wine is None:
+        missing_tool("mingw-w64 or wine is not installed (Debian: gcc-mingw-w64-x86-64, wine64)")
+    host = tmp_path / "fmi2_host.exe"
+    headers = Path(fmpy.__file__).parent / "c-code"
+    build = subprocess.run([mingw, "-std=c99", "-Wall", "-Wextra", "-Werror", f"-I{headers}", "-o", str(host),
+                            str(C_HOST / "fmi2_host.c")], capture_output=True, text=True)
+    assert build.returncode == 0, build.stderr
+    env = {"WINEDEBUG": "-all", "HOME": str(Path.home()), "PATH": "/usr/bin:/bin"}
+    run_case(standalone_dir, [wine, str(host)], tmp_path, "square", "gauss-seidel", env=env, time_modes=("sum",))

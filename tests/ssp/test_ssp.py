@@ -140,7 +140,7 @@ def test_plain_fmpy_simulate_ssp_runs_the_closed_loop(fmu_dir, tmp_path):
     assert frame["controller.tau[1]"].abs().max() == 200.0 and frame["plant.q[1]"].abs().max() > 0.1  # it moves
 def test_plain_fmpy_simulate_ssp_of_the_exported_square_equals_twolink_simulate(fmu_dir, tmp_path):
     """A user's two commands: `twolink export-ssp --reference square`, run by FMPy's plain simulate_ssp over 10 s,
-    against `twolink simulate --master jacobi`. FMPy adds up its time (t += h: 3.8199999999999683 after 382
+    against `twolink simulate --master jacobi`. FMPy adds up its time (t += h: 3.8199999999999625 after 382
     steps), and the controller samples at k Ts whatever the float: the square's edges at 2, 4, 6 and 8 s fall
     inside the 0.2 s preview where a sum would put them on the other side (0.075 rad before)."""
     from fmpy.ssp.simulation import simulate_ssp
