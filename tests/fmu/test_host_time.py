@@ -12,28 +12,23 @@ step early differs by up to 300 N.m).
 """
 from __future__ import annotations
 
-import csv
-import io
 import shutil
-import subprocess
-import zipfile
+import sys
 from pathlib import Path
 
-import fmpy
 import numpy as np
 import pytest
-from fmpy import read_model_description
 from helpers import missing_tool
 
-from orchestrator.cosim.master import System
 from orchestrator.host_env import host_environment
 from orchestrator.registry import CONTROLLER, PLANT
-from orchestrator.studies.scenario import CONNECTIONS, closed_loop_system
+from orchestrator.studies.scenario import closed_loop_system
 
-C_HOST = Path(__file__).parent / "c_host"
+sys.path.insert(0, str(Path(__file__).parents[2] / "benchmarks"))
+from host_agreement import Extracted, compile_host, host_run, loop_command, master_rows  # noqa: E402
+
 STEP, STOP = 0.01, 10.0  # the square's edges at 2, 4, 6, 8 s
 Q_TOL, TAU_TOL = 1e-9, 1e-6
-CONTROLLER_OUTPUTS, PLANT_OUTPUTS = ["tau[1]", "tau[2]"], ["q[1]", "q[2]", "qd[1]", "qd[2]"]
 EXIT_AFTER_THE_RESULTS = (0, -6, -11)  # pythonfmu's use after free at exit (test_c_host.py): every row is out
 
 
@@ -43,67 +38,8 @@ def hosts(tmp_path_factory) -> dict:
     compiler = shutil.which("cc") or shutil.which("gcc")
     if compiler is None:
         pytest.skip("no C compiler (cc or gcc) on PATH: the C hosts cannot be built")
-    out, built = tmp_path_factory.mktemp("hosts"), {}
-    for version in (2, 3):
-        source, binary = C_HOST / f"fmi{version}_host.c", out / f"fmi{version}_host"
-        build = subprocess.run([compiler, "-std=c99", "-Wall", "-Wextra", "-Werror",
-                                f"-I{Path(fmpy.__file__).parent / 'c-code'}", "-o", str(binary), str(source), "-ldl"],
-                               capture_output=True, text=True)
-        assert build.returncode == 0, f"compiling {source.name} failed:\n{build.stderr}"
-        built[version] = binary
-    return built
-
-
-class Extracted:
-    """An FMU unzipped for the C host: its identifier, token and value references by name."""
-
-    def __init__(self, fmu: Path, folder: Path):
-        with zipfile.ZipFile(fmu) as archive:
-            archive.extractall(folder)
-        self.folder, description = folder, read_model_description(str(fmu))
-        self.identifier, self.token = description.coSimulation.modelIdentifier, description.guid
-        self.variables = {v.name: v for v in description.modelVariables}
-
-    def vr(self, name: str) -> int:
-        return self.variables[name].valueReference
-
-    def assignment(self, name: str, value, prefix: str = "") -> str:
-        var = self.variables[name]
-        text = (repr(float(value)) if var.type in ("Real", "Float64") else value if var.type == "String"
-                else str(int(value)))
-        code = {"Real": "r", "Float64": "r", "Integer": "i", "Int32": "i", "Boolean": "b", "String": "s"}[var.type]
-        return f"{prefix}{code}:{var.valueReference}={text}"
-
-
-def loop_command(host: Path, controller: Extracted, plant: Extracted, system, time_mode: str) -> list[str]:
-    """The host's closed loop of `system` (closed_loop_system's): the controller first, its parameters set."""
-    to_plant = [(c.split(".", 1)[1], p.split(".", 1)[1]) for c, p in CONNECTIONS if c.startswith("controller.")]
-    to_controller = [(p.split(".", 1)[1], c.split(".", 1)[1]) for p, c in CONNECTIONS if p.startswith("plant.")]
-    parameters = system.components[0].parameters
-    return [str(host), "-m", controller.identifier, "-g", controller.token, "-s", repr(system.step),
-            "-n", str(round(STOP / system.step)),
-            "-o", ",".join(str(controller.vr(n)) for n in CONTROLLER_OUTPUTS), "-t", time_mode,
-            "-L", str(plant.folder), "-M", plant.identifier, "-G", plant.token,
-            "-O", ",".join(str(plant.vr(n)) for n in PLANT_OUTPUTS),
-            "-c", ",".join(f"{controller.vr(a)}:{plant.vr(b)}" for a, b in to_plant),
-            "-C", ",".join(f"{plant.vr(a)}:{controller.vr(b)}" for a, b in to_controller),
-            *(["-J"] if system.master == "jacobi" else []), str(controller.folder),
-            *(controller.assignment(name, value) for name, value in parameters.items())]
-
-
-def host_rows(command: list[str], env: dict | None, steps: int, pythonfmu: bool) -> np.ndarray:
-    result = subprocess.run(command, env=env, capture_output=True, text=True, timeout=300)
-    rows = list(csv.reader(io.StringIO(result.stdout)))
-    assert len(rows) == steps + 2, f"exit {result.returncode}, {len(rows)} lines: {result.stderr[-2000:]}"
-    assert result.returncode in (EXIT_AFTER_THE_RESULTS if pythonfmu else (0,)), result.stderr[-2000:]
-    return np.array(rows[1:], dtype=float)
-
-
-def master_rows(system) -> np.ndarray:
-    with System(system) as running:
-        frame = running.run(STOP)
-    return frame[["time", *(f"controller.{n}" for n in CONTROLLER_OUTPUTS),
-                  *(f"plant.{n}" for n in PLANT_OUTPUTS)]].to_numpy()
+    out = tmp_path_factory.mktemp("hosts")
+    return {version: compile_host(compiler, version, out / f"fmi{version}_host") for version in (2, 3)}
 
 
 def assert_same_loop(host: np.ndarray, master: np.ndarray):
@@ -125,11 +61,13 @@ def run_case(fmu_dir: Path, host: list[str], tmp_path: Path, reference: str, mas
     system = closed_loop_system(fmu_dir, reference=reference, master=master, step=step)
     controller = Extracted(fmu_dir / CONTROLLER.fmu, tmp_path / "controller")
     plant = Extracted(fmu_dir / PLANT.fmu, tmp_path / "plant")
-    expected = master_rows(system)
+    expected = master_rows(system, STOP)
     assert np.abs(expected[:, 1]).max() == 200.0  # driven into the limits, not at rest
     for time_mode in time_modes:
-        command = host[:-1] + loop_command(Path(host[-1]), controller, plant, system, time_mode)
-        assert_same_loop(host_rows(command, env, round(STOP / step), pythonfmu), expected)
+        result, rows = host_run(loop_command(host, controller, plant, system, time_mode, STOP), env)
+        assert len(rows) == len(expected), f"exit {result.returncode}, {len(rows)} rows: {result.stderr[-2000:]}"
+        assert result.returncode in (EXIT_AFTER_THE_RESULTS if pythonfmu else (0,)), result.stderr[-2000:]
+        assert_same_loop(rows, expected)
 
 
 CASES = [(reference, master) for reference in ("square", "sine", "step") for master in ("gauss-seidel", "jacobi")]
@@ -166,10 +104,6 @@ def test_the_win64_loop_under_wine_counting_its_own_time_equals_the_master(stand
     mingw, wine = shutil.which("x86_64-w64-mingw32-gcc"), shutil.which("wine64") or shutil.which("wine")
     if mingw is None or wine is None:
         missing_tool("mingw-w64 or wine is not installed (Debian: gcc-mingw-w64-x86-64, wine64)")
-    host = tmp_path / "fmi2_host.exe"
-    headers = Path(fmpy.__file__).parent / "c-code"
-    build = subprocess.run([mingw, "-std=c99", "-Wall", "-Wextra", "-Werror", f"-I{headers}", "-o", str(host),
-                            str(C_HOST / "fmi2_host.c")], capture_output=True, text=True)
-    assert build.returncode == 0, build.stderr
+    host = compile_host(mingw, 2, tmp_path / "fmi2_host.exe")
     env = {"WINEDEBUG": "-all", "HOME": str(Path.home()), "PATH": "/usr/bin:/bin"}
     run_case(standalone_dir, [wine, str(host)], tmp_path, "square", "gauss-seidel", env=env, time_modes=("sum",))
