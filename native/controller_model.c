@@ -337,12 +337,12 @@ int model_step(model *m, double t, double h, const model_log *log)
 {
     double Ts = m->c.Ts, k = 0.0;
     char text[400], why[300];
-    int found = SAMPLE;
-    if (!step_divides(h, Ts))
-        snprintf(why, sizeof why, "communication step %g s does not divide the sampling time Ts = %g s", h, Ts);
-    else
+    int found = NO_SAMPLE_INSTANT;
+    if (step_divides(h, Ts))
         found = sample_instant(t, h, Ts, m->state.next_sample, &k, why, sizeof why);
-    if (!step_divides(h, Ts) || found == NO_SAMPLE_INSTANT) {
+    else
+        snprintf(why, sizeof why, "communication step %g s does not divide the sampling time Ts = %g s", h, Ts);
+    if (found == NO_SAMPLE_INSTANT) {
         snprintf(text, sizeof text, "t = %g s: step refused, state kept: %s", t, why);
         log->write(log->context, MODEL_DISCARD, text);
         return MODEL_DISCARD;
