@@ -1,6 +1,6 @@
 """The closed loop in hosts that count time their own way: the project's C hosts (tests/fmu/c_host) run both FMUs
 (controller, then plant: the master's Gauss-Seidel order; and Jacobi) with the time as t = k h, as t += h (after 382
-steps of 0.01 s: 3.8199999999999683) and as k h moved by up to 3 ulps, and must give the master's numbers
+steps of 0.01 s: 3.8199999999999625) and as k h moved by up to 3 ulps, and must give the master's numbers
 (`twolink simulate`: orchestrator.cosim.master.System) for the standalone FMI 2.0 and 3.0 FMUs and the pythonfmu
 FMUs. The controller samples at k Ts whatever the host's float (core.sample_instant); before, t += h put the
 square's preview 18 Ts ahead on the other side of its edge at 4 s: 0.076 rad, 153 N.m off.
@@ -12,27 +12,23 @@ step early differs by up to 300 N.m).
 """
 from __future__ import annotations
 
-import csv
-import io
 import shutil
-import subprocess
-import zipfile
+import sys
 from pathlib import Path
 
-import fmpy
 import numpy as np
 import pytest
-from fmpy import read_model_description
+from helpers import missing_tool
 
-from orchestrator.cosim.master import System
 from orchestrator.host_env import host_environment
 from orchestrator.registry import CONTROLLER, PLANT
-from orchestrator.studies.scenario import CONNECTIONS, closed_loop_system
+from orchestrator.studies.scenario import closed_loop_system
 
-C_HOST = Path(__file__).parent / "c_host"
+sys.path.insert(0, str(Path(__file__).parents[2] / "benchmarks"))
+from host_agreement import Extracted, compile_host, host_run, loop_command, master_rows  # noqa: E402
+
 STEP, STOP = 0.01, 10.0  # the square's edges at 2, 4, 6, 8 s
 Q_TOL, TAU_TOL = 1e-9, 1e-6
-CONTROLLER_OUTPUTS, PLANT_OUTPUTS = ["tau[1]", "tau[2]"], ["q[1]", "q[2]", "qd[1]", "qd[2]"]
 EXIT_AFTER_THE_RESULTS = (0, -6, -11)  # pythonfmu's use after free at exit (test_c_host.py): every row is out
 
 
@@ -42,67 +38,8 @@ def hosts(tmp_path_factory) -> dict:
     compiler = shutil.which("cc") or shutil.which("gcc")
     if compiler is None:
         pytest.skip("no C compiler (cc or gcc) on PATH: the C hosts cannot be built")
-    out, built = tmp_path_factory.mktemp("hosts"), {}
-    for version in (2, 3):
-        source, binary = C_HOST / f"fmi{version}_host.c", out / f"fmi{version}_host"
-        build = subprocess.run([compiler, "-std=c99", "-Wall", "-Wextra", "-Werror",
-                                f"-I{Path(fmpy.__file__).parent / 'c-code'}", "-o", str(binary), str(source), "-ldl"],
-                               capture_output=True, text=True)
-        assert build.returncode == 0, f"compiling {source.name} failed:\n{build.stderr}"
-        built[version] = binary
-    return built
-
-
-class Extracted:
-    """An FMU unzipped for the C host: its identifier, token and value references by name."""
-
-    def __init__(self, fmu: Path, folder: Path):
-        with zipfile.ZipFile(fmu) as archive:
-            archive.extractall(folder)
-        self.folder, description = folder, read_model_description(str(fmu))
-        self.identifier, self.token = description.coSimulation.modelIdentifier, description.guid
-        self.variables = {v.name: v for v in description.modelVariables}
-
-    def vr(self, name: str) -> int:
-        return self.variables[name].valueReference
-
-    def assignment(self, name: str, value, prefix: str = "") -> str:
-        var = self.variables[name]
-        text = (repr(float(value)) if var.type in ("Real", "Float64") else value if var.type == "String"
-                else str(int(value)))
-        code = {"Real": "r", "Float64": "r", "Integer": "i", "Int32": "i", "Boolean": "b", "String": "s"}[var.type]
-        return f"{prefix}{code}:{var.valueReference}={text}"
-
-
-def loop_command(host: Path, controller: Extracted, plant: Extracted, system, time_mode: str) -> list[str]:
-    """The host's closed loop of `system` (closed_loop_system's): the controller first, its parameters set."""
-    to_plant = [(c.split(".", 1)[1], p.split(".", 1)[1]) for c, p in CONNECTIONS if c.startswith("controller.")]
-    to_controller = [(p.split(".", 1)[1], c.split(".", 1)[1]) for p, c in CONNECTIONS if p.startswith("plant.")]
-    parameters = system.components[0].parameters
-    return [str(host), "-m", controller.identifier, "-g", controller.token, "-s", repr(system.step),
-            "-n", str(round(STOP / system.step)),
-            "-o", ",".join(str(controller.vr(n)) for n in CONTROLLER_OUTPUTS), "-t", time_mode,
-            "-L", str(plant.folder), "-M", plant.identifier, "-G", plant.token,
-            "-O", ",".join(str(plant.vr(n)) for n in PLANT_OUTPUTS),
-            "-c", ",".join(f"{controller.vr(a)}:{plant.vr(b)}" for a, b in to_plant),
-            "-C", ",".join(f"{plant.vr(a)}:{controller.vr(b)}" for a, b in to_controller),
-            *(["-J"] if system.master == "jacobi" else []), str(controller.folder),
-            *(controller.assignment(name, value) for name, value in parameters.items())]
-
-
-def host_rows(command: list[str], env: dict | None, steps: int) -> np.ndarray:
-    result = subprocess.run(command, env=env, capture_output=True, text=True, timeout=300)
-    rows = list(csv.reader(io.StringIO(result.stdout)))
-    assert len(rows) == steps + 2, f"exit {result.returncode}, {len(rows)} lines: {result.stderr[-2000:]}"
-    assert result.returncode in ((0,) if env == {} else EXIT_AFTER_THE_RESULTS), result.stderr[-2000:]
-    return np.array(rows[1:], dtype=float)
-
-
-def master_rows(system) -> np.ndarray:
-    with System(system) as running:
-        frame = running.run(STOP)
-    return frame[["time", *(f"controller.{n}" for n in CONTROLLER_OUTPUTS),
-                  *(f"plant.{n}" for n in PLANT_OUTPUTS)]].to_numpy()
+    out = tmp_path_factory.mktemp("hosts")
+    return {version: compile_host(compiler, version, out / f"fmi{version}_host") for version in (2, 3)}
 
 
 def assert_same_loop(host: np.ndarray, master: np.ndarray):
@@ -117,16 +54,20 @@ def assert_same_loop(host: np.ndarray, master: np.ndarray):
         f"t = {master[worst, 0]:.2f} s")
 
 
-def run_case(fmu_dir: Path, host: Path, tmp_path: Path, reference: str, master: str, env: dict | None,
-             step: float = STEP):
+def run_case(fmu_dir: Path, host: list[str], tmp_path: Path, reference: str, master: str, env: dict,
+             step: float = STEP, pythonfmu: bool = False, time_modes=("sum", "product", "jitter")):
+    """The host (its command's start: the binary, or wine and the binary) over the loop of `fmu_dir`'s FMUs, with
+    each way of counting time, against the master."""
     system = closed_loop_system(fmu_dir, reference=reference, master=master, step=step)
     controller = Extracted(fmu_dir / CONTROLLER.fmu, tmp_path / "controller")
     plant = Extracted(fmu_dir / PLANT.fmu, tmp_path / "plant")
-    expected = master_rows(system)
+    expected = master_rows(system, STOP)
     assert np.abs(expected[:, 1]).max() == 200.0  # driven into the limits, not at rest
-    for time_mode in ("sum", "product", "jitter"):
-        command = loop_command(host, controller, plant, system, time_mode)
-        assert_same_loop(host_rows(command, env, round(STOP / step)), expected)
+    for time_mode in time_modes:
+        result, rows = host_run(loop_command(host, controller, plant, system, time_mode, STOP), env)
+        assert len(rows) == len(expected), f"exit {result.returncode}, {len(rows)} rows: {result.stderr[-2000:]}"
+        assert result.returncode in (EXIT_AFTER_THE_RESULTS if pythonfmu else (0,)), result.stderr[-2000:]
+        assert_same_loop(rows, expected)
 
 
 CASES = [(reference, master) for reference in ("square", "sine", "step") for master in ("gauss-seidel", "jacobi")]
@@ -137,14 +78,14 @@ CASES = [(reference, master) for reference in ("square", "sine", "step") for mas
 def test_a_standalone_loop_in_a_host_counting_its_own_time_equals_the_master(
         standalone_dir, standalone3_dir, hosts, tmp_path, version, reference, master):
     fmu_dir = standalone_dir if version == 2 else standalone3_dir
-    run_case(fmu_dir, hosts[version], tmp_path, reference, master, env={})
+    run_case(fmu_dir, [str(hosts[version])], tmp_path, reference, master, env={})
 
 
 @pytest.mark.parametrize("reference, master", [case for case in CASES if case[1] == "gauss-seidel"]
                          + [("square", "jacobi")])
 def test_the_pythonfmu_loop_in_a_host_counting_its_own_time_equals_the_master(fmu_dir, hosts, tmp_path,
                                                                               reference, master):
-    run_case(fmu_dir, hosts[2], tmp_path, reference, master, env=host_environment())
+    run_case(fmu_dir, [str(hosts[2])], tmp_path, reference, master, env=host_environment(), pythonfmu=True)
 
 
 @pytest.mark.parametrize("version", [2, 3])
@@ -153,4 +94,16 @@ def test_a_step_of_half_the_sampling_time_holds_between_samples_whatever_the_tim
     """h = Ts / 2: every other communication point is a sample instant, the others hold the torque; t += h
     drifts off both kinds of point."""
     fmu_dir = standalone_dir if version == 2 else standalone3_dir
-    run_case(fmu_dir, hosts[version], tmp_path, "square", "gauss-seidel", env={}, step=STEP / 2)
+    run_case(fmu_dir, [str(hosts[version])], tmp_path, "square", "gauss-seidel", env={}, step=STEP / 2)
+
+
+@pytest.mark.tools
+def test_the_win64_loop_under_wine_counting_its_own_time_equals_the_master(standalone_dir, tmp_path):
+    """The win64 binaries (mingw-w64) in the FMI 2.0 host cross-compiled alike, under wine: another C library's
+    sin and cos, the same numbers to round-off (measured: 1.3e-15 rad, 2.1e-12 N.m on the square)."""
+    mingw, wine = shutil.which("x86_64-w64-mingw32-gcc"), shutil.which("wine64") or shutil.which("wine")
+    if mingw is None or wine is None:
+        missing_tool("mingw-w64 or wine is not installed (Debian: gcc-mingw-w64-x86-64, wine64)")
+    host = compile_host(mingw, 2, tmp_path / "fmi2_host.exe")
+    env = {"WINEDEBUG": "-all", "HOME": str(Path.home()), "PATH": "/usr/bin:/bin"}
+    run_case(standalone_dir, [wine, str(host)], tmp_path, "square", "gauss-seidel", env=env, time_modes=("sum",))
