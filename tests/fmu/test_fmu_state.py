@@ -457,10 +457,10 @@ def test_the_standalone_torque_is_finite_and_within_the_limits_after_any_sequenc
                                                                                    setup):
     """FMI calls, inputs, steps, states saved, serialized, forged (a field of the C state block given a hostile
     value, the checksum recomputed) and random bytes, in any order: after each the torque output is finite and
-    within the limits, and a state the FMU saved is always accepted back."""
+    within the limits in force (a state brings its parameters: a forged tau_max within its range is taken), and
+    a state the FMU saved is always accepted back."""
     fmu, start = standalone_controller(request.getfixturevalue(folder), setup)
     layout = state_layouts[CONTROLLER.fmu]
-    limits = [(fmu.get(f"tau_min[{i}]"), fmu.get(f"tau_max[{i}]")) for i in (1, 2)]
 
     @settings(max_examples=int(os.environ.get("STATE_EXAMPLES", 150)), deadline=None,
               suppress_health_check=[HealthCheck.too_slow])
@@ -493,8 +493,7 @@ def test_the_standalone_torque_is_finite_and_within_the_limits_after_any_sequenc
                         fmu.set_state(bad)
                     except FmuStepRefused:
                         pass  # refused: the instance goes on from where it was
-                assert all(math.isfinite(v) and lo <= v <= hi for v, (lo, hi) in
-                           zip((fmu.get("tau[1]"), fmu.get("tau[2]")), limits)), (kind, args)
+                assert torque_is_safe(fmu), (kind, args)  # the limits in force: a state brings its parameters
                 assert fmu.get("status") in range(0, 5)
         finally:
             for handle in handles:
