@@ -10,7 +10,7 @@ metrics, the paper's comparison, sweeps); api.py (the Python API); bench/ (twoli
 twolink command, a thin layer over the API).
 
 The public API (api.py, re-exported here; imported on first use, so that `twolink` starts fast):
-build_fmus, simulate, simulate_in_process, compare, sweep, export_ssp and their results (Result, Comparison); the system
+build_fmus, simulate, simulate_in_process, compare, sweep, export_ssp, export_fmu and their results (Result, Comparison); the system
 description (SystemDescription, Component) and the master that runs one (System); UserError.
 """
 from __future__ import annotations
@@ -19,16 +19,26 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from orchestrator.api import Comparison, Result, build_fmus, compare, export_ssp, simulate, simulate_in_process, sweep
+    from orchestrator.api import (
+        Comparison,
+        Result,
+        build_fmus,
+        compare,
+        export_fmu,
+        export_ssp,
+        simulate,
+        simulate_in_process,
+        sweep,
+    )
     from orchestrator.cosim.description import Component, SystemDescription
     from orchestrator.cosim.master import System
     from orchestrator.errors import UserError
 
-__all__ = ["build_fmus", "simulate", "simulate_in_process", "compare", "sweep", "export_ssp", "Result", "Comparison",
+__all__ = ["build_fmus", "simulate", "simulate_in_process", "compare", "sweep", "export_ssp", "export_fmu", "Result", "Comparison",
            "SystemDescription", "Component", "System", "UserError"]
 
 _HOME = {"build_fmus": "api", "simulate": "api", "simulate_in_process": "api", "compare": "api", "sweep": "api",
-         "export_ssp": "api", "Result": "api", "Comparison": "api", "SystemDescription": "cosim.description", "Component": "cosim.description",
+         "export_ssp": "api", "export_fmu": "api", "Result": "api", "Comparison": "api", "SystemDescription": "cosim.description", "Component": "cosim.description",
          "System": "cosim.master", "UserError": "errors"}
 
 

@@ -35,7 +35,7 @@ from orchestrator.studies.scenario import (
 if TYPE_CHECKING:  # pandas is imported where a frame is made: `twolink simulate` runs without it
     import pandas as pd
 
-__all__ = ["Result", "build_fmus", "simulate", "simulate_in_process", "compare", "sweep", "export_ssp"]
+__all__ = ["Result", "build_fmus", "simulate", "simulate_in_process", "compare", "sweep", "export_ssp", "export_fmu"]
 
 PathLike = str | Path
 Parameters = Mapping[str, Any]
@@ -437,3 +437,66 @@ def export_ssp(out: PathLike, fmu_dir: PathLike = "fmus", *, reference: str = "s
     description = _description(system, fmu_dir, reference, master, step, delay_compensation, controller, plant)
     check_sampling(description)
     return write_ssp(description, Path(out), stop_time=stop_time)
+
+
+def export_fmu(out: PathLike, fmu_dir: PathLike | None = None, *, reference: str = "square", master: str = "container",
+               step: float = 0.01, delay_compensation: bool | None = None, controller: Parameters | None = None,
+               plant: Parameters | None = None, system: SystemDescription | PathLike | None = None,
+               stop_time: float | None = None) -> Path:
+    """Write the closed loop (or any system) as one co-simulation FMU, as ``twolink export-fmu`` does.
+
+    The FMU is FMPy's container FMU (FMI 2.0; ``orchestrator/cosim/container.py``) holding the components'
+    FMUs: its outputs are every component's (``plant.q[1]``, ``controller.tau[1]``, ...), its parameters every
+    component's under the component's name (``controller.lambda``, ``plant.m2``), their start values the system's.
+    It steps Jacobi-fashion (every component from the same inputs, then the exchange), so its numbers are the
+    ``jacobi`` master's, and the controller compensates the step of delay by default.
+
+    Parameters
+    ----------
+    out : str or pathlib.Path
+        The ``.fmu`` file to write (atomically).
+    fmu_dir : str, pathlib.Path or None, optional
+        The folder of the FMUs to put inside (``fmus`` for the pythonfmu ones of :func:`build_fmus`). None (the
+        default): the standalone FMUs (C only, FMI 2.0), built now into a temporary folder as
+        ``twolink build --standalone`` builds them.
+    reference, step, delay_compensation, controller, plant, system
+        As for :func:`simulate`.
+    master : {"container", "jacobi"}, optional
+        The container steps Jacobi-fashion: the system's master must be one of these (both the same numbers).
+    stop_time : float or None, optional
+        The FMU's default stop time, s; None: none.
+
+    Returns
+    -------
+    pathlib.Path
+        The FMU written.
+
+    Raises
+    ------
+    orchestrator.errors.UserError
+        A Gauss-Seidel system, a step that does not divide ``Ts``, a bad parameter value, no C compiler for
+        the standalone FMUs.
+
+    Examples
+    --------
+    >>> from orchestrator import export_fmu
+    >>> export_fmu("loop.fmu", reference="sine", stop_time=10.0).name  # doctest: +SKIP
+    'loop.fmu'
+    """
+    import tempfile
+
+    from orchestrator.cosim.container import write_container_fmu
+
+    with tempfile.TemporaryDirectory(prefix="twolink-export-") as scratch:
+        if fmu_dir is None and system is None:
+            fmu_dir = standalone_fmu_dir(Path(scratch))
+        description = _description(system, fmu_dir or "fmus", reference, master, step, delay_compensation,
+                                   controller, plant)
+        check_sampling(description)
+        return write_container_fmu(description, Path(out), stop_time=stop_time)
+
+
+def standalone_fmu_dir(folder: Path) -> Path:
+    """The standalone FMUs (FMI 2.0, C only) built into `folder`, as ``twolink build --standalone`` builds them."""
+    _build_fmus(folder, standalone=True)
+    return folder

@@ -9,13 +9,13 @@ import os
 import sys
 from pathlib import Path
 
-from orchestrator.cli import bench, compare, fmus, simulate, ssp, sweep
+from orchestrator.cli import bench, compare, export_fmu, fmus, simulate, ssp, sweep
 from orchestrator.cli.options import OneLineErrors
 from orchestrator.cosim import interrupts
 from orchestrator.errors import EXIT_INTERRUPTED, FmuStepRefused, UserError
 from plant_fmu import native
 
-COMMAND_MODULES = (fmus, simulate, compare, ssp, sweep, bench)  # in the order `twolink --help` lists them
+COMMAND_MODULES = (fmus, simulate, compare, ssp, export_fmu, sweep, bench)  # in the order `twolink --help` lists them
 
 
 def build_parser() -> OneLineErrors:

@@ -28,7 +28,8 @@ from orchestrator.errors import UserError
 from orchestrator.registry import MODELS, checked_settings, declared_parameters
 from twolink_shared.declarations import parse_text
 
-MASTERS = ("gauss-seidel", "jacobi")
+MASTERS = ("gauss-seidel", "jacobi", "container")
+JACOBI_MASTERS = ("jacobi", "container")  # every component steps from the same inputs (container: inside FMPy's container FMU)
 SMALLEST_STEP = 1e-9  # s: libcosim counts time in nanoseconds, and FMI times of smaller steps lose their digits
 CONNECTED_TYPES = ("Real", "Integer")  # what the master exchanges and records
 
@@ -105,7 +106,8 @@ class SystemDescription:
         How the master orders a communication step: ``"gauss-seidel"`` (default) steps the components one
         after the other in ``order`` and hands each one's outputs on before the next steps (no delay from
         controller to plant); ``"jacobi"`` steps all from the same values, then exchanges (what FMPy's SSP
-        runner and libcosim do: the plant sees the controller's torque one step late).
+        runner and libcosim do: the plant sees the controller's torque one step late); ``"container"`` is Jacobi
+        too, run inside FMPy's container FMU (orchestrator/cosim/container.py): the same numbers, the exchange in C.
     order : sequence of str or None
         The components' names in the order they step (each once). None (default): the order of
         ``components``. Only the ``gauss-seidel`` master depends on it.

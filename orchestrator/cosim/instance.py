@@ -142,6 +142,7 @@ class FmuInstance:
                  "Boolean": ("getBoolean", "setBoolean"), "String": ("getString", "setString")}
     VALUE_CALLS = {"Real": ("fmi2GetReal", "fmi2SetReal"), "Integer": ("fmi2GetInteger", "fmi2SetInteger")}  # raw
     SIZED_VALUE_CALLS = False  # FMI 3.0's raw getters and setters take nValues too
+    LOGGING = True  # fmi2Instantiate's loggingOn
     STATE_CALLS = {"get": "getFMUstate", "set": "setFMUstate", "free": "freeFMUstate",
                    "serialize": "serializeFMUstate", "deserialize": "deSerializeFMUstate"}  # FMPy's methods
 
@@ -167,7 +168,7 @@ class FmuInstance:
         self._callbacks.logger = fmi2CallbackLoggerTYPE(self.log)
         self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        self._call(self.slave.instantiate, callbacks=self._callbacks, loggingOn=True)
+        self._call(self.slave.instantiate, callbacks=self._callbacks, loggingOn=self.LOGGING)
         self._instantiated = True
         self._call(self.slave.setupExperiment, startTime=0.0)
         self._call(self.slave.enterInitializationMode)

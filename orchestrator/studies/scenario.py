@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 
 from controller_fmu.core import step_divides
 from controller_fmu.reference import ReferenceSettings
-from orchestrator.cosim.description import Component, SystemDescription
+from orchestrator.cosim.description import JACOBI_MASTERS, Component, SystemDescription
 from orchestrator.cosim.master import System, check_run_size
 from orchestrator.errors import UserError
 from orchestrator.registry import CONTROLLER, PLANT, torque_limits
@@ -30,10 +30,10 @@ CONNECTIONS = (
 def loop_controller_parameters(reference: str = "square", master: str = "gauss-seidel",
                                delay_compensation: bool | None = None, controller: dict | None = None) -> dict:
     """The controller's parameters in the closed loop, by FMI name: its built-in reference at the documented
-    default of its kind (controller_fmu/reference.py), delay compensation (None: on for the Jacobi master,
-    which delays the torque one step), then `controller` (e.g. {"technique": "tech1"}) over them."""
+    default of its kind (controller_fmu/reference.py), delay compensation (None: on for the Jacobi masters,
+    `jacobi` and `container`, which delay the torque one step), then `controller` (e.g. {"technique": "tech1"}) over them."""
     if delay_compensation is None:
-        delay_compensation = master == "jacobi"
+        delay_compensation = master in JACOBI_MASTERS
     return {"delay_compensation": delay_compensation, **values(ReferenceSettings.default(reference)),
             **(controller or {})}
 
@@ -76,12 +76,22 @@ def check_sampling(system: SystemDescription) -> None:
                                 f"Ts = {Ts:g} s of {component.name!r}")
 
 
+def loaded(system: SystemDescription):
+    """The system loaded and initialized, ready to run: in FMPy's container FMU for master `container`, else in the
+    Python master."""
+    if system.master == "container":
+        from orchestrator.cosim.container import ContainerSystem
+
+        return ContainerSystem(system)
+    return System(system)
+
+
 def run_closed_loop_table(system: SystemDescription, stop_time: float, progress: bool = False,
                           record_every: int = 1) -> RunTable:
     """The rows of a run of `system` (the closed loop or any other) to `stop_time`, after the sampling check."""
     check_sampling(system)
     check_run_size(system, stop_time, record_every)
-    with System(system) as running:
+    with loaded(system) as running:
         return running.run_table(stop_time, progress=progress, record_every=record_every)
 
 
