@@ -153,8 +153,9 @@ def simulate(fmu_dir: PathLike = "fmus", *, reference: str = "square", master: s
     reference : {"square", "sine", "step"}, optional
         The controller's built-in reference at its documented default; its shape can be changed
         through ``controller`` (``reference_amplitude[1]`` rad, ``reference_period`` s, ...).
-    master : {"gauss-seidel", "jacobi"}, optional
-        The co-simulation ordering; Jacobi delays the torque one step.
+    master : {"gauss-seidel", "jacobi", "container"}, optional
+        The co-simulation ordering; Jacobi delays the torque one step; ``container`` is Jacobi run inside
+        FMPy's container FMU (the exchange in C, the same numbers).
     stop_time : float, optional
         Simulated time, s; a positive multiple of ``step``. Default 10.
     step : float, optional
@@ -317,8 +318,8 @@ def compare(fmu_dir: PathLike = "fmus", out_dir: PathLike = "results", *, stop_t
         The folder for the tables and figures (created if missing); default ``results``.
     stop_time : float, optional
         Simulated time of each run, s. Default 10 (the paper's).
-    master : {"gauss-seidel", "jacobi"}, optional
-        The co-simulation ordering.
+    master : {"gauss-seidel", "jacobi", "container"}, optional
+        The co-simulation ordering (``container``: Jacobi inside FMPy's container FMU).
     controller : mapping of str to value, optional
         Controller parameters common to every run (e.g. ``{"lambda": 1e-3}``).
 

@@ -13,6 +13,7 @@ DEFAULT_FMU_DIR = Path("fmus")
 CONTROLLER_OPTIONS = ("technique", "mapping", "solver", "backend", "tail", "lambda", "Ts", "N1", "N2", "Nu")
 MASTER_HELP = ("the co-simulation ordering: gauss-seidel steps the controller, then the plant with the new torque "
                "(no delay); jacobi steps both, then exchanges, as SSP tools do (the torque one step late); "
+               "container: jacobi inside FMPy's container FMU (the exchange in C, the same numbers); "
                "default: %(default)s")
 
 
@@ -92,7 +93,7 @@ def add_scenario_options(p):
         p.add_argument(f"--{name}", **declared_option(declared[name]))
     p.add_argument("--master", choices=MASTERS, default="gauss-seidel", help=MASTER_HELP)
     p.add_argument("--delay-compensation", choices=("auto", "on", "off"), default="auto",
-                   help="auto: on for the jacobi master (default)")
+                   help="auto: on for the jacobi and container masters (default)")
     p.add_argument("--param", action="append", default=[], metavar="INSTANCE.NAME=VALUE",
                    help="set any FMU parameter, e.g. controller.lambda=1e-3 or plant.m2=6 (repeatable; "
                         "'twolink parameters' lists them)")

@@ -10,7 +10,7 @@ turned fmi2Fatal), and a point must be stoppable at its time-out: the driver (or
 the `twolink sweep` process or in a Dask worker) kills a runner that overruns and starts another.
 
 What is reused between points: the interpreter with the FMUs' modules imported, the FMUs' model
-descriptions, and the loaded closed loop itself (a first, one-step run at start-up loads it): its
+descriptions, and the loaded closed loop itself (with master `container`, FMPy's container FMU built once) (a first, one-step run at start-up loads it): its
 instances are reset with fmi2Reset, which in pythonfmu builds a new slave object (no state leaks from one
 point into the next: tests/studies/test_sweep.py compares with fresh instances), so a point costs no
 extraction, library loading or instantiation. After a point that failed the loop is freed and the next
@@ -51,9 +51,12 @@ def failed_row(status: str, wall_time: float = float("nan")) -> dict:
 def reset(running, system):
     """The loaded `running` System back to the start with the parameters of `system` (same FMUs, wires, master).
 
+    Master `container`: the container's fmi2Reset, which resets every component (ContainerSystem.reset). Else
     fmi2Reset: pythonfmu builds a new slave object in the instance (its __init__ runs again, every
     variable at its start value), so nothing of the previous point remains; the FMU files stay extracted
     and the libraries loaded. Then as a new instance: setup, initialization mode, parameters, initialize."""
+    if system.master == "container":
+        return running.reset(system)
     by_name = {component.name: component for component in system.components}
     for instance in running.components:
         fmu = instance.fmu
@@ -80,7 +83,7 @@ class PointRunner:
 
     def _loop(self, system):
         """The closed loop of `system`, ready at t = 0: the loaded one reset, or a new one."""
-        from orchestrator.cosim.master import System
+        from orchestrator.studies.scenario import loaded
 
         running = self.loaded.pop(system.master, None)
         if running is not None:
@@ -89,7 +92,7 @@ class PointRunner:
             except BaseException:
                 running.__exit__(None, None, None)
                 raise
-        return System(system)
+        return loaded(system)
 
     def close(self):
         for running in self.loaded.values():
