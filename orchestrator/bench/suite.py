@@ -35,7 +35,7 @@ from importlib import metadata
 from pathlib import Path
 
 from orchestrator.bench.floors import build_floor_fmus, floor_loop
-from orchestrator.bench.targets import met, verdicts
+from orchestrator.bench.targets import PYTHONFMU_BOUND, met, verdicts
 from orchestrator.bench.timing import CLOCK, STOP_TIME, interleaved, stats, timed_cosim
 
 END_TO_END_TIMES = (20.0, 200.0)  # s: the marginal cost per step is their difference
@@ -49,6 +49,7 @@ EXTRA_BENCHMARKS: dict[str, Callable[[BenchContext], dict]] = {}
 
 SWEEP_SPEC = """stop_time = {stop_time}
 timeout = 300
+master = "{master}"
 [grid]
 "controller.lambda" = {lambdas}
 "controller.technique" = ["tech1", "variable"]
@@ -261,8 +262,9 @@ def bench_startup(ctx: BenchContext) -> dict:
 
 # ---------------------------------------------------------------- sweep
 
-def sweep_throughput(fmu_dir: Path, scratch: Path, workers: int, points: int = 24, stop_time: float = 4.0) -> dict:
-    """One `twolink sweep` of `points` closed loops (`stop_time` s each) with `workers` local runners, run as a
+def sweep_throughput(fmu_dir: Path, scratch: Path, workers: int, points: int = 24, stop_time: float = 4.0,
+                     master: str = "gauss-seidel") -> dict:
+    """One `twolink sweep` of `points` closed loops (`stop_time` s each, `master`) with `workers` local runners, run as a
     user runs it: points/s over the whole command (runner start-up included); the start-up, from the
     command's start to its first point running (the first row's arrival less that point's wall time);
     the median per-point set-up and loop (wall time less set-up), and their ratio."""
@@ -273,7 +275,7 @@ def sweep_throughput(fmu_dir: Path, scratch: Path, workers: int, points: int = 2
 
     spec = scratch / f"sweep-{workers}.toml"
     lambdas = [float(v) for v in np.geomspace(1e-6, 1e-2, points // 4)]
-    spec.write_text(SWEEP_SPEC.format(stop_time=stop_time, lambdas=lambdas))
+    spec.write_text(SWEEP_SPEC.format(stop_time=stop_time, lambdas=lambdas, master=master))
     out = scratch / f"sweep-{workers}"
     shutil.rmtree(out, ignore_errors=True)  # a fresh folder: a previous round's would be resumed
     results, first_row_at = out / "results.csv", None
@@ -355,6 +357,15 @@ def bench_standalone_fmus(ctx: BenchContext) -> dict:
 EXTRA_BENCHMARKS["standalone"] = bench_standalone_fmus
 
 
+def bench_container_loop(ctx: BenchContext) -> dict:
+    from orchestrator.bench.container import bench_container
+
+    return bench_container(ctx)
+
+
+EXTRA_BENCHMARKS["container"] = bench_container_loop
+
+
 def table(figures: dict, targets: dict, extra_rows=()) -> str:
     """The README's speed table."""
     p, c, s, e, u = (figures[name] for name in ("plant", "controller", "cosim", "end_to_end", "startup"))
@@ -384,9 +395,10 @@ def table(figures: dict, targets: dict, extra_rows=()) -> str:
          f"{s['cvxpy']['per_step_us']:.0f} us ({s['ratio_cvxpy_floor']:.1f}x the floor)", "-"),
         (f"`twolink simulate --out r.csv` end to end, per step ({e['stop_times_s'][1]:g} s against "
          f"{e['stop_times_s'][0]:g} s, CPU) / pythonfmu floor",
-         f"{e['csv']['per_step_us']:.0f} / {e['floor_per_step_us']:.0f} us", f"{met(targets['simulate_csv'])}"),
+         f"{e['csv']['per_step_us']:.0f} / {e['floor_per_step_us']:.0f} us", f"{e['csv']['ratio_floor']:.2f} "
+         f"(target 1.5 retired: bound {PYTHONFMU_BOUND:g}, see targets.py)"),
         ("same, `--out r.parquet`", f"{e['parquet']['per_step_us']:.0f} / {e['floor_per_step_us']:.0f} us",
-         f"{met(targets['simulate_parquet'])}"),
+         f"{e['parquet']['ratio_floor']:.2f} (target 1.3 retired: bound {PYTHONFMU_BOUND:g})"),
         *([("same, `--out r.csv`, through the standalone FMUs (`twolink build --standalone`) / the same pythonfmu floor",
             f"{e['standalone_csv']['per_step_us']:.0f} / {e['floor_per_step_us']:.0f} us",
             f"{e['standalone_csv']['ratio_floor']:.2f} (no target)")] if "standalone_csv" in e else []),

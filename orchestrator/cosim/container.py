@@ -55,7 +55,7 @@ def _literal(kind: str, value) -> str:
     if kind == "Real":
         return repr(float(value))
     if kind == "Boolean":
-        return "true" if value in (True, "true", "1", 1) else "false"
+        return "true" if value else "false"
     return str(value)
 
 
@@ -176,6 +176,12 @@ def write_container_folder(system: SystemDescription, folder: Path, parameters: 
     check_container_system(system)
     if not parameters:
         system = replace(system, components=tuple(replace(c, parameters={}) for c in system.components))
+    stems: dict[str, Path] = {}
+    for component in system.components:  # FMPy's container names a component's folder by its FMU's file name
+        path = Path(component.fmu).resolve()
+        if stems.setdefault(path.stem, path) != path:
+            raise UserError(f"FMU files {stems[path.stem]} and {path}: FMPy's container FMU keeps each FMU in a folder "
+                            "named after its file: give them different names")
     variables = container_variables(system)
     configuration = _configuration(system, variables, _token(system, variables), stop_time)
     for component in system.components:
@@ -193,15 +199,15 @@ def write_container_folder(system: SystemDescription, folder: Path, parameters: 
 
 
 def write_container_fmu(system: SystemDescription, out: Path, parameters: bool = True,
-                        stop_time: float | None = None) -> Path:
+                        stop_time: float | None = None, compress: bool = True) -> Path:
     """The container FMU of `system` (write_container_folder) as the file `out`, written to a temporary file and
-    renamed."""
+    renamed; compress: False stores its files as they are (a master's own copy: about 1 s less to write)."""
     out = Path(out)
     with tempfile.TemporaryDirectory(prefix="twolink-container-") as scratch:
         folder = write_container_folder(system, Path(scratch) / "fmu", parameters, stop_time)
         partial = out.with_name(f".{out.name}.partial")
         try:
-            with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
+            with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED if compress else zipfile.ZIP_STORED) as archive:
                 for path in sorted(folder.rglob("*")):
                     archive.write(path, path.relative_to(folder).as_posix())
             partial.replace(out)
@@ -234,14 +240,17 @@ class ContainerSystem:
             self._stack.enter_context(interrupts.deferred())
             folder = extraction_folder()
             self._stack.callback(shutil.rmtree, folder, ignore_errors=True)
-            path = write_container_fmu(system, folder / "container.fmu", parameters=False)
+            path = write_container_fmu(system, folder / "container.fmu", parameters=False, compress=False)
             self.fmu = self._stack.enter_context(ContainerInstance(path, "container"))
             outputs = [v for v in self.fmu.description.modelVariables if v.causality == "output"]
             self.columns = [v.name for v in outputs]
-            self._blocks = [(self.fmu.block([v.valueReference for v in outputs if v.type == kind], kind),
-                             np.array([i for i, v in enumerate(outputs) if v.type == kind], dtype=np.intp))
-                            for kind in CONNECTED_TYPES if any(v.type == kind for v in outputs)]
-            self._row = np.zeros(1 + len(self.columns))
+            # A row is read in one call per type into `time, Reals..., Integers...`; the run's table is put in
+            # the columns' order (the master's) once at its end.
+            by_type = [[v for v in outputs if v.type == kind] for kind in CONNECTED_TYPES]
+            self._blocks = [self.fmu.block([v.valueReference for v in chosen], kind)
+                            for kind, chosen in zip(CONNECTED_TYPES, by_type) if chosen]
+            read_order = [v for chosen in by_type for v in chosen]
+            self._order = np.array([0] + [1 + read_order.index(v) for v in outputs], dtype=np.intp)
             self._set_parameters(system)
             self.fmu.initialize()
         except BaseException:
@@ -268,11 +277,13 @@ class ContainerSystem:
     def __exit__(self, *exc):
         return self._stack.__exit__(*exc)
 
-    def _read(self):
-        values = self._row[1:]
-        for block, positions in self._blocks:
+    def _read_into(self, row: np.ndarray):
+        """The outputs into row[1:], Reals then Integers."""
+        start = 1
+        for block in self._blocks:
             block.fetch()
-            values[positions] = block.array
+            row[start:start + block.size] = block.array
+            start += block.size
 
     def run_table(self, stop_time: float, progress: bool = False, start_time: float = 0.0,
                   record_every: int = 1) -> RunTable:
@@ -282,23 +293,19 @@ class ContainerSystem:
         shape = (recorded_rows(steps, record_every), len(self.columns) + 1)
         check_result_size(*shape, stop_time)
         rows = np.empty(shape)
-        self._read()
-        self._row[0] = start_time
-        rows[0] = self._row
+        done = np.minimum(np.arange(shape[0]) * record_every, steps)  # steps done at each row
+        rows[:, 0] = start_time + done * self.step
+        self._read_into(rows[0])
+        do_step, read_into, step = self.fmu.do_step, self._read_into, self.step
         with contextlib.ExitStack() as bar_stack:
             ticks = range(1, shape[0])
             if progress and sys.stderr.isatty():
                 from tqdm import tqdm
                 ticks = bar_stack.enter_context(tqdm(ticks, desc="co-simulation", unit="row", leave=False))
-            done = 0
             for row in ticks:
-                size = min(record_every, steps - done)
-                t = start_time + done * self.step
+                t = rows[row - 1, 0]
                 interrupts.check(t)
-                self.fmu.do_step(t, size * self.step)
-                done += size
-                self._read()
-                self._row[0] = start_time + done * self.step
-                rows[row] = self._row
-        return RunTable(rows, ["time"] + self.columns)
+                do_step(t, (done[row] - done[row - 1]) * step)
+                read_into(rows[row])
+        return RunTable(rows[:, self._order], ["time"] + self.columns)
 

@@ -59,8 +59,11 @@ def summary(frame: Table, tau_min, tau_max) -> dict[str, float]:
         result[f"max_abs_tau{j}"] = float(np.max(np.abs(column(frame, f"controller.tau[{j}]"))))
     for j in (1, 2):
         result[f"max_abs_tau_mpc{j}"] = float(np.max(np.abs(column(frame, f"controller.tau_mpc[{j}]"))))
-    asked = zip(column(frame, "controller.tau_mpc[1]").tolist(), column(frame, "controller.tau_mpc[2]").tolist())
-    result["max_violation"] = float(max(torque_excess(tau, tau_min, tau_max) for tau in asked))
+    # The largest torque_excess over the rows: each of its terms is monotone in a torque, so each joint's extremes
+    # give it (a row with a NaN torque counts for nothing, as in torque_excess).
+    asked = [column(frame, f"controller.tau_mpc[{j}]") for j in (1, 2)]
+    result["max_violation"] = float(max(torque_excess([np.nanmin(tau) for tau in asked], tau_min, tau_max),
+                                        torque_excess([np.nanmax(tau) for tau in asked], tau_min, tau_max)))
     for j in (1, 2):
         result[f"overshoot_q{j}"] = overshoot(frame, j)
     times = column(frame, "controller.step_time_us")[1:]

@@ -138,3 +138,17 @@ def test_the_command_writes_it(standalone_dir, tmp_path):
     assert run.returncode == 0 and run.stdout.strip() == f"wrote {tmp_path / 'loop.fmu'}", run.stderr
     starts = {v.name: v.start for v in read_model_description(str(tmp_path / "loop.fmu")).modelVariables}
     assert float(starts["controller.lambda"]) == 1e-3 and starts["controller.reference"] == "sine"
+
+
+def test_the_bench_s_c_floor_runs_the_same_loop(standalone_dir, tmp_path, compiler):
+    from orchestrator.bench.container import STEP, compile_loop_host, loop_host_arguments
+
+    command = [str(compile_loop_host(tmp_path)), "100", repr(STEP), *loop_host_arguments(standalone_dir, tmp_path)]
+    run = subprocess.run(command, env={}, capture_output=True, text=True, timeout=60)
+    assert run.returncode == 0, run.stderr
+    rows = np.array([[float(v) for v in row] for row in csv.reader(run.stdout.splitlines())])
+    with ContainerSystem(closed_loop_system(standalone_dir, reference="square", master="container")) as running:
+        table = running.run_table(1.0)
+    assert rows.shape == table.array.shape
+    kept = [str(i) for i, name in enumerate(table.columns) if not name.endswith("step_time_us")]
+    assert_equal_runs({i: rows[:, int(i)] for i in kept}, {i: table.array[:, int(i)] for i in kept}, kept)

@@ -1,0 +1,246 @@
+/* The C floor of `twolink bench` (orchestrator/bench/container.py): a plain FMI 2.0 host running the closed loop of
+ * two extracted co-simulation FMUs (the standalone plant and controller), printing every output as a CSV row each
+ * step: the whole work of both FMUs and of writing the result, with nothing of Python or FMPy around it.
+ *
+ * usage: loop_host [-r N] STEPS STEP FMU FMU [r|b|s:K:VR=VALUE ...]
+ *   -r N print a row at the start, every N steps and at the end, as `twolink simulate --record-every N` records
+ *        them (default 1: every step); 0: none, the FMUs' work and the exchange alone
+ *   FMU  DIR,MODEL_IDENTIFIER,GUID,REAL_OUTPUTS,INTEGER_OUTPUTS,INPUTS,SOURCES: the extracted FMU's folder, its
+ *        model identifier and GUID, then '/'-separated value-reference lists: its Real and Integer outputs (printed
+ *        in that order), its connected Real inputs, and for each input the index, among the *other* FMU's Real
+ *        outputs, of the output it gets (a list may be empty, never the outputs).
+ *   r|b|s:K:VR=VALUE  a Real, Boolean or String value set on FMU K (0 or 1) before initialization.
+ * Each step is Jacobi's (orchestrator/cosim/master.py System._jacobi): both FMUs' inputs from the outputs of the
+ * previous step, both step, both are read. Exit status 0, 1 on a usage or loading error, 2 when a call fails.
+ * Build: cc -O2 -std=c99 -I <fmpy>/c-code -o loop_host loop_host.c -ldl
+ */
+#define _XOPEN_SOURCE 700 /* realpath, strtok_r */
+
+#include <dlfcn.h>
+#include <limits.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi2Functions.h"
+
+#define MAX_VARIABLES 64
+
+typedef struct {
+    fmi2ValueReference refs[MAX_VARIABLES];
+    size_t n;
+} Refs;
+
+typedef struct {
+    fmi2InstantiateTYPE *Instantiate;
+    fmi2FreeInstanceTYPE *FreeInstance;
+    fmi2SetupExperimentTYPE *SetupExperiment;
+    fmi2EnterInitializationModeTYPE *EnterInitializationMode;
+    fmi2ExitInitializationModeTYPE *ExitInitializationMode;
+    fmi2TerminateTYPE *Terminate;
+    fmi2SetRealTYPE *SetReal;
+    fmi2SetBooleanTYPE *SetBoolean;
+    fmi2SetStringTYPE *SetString;
+    fmi2GetRealTYPE *GetReal;
+    fmi2GetIntegerTYPE *GetInteger;
+    fmi2DoStepTYPE *DoStep;
+    fmi2Component c;
+    Refs reals, integers, inputs, sources;
+    double real_values[MAX_VARIABLES], input_values[MAX_VARIABLES];
+    int integer_values[MAX_VARIABLES];
+} Fmu;
+
+/* Prints "loop_host: <message>" and exits with status. */
+static void fail(int status, const char *format, ...)
+{
+    va_list args;
+    va_start(args, format);
+    fputs("loop_host: ", stderr);
+    vfprintf(stderr, format, args);
+    fputc('\n', stderr);
+    va_end(args);
+    exit(status);
+}
+
+static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status, fmi2String category,
+                   fmi2String message, ...)
+{
+    va_list args;
+    (void)env; (void)category;
+    fprintf(stderr, "[%s] status %d: ", instance ? instance : "?", (int)status);
+    va_start(args, message);
+    vfprintf(stderr, message, args);
+    va_end(args);
+    fputc('\n', stderr);
+}
+
+/* Exits with status 2 unless status is fmi2OK or fmi2Warning. */
+static void check(fmi2Status status, const char *call)
+{
+    if (status > fmi2Warning)
+        fail(2, "%s returned status %d", call, (int)status);
+}
+
+static void *symbol(void *library, const char *name)
+{
+    void *address = dlsym(library, name);
+    if (address == NULL)
+        fail(1, "the FMU binary has no function %s", name);
+    return address;
+}
+
+/* A '/'-separated list of whole numbers ("" for none) into refs. */
+static void parse_refs(char *list, Refs *refs)
+{
+    char *rest = NULL;
+    refs->n = 0;
+    for (char *item = strtok_r(list, "/", &rest); item; item = strtok_r(NULL, "/", &rest)) {
+        if (refs->n == MAX_VARIABLES)
+            fail(1, "at most %d variables in a list", MAX_VARIABLES);
+        refs->refs[refs->n++] = (fmi2ValueReference)strtoul(item, NULL, 10);
+    }
+}
+
+/* FMU's description DIR,ID,GUID,REALS,INTEGERS,INPUTS,SOURCES: its binary loaded and instantiated. */
+static void open_fmu(char *spec, Fmu *fmu, const fmi2CallbackFunctions *callbacks)
+{
+    char *fields[7];
+    char *cursor = spec;
+    for (int k = 0; k < 7; k++) { /* split at the commas, empty fields kept */
+        fields[k] = cursor;
+        cursor = cursor ? strchr(cursor, ',') : NULL;
+        if (cursor)
+            *cursor++ = '\0';
+        else if (k < 6)
+            fail(1, "an FMU is DIR,MODEL_IDENTIFIER,GUID,REALS,INTEGERS,INPUTS,SOURCES");
+    }
+    parse_refs(fields[3], &fmu->reals);
+    parse_refs(fields[4], &fmu->integers);
+    parse_refs(fields[5], &fmu->inputs);
+    parse_refs(fields[6], &fmu->sources);
+    if (fmu->reals.n == 0 || fmu->inputs.n != fmu->sources.n)
+        fail(1, "%s: no Real outputs, or not one source per input", fields[0]);
+    char path[PATH_MAX], absolute[PATH_MAX], uri[PATH_MAX + 32];
+    snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", fields[0], fields[1]);
+    void *library = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    if (library == NULL)
+        fail(1, "cannot load %s: %s", path, dlerror());
+    fmu->Instantiate = symbol(library, "fmi2Instantiate");
+    fmu->FreeInstance = symbol(library, "fmi2FreeInstance");
+    fmu->SetupExperiment = symbol(library, "fmi2SetupExperiment");
+    fmu->EnterInitializationMode = symbol(library, "fmi2EnterInitializationMode");
+    fmu->ExitInitializationMode = symbol(library, "fmi2ExitInitializationMode");
+    fmu->Terminate = symbol(library, "fmi2Terminate");
+    fmu->SetReal = symbol(library, "fmi2SetReal");
+    fmu->SetBoolean = symbol(library, "fmi2SetBoolean");
+    fmu->SetString = symbol(library, "fmi2SetString");
+    fmu->GetReal = symbol(library, "fmi2GetReal");
+    fmu->GetInteger = symbol(library, "fmi2GetInteger");
+    fmu->DoStep = symbol(library, "fmi2DoStep");
+    if (realpath(fields[0], absolute) == NULL)
+        fail(1, "cannot resolve %s", fields[0]);
+    snprintf(uri, sizeof uri, "file://%s/resources", absolute);
+    fmu->c = fmu->Instantiate(fields[1], fmi2CoSimulation, fields[2], uri, callbacks, fmi2False, fmi2False);
+    if (fmu->c == NULL)
+        fail(1, "fmi2Instantiate failed for %s", fields[1]);
+}
+
+/* K:T:VR=VALUE set on fmus[K]. */
+static void assign(Fmu *fmus, const char *arg)
+{
+    char type;
+    int k, offset = 0;
+    unsigned vr;
+    if (sscanf(arg, "%c:%d:%u=%n", &type, &k, &vr, &offset) != 3 || offset == 0 || k < 0 || k > 1)
+        fail(1, "bad assignment '%s': expected T:K:VR=VALUE", arg);
+    fmi2ValueReference ref = vr;
+    const char *text = arg + offset;
+    double number = strtod(text, NULL);
+    fmi2Boolean boolean = number != 0;
+    Fmu *fmu = &fmus[k];
+    if (type == 'r')
+        check(fmu->SetReal(fmu->c, &ref, 1, &number), arg);
+    else if (type == 'b')
+        check(fmu->SetBoolean(fmu->c, &ref, 1, &boolean), arg);
+    else if (type == 's')
+        check(fmu->SetString(fmu->c, &ref, 1, &text), arg);
+    else
+        fail(1, "bad assignment '%s': T is r, b or s", arg);
+}
+
+static void read_outputs(Fmu *fmu)
+{
+    check(fmu->GetReal(fmu->c, fmu->reals.refs, fmu->reals.n, fmu->real_values), "fmi2GetReal");
+    if (fmu->integers.n)
+        check(fmu->GetInteger(fmu->c, fmu->integers.refs, fmu->integers.n, fmu->integer_values), "fmi2GetInteger");
+}
+
+/* fmu's inputs from the other FMU's Real outputs (SOURCES). */
+static void write_inputs(Fmu *fmu, const Fmu *other)
+{
+    for (size_t k = 0; k < fmu->inputs.n; k++)
+        fmu->input_values[k] = other->real_values[fmu->sources.refs[k]];
+    if (fmu->inputs.n)
+        check(fmu->SetReal(fmu->c, fmu->inputs.refs, fmu->inputs.n, fmu->input_values), "fmi2SetReal");
+}
+
+/* One CSV row: the time, then both FMUs' Real and Integer outputs, to 17 significant digits. */
+static void print_row(double time, const Fmu *fmus)
+{
+    printf("%.17g", time);
+    for (int f = 0; f < 2; f++) {
+        for (size_t k = 0; k < fmus[f].reals.n; k++)
+            printf(",%.17g", fmus[f].real_values[k]);
+        for (size_t k = 0; k < fmus[f].integers.n; k++)
+            printf(",%d", fmus[f].integer_values[k]);
+    }
+    putchar('\n');
+}
+
+int main(int argc, char **argv)
+{
+    long every = 1;
+    if (argc > 2 && strcmp(argv[1], "-r") == 0) {
+        every = strtol(argv[2], NULL, 10);
+        argc -= 2;
+        argv += 2;
+    }
+    if (argc < 5 || every < 0)
+        fail(1, "usage: loop_host [-r N] STEPS STEP FMU FMU [T:K:VR=VALUE ...]");
+    long steps = strtol(argv[1], NULL, 10);
+    double step = strtod(argv[2], NULL);
+    if (steps < 0 || !(step > 0))
+        fail(1, "STEPS must be >= 0 and STEP > 0");
+    fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
+    Fmu fmus[2];
+    memset(fmus, 0, sizeof fmus);
+    for (int f = 0; f < 2; f++)
+        open_fmu(argv[3 + f], &fmus[f], &callbacks);
+    for (int k = 5; k < argc; k++)
+        assign(fmus, argv[k]);
+    for (int f = 0; f < 2; f++) {
+        check(fmus[f].SetupExperiment(fmus[f].c, fmi2False, 0.0, 0.0, fmi2False, 0.0), "fmi2SetupExperiment");
+        check(fmus[f].EnterInitializationMode(fmus[f].c), "fmi2EnterInitializationMode");
+        check(fmus[f].ExitInitializationMode(fmus[f].c), "fmi2ExitInitializationMode");
+        read_outputs(&fmus[f]);
+    }
+    if (every)
+        print_row(0.0, fmus);
+    for (long k = 0; k < steps; k++) {
+        double time = k * step;
+        for (int f = 0; f < 2; f++)
+            write_inputs(&fmus[f], &fmus[1 - f]);
+        for (int f = 0; f < 2; f++)
+            check(fmus[f].DoStep(fmus[f].c, time, step, fmi2True), "fmi2DoStep");
+        for (int f = 0; f < 2; f++)
+            read_outputs(&fmus[f]);
+        if (every && ((k + 1) % every == 0 || k + 1 == steps))
+            print_row((k + 1) * step, fmus);
+    }
+    for (int f = 0; f < 2; f++) {
+        check(fmus[f].Terminate(fmus[f].c), "fmi2Terminate");
+        fmus[f].FreeInstance(fmus[f].c);
+    }
+    return 0;
+}
