@@ -152,3 +152,14 @@ def test_the_bench_s_c_floor_runs_the_same_loop(standalone_dir, tmp_path, compil
     assert rows.shape == table.array.shape
     kept = [str(i) for i, name in enumerate(table.columns) if not name.endswith("step_time_us")]
     assert_equal_runs({i: rows[:, int(i)] for i in kept}, {i: table.array[:, int(i)] for i in kept}, kept)
+
+
+def test_two_fmus_of_one_file_name_are_refused_in_one_line(standalone_dir, fmu_dir, tmp_path):
+    from orchestrator.cosim.description import Component, SystemDescription
+
+    system = closed_loop_system(standalone_dir, master="container")
+    other = Component("plant2", fmu_dir / "TwoLinkPlant.fmu", "TwoLinkPlant")  # another build, the same file name
+    system = SystemDescription((*system.components, other), system.connections, master="container")
+    with pytest.raises(UserError, match="FMPy's container FMU keeps each FMU in a folder named after its file"):
+        export_fmu(tmp_path / "loop.fmu", system=system)
+    assert not (tmp_path / "loop.fmu").exists()

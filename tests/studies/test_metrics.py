@@ -145,3 +145,18 @@ def test_summary_has_no_violation_within_the_limits_and_no_step_time_without_sam
     assert m["max_violation"] == 0.0
     assert m["max_abs_tau1"] == 150.0 and m["max_abs_tau2"] == 50.0
     assert math.isnan(m["step_time_us_median"]) and math.isnan(m["step_time_us_p99"])
+
+
+def test_max_violation_is_the_largest_torque_excess_of_any_row_nan_rows_counting_for_nothing():
+    from controller_fmu.mappings import torque_excess
+
+    rng = np.random.default_rng(7)
+    asked = rng.normal(0.0, 250.0, size=(400, 2))
+    asked[::37, 0] = np.nan  # a joint's torque not a number on some rows: the other joint's still counts
+    lower, upper = (-200.0, -120.0), (180.0, 100.0)
+    frame = table(list(np.arange(400) * 0.01), [0.0] * 400, [0.0] * 400,
+                  **{"controller.tau[1]": [0.0] * 400, "controller.tau[2]": [0.0] * 400,
+                     "controller.tau_mpc[1]": list(asked[:, 0]), "controller.tau_mpc[2]": list(asked[:, 1]),
+                     "controller.step_time_us": [1.0] * 400})
+    by_rows = max(torque_excess(tuple(row), lower, upper) for row in asked.tolist())
+    assert summary(frame, lower, upper)["max_violation"] == by_rows > 0
