@@ -15,7 +15,7 @@ How it steps (FMPy 0.3.32's container, read in its source, `native/container-fmu
 component steps from the same inputs, then every connection is copied from output to input: **Jacobi**, the
 `jacobi` master's ordering, which is why a container runs only Jacobi systems (`master` "jacobi" or "container").
 Its doStep of N fixed steps (the system's step, `fixedStepSize`) runs N of them, so a master records a row every N
-steps with one call. tests/cosim/test_container.py checks its rows against the `jacobi` master's.
+steps with one call. tests/cosim/test_container_fmu.py checks its rows against the `jacobi` master's.
 
 Why FMI 2.0 for the container itself (FMPy's container speaks both): FMPy 0.3.32's FMI 3.0 modelDescription writer
 puts a String parameter's start value in an attribute, which FMI 3.0's schema refuses (FMPy's own reader then rejects
