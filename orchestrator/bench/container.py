@@ -110,7 +110,7 @@ def bench_container(ctx) -> dict:
     """The figures (module docstring) and the README's rows."""
     import numpy as np
 
-    from orchestrator.bench.suite import child_cpu, simulate_command, sweep_throughput
+    from orchestrator.bench.commands import child_cpu, simulate_command, sweep_throughput
     from orchestrator.bench.targets import met, verdicts
     from orchestrator.build import build_fmus
 

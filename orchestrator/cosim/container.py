@@ -38,7 +38,7 @@ import attrs
 import numpy as np
 
 from orchestrator.cosim import interrupts
-from orchestrator.cosim.description import CONNECTED_TYPES, JACOBI_MASTERS, SystemDescription
+from orchestrator.cosim.description import CONNECTED_TYPES, JACOBI_MASTERS, SystemDescription, start_text
 from orchestrator.cosim.instance import FmuInstance, extraction_folder
 from orchestrator.cosim.master import check_result_size, communication_steps, recorded_rows
 from orchestrator.cosim.table import RunTable
@@ -48,15 +48,6 @@ MODEL_IDENTIFIER = "container_fmu"  # the name of FMPy's container binary
 # FMPy's container binaries (fmpy/container_fmu/binaries/<platform tuple>) and their FMI 2.0 folders.
 BINARIES = (("x86_64-linux", "linux64", "container_fmu.so"), ("x86_64-windows", "win64", "container_fmu.dll"))
 CONTAINER_TYPES = {"Real": "Float64", "Integer": "Int32"}  # FMI 2.0 type -> the container's (FMI 3.0) names
-
-
-def _literal(kind: str, value) -> str:
-    """A start value as FMI's XML and the container's parser read it: shortest exact float, true/false, text."""
-    if kind == "Real":
-        return repr(float(value))
-    if kind == "Boolean":
-        return "true" if value else "false"
-    return str(value)
 
 
 def _fmu_start(variable) -> str | None:
@@ -101,7 +92,7 @@ def container_variables(system: SystemDescription) -> list[ContainerVariable]:
                         if v.causality == "output" and v.type == kind]
         for v in model.modelVariables:
             if v.causality == "parameter" or (v.causality == "input" and (name, v.name) not in wired):
-                start = _literal(v.type, given[v.name]) if v.name in given else _fmu_start(v)
+                start = start_text(v.type, given[v.name]) if v.name in given else _fmu_start(v)
                 settable.append(ContainerVariable(name, v, start, v.name in given))
     return outputs + settable
 

@@ -45,6 +45,15 @@ FITS = {"Real": lambda value: _is_number(value) and math.isfinite(value),
         "String": lambda value: isinstance(value, str)}
 
 
+def start_text(kind: str, value) -> str:
+    """A validated value as FMI/SSV text (a Real round-trips exactly): for SSP and the container FMU."""
+    if kind == "Real":
+        return repr(float(value))
+    if kind == "Boolean":
+        return "true" if value else "false"
+    return str(value)
+
+
 @dataclass(frozen=True)
 class Component:
     """One FMU instance of a system: its name, its FMU file, the model it must be, its parameter values.

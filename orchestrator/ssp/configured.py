@@ -20,18 +20,10 @@ import zipfile
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
+from orchestrator.cosim.description import start_text
 from twolink_shared.slave import CONFIGURATION_FILE
 
 MODEL_DESCRIPTION = "modelDescription.xml"
-
-
-def start_text(kind: str, value) -> str:
-    """A validated value as FMI/SSV text (a Real round-trips exactly)."""
-    if kind == "Real":
-        return repr(float(value))
-    if kind == "Boolean":
-        return "true" if value else "false"
-    return str(value)
 
 
 def configured_guid(guid: str, values: dict) -> str:

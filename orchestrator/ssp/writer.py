@@ -26,7 +26,8 @@ from xml.etree import ElementTree as ET
 from orchestrator.cosim.description import CONNECTED_TYPES, SystemDescription
 from orchestrator.cosim.outputs import atomic_output
 from orchestrator.errors import UserError
-from orchestrator.ssp.configured import start_text, write_configured_copy
+from orchestrator.cosim.description import start_text
+from orchestrator.ssp.configured import write_configured_copy
 
 SSD_NAME = "SystemStructure.ssd"
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
