@@ -12,13 +12,13 @@ import sys
 import warnings
 from pathlib import Path
 
-from orchestrator.cli import bench, compare, fmus, simulate, ssp, sweep
+from orchestrator.cli import bench, compare, export_fmu, fmus, simulate, ssp, sweep
 from orchestrator.cli.options import OneLineErrors
 from orchestrator.cosim import interrupts
 from orchestrator.errors import EXIT_INTERRUPTED, FmuStepRefused, SystemWarning, UserError
 from plant_fmu import native
 
-COMMAND_MODULES = (fmus, simulate, compare, ssp, sweep, bench)  # in the order `twolink --help` lists them
+COMMAND_MODULES = (fmus, simulate, compare, ssp, export_fmu, sweep, bench)  # in the order `twolink --help` lists them
 
 
 def build_parser() -> OneLineErrors:

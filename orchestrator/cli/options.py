@@ -13,6 +13,7 @@ DEFAULT_FMU_DIR = Path("fmus")
 CONTROLLER_OPTIONS = ("technique", "mapping", "solver", "backend", "tail", "lambda", "Ts", "N1", "N2", "Nu")
 MASTER_HELP = ("the co-simulation ordering: gauss-seidel steps the controller, then the plant with the new torque "
                "(no delay); jacobi steps both, then exchanges, as SSP tools do (the torque one step late); "
+               "container: jacobi inside FMPy's container FMU (the exchange in C, the same numbers); "
                "default: %(default)s")
 
 
@@ -111,7 +112,7 @@ def add_scenario_options(p):
         p.add_argument(f"--{name}", **declared_option(declared[name]))
     p.add_argument("--master", choices=MASTERS, default="gauss-seidel", help=MASTER_HELP)
     p.add_argument("--delay-compensation", choices=("auto", "on", "off"), default="auto",
-                   help="auto: on for the jacobi master (default)")
+                   help="auto: on for the jacobi and container masters (default)")
     p.add_argument("--param", action="append", default=[], metavar="INSTANCE.NAME=VALUE",
                    help="set any FMU parameter, e.g. controller.lambda=1e-3 or plant.m2=6 (repeatable; "
                         "'twolink parameters' lists them)")
@@ -135,12 +136,13 @@ def fmu_dir_of(args) -> Path:
     return Path(args.fmu_dir or DEFAULT_FMU_DIR)
 
 
-def scenario_from(args):
-    """The system of --system FILE.json, else the closed loop of the scenario options; then --param."""
+def scenario_from(args, fmu_dir: Path | None = None):
+    """The system of --system FILE.json, else the closed loop of the scenario options (its FMUs in `fmu_dir`, default
+    fmu_dir_of(args)); then --param."""
     from orchestrator.cosim.description import SystemDescription
     from orchestrator.studies.scenario import closed_loop_system
 
-    fmu_dir = fmu_dir_of(args)
+    fmu_dir = fmu_dir_of(args) if fmu_dir is None or args.system else fmu_dir
     if args.system:
         system = SystemDescription.from_json(Path(args.system))
     else:

@@ -28,7 +28,8 @@ from orchestrator.errors import UserError, did_you_mean
 from orchestrator.registry import MODELS, checked_settings, declared_parameters
 from twolink_shared.declarations import parse_text
 
-MASTERS = ("gauss-seidel", "jacobi")
+MASTERS = ("gauss-seidel", "jacobi", "container")
+JACOBI_MASTERS = ("jacobi", "container")  # every component steps from the same inputs (container: inside FMPy's container FMU)
 MAX_SYSTEM_FILE = 1 << 24  # bytes of a system file: a few kB describe a system
 SMALLEST_STEP = 1e-9  # s: libcosim counts time in nanoseconds, and FMI times of smaller steps lose their digits
 CONNECTED_TYPES = ("Real", "Integer")  # what the master exchanges and records
@@ -43,6 +44,15 @@ FITS = {"Real": lambda value: _is_number(value) and math.isfinite(value),
         "Integer": lambda value: isinstance(value, numbers.Integral) and not isinstance(value, bool),
         "Boolean": lambda value: isinstance(value, bool),
         "String": lambda value: isinstance(value, str)}
+
+
+def start_text(kind: str, value) -> str:
+    """A validated value as FMI/SSV text (a Real round-trips exactly): for SSP and the container FMU."""
+    if kind == "Real":
+        return repr(float(value))
+    if kind == "Boolean":
+        return "true" if value else "false"
+    return str(value)
 
 
 @dataclass(frozen=True)
@@ -106,7 +116,8 @@ class SystemDescription:
         How the master orders a communication step: ``"gauss-seidel"`` (default) steps the components one
         after the other in ``order`` and hands each one's outputs on before the next steps (no delay from
         controller to plant); ``"jacobi"`` steps all from the same values, then exchanges (what FMPy's SSP
-        runner and libcosim do: the plant sees the controller's torque one step late).
+        runner and libcosim do: the plant sees the controller's torque one step late); ``"container"`` is Jacobi
+        too, run inside FMPy's container FMU (orchestrator/cosim/container.py): the same numbers, the exchange in C.
     order : sequence of str or None
         The components' names in the order they step (each once). None (default): the order of
         ``components``. Only the ``gauss-seidel`` master depends on it.

@@ -2,6 +2,7 @@
 Fmu3Instance, the same interface)."""
 from __future__ import annotations
 
+import ctypes
 import functools
 import os
 import shutil
@@ -108,11 +109,12 @@ class ValueBlock:
         c_type, dtype = self.C_TYPES[kind]
         get_name, set_name = instance.VALUE_CALLS[kind]
         self.size = len(refs)
-        self._sizes = (self.size,) if instance.SIZED_VALUE_CALLS else ()
+        size = ctypes.c_size_t(self.size)  # a ctypes value: the call converts no Python int (0.2-0.4 us a call)
+        self._sizes = (size,) if instance.SIZED_VALUE_CALLS else ()
         self.refs = (fmi2ValueReference * self.size)(*refs)
         self.values = (c_type * self.size)() if into is None else (c_type * self.size).from_buffer(into)
         self.array = np.frombuffer(self.values, dtype=dtype) if self.size else np.empty(0, dtype)
-        functions, arguments = instance.slave._functions, (instance.slave.component, self.refs, self.size,
+        functions, arguments = instance.slave._functions, (instance.slave.component, self.refs, size,
                                                            self.values, *self._sizes)
         # The raw calls with their arguments bound once: the instance's handle and the buffers never change.
         self._get = functools.partial(functions[get_name], *arguments)
@@ -151,6 +153,7 @@ class FmuInstance:
                  "Boolean": ("getBoolean", "setBoolean"), "String": ("getString", "setString")}
     VALUE_CALLS = {"Real": ("fmi2GetReal", "fmi2SetReal"), "Integer": ("fmi2GetInteger", "fmi2SetInteger")}  # raw
     SIZED_VALUE_CALLS = False  # FMI 3.0's raw getters and setters take nValues too
+    LOGGING = True  # fmi2Instantiate's loggingOn
     STATE_CALLS = {"get": "getFMUstate", "set": "setFMUstate", "free": "freeFMUstate",
                    "serialize": "serializeFMUstate", "deserialize": "deSerializeFMUstate"}  # FMPy's methods
 
@@ -173,7 +176,7 @@ class FmuInstance:
     def _start(self):
         """Instantiate and enter initialization mode."""
         self._callbacks = logging_callbacks(self.log)
-        self._call(self.slave.instantiate, callbacks=self._callbacks, loggingOn=True)
+        self._call(self.slave.instantiate, callbacks=self._callbacks, loggingOn=self.LOGGING)
         self._instantiated = True
         self._call(self.slave.setupExperiment, startTime=0.0)
         self._call(self.slave.enterInitializationMode)

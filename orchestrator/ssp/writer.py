@@ -26,7 +26,8 @@ from xml.etree import ElementTree as ET
 from orchestrator.cosim.description import CONNECTED_TYPES, SystemDescription
 from orchestrator.cosim.outputs import atomic_output
 from orchestrator.errors import UserError
-from orchestrator.ssp.configured import start_text, write_configured_copy
+from orchestrator.cosim.description import start_text
+from orchestrator.ssp.configured import write_configured_copy
 
 SSD_NAME = "SystemStructure.ssd"
 MAX_SSD = 1 << 24  # bytes of an SSD read (ours: about 7 kB)
