@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, Any, Mapping
 from orchestrator.build import build_fmus as _build_fmus
 from orchestrator.cosim.description import SystemDescription
 from orchestrator.cosim.table import RunTable
+from orchestrator.errors import UserError
 from orchestrator.registry import CONTROLLER, PLANT, checked_settings
 from orchestrator.studies.checks import warn_about
 from orchestrator.studies.metrics import summary
@@ -321,7 +322,8 @@ class Comparison(list[Path]):
 
 
 def compare(fmu_dir: PathLike = "fmus", out_dir: PathLike = "results", *, stop_time: float = 10.0,
-            master: str = "gauss-seidel", controller: Parameters | None = None, strict: bool = False) -> Comparison:
+            master: str = "gauss-seidel", controller: Parameters | None = None, plant: Parameters | None = None,
+            param: Parameters | None = None, strict: bool = False) -> Comparison:
     """The paper's comparison (Fig. 6 and 7), as ``twolink compare`` writes it.
 
     Every technique and mapping on the square and the sine reference, with both prediction
@@ -337,8 +339,13 @@ def compare(fmu_dir: PathLike = "fmus", out_dir: PathLike = "results", *, stop_t
         Simulated time of each run, s. Default 10 (the paper's).
     master : {"gauss-seidel", "jacobi", "container"}, optional
         The co-simulation ordering (``container``: Jacobi inside FMPy's container FMU).
-    controller : mapping of str to value, optional
-        Controller parameters common to every run (e.g. ``{"lambda": 1e-3}``).
+    controller, plant : mapping of str to value, optional
+        The FMUs' parameters common to every run, by FMI name: a user's arm and limits (``{"m2": 7.5,
+        "tau_max[1]": 150.0}`` for the plant, ``{"arm.m2": 7.5, "tau_min[1]": -150.0, "tau_max[1]": 150.0}``
+        for the controller's model of it), or ``{"lambda": 1e-3}``. The figures' titles name the arm and limits.
+    param : mapping of str to value, optional
+        The same as ``INSTANCE.NAME`` keys, as ``twolink compare --param`` takes them (``{"plant.m2": 7.5}``);
+        merged over ``controller`` and ``plant``.
     strict : bool, optional
         Refuse what the loop's checks would warn of (as for :func:`simulate`).
 
@@ -362,8 +369,14 @@ def compare(fmu_dir: PathLike = "fmus", out_dir: PathLike = "results", *, stop_t
     """
     from orchestrator.studies.compare import foreign_files, write_comparison
 
-    output = write_comparison(Path(fmu_dir), Path(out_dir), stop_time, master, dict(controller or {}) or None,
-                              strict=strict)
+    given = {CONTROLLER.instance: dict(controller or {}), PLANT.instance: dict(plant or {})}
+    for qualified, value in (param or {}).items():
+        instance, _, name = qualified.partition(".")
+        if instance not in given or not name:
+            raise UserError(f"param {qualified!r}: must be controller.NAME or plant.NAME")
+        given[instance][name] = value
+    output = write_comparison(Path(fmu_dir), Path(out_dir), stop_time, master, given[CONTROLLER.instance] or None,
+                              strict=strict, plant=given[PLANT.instance] or None)
     return Comparison(output.written, output.removed, output.refused, foreign_files(output))
 
 
@@ -409,7 +422,6 @@ def sweep(spec: PathLike, out_dir: PathLike, fmu_dir: PathLike = "fmus", *, work
     >>> sweep("examples/sweep-small.toml", "small")["status"].eq("ok").all()  # doctest: +SKIP
     True
     """
-    from orchestrator.errors import UserError
     from orchestrator.studies.sweep.driver import MAX_POINTS, read_results, run_sweep
 
     counts = run_sweep(Path(spec), Path(out_dir), Path(fmu_dir), workers, scheduler, progress,

@@ -10,7 +10,13 @@ def cmd_compare(args) -> int:
     from orchestrator.api import compare
     from orchestrator.cosim.outputs import OutputSet
 
-    output = compare(args.fmu_dir, args.out, stop_time=args.stop_time, master=args.master, strict=args.strict)
+    from orchestrator.cli.options import parsed_assignments
+    from orchestrator.studies.scenario import closed_loop_system
+
+    given = parsed_assignments(closed_loop_system(args.fmu_dir, master=args.master), args.param) if args.param else {}
+    output = compare(args.fmu_dir, args.out, stop_time=args.stop_time, master=args.master, strict=args.strict,
+                     param={f"{instance}.{name}": value for instance, values in given.items()
+                            for name, value in values.items()})
     args.written.extend(output.written)
     for path in output.written:
         print(f"wrote {path}")
@@ -37,5 +43,8 @@ def add_parsers(sub) -> None:
                                                      "its parent must exist)")
     p.add_argument("--stop-time", type=positive_number, default=10.0, help="s, each run (default 10)")
     p.add_argument("--master", choices=MASTERS, default="gauss-seidel", help=MASTER_HELP)
+    p.add_argument("--param", action="append", default=[], metavar="INSTANCE.NAME=VALUE",
+                   help="an FMU parameter of every run, e.g. plant.m2=7.5 controller.arm.m2=7.5 plant.tau_max[1]=150 "
+                        "(repeatable): the comparison for your arm and limits; the figures' titles name them")
     add_strict_option(p)
     p.set_defaults(run=cmd_compare)

@@ -19,7 +19,7 @@ from twolink_shared.declarations import parameters
 STRICT_HINT = "an error with strict, --strict"
 
 
-def _value(system: SystemDescription, component: str, name: str):
+def value_of(system: SystemDescription, component: str, name: str):
     """The value `component` runs with for `name`: the one given, else the FMU's start value (parsed)."""
     given = system.component(component).parameters
     if name in given:
@@ -41,8 +41,8 @@ def torque_limit_mismatches(system: SystemDescription, controller: str, plant: s
     """The joints whose plant limit |tau| <= tau_max[i] is not the controller's [tau_min[i], tau_max[i]]."""
     found = []
     for i in (1, 2):
-        plant_max = _value(system, plant, f"tau_max[{i}]")
-        low, high = _value(system, controller, f"tau_min[{i}]"), _value(system, controller, f"tau_max[{i}]")
+        plant_max = value_of(system, plant, f"tau_max[{i}]")
+        low, high = value_of(system, controller, f"tau_min[{i}]"), value_of(system, controller, f"tau_max[{i}]")
         if (low, high) != (-plant_max, plant_max):
             found.append(f"{plant}.tau_max[{i}] = {_number(plant_max)} N.m, but {controller} plans with "
                          f"tau_min[{i}], tau_max[{i}] = {_number(low)}, {_number(high)} N.m (set "
@@ -54,7 +54,7 @@ def arm_mismatch(system: SystemDescription, controller: str, plant: str) -> list
     """One line naming every arm parameter whose plant value differs from the controller's model (arm.NAME)."""
     differing = []
     for p in parameters(ArmParameters):
-        in_plant, in_model = _value(system, plant, p.name), _value(system, controller, f"arm.{p.name}")
+        in_plant, in_model = value_of(system, plant, p.name), value_of(system, controller, f"arm.{p.name}")
         if in_plant != in_model:
             differing.append(f"{p.name} {_number(in_plant)} (plant) vs {_number(in_model)} ({controller}.arm.{p.name})"
                              f"{' ' + p.unit if p.unit else ''}")
@@ -75,7 +75,7 @@ def unset_inputs(system: SystemDescription) -> list[str]:
                     or variable.name in component.parameters:
                 continue
             if model.modelName == CONTROLLER.name and variable.name.startswith("r[") \
-                    and _value(system, component.name, "reference") != "input":
+                    and value_of(system, component.name, "reference") != "input":
                 continue  # the built-in reference generator: r[i] is not read
             found.append(f"{component.name}.{variable.name}: no connection and no value set it (it keeps its start "
                          f"value {variable.start} all run)")

@@ -12,10 +12,12 @@ from matplotlib.lines import Line2D
 from orchestrator.cosim import interrupts
 from orchestrator.cosim.outputs import OutputSet
 from orchestrator.errors import Interrupted
-from orchestrator.registry import torque_limits
-from orchestrator.studies.checks import warn_about
+from orchestrator.registry import CONTROLLER, PLANT, torque_limits
+from orchestrator.studies.checks import value_of, warn_about
 from orchestrator.studies.metrics import summary
 from orchestrator.studies.scenario import closed_loop_system, run_closed_loop
+from plant_fmu.model import ArmParameters
+from twolink_shared.declarations import parameters
 
 REFERENCES = ("square", "sine")
 # (technique, mapping): the unconstrained case, the paper's three techniques with its mapping
@@ -35,13 +37,16 @@ def case_label(technique: str, mapping: str) -> str:
     return "unconstrained" if technique == "unconstrained" else f"{technique} + {mapping}"
 
 
-def run_cases(fmu_dir: Path, tail: str, stop_time: float, master: str, controller: dict | None = None):
-    """{(reference, technique, mapping): result frame} for every reference and case."""
+def run_cases(fmu_dir: Path, tail: str, stop_time: float, master: str, controller: dict | None = None,
+              plant: dict | None = None):
+    """{(reference, technique, mapping): result frame} for every reference and case; `controller` and `plant`: the
+    FMUs' parameters common to every case (a user's arm and limits)."""
     runs = {}
     for reference in REFERENCES:
         for technique, mapping in CASES:
             parameters = {"technique": technique, "mapping": mapping, "tail": tail, **(controller or {})}
-            description = closed_loop_system(fmu_dir, reference=reference, master=master, controller=parameters)
+            description = closed_loop_system(fmu_dir, reference=reference, master=master, controller=parameters,
+                                             plant=plant)
             try:
                 runs[(reference, technique, mapping)] = run_closed_loop(description, stop_time)
             except Interrupted as interrupt:
@@ -127,11 +132,11 @@ def figure(runs: dict, reference: str, title: str, tau_min, tau_max) -> Figure:
     styles = [Line2D([], [], color="grey", linestyle="--", linewidth=0.9),
               Line2D([], [], color="grey", linewidth=1.1), Line2D([], [], **LIMIT_STYLE)]
     fig.legend(handles + styles, labels + ["torque asked (MPC)", "torque applied (actuator)", "torque limit"],
-               loc="upper center", ncol=3, fontsize=8, bbox_to_anchor=(0.5, 0.97))
+               loc="upper center", ncol=3, fontsize=8, bbox_to_anchor=(0.5, 0.945))
     axes[3].set_xlabel("time [s]")
-    fig.suptitle(title)
+    fig.suptitle(title, y=0.995, fontsize=11)  # two lines: the run, and the arm and limits it is for
     fig.text(0.5, 0.005, _coincidence_note(runs, reference, groups), ha="center", va="bottom", fontsize=8, wrap=True)
-    fig.tight_layout(rect=(0, 0.035, 1, 0.935))
+    fig.tight_layout(rect=(0, 0.035, 1, 0.9))
     return fig
 
 
@@ -146,8 +151,8 @@ def _torque_axis(ax, joint: int, low: float, high: float, drawn: list):
     beyond = [(float(frame[f"controller.tau_mpc[{joint}]"].abs().max()), group) for group, frame in drawn]
     clipped = sorted(((peak, group) for peak, group in beyond if peak > min(-bottom, top)), key=lambda b: -b[0])
     if clipped:
-        text = "; ".join(f"{group_label(group)} asked up to {peak:.0f} N.m" for peak, group in clipped)
-        ax.text(0.01, 0.97, f"axis clipped at {bottom:.0f} / {top:.0f} N.m: {text}", transform=ax.transAxes,
+        text = "\n".join(f"{group_label(group)} asked up to {peak:.0f} N.m" for peak, group in clipped)
+        ax.text(0.01, 0.97, f"axis clipped at {bottom:.0f} / {top:.0f} N.m:\n{text}", transform=ax.transAxes,
                 va="top", fontsize=7.5, bbox={"facecolor": "white", "edgecolor": "0.6", "alpha": 0.9})
 
 
@@ -180,8 +185,24 @@ def save_figure(fig, path: Path):
 OUTPUT_PATTERNS = ("metrics*.csv", "fig*.png")
 
 
+def arm_caption(system) -> str:
+    """What arm and limits a comparison is for: the plant's arm parameters that differ from Table 1 (and the
+    controller's model of them where it differs from the plant), and both actuators' limits."""
+    changed = []
+    for p in parameters(ArmParameters):
+        in_plant = value_of(system, PLANT.instance, p.name)
+        in_model = value_of(system, CONTROLLER.instance, f"arm.{p.name}")
+        if in_plant != p.default or in_model != p.default:
+            unit = f" {p.unit}" if p.unit else ""
+            model = "" if in_model == in_plant else f" (the controller's model: {in_model:g}{unit})"
+            changed.append(f"{p.name} = {in_plant:g}{unit}{model}")
+    arm = "Table 1's arm" if not changed else f"arm: Table 1 but {', '.join(changed)}"
+    limits = [f"|tau{i}| <= {value_of(system, PLANT.instance, f'tau_max[{i}]'):g}" for i in (1, 2)]
+    return f"{arm}; actuator limits {', '.join(limits)} N.m"
+
+
 def write_comparison(fmu_dir: Path, out_dir: Path, stop_time: float = 10.0, master: str = "gauss-seidel",
-                     controller: dict | None = None, strict: bool = False) -> OutputSet:
+                     controller: dict | None = None, strict: bool = False, plant: dict | None = None) -> OutputSet:
     """Runs every case with both prediction tails; the default tail gives metrics.csv and the figures. The loop's
     checks (studies/checks.py) warn once, after the output folder's, before the first run (strict: refuse).
 
@@ -194,15 +215,17 @@ def write_comparison(fmu_dir: Path, out_dir: Path, stop_time: float = 10.0, mast
     default_tail = ControllerSettings().tail
     tau_min, tau_max = torque_limits(controller or {})
     with OutputSet(out_dir, owned=OUTPUT_PATTERNS) as output:
-        warn_about(closed_loop_system(fmu_dir, master=master, controller=controller), strict)
+        loop = closed_loop_system(fmu_dir, master=master, controller=controller, plant=plant)
+        warn_about(loop, strict)
+        caption = arm_caption(loop)
         for tail in sorted(TAILS, key=lambda t: t != default_tail):
             suffix = "" if tail == default_tail else f"_tail-{tail}"
-            runs = run_cases(fmu_dir, tail, stop_time, master, controller)
+            runs = run_cases(fmu_dir, tail, stop_time, master, controller, plant)
             table = metrics_table(runs, tau_min, tau_max)
             table.to_csv(output.path(f"metrics{suffix}.csv"), index=False, float_format="%.6g")
             for number, reference in zip((6, 7), REFERENCES):
                 title = (f"Fig. {number} reproduced: {reference} reference, tail = {tail}"
-                         f"{' (default)' if tail == default_tail else ''}, master = {master}")
+                         f"{' (default)' if tail == default_tail else ''}, master = {master}\n{caption}")
                 # matplotlib imports parts of itself while drawing: a KeyboardInterrupt in the middle of an
                 # import leaves a half-imported module (seen: ImportError, exit 1). Ctrl-C waits for the figure.
                 with interrupts.deferred():

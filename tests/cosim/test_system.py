@@ -119,7 +119,8 @@ def test_fmu_paths_are_relative_to_the_json_file(fmu_dir, tmp_path):
 
 BAD_JSON = {
     "syntax": ('{"components": [', r": not JSON \(Expecting value, line 1 column 17\)"),
-    "unknown key": ('{"components": [], "stepsize": 0.01}', r": stepsize: unknown key \(known: components, "),
+    "unknown key": ('{"components": [], "stepsize": 0.01}',
+                    r": stepsize: unknown key \(did you mean step\?\) \(known: components, "),
     "unknown component key": ('{"components": [{"name": "a", "fmu": "x.fmu", "parmeters": {}}]}',
                               r": components\[0\]\.parmeters: unknown key"),
     "missing field": ('{"connections": []}', r": components: missing"),

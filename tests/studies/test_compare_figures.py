@@ -85,7 +85,7 @@ def test_clipped_torque_axis_says_how_far_the_torque_asked_went(peak, clipped):
     notes = [t.get_text() for t in fig.axes[2].texts]
     assert fig.axes[2].get_ylim() == (-500.0, 500.0)
     if clipped:
-        assert len(notes) == 1 and notes[0].startswith("axis clipped at -500 / 500 N.m: ")
+        assert len(notes) == 1 and notes[0].startswith("axis clipped at -500 / 500 N.m:\n")
         assert notes[0].endswith(" asked up to 1113 N.m")
     else:
         assert notes == []
