@@ -115,7 +115,8 @@ def hostile_script(fmu: Extracted, technique: str, mapping: str, forged=()) -> l
     script += ["get:1", "ser:1", "des:2", "set:2", "free:1", "setfreed:1", "setnull", "set:0", "step:0.01",
                "ser:0", "flip:70", "des:3", "ser:0", "cut:63", "des:3", "noise", "des:3", "short:0", *forged,
                "step:0.01", "free:2", "reset",
-               a("Nu" if fmu.identifier != "TwoLinkPlant" else "substeps", 2), "init", "step:0.01", "delete"]
+               *([a("substeps", 2)] if fmu.identifier == "TwoLinkPlant" else [a("Nu", 16)]),  # every move's bounds
+               "init", "step:0.01", "delete"]
     return script
 
 
