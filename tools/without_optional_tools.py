@@ -2,8 +2,9 @@
 
     python tools/without_optional_tools.py COMMAND [ARG]...
 
-PATH becomes one folder of links to every program on PATH except the optional tools' (mingw-w64, wine, valgrind,
-the aarch64 cross-compiler, qemu-user, CMake, the FMI Compliance Checker), and TWOLINK_REQUIRE_TOOLS is unset:
+PATH becomes one folder of links (build/newcomer-path) to every program on PATH except the optional tools'
+(mingw-w64, wine, valgrind, the aarch64 cross-compiler, qemu-user, CMake, the FMI Compliance Checker), and
+TWOLINK_REQUIRE_TOOLS is unset:
 the tests that need a hidden tool must then skip with its name, the others must pass. `.ci/run` runs the tests
 marked `tools` this way (issue 26); tests/fmu/test_standalone.py builds with `path_without_optional_tools`.
 """
@@ -11,9 +12,9 @@ from __future__ import annotations
 
 import fnmatch
 import os
+import shutil
 import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
 # The optional tools' program names (shell patterns), by the Debian package that brings them.
@@ -51,10 +52,14 @@ def main(argv: list[str]) -> int:
     if not argv:
         print(__doc__.strip().splitlines()[2].strip(), file=sys.stderr)
         return 2
-    with tempfile.TemporaryDirectory(prefix="twolink-newcomer-path-") as folder:
-        environment = {k: v for k, v in os.environ.items() if k != "TWOLINK_REQUIRE_TOOLS"}
-        environment["PATH"] = path_without_optional_tools(Path(folder))
-        return subprocess.run(argv, env=environment).returncode
+    # A folder that outlives the command (build/ is the checkout's scratch, ignored by git): a venv made under this
+    # PATH links its python to the link here, which a temporary folder would take away with it.
+    folder = Path(__file__).resolve().parents[1] / "build" / "newcomer-path"
+    shutil.rmtree(folder, ignore_errors=True)
+    folder.mkdir(parents=True)
+    environment = {k: v for k, v in os.environ.items() if k != "TWOLINK_REQUIRE_TOOLS"}
+    environment["PATH"] = path_without_optional_tools(folder)
+    return subprocess.run(argv, env=environment).returncode
 
 
 if __name__ == "__main__":
