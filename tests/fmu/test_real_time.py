@@ -12,7 +12,7 @@ import pytest
 
 from orchestrator import registry
 from test_standalone_fmi3 import fmi3_command, host3  # noqa: F401 (host3: a fixture)
-from test_standalone_hosts import C_HOST, CONTROLLER_RUN, Extracted, host  # noqa: F401 (host: a fixture)
+from test_standalone_hosts import CONTROLLER_RUN, Extracted, compiled, host  # noqa: F401 (host: a fixture)
 
 RUNS = {registry.PLANT.fmu: (["q[1]", "energy"], {"q_start[1]": 0.5, "tau[1]": 250.0}),
         registry.CONTROLLER.fmu: CONTROLLER_RUN}
@@ -21,13 +21,8 @@ SHORT, LONG = 10, 5000
 
 @pytest.fixture(scope="module")
 def counter(tmp_path_factory) -> Path:
-    compiler = shutil.which("cc") or shutil.which("gcc")
-    if compiler is None:
-        pytest.skip("no C compiler for count_allocations.c")
-    target = tmp_path_factory.mktemp("counter") / "count_allocations.so"
-    subprocess.run([compiler, "-shared", "-fPIC", "-O2", "-Wall", "-Werror", "-o", str(target),
-                    str(C_HOST / "count_allocations.c")], check=True)
-    return target
+    return compiled(shutil.which("cc") or shutil.which("gcc"), "count_allocations.c",
+                    tmp_path_factory.mktemp("counter") / "count_allocations.so", flags=("-shared", "-fPIC", "-O2"))
 
 
 def allocations(command: list[str], counter: Path) -> int:
