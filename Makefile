@@ -10,7 +10,7 @@ EXTRAS := test,cluster,docs,notebook
 PIP_INSTALL = $(BIN)/python -m pip install --quiet $(if $(CONSTRAINTS),--constraint $(CONSTRAINTS))
 
 # The public API's modules whose docstring examples make doctest runs.
-PUBLIC_MODULES := orchestrator/api.py orchestrator/cosim/master.py controller_fmu/core.py controller_fmu/reference.py \
+PUBLIC_MODULES := orchestrator/api/runs.py orchestrator/api/fmus.py orchestrator/cosim/master.py controller_fmu/core.py controller_fmu/reference.py \
                   plant_fmu/plant.py plant_fmu/model.py
 
 .PHONY: demo test bench mutate mutate-c clean docs doctest typecheck

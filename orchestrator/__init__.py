@@ -6,12 +6,13 @@ file, declared settings, slave, bundled packages); standalone/ (the FMUs' C-only
 FMUs) and host_env.py; cosim/ (the
 co-simulation runtime: the system description, the master, FMU instances, result files, interrupts);
 ssp/ (the SSP writer and the FMPy and libcosim runners); studies/ (the closed loop, in-process runs,
-metrics, the paper's comparison, sweeps); api.py (the Python API); bench/ (twolink bench); cli/ (the
+metrics, the paper's comparison, sweeps); bench/ (twolink bench); api/ (the Python API); cli/ (the
 twolink command, a thin layer over the API).
 
-The public API (api.py, re-exported here; imported on first use, so that `twolink` starts fast):
-build_fmus, simulate, simulate_in_process, compare, sweep, export_ssp, export_fmu and their results (Result,
-Comparison); the system description (SystemDescription, Component) and the master that runs one (System); UserError,
+The public API (api/, re-exported here; imported on first use, so that `twolink` starts fast): a function for
+each command (build_fmus, validate, parameters, host_environment, simulate, simulate_plant, compare, sweep,
+plot_sweep, export_ssp, run_ssp, export_fmu, benchmark), simulate_in_process, and their results (Result, Comparison,
+SspRun); the system description (SystemDescription, Component) and the master that runs one (System); UserError,
 SystemWarning.
 """
 from __future__ import annotations
@@ -21,27 +22,34 @@ from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from orchestrator.api import (
-        Comparison,
-        Result,
+        benchmark,
         build_fmus,
         compare,
+        Comparison,
         export_fmu,
         export_ssp,
+        host_environment,
+        parameters,
+        plot_sweep,
+        Result,
+        run_ssp,
         simulate,
         simulate_in_process,
+        simulate_plant,
+        SspRun,
         sweep,
+        validate,
     )
     from orchestrator.cosim.description import Component, SystemDescription
     from orchestrator.cosim.master import System
     from orchestrator.errors import SystemWarning, UserError
 
-__all__ = ["build_fmus", "simulate", "simulate_in_process", "compare", "sweep", "export_ssp", "export_fmu", "Result",
-           "Comparison", "SystemDescription", "Component", "System", "UserError", "SystemWarning"]
+_API = ["build_fmus", "validate", "parameters", "host_environment", "simulate", "simulate_plant", "simulate_in_process",
+        "compare", "sweep", "plot_sweep", "export_ssp", "run_ssp", "export_fmu", "benchmark", "Result", "Comparison", "SspRun"]
+__all__ = [*_API, "SystemDescription", "Component", "System", "UserError", "SystemWarning"]
 
-_HOME = {"build_fmus": "api", "simulate": "api", "simulate_in_process": "api", "compare": "api", "sweep": "api",
-         "export_ssp": "api", "export_fmu": "api", "Result": "api", "Comparison": "api",
-         "SystemDescription": "cosim.description", "Component": "cosim.description", "System": "cosim.master",
-         "UserError": "errors", "SystemWarning": "errors"}
+_HOME = {**dict.fromkeys(_API, "api"), "SystemDescription": "cosim.description", "Component": "cosim.description",
+         "System": "cosim.master", "UserError": "errors", "SystemWarning": "errors"}
 
 
 def __getattr__(name: str) -> Any:

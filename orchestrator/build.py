@@ -9,7 +9,7 @@ from pathlib import Path
 from pythonfmu import FmuBuilder
 
 from orchestrator import toolchain
-from orchestrator.errors import UserError, kind_of
+from orchestrator.errors import NativeBuildError, NoCompilerWarning, UserError, kind_of
 from orchestrator.registry import MODELS
 from orchestrator.toolchain import find_compiler
 from plant_fmu import native
@@ -22,11 +22,6 @@ NATIVE_SOURCES = tuple(toolchain.sources("NATIVE"))
 NO_COMPILER = "no C compiler (cc, gcc or $CC): the FMUs will run the Python steps (about 10x slower)"
 
 
-class NoCompilerWarning(UserWarning):
-    """build_fmus found no C compiler: the FMUs run the Python steps."""
-
-
-NativeBuildError = toolchain.CompileError  # the project's C did not compile (or the library did not load)
 
 
 def check_outputs(out_dir: Path, names) -> None:

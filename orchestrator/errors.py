@@ -1,4 +1,5 @@
-"""User errors: reported by the CLI as one line, without a traceback; and the other ends a run can meet."""
+"""Every exception and warning of the orchestrator, in one place: the user errors the CLI reports as one line
+without a traceback, and the other ends a build or a run can meet."""
 import stat
 
 
@@ -11,6 +12,28 @@ class UserError(Exception):
 
 class FmuStepRefused(RuntimeError):
     """An FMU answered a call with discard, error or fatal; the message is its last log line."""
+
+
+class NativeBuildError(UserError):
+    """The project's C did not compile (or the library did not load): the message quotes the compiler's first
+    error."""
+
+
+class StandaloneBuildError(UserError):
+    """A standalone FMU could not be built (no compiler, a compile error): the message says which."""
+
+
+class SweepIncomplete(UserError):
+    """Points of a sweep did not run (a lost Dask cluster, not the points' fault): `counts` are the sweep's
+    (``points``, ``skipped``, ``ok``, ``failed``, ``not_run``, ``not_run_reason``); running it again runs them."""
+
+    def __init__(self, message: str, counts: dict):
+        super().__init__(message)
+        self.counts = counts
+
+
+class NoCompilerWarning(UserWarning):
+    """build_fmus found no C compiler: the FMUs run the Python steps."""
 
 
 class Interrupted(KeyboardInterrupt):

@@ -10,18 +10,13 @@ import shutil
 import subprocess
 from pathlib import Path
 
-from orchestrator.errors import UserError
+from orchestrator.errors import NativeBuildError, UserError
 
 ROOT = Path(__file__).resolve().parent.parent
 NATIVE_DIR = ROOT / "native"  # the project's C tree
 SOURCES_FILE = NATIVE_DIR / "sources"
 WINDOWS_COMPILER = "x86_64-w64-mingw32-gcc"  # Debian: gcc-mingw-w64-x86-64
 AARCH64_COMPILER = "aarch64-linux-gnu-gcc"  # Debian: gcc-aarch64-linux-gnu
-
-
-class CompileError(UserError):
-    """The project's C did not compile (or the library did not load): the message quotes the compiler's first
-    error."""
 
 
 def find_compiler() -> list[str] | None:
@@ -73,13 +68,13 @@ def first_error(stderr: str) -> str:
 def compile_library(compiler: list[str], sources: list[Path], target: Path, extra=(), failure: str = "",
                     lists=()) -> Path:
     """sources compiled and linked into the shared library target with FLAGS, the flag lists `lists` of
-    native/sources (FMU_FLAGS) and extra (include folders, definitions, -fPIC, ...). CompileError "failure: the
+    native/sources (FMU_FLAGS) and extra (include folders, definitions, -fPIC, ...). NativeBuildError "failure: the
     compiler's first error" if they do not compile."""
     command = [*compiler, *flags(*lists), "-shared", *extra, "-o", str(target), *map(str, sources), "-lm"]
     result = subprocess.run(command, capture_output=True, text=True)
     if result.returncode != 0:
         failure = failure or f"compiling {target.name} with {' '.join(compiler)} failed"
-        raise CompileError(f"{failure}: {first_error(result.stderr)}")
+        raise NativeBuildError(f"{failure}: {first_error(result.stderr)}")
     return target
 
 

@@ -7,7 +7,8 @@ from pathlib import Path
 import fmpy
 import pytest
 
-from orchestrator.build import NativeBuildError, build_fmus, compile_native_step, find_compiler
+from orchestrator.build import build_fmus, compile_native_step, find_compiler
+from orchestrator.errors import NativeBuildError, StandaloneBuildError
 from plant_fmu import native
 
 # Set by .ci/run (CI has a compiler): a test of the compiled steps may not skip for want of one.
@@ -45,7 +46,6 @@ def fmu_dir(tmp_path_factory):
 
 
 def _standalone_fmus(tmp_path_factory, fmi_version: int):
-    from orchestrator.standalone.build import StandaloneBuildError
 
     out = tmp_path_factory.mktemp(f"standalone{fmi_version}")
     try:
@@ -116,7 +116,7 @@ def state_layouts(tmp_path_factory) -> dict:
     import json
     import zipfile
 
-    from orchestrator.standalone.build import MODELS, StandaloneBuildError, build_model
+    from orchestrator.standalone.build import MODELS, build_model
 
     layouts = {}
     for model in MODELS:

@@ -2,8 +2,10 @@
 
 The FMUs bundle plant_fmu, controller_fmu and twolink_shared: they import nothing of the orchestrator. The
 physics and control core imports no FMI; the settings declarations nothing at all of the project. Inside the
-orchestrator, the rooms import only rooms below them: cosim nothing of studies, bench or cli; ssp nothing of
-studies, bench or cli; studies nothing of bench or cli. No import cycle between modules anywhere.
+orchestrator, the rooms import only rooms below them: cosim nothing of studies, bench or cli, nor of the registry (a
+generic master: the studies and the API pass the models' checks in); ssp nothing of studies, bench or cli; studies
+nothing of bench or cli. The command (cli/) imports nothing of the orchestrator but the API, the errors, the
+defaults and itself: each command is one API call. No import cycle between modules anywhere.
 The C tree (native/), read from its #include lines, printed: the FMI headers only in their glue, the glues' shared
 instance layer only under them, the arm and the compiled steps on their own, no include cycle.
 """
@@ -26,16 +28,18 @@ RULES = {  # module files (glob) -> modules (prefixes) they must not import
     "plant_fmu/*.py": ("controller_fmu", "orchestrator", "fmpy"),
     "controller_fmu/*.py": ("orchestrator", "fmpy"),
     "orchestrator/cosim/*.py": ("orchestrator.studies", "orchestrator.bench", "orchestrator.cli",
-                                "orchestrator.ssp", "orchestrator.api"),
+                                "orchestrator.ssp", "orchestrator.api", "orchestrator.registry"),
     "orchestrator/ssp/*.py": ("orchestrator.studies", "orchestrator.bench", "orchestrator.cli", "orchestrator.api"),
     "orchestrator/studies/*.py": ("orchestrator.bench", "orchestrator.cli", "orchestrator.api"),
     "orchestrator/studies/sweep/*.py": ("orchestrator.bench", "orchestrator.cli", "orchestrator.api"),
-    "orchestrator/bench/*.py": ("orchestrator.cli",),
+    "orchestrator/bench/*.py": ("orchestrator.cli", "orchestrator.api"),
 }
+# What the command may import of the orchestrator: its own modules, the API, the errors and the defaults.
+CLI_ALLOWED = ("orchestrator.cli", "orchestrator.api", "orchestrator.errors", "orchestrator.defaults")
 # The rooms as the README's "How the pieces fit" lists them: each imports only those before it.
-ROOM_ORDER = ("twolink_shared", "plant_fmu", "controller_fmu", "orchestrator.errors", "orchestrator.registry",
+ROOM_ORDER = ("twolink_shared", "plant_fmu", "controller_fmu", "orchestrator.defaults", "orchestrator.errors", "orchestrator.registry",
               "orchestrator.toolchain", "orchestrator.standalone", "orchestrator.build", "orchestrator.host_env",
-              "orchestrator.cosim", "orchestrator.ssp", "orchestrator.studies", "orchestrator.api", "orchestrator.bench",
+              "orchestrator.cosim", "orchestrator.ssp", "orchestrator.studies", "orchestrator.bench", "orchestrator.api",
               "orchestrator.cli")
 
 
@@ -92,6 +96,28 @@ def project_dependencies(path: Path, modules) -> set[str]:
             submodules = {f"{node.module}.{alias.name}" for alias in node.names} & set(modules)
             needed |= submodules if len(submodules) == len(node.names) else {node.module} | submodules
     return needed & set(modules)
+
+
+def cli_violations(paths) -> list[str]:
+    """'FILE imports MODULE' for each import of the orchestrator outside CLI_ALLOWED (`orchestrator` alone, the
+    package of them all, is allowed: `from orchestrator import api`)."""
+    return [f"{path.name} imports {m}" for path in paths for m in sorted(imported_modules(path))
+            if within(m, "orchestrator") and m != "orchestrator" and not any(within(m, a) for a in CLI_ALLOWED)]
+
+
+def test_the_command_imports_only_the_api_the_errors_and_the_defaults():
+    files = sorted((ROOT / "orchestrator" / "cli").glob("*.py"))
+    assert len(files) >= 8
+    assert cli_violations(files) == []
+
+
+def test_a_command_importing_past_the_api_is_caught(tmp_path):
+    planted = tmp_path / "simulate.py"
+    planted.write_text("from orchestrator import api\n\ndef cmd(args):\n"
+                       "    from orchestrator.studies.scenario import closed_loop_system\n"
+                       "    from orchestrator.api.runs import simulate\n")
+    assert cli_violations([planted]) == ["simulate.py imports orchestrator.studies.scenario",
+                                         "simulate.py imports orchestrator.studies.scenario.closed_loop_system"]
 
 
 def test_no_import_cycle():

@@ -31,7 +31,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from orchestrator.build import NATIVE_SOURCES, NativeBuildError, compile_native_step  # noqa: E402
+from orchestrator.build import NATIVE_SOURCES, compile_native_step  # noqa: E402
+from orchestrator.errors import NativeBuildError  # noqa: E402
 
 STEP_TESTS = ("tests/core/test_controller_native.py", "tests/core/test_native.py")
 # The tests that build the standalone C, the quick ones first (-x stops at the first failure).

@@ -26,12 +26,13 @@ END_TO_END_TIMES = (20.0, 200.0)  # s
 def _simulate_end_to_end(fmu_dir: Path, out: Path) -> float:
     """CPU seconds a step of `simulate` with its CSV costs at the margin: (200 s run - 20 s run) / their
     difference in steps, so that loading the FMUs once is not spread over the steps (as suite.bench_end_to_end)."""
-    from orchestrator.api import simulate
+    from orchestrator.cosim.outputs import write_results
+    from orchestrator.studies.scenario import closed_loop_system, run_closed_loop_table
 
     seconds = []
-    for stop_time in END_TO_END_TIMES:
+    for stop_time in END_TO_END_TIMES:  # what api.simulate(fmu_dir, stop_time=..., out=out) does
         start = CLOCK()
-        simulate(fmu_dir, stop_time=stop_time).save(out)
+        write_results(run_closed_loop_table(closed_loop_system(fmu_dir), stop_time), out)
         seconds.append(CLOCK() - start)
     return (seconds[1] - seconds[0]) / ((END_TO_END_TIMES[1] - END_TO_END_TIMES[0]) / STEP)
 

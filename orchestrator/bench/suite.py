@@ -53,7 +53,7 @@ class BenchContext:
 
     def __init__(self, scratch: Path, rounds: int, quick: bool):
         from orchestrator.build import build_fmus, compile_native_step
-        from orchestrator.standalone.build import StandaloneBuildError
+        from orchestrator.errors import StandaloneBuildError
 
         self.scratch, self.rounds, self.quick = scratch, rounds, quick
         self.fmu_dir = scratch / "fmus"

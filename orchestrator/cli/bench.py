@@ -1,29 +1,22 @@
 """`twolink bench`: the speed figures with their floors, measured in one run (the README's table)."""
 from __future__ import annotations
 
-import json
 import sys
-from pathlib import Path
 
 from orchestrator.cli.options import whole_number
 
 
 def cmd_bench(args) -> int:
-    from orchestrator.bench.suite import run_bench
-    from orchestrator.bench.targets import line
-    from orchestrator.cosim.outputs import atomic_output, checked_output
+    from orchestrator import api
 
-    if args.json:
-        checked_output(Path(args.json), "JSON file")  # before minutes of measuring
-    report = run_bench(args.rounds, args.quick, progress=lambda m: print(m, file=sys.stderr))
+    report = api.benchmark(args.rounds, args.quick, progress=lambda m: print(m, file=sys.stderr), json=args.json)
     env = report["environment"]
     print(f"{env['cpu_count']} CPUs, load {env['load_average']}, Python {env['python']}, {args.rounds} rounds")
     print(report["table"])
-    for verdict in report["targets"].values():
-        print(line(verdict))
+    for line in report["target_lines"]:
+        print(line)
     if args.json:
-        with atomic_output(Path(args.json), args.written) as tmp:
-            tmp.write_text(json.dumps(report, indent=1))
+        args.written.append(args.json)
         print(f"wrote {args.json}")
     return 0
 

@@ -1,31 +1,23 @@
 """Commands about the FMUs themselves: build, validate, parameters, host-env."""
 from __future__ import annotations
 
-from pathlib import Path
-
-from orchestrator.cli.options import DEFAULT_FMU_DIR, model_name
-from orchestrator.errors import UserError
+from orchestrator.defaults import FMU_DIR
+from orchestrator.errors import NoCompilerWarning, StandaloneBuildError, UserError
 
 
 def cmd_build(args) -> int:
     import warnings
 
-    from orchestrator.build import NoCompilerWarning, build_fmus
-    from orchestrator.standalone.build import StandaloneBuildError
+    from orchestrator import api
 
-    if args.no_sources and not args.standalone:
-        raise UserError("twolink build --no-sources: only the standalone FMUs carry sources (add --standalone)")
-    if args.fmi_version != 2 and not args.standalone:
-        raise UserError(f"twolink build --fmi-version {args.fmi_version}: only the standalone FMUs are built for FMI 3.0 "
-                        "(add --standalone)")
     notes: list[str] = []
     with warnings.catch_warnings(record=True) as caught:  # no compiler: said in one line, not as a warning
         warnings.simplefilter("always", NoCompilerWarning)
         try:
-            built = build_fmus(Path(args.out), compiled=not args.python_steps, standalone=args.standalone,
-                               notes=notes, fmi_version=args.fmi_version, sources=not args.no_sources)
+            built = api.build_fmus(args.out, compiled=not args.python_steps, standalone=args.standalone,
+                                   fmi_version=args.fmi_version, sources=not args.no_sources, notes=notes)
         except StandaloneBuildError as error:
-            raise UserError(f"twolink build --standalone: {error}") from None
+            raise UserError(f"--standalone: {error}") from None
     for warning in caught:
         if issubclass(warning.category, NoCompilerWarning):
             print(f"twolink build: {warning.message}")
@@ -39,29 +31,22 @@ def cmd_build(args) -> int:
 
 
 def cmd_validate(args) -> int:
-    from orchestrator.cosim.files import file_problem, validation_problems
-    from orchestrator.cosim.probe import probe_problems
+    from orchestrator import api
 
-    paths = [Path(p) for p in args.fmus] or sorted(DEFAULT_FMU_DIR.glob("*.fmu"))
-    if not paths:
-        raise UserError(f"no FMU given and none in {DEFAULT_FMU_DIR}/ (run 'twolink build' first?)")
-    failed = 0
-    for path in paths:
-        unreadable = file_problem(path)  # a file that is no FMU is its one problem; the next one is checked
-        problems = [unreadable] if unreadable else validation_problems(path) + probe_problems(path)
+    found = api.validate(*args.fmus)
+    for path, problems in found.items():
         print(f"{path}: {len(problems)} problem(s)")
         for problem in problems:
             print(f"  {problem}")
-        failed += bool(problems)
-    return 1 if failed else 0
+    return 1 if any(found.values()) else 0
 
 
 def cmd_parameters(args) -> int:
-    from orchestrator.registry import MODELS, declared_parameters
+    from orchestrator import api
 
-    for model in args.models or MODELS:
+    for model, declared in api.parameters(*args.models).items():
         print(f"{model}:")
-        for p in declared_parameters(model).values():
+        for p in declared.values():
             allowed = p.declared.range_text()
             print(f"  {p.name} = {p.default!r}{' ' + p.unit if p.unit else ''}"
                   f"{'  [' + allowed + ']' if allowed else ''}  {p.description}")
@@ -69,17 +54,17 @@ def cmd_parameters(args) -> int:
 
 
 def cmd_host_env(args) -> int:
-    from orchestrator.host_env import format_host_environment, host_environment
+    from orchestrator import api
 
-    print(format_host_environment(host_environment()))
+    print(api.host_environment())
     return 0
 
 
 def add_parsers(sub) -> None:
-    from orchestrator.registry import MODELS
+    from orchestrator import api
 
     p = sub.add_parser("build", help="build every FMU of the project")
-    p.add_argument("--out", default=str(DEFAULT_FMU_DIR), help="folder for the FMUs (default: fmus)")
+    p.add_argument("--out", default=str(FMU_DIR), help=f"folder for the FMUs (default: {FMU_DIR})")
     p.add_argument("--python-steps", action="store_true",
                    help="leave the compiled steps out: the FMUs run the Python steps (else a C file that does not "
                         "compile is an error)")
@@ -93,13 +78,25 @@ def add_parsers(sub) -> None:
     p.set_defaults(run=cmd_build)
 
     p = sub.add_parser("validate", help="validate FMUs with FMPy; non-zero exit on any problem")
-    p.add_argument("fmus", nargs="*", help="FMU files (default: every fmus/*.fmu)")
+    p.add_argument("fmus", nargs="*", help=f"FMU files (default: every {FMU_DIR}/*.fmu)")
     p.set_defaults(run=cmd_validate)
 
+    models = list(api.parameters())
     p = sub.add_parser("parameters", help="list every parameter of the project's FMUs: default, unit, range")
     # not choices=: with nargs="*" Python 3.11's argparse refuses the empty list ("invalid choice: []")
-    p.add_argument("models", nargs="*", type=model_name, help=f"{', '.join(MODELS)} (default: all)")
+    p.add_argument("models", nargs="*", type=one_of(models), help=f"{', '.join(models)} (default: all)")
     p.set_defaults(run=cmd_parameters)
 
     p = sub.add_parser("host-env", help="print the environment a non-Python host needs to load the FMUs")
     p.set_defaults(run=cmd_host_env)
+
+
+def one_of(names: list[str]):
+    """An argparse type: one of `names` (for nargs="*", which argparse's choices= refuses empty)."""
+    import argparse
+
+    def parse(text: str) -> str:
+        if text not in names:
+            raise argparse.ArgumentTypeError(f"invalid choice: {text!r} (choose from {', '.join(map(repr, names))})")
+        return text
+    return parse

@@ -12,9 +12,9 @@ import sys
 import warnings
 from pathlib import Path
 
+from orchestrator.api import interrupts  # light: the API's other names are imported on first use
 from orchestrator.cli import bench, compare, export_fmu, fmus, simulate, ssp, sweep
 from orchestrator.cli.options import OneLineErrors
-from orchestrator.cosim import interrupts
 from orchestrator.errors import EXIT_INTERRUPTED, FmuStepRefused, SystemWarning, UserError
 from plant_fmu import native
 

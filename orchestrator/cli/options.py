@@ -3,14 +3,10 @@ from __future__ import annotations
 
 import argparse
 import math
-from pathlib import Path
 
+from orchestrator.defaults import FMU_DIR, MASTER, MASTERS, REFERENCE, STEP, STOP_TIME
 from orchestrator.errors import UserError, did_you_mean
 
-DEFAULT_FMU_DIR = Path("fmus")
-
-# Controller parameters with an option of their own (--NAME; lambda as --lambda); any other by --param.
-CONTROLLER_OPTIONS = ("technique", "mapping", "solver", "backend", "tail", "lambda", "Ts", "N1", "N2", "Nu")
 MASTER_HELP = ("the co-simulation ordering: gauss-seidel steps the controller, then the plant with the new torque "
                "(no delay); jacobi steps both, then exchanges, as SSP tools do (the torque one step late); "
                "container: jacobi inside FMPy's container FMU (the exchange in C, the same numbers); "
@@ -83,41 +79,54 @@ def whole_number(text: str) -> int:
     return value
 
 
-def model_name(text: str) -> str:
-    from orchestrator.registry import MODELS
-
-    if text not in MODELS:
-        raise argparse.ArgumentTypeError(f"invalid choice: {text!r} (choose from {', '.join(map(repr, MODELS))})")
-    return text
-
-
 def finite_number(text: str) -> float:
     """An argparse type: a finite number."""
     return _checked_number(text, lambda value: True, "a finite number")
 
 
-def add_scenario_options(p):
-    from controller_fmu.reference import REFERENCE_KINDS
-    from orchestrator.cosim.master import MASTERS
-    from orchestrator.registry import CONTROLLER, declared_parameters
+def add_controller_options(p, exclude: tuple[str, ...] = ()):
+    """--technique ... --Nu: the controller's parameters with a keyword of the API's (lambda as --lambda)."""
+    from orchestrator import api
 
-    p.add_argument("--fmu-dir", help="folder of the built FMUs (default: fmus); not with --system, whose file "
+    declared = api.parameters(api.CONTROLLER_MODEL)[api.CONTROLLER_MODEL]
+    for keyword, name in api.CONTROLLER_KEYWORDS.items():
+        if name not in exclude:
+            p.add_argument(f"--{name}", **{**declared_option(declared[name]), "dest": keyword})
+
+
+def controller_options_of(args) -> dict:
+    """The API's controller keywords of the options given (None: not given)."""
+    from orchestrator import api
+
+    return {keyword: getattr(args, keyword) for keyword in api.CONTROLLER_KEYWORDS if hasattr(args, keyword)}
+
+
+def add_system_options(p):
+    p.add_argument("--fmu-dir", help=f"folder of the built FMUs (default: {FMU_DIR}); not with --system, whose file "
                                       "names its FMUs")
     p.add_argument("--system", metavar="FILE.json", help="a system description (orchestrator/cosim/description.py) "
                    "instead of the scenario options below (--param and --stop-time still apply)")
-    p.add_argument("--reference", choices=REFERENCE_KINDS, default="square",
-                   help="built-in reference, at its documented default (default: square)")
-    declared = declared_parameters(CONTROLLER.name)
-    for name in CONTROLLER_OPTIONS:
-        p.add_argument(f"--{name}", **declared_option(declared[name]))
-    p.add_argument("--master", choices=MASTERS, default="gauss-seidel", help=MASTER_HELP)
-    p.add_argument("--delay-compensation", choices=("auto", "on", "off"), default="auto",
-                   help="auto: on for the jacobi and container masters (default)")
     p.add_argument("--param", action="append", default=[], metavar="INSTANCE.NAME=VALUE",
                    help="set any FMU parameter, e.g. controller.lambda=1e-3 or plant.m2=6 (repeatable; "
                         "'twolink parameters' lists them)")
-    p.add_argument("--step", type=positive_number, default=0.01, help="communication step, s (default 0.01)")
-    p.add_argument("--stop-time", type=positive_number, default=10.0, help="s (default 10)")
+
+
+def add_master_option(p, default: str = MASTER):
+    p.add_argument("--master", choices=MASTERS, help=MASTER_HELP.replace("%(default)s", default))
+
+
+def add_scenario_options(p, master: str = MASTER):
+    from controller_fmu.reference import REFERENCE_KINDS
+
+    add_system_options(p)
+    p.add_argument("--reference", choices=REFERENCE_KINDS,
+                   help=f"built-in reference, at its documented default (default: {REFERENCE})")
+    add_controller_options(p)
+    add_master_option(p, master)
+    p.add_argument("--delay-compensation", choices=("auto", "on", "off"), default="auto",
+                   help="auto: on for the jacobi and container masters (default)")
+    p.add_argument("--step", type=positive_number, help=f"communication step, s (default {STEP:g})")
+    p.add_argument("--stop-time", type=positive_number, default=STOP_TIME, help=f"s (default {STOP_TIME:g})")
     add_strict_option(p)
 
 
@@ -127,39 +136,26 @@ def add_strict_option(p):
                         "an input nothing sets, an order that delays the torque")
 
 
-def fmu_dir_of(args) -> Path:
-    """--fmu-dir, else the default folder; UserError beside --system (its file names the FMUs: a folder given
-    too would be ignored, and a user would believe they ran its FMUs)."""
+def system_keywords(args) -> dict:
+    """The API's keywords of the system options: the --system file (then no --fmu-dir), or the scenario's
+    options; and --param (INSTANCE.NAME=VALUE, its text parsed by the API)."""
     if args.system and args.fmu_dir is not None:
         raise UserError(f"--fmu-dir {args.fmu_dir} with --system {args.system}: the system file names its FMUs "
                         "(paths relative to the file); drop --fmu-dir or edit the file's \"fmu\" paths")
-    return Path(args.fmu_dir or DEFAULT_FMU_DIR)
+    keywords = dict(system=args.system, fmu_dir=args.fmu_dir, param=assignments(args.param),
+                    master=getattr(args, "master", None), **controller_options_of(args))
+    if hasattr(args, "reference"):
+        keywords.update(reference=args.reference, step=args.step,
+                        delay_compensation={"auto": None, "on": True, "off": False}[args.delay_compensation])
+    return keywords
 
 
-def scenario_from(args, fmu_dir: Path | None = None):
-    """The system of --system FILE.json, else the closed loop of the scenario options (its FMUs in `fmu_dir`, default
-    fmu_dir_of(args)); then --param."""
-    from orchestrator.cosim.description import SystemDescription
-    from orchestrator.studies.scenario import closed_loop_system
-
-    fmu_dir = fmu_dir_of(args) if fmu_dir is None or args.system else fmu_dir
-    if args.system:
-        system = SystemDescription.from_json(Path(args.system))
-    else:
-        controller = {name: getattr(args, name) for name in CONTROLLER_OPTIONS if getattr(args, name) is not None}
-        delay = {"auto": None, "on": True, "off": False}[args.delay_compensation]
-        system = closed_loop_system(fmu_dir, reference=args.reference, master=args.master, step=args.step,
-                             delay_compensation=delay, controller=controller)
-    return system.with_parameters(parsed_assignments(system, args.param))
-
-
-def parsed_assignments(system, assignments: list[str]) -> dict[str, dict]:
-    """{instance: {name: value}} of --param's INSTANCE.NAME=VALUE, each value parsed for its variable."""
-    parsed: dict[str, dict] = {}
-    for assignment in assignments:
+def assignments(given: list[str]) -> dict[str, str]:
+    """{INSTANCE.NAME: text} of --param's INSTANCE.NAME=VALUE (the last of one name)."""
+    parsed = {}
+    for assignment in given:
         qualified, equals, text = assignment.partition("=")
-        instance, _, name = qualified.partition(".")
-        if not equals or not name:
+        if not equals or not qualified.partition(".")[2]:
             raise UserError(f"--param {assignment!r}: must be INSTANCE.NAME=VALUE, e.g. controller.lambda=1e-3")
-        parsed.setdefault(instance, {})[name] = system.parse_value(instance, name, text)
+        parsed[qualified] = text
     return parsed

@@ -1,57 +1,36 @@
 """Commands that run a system once: simulate (the closed loop or a --system file) and simulate-plant."""
 from __future__ import annotations
 
-from pathlib import Path
-
-from orchestrator.cli.options import (
-    DEFAULT_FMU_DIR,
-    add_scenario_options,
-    finite_number,
-    positive_number,
-    scenario_from,
-    whole_number,
-)
-from orchestrator.errors import UserError
+from orchestrator.cli.options import add_scenario_options, finite_number, positive_number, system_keywords, \
+    whole_number
+from orchestrator.defaults import FMU_DIR, STEP, STOP_TIME
 
 DEFAULT_OUT = "closed_loop.csv"
 
 
 def cmd_simulate(args) -> int:
-    from orchestrator.api import simulate
-    from orchestrator.cosim.outputs import checked_output, write_json, write_results
-    from orchestrator.studies.metrics import format_summary
-    from orchestrator.studies.scenario import is_closed_loop
+    from orchestrator import api
 
     out = args.out or (None if args.metrics else DEFAULT_OUT)
-    for path, what in ((out, "output file"), (args.metrics, "metrics file")):
-        if path:
-            checked_output(Path(path), what)
-    system = scenario_from(args)
-    if args.metrics and not is_closed_loop(system):
-        raise UserError(f"--metrics {args.metrics}: the system is not the closed loop (no instances controller "
-                        "and plant), there are no metrics")
-    result = simulate(system=system, stop_time=args.stop_time, progress=True,
-                      record_every=args.record_every, timing=not args.no_timing, strict=args.strict)
+    result = api.simulate(**system_keywords(args), stop_time=args.stop_time, progress=True,
+                          record_every=args.record_every, timing=not args.no_timing, strict=args.strict,
+                          out=out, metrics=args.metrics)
+    args.written.extend(result.written)
     if out:
-        write_results(result.rows, Path(out), args.written)  # from the master's table: no pandas
         print(f"wrote {out}: {len(result.rows)} rows")
-    if not result.metrics:
-        return 0
-    print(format_summary(result.metrics))
+    if result.metrics:
+        print(result.summary())
     if args.metrics:
-        write_json(result.metrics, Path(args.metrics), args.written)
         print(f"wrote {args.metrics}")
     return 0
 
 
 def cmd_simulate_plant(args) -> int:
-    from orchestrator.cosim.outputs import checked_output, write_results
-    from orchestrator.studies.plant_run import simulate_plant
+    from orchestrator import api
 
-    checked_output(Path(args.out))
-    frame = simulate_plant(Path(args.fmu), args.stop_time, args.step, tuple(args.q_start),
-                           tuple(args.tau), args.integrator)
-    write_results(frame, Path(args.out), args.written)
+    frame = api.simulate_plant(args.fmu, stop_time=args.stop_time, step=args.step, q_start=tuple(args.q_start),
+                               tau=tuple(args.tau), integrator=args.integrator, out=args.out)
+    args.written.append(args.out)
     last = frame.iloc[-1]
     print(f"wrote {args.out}: {len(frame)} rows; at t = {last['time']:g} s "
           f"q = ({last['plant.q[1]']:.4f}, {last['plant.q[2]']:.4f}) rad, energy {last['plant.energy']:.6f} J")
@@ -59,13 +38,10 @@ def cmd_simulate_plant(args) -> int:
 
 
 def add_parsers(sub) -> None:
-    from orchestrator.registry import PLANT
-
     p = sub.add_parser("simulate-plant", help="run the plant FMU alone through FMPy, write a CSV")
-    p.add_argument("--fmu", default=str(DEFAULT_FMU_DIR / PLANT.fmu), help=f"the plant FMU (default: "
-                   f"{DEFAULT_FMU_DIR / PLANT.fmu})")
-    p.add_argument("--stop-time", type=positive_number, default=10.0, help="s (default 10)")
-    p.add_argument("--step", type=positive_number, default=0.01, help="communication step, s (default 0.01)")
+    p.add_argument("--fmu", help=f"the plant FMU (default: the one in {FMU_DIR}/)")
+    p.add_argument("--stop-time", type=positive_number, default=STOP_TIME, help=f"s (default {STOP_TIME:g})")
+    p.add_argument("--step", type=positive_number, default=STEP, help=f"communication step, s (default {STEP:g})")
     p.add_argument("--q-start", type=finite_number, nargs=2, default=(0.5, -0.3), metavar=("Q1", "Q2"),
                    help="initial angles, rad (default 0.5 -0.3: a free swing)")
     p.add_argument("--tau", type=finite_number, nargs=2, default=(0.0, 0.0), metavar=("TAU1", "TAU2"),

@@ -3,42 +3,46 @@ from __future__ import annotations
 
 import signal
 import sys
-from pathlib import Path
 
-from orchestrator.cli.options import DEFAULT_FMU_DIR, positive_number, whole_number
-from orchestrator.errors import EXIT_INTERRUPTED
+from orchestrator.cli.options import positive_number, whole_number
+from orchestrator.defaults import CONNECT_TIMEOUT, FMU_DIR, MAX_POINTS
+from orchestrator.errors import EXIT_INTERRUPTED, SweepIncomplete
 
 
 def _terminated(signum, frame):
     raise KeyboardInterrupt  # SIGTERM stops a sweep as Ctrl-C does: runners killed, Parquet written
 
 
+def _counts_line(out: str, counts: dict) -> str:
+    return (f"{out}: {counts['points']} points, {counts['skipped']} already done, {counts['ok']} ok, "
+            f"{counts['failed']} failed")
+
+
 def cmd_sweep(args) -> int:
-    from orchestrator.studies.sweep.driver import RESULTS_CSV, run_sweep
+    from orchestrator import api
 
     signal.signal(signal.SIGTERM, _terminated)
     try:
-        counts = run_sweep(Path(args.spec), Path(args.out), Path(args.fmu_dir), args.workers, args.scheduler,
-                           max_points=args.max_points, connect_timeout=args.connect_timeout)
+        frame = api.sweep(args.spec, args.out, args.fmu_dir, workers=args.workers, scheduler=args.scheduler,
+                          max_points=args.max_points, connect_timeout=args.connect_timeout, progress=None)
     except KeyboardInterrupt:
-        print(f"twolink sweep: interrupted; the finished points are in {args.out}/{RESULTS_CSV} "
-              "(rerun the same command to resume)", file=sys.stderr)
+        print(f"twolink sweep: interrupted; the finished points are in {args.out}/ (rerun the same command to "
+              "resume)", file=sys.stderr)
         return EXIT_INTERRUPTED
-    print(f"{args.out}/{RESULTS_CSV}: {counts['points']} points, {counts['skipped']} already done, "
-          f"{counts['ok']} ok, {counts['failed']} failed")
-    if counts["not_run"]:  # the cluster's failure, not the points': a rerun runs them
-        print(f"twolink sweep: {counts['not_run']} points did not run ({counts['not_run_reason']}); rerun the same "
-              "command to run them", file=sys.stderr)
+    except SweepIncomplete as incomplete:  # the cluster's failure, not the points': a rerun runs them
+        print(_counts_line(args.out, incomplete.counts))
+        print(f"twolink sweep: {incomplete}", file=sys.stderr)
         return 1
+    print(_counts_line(str(frame.attrs["results_csv"]), frame.attrs["counts"]))
     return 0  # failed points are results too: their status says why
 
 
 def cmd_plot_sweep(args) -> int:
-    from orchestrator.studies.sweep.plot import plot_sweep
+    from orchestrator import api
 
-    path = plot_sweep(Path(args.dir), args.x, args.y, args.metric, args.facet, args.where, args.baseline,
-                      args.aggregate, args.out, args.table)
-    args.written.extend([path, *([Path(args.table)] if args.table else [])])
+    path = api.plot_sweep(args.dir, args.x, args.y, args.metric, facet=args.facet, where=args.where,
+                          baseline=args.baseline, aggregate=args.aggregate, out=args.out, table=args.table)
+    args.written.extend([path, *([args.table] if args.table else [])])
     print(f"wrote {path}")
     if args.table:
         print(f"wrote {args.table}")
@@ -46,12 +50,10 @@ def cmd_plot_sweep(args) -> int:
 
 
 def add_parsers(sub) -> None:
-    from orchestrator.studies.sweep.driver import CONNECT_TIMEOUT, MAX_POINTS
-
     p = sub.add_parser("sweep", help="run the points of a SPEC (TOML) locally or on a Dask cluster; resumable")
     p.add_argument("spec", help="the SPEC file (orchestrator/studies/sweep/spec.py; examples/sweep-small.toml)")
     p.add_argument("--out", required=True, help="folder for results.csv, results.parquet and spec.toml")
-    p.add_argument("--fmu-dir", default=str(DEFAULT_FMU_DIR), help="folder of the built FMUs (default: fmus)")
+    p.add_argument("--fmu-dir", default=str(FMU_DIR), help=f"folder of the built FMUs (default: {FMU_DIR})")
     p.add_argument("--workers", type=whole_number, default=None,
                    help="local runner processes, >= 1 (default and at most: one a core, as many as the memory holds)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="run on the Dask cluster at ADDRESS (tcp://host:8786)")

@@ -25,10 +25,9 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 
 from orchestrator.cosim.files import checked_fmu, read_bounded
 from orchestrator.errors import UserError, did_you_mean
-from orchestrator.registry import MODELS, checked_settings, declared_parameters
+from orchestrator.defaults import MASTER, MASTERS, STEP
 from twolink_shared.declarations import parse_text
 
-MASTERS = ("gauss-seidel", "jacobi", "container")
 JACOBI_MASTERS = ("jacobi", "container")  # every component steps from the same inputs (container: inside FMPy's container FMU)
 MAX_SYSTEM_FILE = 1 << 24  # bytes of a system file: a few kB describe a system
 SMALLEST_STEP = 1e-9  # s: libcosim counts time in nanoseconds, and FMI times of smaller steps lose their digits
@@ -68,8 +67,9 @@ class Component:
         The FMU file. In a JSON file, relative to the file's folder.
     model : str or None
         The ``modelName`` the FMU's modelDescription must have (``TwoLinkPlant``, ``FLMPCController``), or
-        None (the default) to accept any model. A project model's parameters are also checked against
-        its declarations (range, cross-setting rules such as ``N2 >= N1``) before the FMU is loaded.
+        None (the default) to accept any model. The master knows no model: the studies and the API check a
+        project model's parameters against its declarations (range, cross-setting rules such as ``N2 >= N1``;
+        orchestrator/studies/models.py) before the FMU is loaded.
     parameters : dict
         Values set before initialization, by FMI variable name (``{"lambda": 1e-3, "tau_max[1]": 150.0}``):
         parameters, or the start values of inputs no connection sets. A value must fit the variable's FMI type without conversion
@@ -124,8 +124,8 @@ class SystemDescription:
     """
     components: tuple[Component, ...]
     connections: tuple[tuple[str, str], ...] = ()
-    step: float = 0.01
-    master: str = "gauss-seidel"
+    step: float = STEP
+    master: str = MASTER
     order: tuple[str, ...] | None = None  # None: the components' order (a tuple after __post_init__)
     if TYPE_CHECKING:  # derived by __post_init__, not part of the description
         _models: dict[str, Any] = field(init=False)
@@ -159,11 +159,6 @@ class SystemDescription:
         for component in self.components:
             for name, value in component.parameters.items():
                 self._check_value(component, name, value)
-            model = models[component.name].modelName
-            if model in MODELS:  # one of ours: ranges and cross-setting rules of its declaration
-                checked_settings(component.name, model, {name: value for name, value in component.parameters.items()
-                                                         if self.variable(component.name, name).causality
-                                                         == "parameter"})
         if sorted(self.order) != sorted(names):
             raise UserError(f"order {list(self.order)}: must name each component once ({', '.join(names)})")
         object.__setattr__(self, "wires", self._wires())
@@ -181,16 +176,9 @@ class SystemDescription:
         raise UserError(f"no component named {name!r} (components: {', '.join(self.order or ())})")
 
     def parse_value(self, component: str, name: str, text: str):
-        """The value of `text` for parameter `name` of `component`: by its declaration for the project's
-        models, else by its FMI type."""
-        model = self.model(self.component(component).name).modelName
-        variable = self.variable(component, name)
-        if model in MODELS and variable.causality == "parameter":
-            try:
-                return declared_parameters(model)[name].parse(text)
-            except ValueError as error:
-                raise UserError(f"{component}.{error}") from None
-        kind = variable.type
+        """The value of `text` for variable `name` of `component`, by its FMI type (the studies parse the project's
+        models' parameters by their declarations: orchestrator/studies/models.py)."""
+        kind = self.variable(self.component(component).name, name).type
         try:
             return parse_text({"Real": float, "Integer": int, "String": str, "Boolean": bool}[kind], text)
         except (KeyError, ValueError):

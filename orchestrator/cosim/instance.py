@@ -32,7 +32,7 @@ from fmpy.fmi2 import (
 
 from orchestrator.cosim.files import checked_fmu
 from orchestrator.cosim.log import FmuLog
-from orchestrator.errors import FmuStepRefused, UserError  # noqa: F401 (FmuStepRefused: imported from here too)
+from orchestrator.errors import FmuStepRefused, UserError
 
 # Where an FMU may be extracted if the temporary folder cannot be used (tried in this order).
 FALLBACK_TEMP_FOLDERS = ("/tmp", "/var/tmp", "/dev/shm")

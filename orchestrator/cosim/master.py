@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from orchestrator.cosim import interrupts
-from orchestrator.cosim.description import CONNECTED_TYPES, MASTERS, Component, SystemDescription  # noqa: F401 (MASTERS, the orderings, for the CLI)
+from orchestrator.cosim.description import CONNECTED_TYPES, Component, SystemDescription
 from orchestrator.cosim.fmi3 import open_instance
 from orchestrator.cosim.table import RunTable
 from orchestrator.errors import UserError

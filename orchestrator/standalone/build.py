@@ -33,6 +33,7 @@ from controller_fmu.core import ControllerSettings
 from controller_fmu.native import MAX_MOVES
 from controller_fmu.reference import REFERENCE_KINDS, ReferenceSettings
 from orchestrator import toolchain
+from orchestrator.errors import NativeBuildError, StandaloneBuildError
 from orchestrator.registry import CONTROLLER, PLANT
 from plant_fmu.integrators import FIXED_STEP_METHODS
 from plant_fmu.model import ArmParameters
@@ -487,10 +488,6 @@ def write_headers(folder: Path = GENERATED_DIR) -> list[Path]:
 # -- building ------------------------------------------------------------------------------------------------
 
 
-class StandaloneBuildError(RuntimeError):
-    """A standalone FMU could not be built (no compiler, a compile error): the message says which."""
-
-
 def _binaries(glue: Glue, windows: bool, notes: list[str]) -> dict:
     """platform -> (compiler, Platform) of the glue's platforms: linux64 always, the others where their cross
     compiler is installed (else a note)."""
@@ -602,7 +599,7 @@ def build_standalone_fmus(out_dir: Path, fmi_version: int = 2, sources: bool = T
     notes: list[str] = []
     try:
         built = [build_model(model, out_dir, notes, fmi_version=fmi_version, sources=sources) for model in MODELS]
-    except toolchain.CompileError as error:
+    except NativeBuildError as error:
         raise StandaloneBuildError(str(error)) from None
     return built, sorted(set(notes))
 

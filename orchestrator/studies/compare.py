@@ -9,15 +9,19 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from controller_fmu.reference import ReferenceSettings
 from orchestrator.cosim import interrupts
+from orchestrator.cosim.description import SystemDescription
 from orchestrator.cosim.outputs import OutputSet
+from orchestrator.defaults import STOP_TIME
 from orchestrator.errors import Interrupted
 from orchestrator.registry import CONTROLLER, PLANT, torque_limits
 from orchestrator.studies.checks import value_of, warn_about
 from orchestrator.studies.metrics import summary
-from orchestrator.studies.scenario import closed_loop_system, run_closed_loop
+from orchestrator.studies.models import checked
+from orchestrator.studies.scenario import run_closed_loop
 from plant_fmu.model import ArmParameters
-from twolink_shared.declarations import parameters
+from twolink_shared.declarations import parameters, values
 
 REFERENCES = ("square", "sine")
 # (technique, mapping): the unconstrained case, the paper's three techniques with its mapping
@@ -37,16 +41,19 @@ def case_label(technique: str, mapping: str) -> str:
     return "unconstrained" if technique == "unconstrained" else f"{technique} + {mapping}"
 
 
-def run_cases(fmu_dir: Path, tail: str, stop_time: float, master: str, controller: dict | None = None,
-              plant: dict | None = None):
-    """{(reference, technique, mapping): result frame} for every reference and case; `controller` and `plant`: the
-    FMUs' parameters common to every case (a user's arm and limits)."""
+def case_system(loop: SystemDescription, reference: str, technique: str, mapping: str, tail: str):
+    """`loop` with its controller's reference (of kind `reference`, at its documented shape), technique, mapping and
+    tail those of the case; the rest (the FMUs, the master, the arm, the limits) is the loop's."""
+    case = {**values(ReferenceSettings.default(reference)), "technique": technique, "mapping": mapping, "tail": tail}
+    return checked(loop.with_parameters({CONTROLLER.instance: case}))
+
+
+def run_cases(loop: SystemDescription, tail: str, stop_time: float):
+    """{(reference, technique, mapping): result frame} for every reference and case of `loop` (case_system)."""
     runs = {}
     for reference in REFERENCES:
         for technique, mapping in CASES:
-            parameters = {"technique": technique, "mapping": mapping, "tail": tail, **(controller or {})}
-            description = closed_loop_system(fmu_dir, reference=reference, master=master, controller=parameters,
-                                             plant=plant)
+            description = case_system(loop, reference, technique, mapping, tail)
             try:
                 runs[(reference, technique, mapping)] = run_closed_loop(description, stop_time)
             except Interrupted as interrupt:
@@ -201,10 +208,11 @@ def arm_caption(system) -> str:
     return f"{arm}; actuator limits {', '.join(limits)} N.m"
 
 
-def write_comparison(fmu_dir: Path, out_dir: Path, stop_time: float = 10.0, master: str = "gauss-seidel",
-                     controller: dict | None = None, strict: bool = False, plant: dict | None = None) -> OutputSet:
-    """Runs every case with both prediction tails; the default tail gives metrics.csv and the figures. The loop's
-    checks (studies/checks.py) warn once, after the output folder's, before the first run (strict: refuse).
+def write_comparison(loop: SystemDescription, out_dir: Path, stop_time: float = STOP_TIME,
+                     strict: bool = False) -> OutputSet:
+    """Runs every case of the closed loop `loop` (case_system) with both prediction tails; the default tail gives
+    metrics.csv and the figures. The loop's checks (studies/checks.py) warn once, after the output folder's, before
+    the first run (strict: refuse).
 
     The whole set goes into `out_dir` only once every run and figure succeeded (cosim.outputs.OutputSet):
     then the files a previous comparison wrote there and this one did not are removed.
@@ -213,14 +221,14 @@ def write_comparison(fmu_dir: Path, out_dir: Path, stop_time: float = 10.0, mast
     from controller_fmu.core import TAILS, ControllerSettings
 
     default_tail = ControllerSettings().tail
-    tau_min, tau_max = torque_limits(controller or {})
+    tau_min, tau_max = torque_limits(loop.parameter_values(CONTROLLER.instance))
+    master = loop.master
     with OutputSet(out_dir, owned=OUTPUT_PATTERNS) as output:
-        loop = closed_loop_system(fmu_dir, master=master, controller=controller, plant=plant)
         warn_about(loop, strict)
         caption = arm_caption(loop)
         for tail in sorted(TAILS, key=lambda t: t != default_tail):
             suffix = "" if tail == default_tail else f"_tail-{tail}"
-            runs = run_cases(fmu_dir, tail, stop_time, master, controller, plant)
+            runs = run_cases(loop, tail, stop_time)
             table = metrics_table(runs, tau_min, tau_max)
             table.to_csv(output.path(f"metrics{suffix}.csv"), index=False, float_format="%.6g")
             for number, reference in zip((6, 7), REFERENCES):

@@ -9,9 +9,11 @@ from controller_fmu.core import step_divides
 from controller_fmu.reference import ReferenceSettings
 from orchestrator.cosim.description import JACOBI_MASTERS, Component, SystemDescription
 from orchestrator.cosim.master import System, check_run_size
+from orchestrator.defaults import MASTER, REFERENCE, STEP
 from orchestrator.errors import UserError
 from orchestrator.registry import CONTROLLER, PLANT, torque_limits
 from orchestrator.studies.metrics import summary
+from orchestrator.studies.models import checked
 from twolink_shared.declarations import values
 
 if TYPE_CHECKING:
@@ -27,7 +29,7 @@ CONNECTIONS = (
 )
 
 
-def loop_controller_parameters(reference: str = "square", master: str = "gauss-seidel",
+def loop_controller_parameters(reference: str = REFERENCE, master: str = MASTER,
                                delay_compensation: bool | None = None, controller: dict | None = None) -> dict:
     """The controller's parameters in the closed loop, by FMI name: its built-in reference at the documented
     default of its kind (controller_fmu/reference.py), delay compensation (None: on for the Jacobi masters,
@@ -38,19 +40,20 @@ def loop_controller_parameters(reference: str = "square", master: str = "gauss-s
             **(controller or {})}
 
 
-def closed_loop_system(fmu_dir: Path, reference: str = "square", master: str = "gauss-seidel",
-                       step: float = 0.01, delay_compensation: bool | None = None,
+def closed_loop_system(fmu_dir: Path, reference: str = REFERENCE, master: str = MASTER,
+                       step: float = STEP, delay_compensation: bool | None = None,
                        controller: dict | None = None, plant: dict | None = None) -> SystemDescription:
     """Controller (with its built-in reference generator, for exact preview) and plant, connected.
 
-    The controller's parameters are `loop_controller_parameters`; `plant` holds the plant's by FMI name.
+    The controller's parameters are `loop_controller_parameters`; `plant` holds the plant's by FMI name; both are
+    checked against the models' declarations.
     """
     controller_parameters = loop_controller_parameters(reference, master, delay_compensation, controller)
-    return SystemDescription(
+    return checked(SystemDescription(
         components=(Component(CONTROLLER.instance, Path(fmu_dir) / CONTROLLER.fmu, CONTROLLER.name,
                               controller_parameters),
                     Component(PLANT.instance, Path(fmu_dir) / PLANT.fmu, PLANT.name, plant or {})),
-        connections=CONNECTIONS, step=step, master=master, order=(CONTROLLER.instance, PLANT.instance))
+        connections=CONNECTIONS, step=step, master=master, order=(CONTROLLER.instance, PLANT.instance)))
 
 
 def is_closed_loop(system: SystemDescription) -> bool:

@@ -26,9 +26,10 @@ def test_every_exported_name_exists_and_has_a_docstring(package):
     assert set(package.__all__) <= set(dir(package))
 
 
-def test_the_command_does_not_import_the_api():
-    code = "import sys, orchestrator.cli; print('orchestrator.api' in sys.modules)"
-    assert subprocess.run([sys.executable, "-c", code], capture_output=True, text=True).stdout.strip() == "False"
+def test_the_command_imports_the_api_s_functions_only_when_it_runs_them():
+    code = ("import sys, orchestrator.cli; print(sorted(m for m in sys.modules if m.startswith('orchestrator.api')))")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert run.stdout.strip() == "['orchestrator.api']", run.stderr  # the package alone: its names load on first use
 
 
 def test_simulate_is_the_command_s_closed_loop(fmu_dir):

@@ -200,7 +200,7 @@ def test_cli_simulate_of_the_closed_loop_from_json_prints_its_metrics(fmu_dir, t
 
 def test_cli_metrics_of_a_system_that_is_not_the_loop_is_one_line_before_the_run(fmu_dir, tmp_path):
     result = twolink("simulate", "--system", str(two_pairs(fmu_dir, tmp_path)), "--metrics", "m.json", cwd=tmp_path)
-    assert result.returncode == 2 and "--metrics m.json: the system is not the closed loop" in result.stderr
+    assert result.returncode == 2 and "metrics file m.json (--metrics): the system is not the closed loop" in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1 and sorted(p.name for p in tmp_path.iterdir()) == ["two.json"]
 @pytest.mark.parametrize("text, message", [
     ('{"components": [}', "not JSON"), ('{"components": [], "master2": "jacobi"}', "master2: unknown key"),

@@ -8,9 +8,8 @@ import zipfile
 
 import pytest
 
-from orchestrator.build import NATIVE_SOURCES, NO_COMPILER, NativeBuildError, NoCompilerWarning, build_fmus, \
-    compile_native_step
-from orchestrator.errors import UserError
+from orchestrator.build import NATIVE_SOURCES, NO_COMPILER, build_fmus, compile_native_step
+from orchestrator.errors import NativeBuildError, NoCompilerWarning, UserError
 from plant_fmu import native
 
 # `twolink build` with the controller's C step replaced by argv[1] (a planted error), into argv[2].

@@ -11,7 +11,8 @@ from fmpy.validation import validate_fmu
 
 from controller_fmu.core import ControllerSettings, FlMpcController, Status
 from controller_fmu.reference import ReferenceGenerator
-from orchestrator.cosim.instance import FmuInstance, FmuStepRefused
+from orchestrator.cosim.instance import FmuInstance
+from orchestrator.errors import FmuStepRefused
 from orchestrator.errors import UserError
 from orchestrator.studies import metrics
 from orchestrator.studies.inprocess import run_in_process

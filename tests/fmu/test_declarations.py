@@ -194,7 +194,8 @@ def test_a_setting_beyond_its_bound_is_refused_by_the_declaration_the_cli_and_th
 
 def test_the_cli_and_the_fmu_refuse_a_horizon_beyond_its_bound_in_one_line_at_once(fmu_dir):
     """Was: --param controller.N2=1000000 ran 10 minutes at 1.7 GB; plant.substeps=1e9 needed SIGKILL."""
-    from orchestrator.cosim.instance import FmuInstance, FmuStepRefused
+    from orchestrator.cosim.instance import FmuInstance
+    from orchestrator.errors import FmuStepRefused
     result = twolink("simulate", "--fmu-dir", str(fmu_dir), "--param", "controller.N2=1000000", timeout=60)
     assert result.returncode == 2 and result.stderr.count("\n") == 1, result.stderr
     assert "controller.N2 = 1000000: must be >= 1 and <= 500" in result.stderr

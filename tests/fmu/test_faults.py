@@ -17,7 +17,8 @@ from hypothesis import strategies as st
 from controller_fmu.core import MAPPINGS, TAILS, TECHNIQUES, ControllerSettings, FlMpcController, Status
 from controller_fmu.mappings import torque_excess
 from controller_fmu.qp import QpResult
-from orchestrator.cosim.instance import FmuInstance, FmuStepRefused
+from orchestrator.cosim.instance import FmuInstance
+from orchestrator.errors import FmuStepRefused
 from orchestrator.registry import CONTROLLER, PLANT
 
 X, FAR = (0.3, 0.0, -0.2, 0.0), (1.5, -1.0)  # a reference far enough to need the constraints

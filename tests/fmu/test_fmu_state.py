@@ -17,7 +17,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from orchestrator.cosim.instance import FmuInstance, FmuStepRefused
+from orchestrator.cosim.instance import FmuInstance
+from orchestrator.errors import FmuStepRefused
 from orchestrator.cosim.master import System
 from orchestrator.registry import CONTROLLER, PLANT
 from orchestrator.studies.scenario import closed_loop_system

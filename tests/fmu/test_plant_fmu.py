@@ -5,7 +5,8 @@ import pytest
 from helpers import twolink
 from fmpy.validation import validate_fmu
 
-from orchestrator.cosim.instance import FmuInstance, FmuStepRefused
+from orchestrator.cosim.instance import FmuInstance
+from orchestrator.errors import FmuStepRefused
 from plant_fmu.plant import Plant, PlantSettings
 
 

@@ -26,7 +26,8 @@ from controller_fmu.core import ControllerSettings
 from controller_fmu.reference import ReferenceSettings
 from orchestrator import toolchain
 from orchestrator.cosim.fmi3 import Fmu3Instance, open_instance
-from orchestrator.cosim.instance import FmuInstance, FmuStepRefused
+from orchestrator.cosim.instance import FmuInstance
+from orchestrator.errors import FmuStepRefused
 from orchestrator.registry import CONTROLLER, PLANT
 from orchestrator.studies.compare import run_cases
 from orchestrator.studies.scenario import closed_loop_system, run_closed_loop

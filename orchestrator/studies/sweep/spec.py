@@ -59,7 +59,7 @@ from pathlib import Path
 
 from controller_fmu.reference import DEFAULTS as REFERENCE_DEFAULTS
 from controller_fmu.reference import REFERENCE_KINDS
-from orchestrator.cosim.description import MASTERS
+from orchestrator.defaults import MASTERS
 from orchestrator.cosim.files import read_bounded
 from orchestrator.errors import UserError, did_you_mean
 from orchestrator.registry import CONTROLLER, MODELS, checked_settings, declared_parameters
