@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import contextlib
 import math
-import os
 import sys
 from typing import TYPE_CHECKING, Any
 
@@ -21,6 +20,7 @@ import numpy as np
 from orchestrator.cosim import interrupts
 from orchestrator.cosim.description import CONNECTED_TYPES, MASTERS, Component, SystemDescription  # noqa: F401 (MASTERS, the orderings, for the CLI)
 from orchestrator.cosim.fmi3 import open_instance
+from orchestrator.cosim.resources import available_memory
 from orchestrator.cosim.table import RunTable
 from orchestrator.errors import UserError
 
@@ -44,20 +44,6 @@ def recorded_rows(steps: int, record_every: int) -> int:
     if not (isinstance(record_every, int) and record_every >= 1):
         raise UserError(f"record every {record_every!r} steps: must be a whole number >= 1")
     return 1 + -(-steps // record_every)
-
-
-def available_memory() -> int | None:
-    """Bytes of memory available to a new allocation (Linux's MemAvailable, else physical memory); None unknown."""
-    try:
-        for line in open("/proc/meminfo"):
-            if line.startswith("MemAvailable:"):
-                return int(line.split()[1]) * 1024
-    except OSError:
-        pass
-    try:
-        return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (ValueError, OSError, AttributeError):
-        return None
 
 
 def check_result_size(rows: int, columns: int, stop_time: float, value_size: int = 8,

@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 from helpers import twolink
 
+from orchestrator.cosim.resources import usable_cores
 from orchestrator.errors import UserError
 from orchestrator.studies.sweep import driver
 from orchestrator.studies.sweep import spec as spec_module
@@ -193,6 +194,13 @@ def test_workers_are_capped_by_cores_and_memory_in_one_line():
     assert runner_count(1000, said.append) <= cores
     assert len(said) == 1 and said[0].startswith("--workers 1000: using ") and "cores" in said[0]
     assert runner_count(None, said.append) <= cores and len(said) == 1
+
+
+def test_unknown_memory_caps_the_workers_by_cores_alone(monkeypatch):
+    monkeypatch.setattr(driver, "available_memory", lambda: None)
+    said = []
+    assert runner_count(1000, said.append) == usable_cores()
+    assert len(said) == 1 and "memory unknown" in said[0]
 
 
 MAKE_LOCKED_FOLDER = ("import sys, time; from orchestrator.studies.sweep import driver; "

@@ -53,6 +53,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
+from orchestrator.cosim.resources import available_memory, usable_cores
 from orchestrator.errors import UserError
 from orchestrator.studies.sweep.worker import METRIC_COLUMNS, SCRATCH_PREFIX, failed_row, one_line
 
@@ -567,24 +568,13 @@ def run_dask(points, blobs: dict[str, bytes], client, timeout: float, on_row) ->
 def runner_count(requested: int | None, say) -> int:
     """The local runners to start: `requested` (default: one a core), at most one a core and as many as
     the available memory holds (RUNNER_MEMORY each); a capped request is said in one line."""
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
-    by_memory = max(1, int(available_memory() // RUNNER_MEMORY))
-    limit = min(cores, by_memory)
+    cores, memory = usable_cores(), available_memory()
+    limit = cores if memory is None else min(cores, max(1, int(memory // RUNNER_MEMORY)))
     if requested and requested > limit:
-        say(f"--workers {requested}: using {limit} ({cores} cores, {available_memory() / 1e9:.1f} GB available, "
+        available = "memory unknown" if memory is None else f"{memory / 1e9:.1f} GB available"
+        say(f"--workers {requested}: using {limit} ({cores} cores, {available}, "
             f"about {RUNNER_MEMORY / 1e6:.0f} MB a runner)")
     return max(1, min(requested or cores, limit))
-
-
-def available_memory() -> float:
-    """Bytes of memory available to new processes (MemAvailable), or infinity where it cannot be read."""
-    try:
-        for line in Path("/proc/meminfo").read_text().splitlines():
-            if line.startswith("MemAvailable:"):
-                return float(line.split()[1]) * 1024
-    except OSError:
-        pass
-    return float("inf")
 
 
 class Progress:

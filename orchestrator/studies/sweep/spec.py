@@ -364,8 +364,8 @@ def _bounded(path, name, value, low, high, low_text):
 
 def _check_listable(path, count: int):
     """A one-line UserError if the points of a SPEC, all listed at once, would take more than half the memory."""
-    from orchestrator.cosim.master import available_memory
     from orchestrator.cosim.files import size_text
+    from orchestrator.cosim.resources import available_memory
 
     available = available_memory()
     if available is not None and count * POINT_MEMORY > available // 2:
