@@ -422,7 +422,8 @@ def sweep(spec: PathLike, out_dir: PathLike, fmu_dir: PathLike = "fmus", *, work
     >>> sweep("examples/sweep-small.toml", "small")["status"].eq("ok").all()  # doctest: +SKIP
     True
     """
-    from orchestrator.studies.sweep.driver import MAX_POINTS, read_results, run_sweep
+    from orchestrator.studies.sweep.driver import MAX_POINTS, run_sweep
+    from orchestrator.studies.sweep.store import read_results
 
     counts = run_sweep(Path(spec), Path(out_dir), Path(fmu_dir), workers, scheduler, progress,
                        max_points or MAX_POINTS, connect_timeout)

@@ -14,7 +14,8 @@ def _terminated(signum, frame):
 
 
 def cmd_sweep(args) -> int:
-    from orchestrator.studies.sweep.driver import RESULTS_CSV, run_sweep
+    from orchestrator.studies.sweep.driver import run_sweep
+    from orchestrator.studies.sweep.store import RESULTS_CSV
 
     signal.signal(signal.SIGTERM, _terminated)
     try:

@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pandas as pd
 
-from orchestrator.studies.sweep.driver import RESULTS_CSV
+from orchestrator.studies.sweep.store import RESULTS_CSV
 from orchestrator.studies.sweep.plot import cells, metric_frame, plot
 from orchestrator.studies.sweep.worker import METRIC_COLUMNS
 

@@ -18,8 +18,9 @@ from orchestrator.cosim.resources import usable_cores
 from orchestrator.errors import UserError
 from orchestrator.studies.sweep import driver
 from orchestrator.studies.sweep import spec as spec_module
-from orchestrator.studies.sweep.driver import ResultTable, read_results, remove_stale_folders, runner_count
+from orchestrator.studies.sweep.driver import remove_stale_folders, runner_count
 from orchestrator.studies.sweep.spec import load_spec, spec_from_dict
+from orchestrator.studies.sweep.store import LOCK, ResultTable, read_results
 
 ROOT = Path(__file__).resolve().parents[2]
 SMALL = ROOT / "examples" / "sweep-small.toml"
@@ -120,15 +121,15 @@ def test_a_second_sweep_into_the_folder_is_refused_while_the_first_runs(tmp_path
 
 @pytest.mark.parametrize("kind", ["symlink", "fifo"])
 def test_a_lock_file_that_is_a_link_or_a_fifo_is_refused_and_nothing_made_outside(tmp_path, kind):
-    out, lock = tmp_path / "out", tmp_path / "out" / driver.LOCK
+    out, lock = tmp_path / "out", tmp_path / "out" / LOCK
     out.mkdir()
     if kind == "symlink":
         lock.symlink_to(tmp_path / "elsewhere.lock")  # was: elsewhere.lock created (and locked) outside DIR
     else:
         os.mkfifo(lock)
-    with pytest.raises(UserError, match=rf"{driver.LOCK}: is (a symlink|not a regular file): remove it"):
+    with pytest.raises(UserError, match=rf"{LOCK}: is (a symlink|not a regular file): remove it"):
         ResultTable(out, spec_from_dict(LAMBDA))
-    assert not (tmp_path / "elsewhere.lock").exists() and sorted(p.name for p in out.iterdir()) == [driver.LOCK]
+    assert not (tmp_path / "elsewhere.lock").exists() and sorted(p.name for p in out.iterdir()) == [LOCK]
 
 
 def test_a_torn_last_line_of_our_table_is_cut_off(tmp_path):

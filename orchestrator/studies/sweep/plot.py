@@ -227,7 +227,7 @@ def plot_sweep(out_dir: Path, x: str, y: str, metric: str, facets=(), where=(), 
                aggregate=None, out: Path | None = None, table_path: Path | None = None) -> Path:
     from orchestrator.cosim.outputs import atomic_output, checked_output
     from orchestrator.studies.compare import save_figure
-    from orchestrator.studies.sweep.driver import read_results
+    from orchestrator.studies.sweep.store import read_results
 
     if len(facets) > 2:
         raise UserError("--facet: at most two (columns, rows)")
