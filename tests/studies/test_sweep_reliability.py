@@ -19,6 +19,7 @@ from orchestrator.errors import UserError
 from orchestrator.studies.sweep import driver
 from orchestrator.studies.sweep import spec as spec_module
 from orchestrator.studies.sweep.driver import remove_stale_folders, runner_count
+from orchestrator.studies.sweep.progress import Progress
 from orchestrator.studies.sweep.spec import load_spec, spec_from_dict
 from orchestrator.studies.sweep.store import LOCK, ResultTable, read_results
 
@@ -262,7 +263,7 @@ def test_the_cleanup_leaves_other_users_folders_and_links_alone(tmp_path, monkey
 # --- progress --------------------------------------------------------------------------------------
 
 def test_progress_without_a_terminal_is_a_line_every_tenth(capsys):
-    progress = driver.Progress(20, bar=False)
+    progress = Progress(20, bar=False)
     for i in range(20):
         progress.update(ok=i != 3)
     lines = capsys.readouterr().err.splitlines()

@@ -52,12 +52,12 @@ from typing import Any
 
 from orchestrator.cosim.resources import available_memory, usable_cores
 from orchestrator.errors import UserError
+from orchestrator.studies.sweep.progress import Progress
 from orchestrator.studies.sweep.store import RUNNERS_LOG, ResultTable
 from orchestrator.studies.sweep.worker import SCRATCH_PREFIX, failed_row, one_line
 
 READY_TIMEOUT = 120.0  # s for a runner to start (import, load the FMUs)
 PARQUET_EVERY = 30.0   # s between rewrites of results.parquet
-PROGRESS_EVERY = 30.0  # s between progress lines at the most (and every 10 % of the points)
 MAX_POINTS = 100_000   # a SPEC of more points is refused unless the caller allows more (--max-points)
 CONNECT_TIMEOUT = 5.0  # s for a Dask scheduler to answer (--connect-timeout)
 MAX_CONNECT_TIMEOUT = 3600.0  # s: the socket's time-out must fit the platform's time_t (1e308 overflowed)
@@ -399,36 +399,6 @@ def runner_count(requested: int | None, say) -> int:
         say(f"--workers {requested}: using {limit} ({cores} cores, {available}, "
             f"about {RUNNER_MEMORY / 1e6:.0f} MB a runner)")
     return max(1, min(requested or cores, limit))
-
-
-class Progress:
-    """Done, failed, rate and time left on stderr: a bar on a terminal, else a line every 10 % or 30 s."""
-
-    def __init__(self, total: int, bar: bool, quiet: bool = False):
-        self.total, self.done, self.failed = total, 0, 0
-        self.quiet, self.start, self.last_line, self.last_tenth = quiet, time.monotonic(), time.monotonic(), 0
-        self.bar = None
-        if bar and not quiet:
-            from tqdm import tqdm
-            self.bar = tqdm(total=total, desc="sweep", unit="point", file=sys.stderr)
-
-    def update(self, ok: bool):
-        self.done, self.failed = self.done + 1, self.failed + (not ok)
-        if self.bar is not None:
-            self.bar.set_postfix(failed=self.failed, refresh=False)
-            self.bar.update()
-            return
-        tenth, now = self.done * 10 // self.total, time.monotonic()
-        if not self.quiet and (tenth > self.last_tenth or now - self.last_line >= PROGRESS_EVERY):
-            self.last_tenth, self.last_line = tenth, now
-            rate = self.done / max(now - self.start, 1e-9)
-            left = (self.total - self.done) / rate
-            print(f"sweep: {self.done}/{self.total} points ({100 * self.done // self.total} %), {self.failed} failed, "
-                  f"{rate:.3g} points/s, about {left:.0f} s left", file=sys.stderr, flush=True)
-
-    def close(self):
-        if self.bar is not None:
-            self.bar.close()
 
 
 def run_sweep(spec_path: Path, out_dir: Path, fmu_dir: Path, workers: int | None = None,
