@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from orchestrator.bench.suite import sweep_throughput
-from orchestrator.studies.sweep.driver import Runner
+from orchestrator.studies.sweep.local import Runner
 
 
 def main():

@@ -47,7 +47,8 @@ def cmd_plot_sweep(args) -> int:
 
 
 def add_parsers(sub) -> None:
-    from orchestrator.studies.sweep.driver import CONNECT_TIMEOUT, MAX_POINTS
+    from orchestrator.studies.sweep.cluster import CONNECT_TIMEOUT
+    from orchestrator.studies.sweep.driver import MAX_POINTS
 
     p = sub.add_parser("sweep", help="run the points of a SPEC (TOML) locally or on a Dask cluster; resumable")
     p.add_argument("spec", help="the SPEC file (orchestrator/studies/sweep/spec.py; examples/sweep-small.toml)")

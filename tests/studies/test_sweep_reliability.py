@@ -16,9 +16,9 @@ from helpers import twolink
 
 from orchestrator.cosim.resources import usable_cores
 from orchestrator.errors import UserError
-from orchestrator.studies.sweep import driver
+from orchestrator.studies.sweep import local
 from orchestrator.studies.sweep import spec as spec_module
-from orchestrator.studies.sweep.driver import remove_stale_folders, runner_count
+from orchestrator.studies.sweep.local import remove_stale_folders, runner_count
 from orchestrator.studies.sweep.progress import Progress
 from orchestrator.studies.sweep.spec import load_spec, spec_from_dict
 from orchestrator.studies.sweep.store import LOCK, ResultTable, read_results
@@ -199,14 +199,14 @@ def test_workers_are_capped_by_cores_and_memory_in_one_line():
 
 
 def test_unknown_memory_caps_the_workers_by_cores_alone(monkeypatch):
-    monkeypatch.setattr(driver, "available_memory", lambda: None)
+    monkeypatch.setattr(local, "available_memory", lambda: None)
     said = []
     assert runner_count(1000, said.append) == usable_cores()
     assert len(said) == 1 and "memory unknown" in said[0]
 
 
-MAKE_LOCKED_FOLDER = ("import sys, time; from orchestrator.studies.sweep import driver; "
-                      "print(driver.locked_folder(driver.PRIVATE_PREFIX, sys.argv[1])[0], flush=True); "
+MAKE_LOCKED_FOLDER = ("import sys, time; from orchestrator.studies.sweep import local; "
+                      "print(local.locked_folder(local.PRIVATE_PREFIX, sys.argv[1])[0], flush=True); "
                       "time.sleep(float(sys.argv[2]))")
 
 
@@ -222,8 +222,8 @@ def test_stale_fmu_copies_of_dead_sweeps_are_removed_live_ones_kept(tmp_path, mo
     dead, process = locked_folder_of_a_process(tmp_path, 0)
     process.wait()
     live, process = locked_folder_of_a_process(tmp_path, 60)  # e.g. in another PID namespace: the lock is what counts
-    ours, lock = driver.locked_folder(driver.PRIVATE_PREFIX)
-    unlocked = tmp_path / f"{driver.PRIVATE_PREFIX}1-abc"  # an older version's (a PID in its name), or one being made
+    ours, lock = local.locked_folder(local.PRIVATE_PREFIX)
+    unlocked = tmp_path / f"{local.PRIVATE_PREFIX}1-abc"  # an older version's (a PID in its name), or one being made
     unlocked.mkdir()
     try:
         remove_stale_folders()
@@ -238,7 +238,7 @@ def test_stale_fmu_copies_of_dead_sweeps_are_removed_live_ones_kept(tmp_path, mo
 
 def test_a_folder_name_with_a_huge_number_breaks_no_sweep(tmp_path, monkeypatch):
     monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
-    planted = tmp_path / f"{driver.PRIVATE_PREFIX}99999999999999999999-x"  # any local user can make it
+    planted = tmp_path / f"{local.PRIVATE_PREFIX}99999999999999999999-x"  # any local user can make it
     planted.mkdir()
     remove_stale_folders()  # was: OverflowError (Python int too large to convert to C long), every sweep
     assert planted.exists()
@@ -249,12 +249,12 @@ def test_the_cleanup_leaves_other_users_folders_and_links_alone(tmp_path, monkey
     monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
     theirs, process = locked_folder_of_a_process(tmp_path, 0)
     process.wait()  # dead, its lock free: only the owner differs
-    for path in (theirs, theirs / driver.FOLDER_LOCK):
+    for path in (theirs, theirs / local.FOLDER_LOCK):
         os.chown(path, 65534, 65534)
     (tmp_path / "elsewhere").mkdir()
     target, process = locked_folder_of_a_process(tmp_path / "elsewhere", 0)
     process.wait()
-    link = tmp_path / f"{driver.PRIVATE_PREFIX}link"
+    link = tmp_path / f"{local.PRIVATE_PREFIX}link"
     link.symlink_to(target)
     remove_stale_folders()  # was: theirs removed (no owner check)
     assert theirs.exists() and link.is_symlink() and target.exists()
@@ -362,7 +362,7 @@ def test_a_runner_has_one_blas_thread_unless_the_user_chose(fmu_dir, monkeypatch
         monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
     else:
         monkeypatch.setenv("OPENBLAS_NUM_THREADS", given)
-    runner = driver.Runner(fmu_dir)
+    runner = local.Runner(fmu_dir)
     runner.launch()
     try:
         environ = [b""]
