@@ -31,6 +31,9 @@ many points; a runner that overruns the SPEC's per-point `timeout` is killed and
   version, e.g. `pip install -e '.[cluster]'`); start them with `dask worker ADDRESS --nthreads 1`,
   one process a core (`--nworkers N`).
 Progress (done, failed, rate, time left): a bar when stderr is a terminal, else a line every 10 % or 30 s.
+
+The rooms: store.py (results, key, lock), fmus.py (the FMUs read, checked, shipped), local.py (runners and
+their pool), cluster.py (Dask), progress.py; this module drives them.
 """
 from __future__ import annotations
 

@@ -6,8 +6,8 @@ reason it failed). Its first line is {"ready": seconds it took to start}. It exi
 
 Why a process of its own: pythonfmu FMUs share one Python interpreter per process and must not be
 rebuilt in a live process, an FMU can hang or crash its process (a C-level fault, a Python exception
-turned fmi2Fatal), and a point must be stoppable at its time-out: the driver (orchestrator.studies.sweep.driver, in
-the `twolink sweep` process or in a Dask worker) kills a runner that overruns and starts another.
+turned fmi2Fatal), and a point must be stoppable at its time-out: its driver (orchestrator.studies.sweep.local.Runner,
+in the `twolink sweep` process or in a Dask worker) kills a runner that overruns and starts another.
 
 What is reused between points: the interpreter with the FMUs' modules imported, the FMUs' model
 descriptions, and the loaded closed loop itself (with master `container`, FMPy's container FMU built once) (a first, one-step run at start-up loads it): its
