@@ -489,7 +489,8 @@ def sweep(spec: PathLike, out_dir: PathLike, fmu_dir: PathLike | None = None, *,
     >>> sweep("examples/sweep-small.toml", "small")["status"].eq("ok").all()  # doctest: +SKIP
     True
     """
-    from orchestrator.studies.sweep.driver import RESULTS_CSV, read_results, run_sweep
+    from orchestrator.studies.sweep.driver import run_sweep
+    from orchestrator.studies.sweep.store import RESULTS_CSV, read_results
 
     counts = run_sweep(Path(spec), Path(out_dir), Path(FMU_DIR if fmu_dir is None else fmu_dir), workers, scheduler,
                        progress, max_points, connect_timeout)

@@ -59,8 +59,8 @@ from pathlib import Path
 
 from controller_fmu.reference import DEFAULTS as REFERENCE_DEFAULTS
 from controller_fmu.reference import REFERENCE_KINDS
-from orchestrator.defaults import MASTERS
 from orchestrator.cosim.files import read_bounded
+from orchestrator.defaults import MASTER, MASTERS, STEP
 from orchestrator.errors import UserError, did_you_mean
 from orchestrator.registry import CONTROLLER, MODELS, checked_settings, declared_parameters
 from plant_fmu.model import ArmParameters
@@ -72,7 +72,6 @@ DISTRIBUTIONS = {"uniform", "log_uniform", "integers", "choice", "scale_uniform"
 LEAF_KEYS = {"scale", "also"} | DISTRIBUTIONS
 REFERENCE_KEYS = {"kind", "amplitude", "period", "offset"}
 MODEL_OF = {model.instance: model.name for model in MODELS.values()}  # the closed loop's instances
-STEP = 0.01                # s, the communication step of every point (closed_loop_system's)
 MAX_STOP_TIME = 1e5        # s: 10^7 steps, a result frame of about 2 GB in the runner
 MAX_TIMEOUT = 86_400.0     # s per point
 POINT_MEMORY = 2048        # bytes a listed point takes, about (1.1 kB measured with 5 settings columns)
@@ -300,7 +299,7 @@ def _settings_of(assignment: dict, spec_path) -> Point:
     controller: dict = {}
     plant: dict = {}
     scales: dict = {}
-    master = "gauss-seidel"
+    master = MASTER
     for name, value in assignment.items():
         if name == "master":
             master = settings["master"] = value
@@ -364,8 +363,8 @@ def _bounded(path, name, value, low, high, low_text):
 
 def _check_listable(path, count: int):
     """A one-line UserError if the points of a SPEC, all listed at once, would take more than half the memory."""
-    from orchestrator.cosim.master import available_memory
     from orchestrator.cosim.files import size_text
+    from orchestrator.cosim.resources import available_memory
 
     available = available_memory()
     if available is not None and count * POINT_MEMORY > available // 2:

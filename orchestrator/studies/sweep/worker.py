@@ -6,8 +6,8 @@ reason it failed). Its first line is {"ready": seconds it took to start}. It exi
 
 Why a process of its own: pythonfmu FMUs share one Python interpreter per process and must not be
 rebuilt in a live process, an FMU can hang or crash its process (a C-level fault, a Python exception
-turned fmi2Fatal), and a point must be stoppable at its time-out: the driver (orchestrator.studies.sweep.driver, in
-the `twolink sweep` process or in a Dask worker) kills a runner that overruns and starts another.
+turned fmi2Fatal), and a point must be stoppable at its time-out: its driver (orchestrator.studies.sweep.local.Runner,
+in the `twolink sweep` process or in a Dask worker) kills a runner that overruns and starts another.
 
 What is reused between points: the interpreter with the FMUs' modules imported, the FMUs' model
 descriptions, and the loaded closed loop itself (with master `container`, FMPy's container FMU built once) (a first, one-step run at start-up loads it): its
@@ -27,6 +27,8 @@ import socket
 import sys
 import time
 from pathlib import Path
+
+from orchestrator.defaults import MASTER, REFERENCE, STEP
 
 TIMING_COLUMNS = ("step_time_us_median", "step_time_us_p99", "setup_s", "wall_time_s", "worker")
 METRIC_COLUMNS = ("iae_q1", "iae_q2", "max_abs_tau1", "max_abs_tau2", "max_abs_tau_mpc1", "max_abs_tau_mpc2",
@@ -79,7 +81,7 @@ class PointRunner:
     def __init__(self, fmu_dir: Path):
         self.fmu_dir = Path(fmu_dir)
         self.loaded: dict = {}  # master -> a System, between points
-        self.run({"controller": {}, "plant": {}, "master": "gauss-seidel", "stop_time": 0.01})  # load the FMUs
+        self.run({"controller": {}, "plant": {}, "master": MASTER, "stop_time": STEP})  # load the FMUs
 
     def _loop(self, system):
         """The closed loop of `system`, ready at t = 0: the loaded one reset, or a new one."""
@@ -131,7 +133,7 @@ class PointRunner:
         from orchestrator.studies.scenario import closed_loop_system
 
         controller = dict(request["controller"])
-        reference = controller.pop("reference", "square")
+        reference = controller.pop("reference", REFERENCE)
         return closed_loop_system(self.fmu_dir, reference=reference, master=request["master"],
                            controller=controller, plant=request["plant"])
 
