@@ -274,7 +274,7 @@ def export_fmu(out: PathLike, fmu_dir: PathLike | None = None, *, pythonfmu: boo
                delay_compensation: bool | None = None, controller: Parameters | None = None,
                plant: Parameters | None = None, param: Parameters | None = None,
                system: SystemDescription | PathLike | None = None, stop_time: float | None = None,
-               **options: Any) -> Path:
+               strict: bool = False, **options: Any) -> Path:
     """Write the closed loop (or any system) as one co-simulation FMU, as ``twolink export-fmu`` does.
 
     The FMU is FMPy's container FMU (FMI 2.0; ``orchestrator/cosim/container.py``) holding the components'
@@ -302,6 +302,8 @@ def export_fmu(out: PathLike, fmu_dir: PathLike | None = None, *, pythonfmu: boo
         default ``container``).
     stop_time : float or None, optional
         The FMU's default stop time, s; None: none.
+    strict : bool, optional
+        Refuse what the system's checks would warn of (as for :func:`simulate`).
 
     Returns
     -------
@@ -332,6 +334,7 @@ def export_fmu(out: PathLike, fmu_dir: PathLike | None = None, *, pythonfmu: boo
                               delay_compensation=delay_compensation, controller=controller, plant=plant,
                               options=options, default_master=CONTAINER_MASTER)
         check_sampling(described)
+        warn_about(described, strict)
         return write_container_fmu(described, Path(out), stop_time=stop_time)
 
 

@@ -9,7 +9,8 @@ from orchestrator.defaults import CONTAINER_MASTER, FMU_DIR
 def cmd_export_fmu(args) -> int:
     from orchestrator import api
 
-    path = api.export_fmu(args.out, pythonfmu=args.pythonfmu, **system_keywords(args), stop_time=args.stop_time)
+    path = api.export_fmu(args.out, pythonfmu=args.pythonfmu, **system_keywords(args), stop_time=args.stop_time,
+                          strict=args.strict)
     args.written.append(path)
     print(f"wrote {path}")
     return 0

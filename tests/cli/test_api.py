@@ -82,3 +82,69 @@ def test_export_ssp_writes_the_loop(fmu_dir, tmp_path):
     with pytest.raises(UserError, match="jacobi"):
         export_ssp(tmp_path / "gs.ssp", system=closed_loop_system(fmu_dir))
     assert isinstance(closed_loop_system(fmu_dir), SystemDescription)
+
+
+# The command's options that are no keyword of its API function, and why: files only the command writes, and the
+# options argparse spells as negations. Every other option must be a keyword of the same name.
+COMMAND_FUNCTIONS = {"build": "build_fmus", "validate": "validate", "parameters": "parameters",
+                     "host-env": "host_environment", "simulate-plant": "simulate_plant", "simulate": "simulate",
+                     "compare": "compare", "export-ssp": "export_ssp", "run-ssp": "run_ssp", "export-fmu": "export_fmu",
+                     "sweep": "sweep", "plot-sweep": "plot_sweep", "bench": "benchmark"}
+KEYWORD_OF = {"python_steps": "compiled", "no_sources": "sources", "no_timing": "timing"}  # negations
+OUT_DIR = {"build", "compare", "sweep"}  # --out is the folder: out_dir
+
+
+def test_every_option_of_every_command_is_a_keyword_of_its_api_function():
+    import argparse
+    import inspect
+
+    from orchestrator import api
+    from orchestrator.cli.main import build_parser
+
+    commands = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction)).choices
+    assert set(commands) == set(COMMAND_FUNCTIONS)
+    missing = []
+    for command, parser in commands.items():
+        keywords = inspect.signature(getattr(api, COMMAND_FUNCTIONS[command])).parameters
+        for action in parser._actions:
+            if not action.option_strings or action.dest == "help":
+                continue
+            keyword = KEYWORD_OF.get(action.dest, "out_dir" if action.dest == "out" and command in OUT_DIR
+                                     else action.dest)
+            if keyword not in keywords:
+                missing.append(f"twolink {command} {action.option_strings[0]}: no keyword {keyword}")
+    assert missing == []
+
+
+def test_the_controller_s_options_are_keywords_named_as_the_options(fmu_dir):
+    frame, _ = simulate(fmu_dir, stop_time=0.2, technique="tech1", lambda_=1e-3, N2=12, timing=False)
+    same, _ = simulate(fmu_dir, stop_time=0.2, controller={"technique": "tech1", "lambda": 1e-3, "N2": 12},
+                       timing=False)
+    pd.testing.assert_frame_equal(frame, same)
+    with pytest.raises(TypeError, match=r"unexpected keyword argument 'lamda'.*did you mean lambda_"):
+        simulate(fmu_dir, lamda=1e-3)
+    with pytest.raises(UserError, match=r"controller 'technique' given twice"):
+        simulate(fmu_dir, technique="tech1", controller={"technique": "tech2"})
+
+
+def test_param_takes_values_and_text_as_the_option_does(fmu_dir):
+    frame, _ = simulate(fmu_dir, stop_time=0.2, param={"plant.m2": "6.5", "controller.arm.m2": 6.5}, timing=False)
+    same, _ = simulate(fmu_dir, stop_time=0.2, plant={"m2": 6.5}, controller={"arm.m2": 6.5}, timing=False)
+    pd.testing.assert_frame_equal(frame, same)
+    with pytest.raises(UserError, match=r"^plant\.m2 = 'heavy'|^plant\.m2"):
+        simulate(fmu_dir, stop_time=0.2, param={"plant.m2": "heavy"})
+
+
+def test_validate_parameters_and_run_ssp_are_the_commands(fmu_dir, tmp_path):
+    from orchestrator.api import parameters, run_ssp, validate
+
+    found = validate(*sorted(fmu_dir.glob("*.fmu")), tmp_path)
+    assert [problems for path, problems in found.items() if path != tmp_path] == [[], []] and found[tmp_path]
+    declared = parameters()
+    assert set(declared) == {"TwoLinkPlant", "FLMPCController"} and declared["TwoLinkPlant"]["m2"].default == 5.0
+    with pytest.raises(UserError, match="model 'TwoLinkPlnt'.*did you mean TwoLinkPlant"):
+        parameters("TwoLinkPlnt")
+    archive = export_ssp(tmp_path / "loop.ssp", fmu_dir, stop_time=0.2)
+    run = run_ssp(archive, out=tmp_path / "run.csv")
+    assert (run.step, run.stop_time) == (0.01, 0.2) and len(run.frame) == 21
+    assert pd.read_csv(tmp_path / "run.csv").shape == run.frame.shape

@@ -2,6 +2,8 @@
 import subprocess
 import sys
 
+import pytest
+
 CALLER = """
 import sys
 import matplotlib
@@ -52,3 +54,41 @@ def test_compare_for_a_user_s_arm_from_the_command_and_from_python(fmu_dir, tmp_
     limited = cli[cli["mapping"] == "exact"]
     assert (limited["max_abs_tau1"] <= 150.0 + 1e-9).all() and (limited["max_abs_tau2"] <= 80.0 + 1e-9).all()
     assert not cli[["iae_q1", "iae_q2"]].equals(paper[["iae_q1", "iae_q2"]])  # another arm tracks otherwise
+
+
+def test_compare_of_a_system_file_is_the_comparison_of_its_arm(fmu_dir, tmp_path):
+    """`twolink compare --system FILE.json` and `compare(system=...)`: the loop the file describes (its arm, limits and
+    master), every case run on it; equal to the same arm given by --param (issue 30)."""
+    import pandas as pd
+
+    from helpers import twolink
+    from orchestrator.api import compare
+    from orchestrator.studies.scenario import closed_loop_system
+
+    plant = {k.split(".", 1)[1]: v for k, v in HEAVIER.items() if k.startswith("plant.")}
+    controller = {k.split(".", 1)[1]: v for k, v in HEAVIER.items() if k.startswith("controller.")}
+    path = tmp_path / "heavier.json"  # a loop file with another technique set: the comparison sets its own
+    path.write_text(closed_loop_system(fmu_dir, controller={**controller, "technique": "tech2"}, plant=plant).to_json())
+    result = twolink("compare", "--system", str(path), "--out", str(tmp_path / "cli"), "--stop-time", "0.3")
+    assert result.returncode == 0, result.stderr
+    compare(system=path, out_dir=tmp_path / "api", stop_time=0.3)
+    compare(fmu_dir, tmp_path / "param", stop_time=0.3, param=HEAVIER)
+    cli, api, param = (pd.read_csv(tmp_path / folder / "metrics.csv") for folder in ("cli", "api", "param"))
+    pd.testing.assert_frame_equal(cli, api)
+    pd.testing.assert_frame_equal(cli, param)
+
+
+def test_compare_refuses_what_it_sets_itself_and_a_system_with_scenario_keywords(fmu_dir, tmp_path):
+    from orchestrator.api import compare
+    from orchestrator.errors import UserError
+    from orchestrator.studies.scenario import closed_loop_system
+
+    with pytest.raises(UserError, match=r"^controller\.technique: the comparison runs every technique"):
+        compare(fmu_dir, tmp_path / "a", controller={"technique": "tech1"})
+    with pytest.raises(UserError, match=r"^controller\.reference_period: the comparison"):
+        compare(fmu_dir, tmp_path / "b", param={"controller.reference_period": 4.0})
+    with pytest.raises(TypeError, match="unexpected keyword argument 'technique'"):
+        compare(fmu_dir, tmp_path / "c", technique="tech1")
+    with pytest.raises(UserError, match="^master with a system: the system sets"):
+        compare(system=closed_loop_system(fmu_dir), out_dir=tmp_path / "d", master="jacobi")
+    assert not any((tmp_path / name).exists() for name in "abcd")
