@@ -196,7 +196,17 @@ def export_ssp(out: PathLike, fmu_dir: PathLike | None = None, *, reference: str
 
 
 class SspRun(NamedTuple):
-    """What :func:`run_ssp` ran: the rows, and the step and stop time it ran them with (s)."""
+    """What :func:`run_ssp` ran: the rows, and the step and stop time it ran them with.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        ``time`` and every output connector, a row per communication point.
+    step : float
+        The communication step, s (given, or the archive's).
+    stop_time : float
+        The stop time, s (given, or the archive's).
+    """
     frame: pd.DataFrame
     step: float
     stop_time: float
