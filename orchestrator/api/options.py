@@ -79,8 +79,8 @@ def system_of(system: SystemDescription | PathLike | None, param: Parameters | N
         if given:
             raise UserError(f"{', '.join(given)} with a system: the system sets its FMUs and parameters itself; "
                             "change them with param={'INSTANCE.NAME': value} (--param)")
-        described = system if isinstance(system, SystemDescription) else \
-            checked(SystemDescription.from_json(Path(system)))
+        described = checked(system if isinstance(system, SystemDescription) else
+                            SystemDescription.from_json(Path(system)))
     else:
         described = closed_loop_system(Path(FMU_DIR if fmu_dir is None else fmu_dir), reference or REFERENCE,
                                        master or default_master,
