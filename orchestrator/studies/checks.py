@@ -8,6 +8,7 @@
 """
 from __future__ import annotations
 
+import sys
 import warnings
 
 from orchestrator.cosim.description import SystemDescription
@@ -114,5 +115,14 @@ def warn_about(system: SystemDescription, strict: bool = False) -> list[str]:
     if strict and found:
         raise UserError(f"{found[0]} ({STRICT_HINT})")
     for message in found:
-        warnings.warn(message, SystemWarning, stacklevel=3)
+        warnings.warn(message, SystemWarning, stacklevel=_first_caller_outside())
     return found
+
+
+def _first_caller_outside() -> int:
+    """The stack level, for warnings.warn in warn_about, of the first frame outside the orchestrator: the user's
+    call of simulate, compare, ... however many of the API's and the studies' frames are between."""
+    frame, level = sys._getframe(2), 2  # 1: warn_about
+    while frame.f_back is not None and frame.f_globals.get("__name__", "").startswith("orchestrator."):
+        frame, level = frame.f_back, level + 1
+    return level
