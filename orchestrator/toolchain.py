@@ -8,6 +8,7 @@ import re
 import shlex
 import shutil
 import subprocess
+import tempfile
 from pathlib import Path
 
 from orchestrator.errors import NativeBuildError, UserError
@@ -71,10 +72,20 @@ def compile_library(compiler: list[str], sources: list[Path], target: Path, extr
     native/sources (FMU_FLAGS) and extra (include folders, definitions, -fPIC, ...). NativeBuildError "failure: the
     compiler's first error" if they do not compile."""
     command = [*compiler, *flags(*lists), "-shared", *extra, "-o", str(target), *map(str, sources), "-lm"]
-    result = subprocess.run(command, capture_output=True, text=True)
-    if result.returncode != 0:
+    # The compiler's temporary files (cc*.s, cc*.o) in a folder of its own, removed after it: a Ctrl-C or SIGTERM
+    # that stops it midway leaves nothing in $TMPDIR (seen with subprocess.run: a cc*.s left behind).
+    with tempfile.TemporaryDirectory(prefix="twolink-cc-") as scratch, \
+            subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             env={**os.environ, "TMPDIR": scratch}) as compiling:
+        try:
+            _, stderr = compiling.communicate()
+        except BaseException:
+            compiling.terminate()
+            compiling.wait()
+            raise
+    if compiling.returncode != 0:
         failure = failure or f"compiling {target.name} with {' '.join(compiler)} failed"
-        raise NativeBuildError(f"{failure}: {first_error(result.stderr)}")
+        raise NativeBuildError(f"{failure}: {first_error(stderr)}")
     return target
 
 

@@ -445,7 +445,7 @@ def compare(fmu_dir: PathLike | None = None, out_dir: PathLike = RESULTS_DIR, *,
 
 def sweep(spec: PathLike, out_dir: PathLike, fmu_dir: PathLike | None = None, *, workers: int | None = None,
           scheduler: str | None = None, max_points: int = MAX_POINTS, connect_timeout: float = CONNECT_TIMEOUT,
-          progress: bool | None = False) -> pd.DataFrame:
+          progress: bool | None = False, read: bool = True) -> pd.DataFrame | dict:
     """Run the points of a sweep SPEC (TOML) into ``out_dir``, as ``twolink sweep`` does; resumable.
 
     Parameters
@@ -468,13 +468,17 @@ def sweep(spec: PathLike, out_dir: PathLike, fmu_dir: PathLike | None = None, *,
     progress : bool or None, optional
         Progress on stderr: True a bar, None (the command's) a bar on a terminal and else a line every 10 % or
         30 s; default False: none.
+    read : bool, optional
+        Return the folder's result table (default); False: only this run's counts (what the command prints: it
+        runs without pandas).
 
     Returns
     -------
-    pandas.DataFrame
+    pandas.DataFrame or dict
         The folder's result table, a row per point: ``point``, the settings, the metrics, ``status``
-        (``"ok"`` or why the point failed: failed points are results too). Its ``attrs["counts"]``: this run's
-        ``points``, ``skipped`` (already done), ``ok`` and ``failed``; ``attrs["results_csv"]``: the table's file.
+        (``"ok"`` or why the point failed: failed points are results too); its ``attrs["counts"]`` are this run's
+        counts. With ``read=False`` the counts alone: ``points``, ``skipped`` (already done), ``ok``, ``failed``
+        and ``results_csv`` (the table's file).
 
     Raises
     ------
@@ -497,8 +501,11 @@ def sweep(spec: PathLike, out_dir: PathLike, fmu_dir: PathLike | None = None, *,
     if counts["not_run"]:  # the cluster's failure, not the points': a rerun runs them
         raise SweepIncomplete(f"{counts['not_run']} points did not run ({counts['not_run_reason']}); rerun the same "
                               "command (or sweep call) to run them", counts)
+    counts["results_csv"] = Path(out_dir) / RESULTS_CSV
+    if not read:
+        return counts
     frame = read_results(Path(out_dir))
-    frame.attrs.update(counts=counts, results_csv=Path(out_dir) / RESULTS_CSV)
+    frame.attrs["counts"] = counts
     return frame
 
 

@@ -23,8 +23,8 @@ def cmd_sweep(args) -> int:
 
     signal.signal(signal.SIGTERM, _terminated)
     try:
-        frame = api.sweep(args.spec, args.out, args.fmu_dir, workers=args.workers, scheduler=args.scheduler,
-                          max_points=args.max_points, connect_timeout=args.connect_timeout, progress=None)
+        counts = api.sweep(args.spec, args.out, args.fmu_dir, workers=args.workers, scheduler=args.scheduler,
+                           max_points=args.max_points, connect_timeout=args.connect_timeout, progress=None, read=False)
     except KeyboardInterrupt:
         print(f"twolink sweep: interrupted; the finished points are in {args.out}/ (rerun the same command to "
               "resume)", file=sys.stderr)
@@ -33,7 +33,7 @@ def cmd_sweep(args) -> int:
         print(_counts_line(args.out, incomplete.counts))
         print(f"twolink sweep: {incomplete}", file=sys.stderr)
         return 1
-    print(_counts_line(str(frame.attrs["results_csv"]), frame.attrs["counts"]))
+    print(_counts_line(str(counts["results_csv"]), counts))
     return 0  # failed points are results too: their status says why
 
 
