@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import signal
 import sys
+from typing import cast
 
 from orchestrator.cli.options import positive_number, whole_number
 from orchestrator.defaults import CONNECT_TIMEOUT, FMU_DIR, MAX_POINTS
@@ -23,8 +24,9 @@ def cmd_sweep(args) -> int:
 
     signal.signal(signal.SIGTERM, _terminated)
     try:
-        counts = api.sweep(args.spec, args.out, args.fmu_dir, workers=args.workers, scheduler=args.scheduler,
-                           max_points=args.max_points, connect_timeout=args.connect_timeout, progress=None, read=False)
+        counts = cast(dict, api.sweep(args.spec, args.out, args.fmu_dir, workers=args.workers,
+                                      scheduler=args.scheduler, max_points=args.max_points,
+                                      connect_timeout=args.connect_timeout, progress=None, read=False))
     except KeyboardInterrupt:
         print(f"twolink sweep: interrupted; the finished points are in {args.out}/ (rerun the same command to "
               "resume)", file=sys.stderr)
