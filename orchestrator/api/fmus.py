@@ -336,6 +336,8 @@ def export_fmu(out: PathLike, fmu_dir: PathLike | None = None, *, pythonfmu: boo
     from orchestrator.cosim.outputs import checked_output
 
     checked_output(Path(out))
+    if pythonfmu and system is not None:
+        raise UserError("pythonfmu (--pythonfmu) with a system: the system names its FMUs itself")
     with tempfile.TemporaryDirectory(prefix="twolink-export-") as scratch:
         if fmu_dir is None and system is None and not pythonfmu:  # the standalone FMUs, built for this FMU
             fmu_dir = Path(scratch)
