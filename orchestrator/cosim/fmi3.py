@@ -10,7 +10,6 @@ fmi3GetFMUState and its kin for the FMU state.
 from __future__ import annotations
 
 import ctypes
-import functools
 from pathlib import Path
 
 import fmpy
@@ -28,6 +27,7 @@ class Fmu3Instance(FmuInstance):
                  "Boolean": ("getBoolean", "setBoolean"), "String": ("getString", "setString")}
     VALUE_CALLS = {"Real": ("fmi3GetFloat64", "fmi3SetFloat64"), "Integer": ("fmi3GetInt32", "fmi3SetInt32")}
     SIZED_VALUE_CALLS = True  # FMI 3.0's getters and setters take nValues after the values
+    DO_STEP = "fmi3DoStep"
     STATE_CALLS = {"get": "getFMUState", "set": "setFMUState", "free": "freeFMUState",
                    "serialize": "serializeFMUState", "deserialize": "deserializeFMUState"}
 
@@ -35,25 +35,24 @@ class Fmu3Instance(FmuInstance):
         self._call(self.slave.instantiate, loggingOn=True, logMessage=self._log_message)
         self._instantiated = True
         self._call(self.slave.enterInitializationMode, startTime=0.0)
-        self._flags = [ctypes.c_bool() for _ in range(3)]  # eventHandlingNeeded, terminateSimulation, earlyReturn
+        # eventHandlingNeeded, terminateSimulation, earlyReturn: bytes of one word, which do_step reads once
+        signals = ctypes.c_uint32(0)
+        self._flags = [ctypes.c_bool.from_buffer(signals, k) for k in range(3)]
         self._last_time = ctypes.c_double()
-        # The values themselves: ctypes passes them by reference (the arguments are pointers), 1.5 us a call
-        # faster than byref objects.
-        self._step_arguments = (*self._flags, self._last_time)
-        self._do_step = functools.partial(self.slave._functions["fmi3DoStep"], self.slave.component)
+        # noSetFMUStatePriorToCurrentPoint (a C bool), then the four results' pointers (made once)
+        self._bind_do_step(ctypes.c_bool(True), *map(ctypes.byref, (*self._flags, self._last_time)), signals=signals)
 
     def _log_message(self, environment, status, category, message):
         self.log(environment, self.name, status, category, message)
 
-    def do_step(self, t: float, dt: float):
-        status = self._do_step(t, dt, True, *self._step_arguments)
+    def _step_refused(self, t: float, status: int):
+        """A refused status, else the flag fmi3DoStep set: the master handles no events and asks for no early return."""
         if status > fmi3Warning:
-            self.refused("fmi3DoStep", status)
+            self.refused(self.DO_STEP, status)
         event, terminate, early = self._flags
-        if event.value or terminate.value or early.value:
-            what = ("asks to terminate the simulation" if terminate.value else "asks for event handling (the master "
-                    "has no event mode)" if event.value else f"returned early at t = {self._last_time.value!r} s")
-            raise FmuStepRefused(f"{self.name}: fmi3DoStep at t = {t!r} s {what}")
+        what = ("asks to terminate the simulation" if terminate.value else "asks for event handling (the master "
+                "has no event mode)" if event.value else f"returned early at t = {self._last_time.value!r} s")
+        raise FmuStepRefused(f"{self.name}: fmi3DoStep at t = {t!r} s {what}")
 
 
 def open_instance(path, instance_name: str, description=None) -> FmuInstance:

@@ -114,11 +114,10 @@ class ValueBlock:
         self.refs = (fmi2ValueReference * self.size)(*refs)
         self.values = (c_type * self.size)() if into is None else (c_type * self.size).from_buffer(into)
         self.array = np.frombuffer(self.values, dtype=dtype) if self.size else np.empty(0, dtype)
-        functions, arguments = instance.slave._functions, (instance.slave.component, self.refs, size,
-                                                           self.values, *self._sizes)
-        # The raw calls with their arguments bound once: the instance's handle and the buffers never change.
-        self._get = functools.partial(functions[get_name], *arguments)
-        self._set = functools.partial(functions[set_name], *arguments)
+        arguments = (instance.handle, self.refs, size, self.values, *self._sizes)
+        # The raw calls, untyped, with their arguments bound once: the instance's handle and the buffers never change.
+        self._get = functools.partial(instance.raw(get_name), *arguments)
+        self._set = functools.partial(instance.raw(set_name), *arguments)
         self._instance, self._names = instance, (get_name, set_name)
 
     def fetch(self):
@@ -152,6 +151,7 @@ class FmuInstance:
     ACCESSORS = {"Real": ("getReal", "setReal"), "Integer": ("getInteger", "setInteger"),
                  "Boolean": ("getBoolean", "setBoolean"), "String": ("getString", "setString")}
     VALUE_CALLS = {"Real": ("fmi2GetReal", "fmi2SetReal"), "Integer": ("fmi2GetInteger", "fmi2SetInteger")}  # raw
+    DO_STEP = "fmi2DoStep"
     SIZED_VALUE_CALLS = False  # FMI 3.0's raw getters and setters take nValues too
     LOGGING = True  # fmi2Instantiate's loggingOn
     STATE_CALLS = {"get": "getFMUstate", "set": "setFMUstate", "free": "freeFMUstate",
@@ -180,7 +180,29 @@ class FmuInstance:
         self._instantiated = True
         self._call(self.slave.setupExperiment, startTime=0.0)
         self._call(self.slave.enterInitializationMode)
-        self._do_step = functools.partial(self.slave._functions["fmi2DoStep"], self.slave.component)
+        self._bind_do_step(1)  # noSetFMUStatePriorToCurrentPoint: fmi2True, an int
+
+    def _bind_do_step(self, *flags, signals: ctypes.c_uint32 | None = None):
+        """The raw doStep, untyped, bound to the handle, the time and step (ctypes values do_step sets) and `flags`.
+        signals: a word whose bytes are doStep's results beyond its status (FMI 3.0's flags; FMI 2.0 has none: 0)."""
+        self._time, self._step = ctypes.c_double(), ctypes.c_double()
+        self._do_step = functools.partial(self.raw(self.DO_STEP), self.handle, self._time, self._step, *flags)
+        self._signals = ctypes.c_uint32(0) if signals is None else signals
+
+    @property
+    def handle(self) -> ctypes.c_void_p:
+        """The instance (fmi2Component / fmi3Instance) as a ctypes value, as untyped calls take it."""
+        return ctypes.c_void_p(self.slave.component)
+
+    def raw(self, name: str):
+        """The FMU's function `name` without the argtypes FMPy gives it: ctypes passes each argument as the ctypes
+        object it is (a value by value; an array or byref() as a pointer) rather than through each argtype's
+        from_param, about 1.5 us less a call with pointers (README, Speed). Every argument must be a ctypes object of
+        the C parameter's type (a Python int only for a C int)."""
+        typed = self.slave._functions[name]
+        untyped = type(typed)(ctypes.cast(typed, ctypes.c_void_p).value)
+        untyped.restype = typed.restype
+        return untyped
 
     def _loaded_slave(self):
         assert self.unzip_dir is not None  # extracted first
@@ -230,9 +252,13 @@ class FmuInstance:
         return self
 
     def do_step(self, t: float, dt: float):
-        status = self._do_step(t, dt, 1)
-        if status > fmi2Warning:
-            self.refused("fmi2DoStep", status)
+        self._time.value, self._step.value = t, dt
+        status = self._do_step()
+        if status > fmi2Warning or self._signals.value:  # fmi3Warning alike
+            self._step_refused(t, status)
+
+    def _step_refused(self, t: float, status: int):
+        self.refused(self.DO_STEP, status)
 
     # FMU state: opaque handles of the FMU (fmi2GetFMUstate), serializable to bytes and back.
 
