@@ -24,6 +24,7 @@ the FMU); FMI 2.0 also lets the FMI Compliance Checker (which reads FMI 1.0 and 
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import hashlib
 import json
 import shutil
@@ -235,13 +236,12 @@ class ContainerSystem:
             self.fmu = self._stack.enter_context(ContainerInstance(path, "container"))
             outputs = [v for v in self.fmu.description.modelVariables if v.causality == "output"]
             self.columns = [v.name for v in outputs]
-            # A row is read in one call per type into `time, Reals..., Integers...`; the run's table is put in
-            # the columns' order (the master's) once at its end.
+            # A row is read in one call per type, straight into that type's table (the block's cursor moved row by
+            # row); the run's table takes each type's columns at their places among the outputs (the master's order).
             by_type = [[v for v in outputs if v.type == kind] for kind in CONNECTED_TYPES]
-            self._blocks = [self.fmu.block([v.valueReference for v in chosen], kind)
+            self._blocks = [(self.fmu.block([v.valueReference for v in chosen], kind),
+                             np.array([1 + outputs.index(v) for v in chosen], dtype=np.intp))
                             for kind, chosen in zip(CONNECTED_TYPES, by_type) if chosen]
-            read_order = [v for chosen in by_type for v in chosen]
-            self._order = np.array([0] + [1 + read_order.index(v) for v in outputs], dtype=np.intp)
             self._set_parameters(system)
             self.fmu.initialize()
         except BaseException:
@@ -268,35 +268,47 @@ class ContainerSystem:
     def __exit__(self, *exc):
         return self._stack.__exit__(*exc)
 
-    def _read_into(self, row: np.ndarray):
-        """The outputs into row[1:], Reals then Integers."""
-        start = 1
-        for block in self._blocks:
-            block.fetch()
-            row[start:start + block.size] = block.array
-            start += block.size
-
     def run_table(self, stop_time: float, progress: bool = False, start_time: float = 0.0,
                   record_every: int = 1) -> RunTable:
         """As System.run_table (orchestrator.cosim.master): the rows from start_time to stop_time, a row every
-        `record_every` steps (one doStep of that many steps) and at stop_time. Only from where the container stands."""
-        steps = communication_steps(stop_time - start_time, self.step)
-        shape = (recorded_rows(steps, record_every), len(self.columns) + 1)
-        check_result_size(*shape, stop_time)
-        rows = np.empty(shape)
-        done = np.minimum(np.arange(shape[0]) * record_every, steps)  # steps done at each row
-        rows[:, 0] = start_time + done * self.step
-        self._read_into(rows[0])
-        do_step, read_into, step = self.fmu.do_step, self._read_into, self.step
-        with contextlib.ExitStack() as bar_stack:
-            ticks = range(1, shape[0])
-            if progress and sys.stderr.isatty():
-                from tqdm import tqdm
-                ticks = bar_stack.enter_context(tqdm(ticks, desc="co-simulation", unit="row", leave=False))
-            for row in ticks:
-                t = rows[row - 1, 0]
-                interrupts.check(t)
-                do_step(t, (done[row] - done[row - 1]) * step)
-                read_into(rows[row])
-        return RunTable(rows[:, self._order], ["time"] + self.columns)
+        `record_every` steps (one doStep of that many steps) and at stop_time. Only from where the container stands.
 
+        A row costs one doStep and one read per type, each an untyped call into that type's table at the row's
+        address: no Python object per value (README, Speed)."""
+        steps = communication_steps(stop_time - start_time, self.step)
+        count = recorded_rows(steps, record_every)
+        check_result_size(count, len(self.columns) + 1, stop_time)
+        done = np.minimum(np.arange(count) * record_every, steps)  # steps done at each row
+        times = start_time + done * self.step
+        tables = [np.empty((count, block.size), dtype=block.array.dtype) for block, _ in self._blocks]
+        reads = [(block.cursor, block.fetch, (table.ctypes.data + np.arange(count) * table.strides[0]).tolist())
+                 for (block, _), table in zip(self._blocks, tables)]
+        try:
+            self._read_row(reads, 0)
+            do_step, read_row = self.fmu.do_step, self._read_row
+            starts, sizes = times[:-1].tolist(), (np.diff(done) * self.step).tolist()
+            with contextlib.ExitStack() as bar_stack:
+                ticks = range(1, count)
+                if progress and sys.stderr.isatty():
+                    from tqdm import tqdm
+                    ticks = bar_stack.enter_context(tqdm(ticks, desc="co-simulation", unit="row", leave=False))
+                for row in ticks:
+                    t = starts[row - 1]
+                    interrupts.check(t)
+                    do_step(t, sizes[row - 1])
+                    read_row(reads, row)
+        finally:
+            for block, _ in self._blocks:  # back to their own buffers: the tables may go
+                block.cursor.value = ctypes.addressof(block.values)
+        rows = np.empty((count, len(self.columns) + 1))
+        rows[:, 0] = times
+        for (_, positions), table in zip(self._blocks, tables):
+            rows[:, positions] = table
+        return RunTable(rows, ["time"] + self.columns)
+
+    @staticmethod
+    def _read_row(reads, row: int):
+        """Every type's outputs into its table's row `row` (reads: each block's cursor, fetch and row addresses)."""
+        for cursor, fetch, addresses in reads:
+            cursor.value = addresses[row]
+            fetch()

@@ -100,7 +100,9 @@ class ValueBlock:
 
     The master's hot path: FMPy's getReal/setReal build new ctypes arrays each call. `array` is a
     numpy view of the buffer: `fetch()` fills it from the FMU, `send()` sends what it holds. `into`: a
-    float64 numpy array of the block's size for a Real block to read into directly (no copy).
+    float64 numpy array of the block's size for a Real block to read into directly (no copy). `cursor`: the
+    address the calls read into and send from (a c_void_p, the buffer's); a caller may point it at other memory
+    of the block's size and type, which it keeps alive (the container master reads each row into its table).
     """
 
     C_TYPES = {"Real": (fmi2Real, np.float64), "Integer": (fmi2Integer, np.int32)}  # fmi3Float64, fmi3Int32 alike
@@ -114,8 +116,9 @@ class ValueBlock:
         self.refs = (fmi2ValueReference * self.size)(*refs)
         self.values = (c_type * self.size)() if into is None else (c_type * self.size).from_buffer(into)
         self.array = np.frombuffer(self.values, dtype=dtype) if self.size else np.empty(0, dtype)
-        arguments = (instance.handle, self.refs, size, self.values, *self._sizes)
-        # The raw calls, untyped, with their arguments bound once: the instance's handle and the buffers never change.
+        self.cursor = ctypes.c_void_p(ctypes.addressof(self.values))
+        arguments = (instance.handle, self.refs, size, self.cursor, *self._sizes)
+        # The raw calls, untyped, with their arguments bound once: the handle, the references and the cursor.
         self._get = functools.partial(instance.raw(get_name), *arguments)
         self._set = functools.partial(instance.raw(set_name), *arguments)
         self._instance, self._names = instance, (get_name, set_name)
