@@ -5,7 +5,8 @@ standalone FMUs, for `twolink bench`: each figure against a floor measured in th
   FMUs' closed loop with the scenario's parameters (Jacobi, delay compensation on, as the container runs it), both
   FMUs' whole work and a CSV row of every output (printf's `%.17g`, which reads back exactly) each step; its
   marginal CPU cost per step between a 20 s and a 200 s run (its process's CPU time). Beside it the same host
-  printing every 10th row (the floor of `--record-every 10`) and none (the FMUs' work alone).
+  printing every 10th row (the floor of `--record-every 10`: as the master, it reads every output for a printed
+  row only, the wired ones between) and none (the FMUs' work and the exchange alone).
 - `twolink simulate --master container` end to end with its CSV (a fresh process), the same marginal cost, every
   step recorded and with `--record-every 10`.
 - A sweep of 240 points of 10 s through the container, 1 and then 2 local workers: the ratio over the whole

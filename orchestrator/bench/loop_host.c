@@ -4,14 +4,17 @@
  *
  * usage: loop_host [-r N] STEPS STEP FMU FMU [r|b|s:K:VR=VALUE ...]
  *   -r N print a row at the start, every N steps and at the end, as `twolink simulate --record-every N` records
- *        them (default 1: every step); 0: none, the FMUs' work and the exchange alone
+ *        them (default 1: every step); 0: none, the FMUs' work and the exchange alone. As the master
+ *        (orchestrator/cosim/master.py, System.run_table) every output is read for a printed row only, between them
+ *        only the outputs wired to the other FMU's inputs.
  *   FMU  DIR,MODEL_IDENTIFIER,GUID,REAL_OUTPUTS,INTEGER_OUTPUTS,INPUTS,SOURCES: the extracted FMU's folder, its
  *        model identifier and GUID, then '/'-separated value-reference lists: its Real and Integer outputs (printed
  *        in that order), its connected Real inputs, and for each input the index, among the *other* FMU's Real
  *        outputs, of the output it gets (a list may be empty, never the outputs).
  *   r|b|s:K:VR=VALUE  a Real, Boolean or String value set on FMU K (0 or 1) before initialization.
  * Each step is Jacobi's (orchestrator/cosim/master.py System._jacobi): both FMUs' inputs from the outputs of the
- * previous step, both step, both are read. Exit status 0, 1 on a usage or loading error, 2 when a call fails.
+ * previous step, both step, both are read (all outputs or the wired ones). Exit status 0, 1 on a usage or loading
+ * error, 2 when a call fails.
  * Build: cc -O2 -std=c99 -I <fmpy>/c-code -o loop_host loop_host.c -ldl
  */
 #define _XOPEN_SOURCE 700 /* realpath, strtok_r */
@@ -47,7 +50,8 @@ typedef struct {
     fmi2DoStepTYPE *DoStep;
     fmi2Component c;
     Refs reals, integers, inputs, sources;
-    double real_values[MAX_VARIABLES], input_values[MAX_VARIABLES];
+    Refs linked; /* the Real outputs the other FMU's inputs get, one per input: reals.refs[other's SOURCES] */
+    double real_values[MAX_VARIABLES], linked_values[MAX_VARIABLES];
     int integer_values[MAX_VARIABLES];
 } Fmu;
 
@@ -169,20 +173,39 @@ static void assign(Fmu *fmus, const char *arg)
         fail(1, "bad assignment '%s': T is r, b or s", arg);
 }
 
-static void read_outputs(Fmu *fmu)
+/* fmu->linked: the value references of its Real outputs that other's inputs get (other's SOURCES). */
+static void link(Fmu *fmu, const Fmu *other)
+{
+    fmu->linked.n = other->sources.n;
+    for (size_t k = 0; k < other->sources.n; k++) {
+        if (other->sources.refs[k] >= fmu->reals.n)
+            fail(1, "a source index %u beyond the %zu Real outputs", (unsigned)other->sources.refs[k], fmu->reals.n);
+        fmu->linked.refs[k] = fmu->reals.refs[other->sources.refs[k]];
+    }
+}
+
+/* Every output (Instance.read_outputs), the wired ones among them into linked_values too. */
+static void read_outputs(Fmu *fmu, const Fmu *other)
 {
     check(fmu->GetReal(fmu->c, fmu->reals.refs, fmu->reals.n, fmu->real_values), "fmi2GetReal");
     if (fmu->integers.n)
         check(fmu->GetInteger(fmu->c, fmu->integers.refs, fmu->integers.n, fmu->integer_values), "fmi2GetInteger");
+    for (size_t k = 0; k < other->sources.n; k++)
+        fmu->linked_values[k] = fmu->real_values[other->sources.refs[k]];
 }
 
-/* fmu's inputs from the other FMU's Real outputs (SOURCES). */
+/* Only the outputs wired to the other FMU's inputs (Instance.read_connected). */
+static void read_connected(Fmu *fmu)
+{
+    if (fmu->linked.n)
+        check(fmu->GetReal(fmu->c, fmu->linked.refs, fmu->linked.n, fmu->linked_values), "fmi2GetReal");
+}
+
+/* fmu's inputs from the other FMU's wired outputs (Instance.write_inputs). */
 static void write_inputs(Fmu *fmu, const Fmu *other)
 {
-    for (size_t k = 0; k < fmu->inputs.n; k++)
-        fmu->input_values[k] = other->real_values[fmu->sources.refs[k]];
     if (fmu->inputs.n)
-        check(fmu->SetReal(fmu->c, fmu->inputs.refs, fmu->inputs.n, fmu->input_values), "fmi2SetReal");
+        check(fmu->SetReal(fmu->c, fmu->inputs.refs, fmu->inputs.n, other->linked_values), "fmi2SetReal");
 }
 
 /* One CSV row: the time, then both FMUs' Real and Integer outputs, to 17 significant digits. */
@@ -223,7 +246,8 @@ int main(int argc, char **argv)
         check(fmus[f].SetupExperiment(fmus[f].c, fmi2False, 0.0, 0.0, fmi2False, 0.0), "fmi2SetupExperiment");
         check(fmus[f].EnterInitializationMode(fmus[f].c), "fmi2EnterInitializationMode");
         check(fmus[f].ExitInitializationMode(fmus[f].c), "fmi2ExitInitializationMode");
-        read_outputs(&fmus[f]);
+        link(&fmus[f], &fmus[1 - f]);
+        read_outputs(&fmus[f], &fmus[1 - f]);
     }
     if (every)
         print_row(0.0, fmus);
@@ -233,9 +257,14 @@ int main(int argc, char **argv)
             write_inputs(&fmus[f], &fmus[1 - f]);
         for (int f = 0; f < 2; f++)
             check(fmus[f].DoStep(fmus[f].c, time, step, fmi2True), "fmi2DoStep");
-        for (int f = 0; f < 2; f++)
-            read_outputs(&fmus[f]);
-        if (every && ((k + 1) % every == 0 || k + 1 == steps))
+        int printed = every && ((k + 1) % every == 0 || k + 1 == steps);
+        for (int f = 0; f < 2; f++) {
+            if (printed)
+                read_outputs(&fmus[f], &fmus[1 - f]);
+            else
+                read_connected(&fmus[f]);
+        }
+        if (printed)
             print_row((k + 1) * step, fmus);
     }
     for (int f = 0; f < 2; f++) {
