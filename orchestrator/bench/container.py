@@ -26,6 +26,7 @@ from orchestrator.bench.timing import CLOCK, STOP_TIME
 HOST_SOURCE = Path(__file__).with_name("loop_host.c")
 STEP = 0.01
 END_TO_END_TIMES = (20.0, 200.0)  # s
+RECORD_EVERY = 10  # the --record-every runs: RECORD_EVERY times as long, as many rows as the runs recording each step
 SWEEP_POINTS = 240
 
 
@@ -81,11 +82,11 @@ def loop_host_arguments(fmu_dir: Path, scratch: Path) -> list[str]:
     return specs + assignments
 
 
-def _marginal_us(cpu: dict[float, list[float]], times=END_TO_END_TIMES) -> float:
+def _marginal_us(cpu: dict[float, list[float]]) -> float:
     """us a step at the margin: the median CPU seconds of the long runs less the short ones', per step between."""
     import numpy as np
 
-    short, long = times
+    short, long = sorted(cpu)
     return float((np.median(cpu[long]) - np.median(cpu[short])) / ((long - short) / STEP) * 1e6)
 
 
@@ -127,18 +128,21 @@ def bench_container(ctx) -> dict:
     def floor(every: int):
         return lambda t: [str(host), "-r", str(every), str(int(round(t / STEP))), repr(STEP), *host_arguments]
 
-    runs = {"floor": floor(1), "floor_10": floor(10), "floor_fmus": floor(0),
+    runs = {"floor": floor(1), "floor_10": floor(RECORD_EVERY), "floor_fmus": floor(0),
             "simulate": lambda t: simulate_command(ctx, t, scratch / "e2e.csv", ctx.standalone_dir)
             + ["--master", "container"],
             "simulate_10": lambda t: simulate_command(ctx, t, scratch / "e2e10.csv", ctx.standalone_dir)
-            + ["--master", "container", "--record-every", "10"]}
-    cpu: dict[str, dict[float, list[float]]] = {name: {t: [] for t in times} for name in runs}
+            + ["--master", "container", "--record-every", str(RECORD_EVERY)]}
+    # The --record-every runs over RECORD_EVERY times the span: at 20 s against 200 s their margin (about 0.2 s of
+    # CPU) was as small as the start-up's scatter, and their ratio moved 1.1-2.0 between runs of the same code.
+    spans = {name: tuple(t * RECORD_EVERY for t in times) if name.endswith("_10") else times for name in runs}
+    cpu: dict[str, dict[float, list[float]]] = {name: {t: [] for t in spans[name]} for name in runs}
     fmi_loops: dict[str, list[float]] = {name: [] for name in ("master_2", "master_3", "container_2", "container_3")}
     sweeps: dict[int, list[dict]] = {1: [], 2: []}
     points, sweep_stop = (24, 2.0) if ctx.quick else (SWEEP_POINTS, 10.0)
     for _ in range(ctx.rounds):
         for name, command in runs.items():
-            for t in times:
+            for t in spans[name]:
                 cpu[name][t].append(child_cpu(command(t), scratch)[1])
         for version, folder in ((2, ctx.standalone_dir), (3, fmi3_dir)):
             fmi_loops[f"master_{version}"].append(_fmi_loop_us(folder, container=False))
@@ -146,7 +150,7 @@ def bench_container(ctx) -> dict:
         for workers in sweeps:
             sweeps[workers].append(sweep_throughput(ctx.standalone_dir, scratch, workers, points, sweep_stop,
                                                     master="container"))
-    per_step = {name: _marginal_us(cpu[name], times) for name in runs}
+    per_step = {name: _marginal_us(cpu[name]) for name in runs}
     loops = {name: float(np.median(v)) for name, v in fmi_loops.items()}
     sweep = {"points": points, "stop_time_s": sweep_stop, "workers_1": sweeps[1], "workers_2": sweeps[2],
              "ratio_2_1": float(np.median([two["points_per_s"] / one["points_per_s"]
@@ -156,7 +160,8 @@ def bench_container(ctx) -> dict:
              "loop_median_ms": float(np.median([run["loop_median_ms"] for run in sweeps[1] + sweeps[2]])),
              "startup_s": float(np.median([run["startup_s"] for run in sweeps[1] + sweeps[2]]))}
     figures = {"per_step_us": per_step, "cpu_s": {name: {f"{t:g}": v for t, v in c.items()} for name, c in cpu.items()},
-               "stop_times_s": list(times), "ratio_simulate_floor": per_step["simulate"] / per_step["floor"],
+               "stop_times_s": list(times), "stop_times_10_s": list(spans["simulate_10"]),
+               "ratio_simulate_floor": per_step["simulate"] / per_step["floor"],
                "ratio_simulate_10_floor": per_step["simulate_10"] / per_step["floor_10"],
                "ratio_simulate_floor_fmus": per_step["simulate"] / per_step["floor_fmus"],
                "fmi_loop_us": {**loops, "rounds": fmi_loops},
@@ -170,7 +175,8 @@ def bench_container(ctx) -> dict:
              "`%.17g`; without the rows: the FMUs' work alone)",
              f"{per_step['simulate']:.1f} / {per_step['floor']:.1f} us (FMUs alone {per_step['floor_fmus']:.1f} us: "
              f"{figures['ratio_simulate_floor_fmus']:.1f}x)", met(verdict["container_simulate"])),
-            ("same, `--record-every 10` / the C floor printing every 10th row",
+            (f"same, `--record-every {RECORD_EVERY}` ({spans['simulate_10'][1]:g} s against {spans['simulate_10'][0]:g} s) "
+             f"/ the C floor printing every {RECORD_EVERY}th row (between them reading the wired outputs only)",
              f"{per_step['simulate_10']:.1f} / {per_step['floor_10']:.1f} us", met(verdict["container_record_every_10"])),
             (f"sweep of {points} points of {sweep_stop:g} s through the container, 2 / 1 local workers (whole command)",
              f"{two:.1f} / {one:.1f} points/s", met(verdict["container_sweep_scaling"])),
