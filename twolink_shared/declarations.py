@@ -14,6 +14,7 @@ else is derived from that one declaration:
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import reprlib
 from dataclasses import dataclass
@@ -163,8 +164,9 @@ def check(instance) -> None:
         object.__setattr__(instance, field.name, value)
 
 
+@functools.cache  # a class's declarations are fixed: derived once (a sweep describes every point: 0.4 ms a point)
 def parameters(cls, prefix: str = "", describe: str = "", path: tuple = ()) -> tuple[Parameter, ...]:
-    """The FMI scalar parameters of a declared dataclass, in declaration order."""
+    """The FMI scalar parameters of a declared dataclass, in declaration order (a tuple of frozen Parameters)."""
     result: list[Parameter] = []
     for field in dataclasses.fields(cls):
         if "nested" in field.metadata:
