@@ -34,6 +34,27 @@ def simulate_command(ctx, stop_time: float, out: Path, fmu_dir: Path | None = No
             "--stop-time", f"{stop_time:g}", "--out", str(out)]
 
 
+SPIN = "import sys\nx = 0\nfor i in range(int(sys.argv[1])): x += i\n"  # pure CPU, no I/O, no imports
+
+
+def cpu_scaling(iterations: int = 5_000_000) -> dict:
+    """What this machine gives two processes against one at this moment: the wall time of one process spinning
+    `iterations` times, then of two at once, as throughput 2 / 1 (2.0 on two free cores; shared cores, other jobs
+    give less). The ceiling of a 2-worker sweep's scaling, measured beside it; with the 1-minute load average."""
+    import os
+
+    command = [sys.executable, "-c", SPIN, str(iterations)]
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    start = time.perf_counter()
+    subprocess.run(command, check=True)
+    one = time.perf_counter() - start
+    start = time.perf_counter()
+    for process in [subprocess.Popen(command) for _ in range(2)]:
+        process.wait()
+    two = time.perf_counter() - start
+    return {"one_s": one, "two_s": two, "ratio_2_1": 2 * one / two, "load_average": load}
+
+
 def sweep_throughput(fmu_dir: Path, scratch: Path, workers: int, points: int = 24, stop_time: float = 4.0,
                      master: str = "gauss-seidel") -> dict:
     """One `twolink sweep` of `points` closed loops (`stop_time` s each, `master`) with `workers` local runners, run as a
@@ -45,6 +66,9 @@ def sweep_throughput(fmu_dir: Path, scratch: Path, workers: int, points: int = 2
     import numpy as np
     import pandas as pd
 
+    import os
+
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     spec = scratch / f"sweep-{workers}.toml"
     lambdas = [float(v) for v in np.geomspace(1e-6, 1e-2, points // 4)]
     spec.write_text(SWEEP_SPEC.format(stop_time=stop_time, lambdas=lambdas, master=master))
@@ -66,7 +90,8 @@ def sweep_throughput(fmu_dir: Path, scratch: Path, workers: int, points: int = 2
     if not (frame["status"] == "ok").all():
         raise RuntimeError(f"sweep benchmark: points failed: {sorted(set(frame['status']))}")
     loop = frame["wall_time_s"] - frame["setup_s"]
-    return {"points": len(frame), "stop_time_s": stop_time, "wall_s": total, "points_per_s": len(frame) / total,
+    return {"points": len(frame), "stop_time_s": stop_time, "load_average": load, "wall_s": total,
+            "points_per_s": len(frame) / total,
             "startup_s": (first_row_at or total) - float(frame["wall_time_s"].iloc[0]),
             "setup_median_ms": float(frame["setup_s"].median() * 1e3),
             "loop_median_ms": float(loop.median() * 1e3),

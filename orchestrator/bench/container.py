@@ -112,7 +112,7 @@ def bench_container(ctx) -> dict:
     """The figures (module docstring) and the README's rows."""
     import numpy as np
 
-    from orchestrator.bench.commands import child_cpu, simulate_command, sweep_throughput
+    from orchestrator.bench.commands import child_cpu, cpu_scaling, simulate_command, sweep_throughput
     from orchestrator.bench.targets import met, verdicts
     from orchestrator.build import build_fmus
 
@@ -139,6 +139,7 @@ def bench_container(ctx) -> dict:
     cpu: dict[str, dict[float, list[float]]] = {name: {t: [] for t in spans[name]} for name in runs}
     fmi_loops: dict[str, list[float]] = {name: [] for name in ("master_2", "master_3", "container_2", "container_3")}
     sweeps: dict[int, list[dict]] = {1: [], 2: []}
+    machine: list[dict] = []  # two spinning processes against one, beside each round's sweeps
     points, sweep_stop = (24, 2.0) if ctx.quick else (SWEEP_POINTS, 10.0)
     for _ in range(ctx.rounds):
         for name, command in runs.items():
@@ -147,6 +148,7 @@ def bench_container(ctx) -> dict:
         for version, folder in ((2, ctx.standalone_dir), (3, fmi3_dir)):
             fmi_loops[f"master_{version}"].append(_fmi_loop_us(folder, container=False))
             fmi_loops[f"container_{version}"].append(_fmi_loop_us(folder, container=True))
+        machine.append(cpu_scaling())
         for workers in sweeps:
             sweeps[workers].append(sweep_throughput(ctx.standalone_dir, scratch, workers, points, sweep_stop,
                                                     master="container"))
@@ -158,7 +160,9 @@ def bench_container(ctx) -> dict:
              "setup_share": float(np.median([run["setup_share"] for run in sweeps[1] + sweeps[2]])),
              "setup_median_ms": float(np.median([run["setup_median_ms"] for run in sweeps[1] + sweeps[2]])),
              "loop_median_ms": float(np.median([run["loop_median_ms"] for run in sweeps[1] + sweeps[2]])),
-             "startup_s": float(np.median([run["startup_s"] for run in sweeps[1] + sweeps[2]]))}
+             "startup_s": float(np.median([run["startup_s"] for run in sweeps[1] + sweeps[2]])),
+             "machine_ratio_2_1": float(np.median([m["ratio_2_1"] for m in machine])), "machine": machine,
+             "load_averages": [run["load_average"] for run in sweeps[1] + sweeps[2]]}
     figures = {"per_step_us": per_step, "cpu_s": {name: {f"{t:g}": v for t, v in c.items()} for name, c in cpu.items()},
                "stop_times_s": list(times), "stop_times_10_s": list(spans["simulate_10"]),
                "ratio_simulate_floor": per_step["simulate"] / per_step["floor"],
@@ -178,8 +182,10 @@ def bench_container(ctx) -> dict:
             (f"same, `--record-every {RECORD_EVERY}` ({spans['simulate_10'][1]:g} s against {spans['simulate_10'][0]:g} s) "
              f"/ the C floor printing every {RECORD_EVERY}th row (between them reading the wired outputs only)",
              f"{per_step['simulate_10']:.1f} / {per_step['floor_10']:.1f} us", met(verdict["container_record_every_10"])),
-            (f"sweep of {points} points of {sweep_stop:g} s through the container, 2 / 1 local workers (whole command)",
-             f"{two:.1f} / {one:.1f} points/s", met(verdict["container_sweep_scaling"])),
+            (f"sweep of {points} points of {sweep_stop:g} s through the container, 2 / 1 local workers (whole command; "
+             "beside it two processes spinning / one, the machine's own 2 / 1 in the same rounds, and the load)",
+             f"{two:.1f} / {one:.1f} points/s (machine {sweep['machine_ratio_2_1']:.2f}; load "
+             f"{min(sweep['load_averages']):.1f}-{max(sweep['load_averages']):.1f})", met(verdict["container_sweep_scaling"])),
             (f"same, per-point set-up / loop (wall)",
              f"{sweep['setup_median_ms']:.2f} / {sweep['loop_median_ms']:.1f} ms", met(verdict["container_sweep_setup"])),
             ("standalone FMUs FMI 3.0 / FMI 2.0, the paper scenario's loop through the master, per step (inside the "
