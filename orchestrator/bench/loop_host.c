@@ -28,6 +28,9 @@
 
 #include "fmi2Functions.h"
 
+static void *symbol(void *library, const char *name); /* below: the lookup fmi2_api.h asks for */
+#include "fmi2_api.h" /* the FMI 2.0 function table and logger, shared with tests/fmu/c_host/fmi2_host.c */
+
 #define MAX_VARIABLES 64
 
 typedef struct {
@@ -36,18 +39,7 @@ typedef struct {
 } Refs;
 
 typedef struct {
-    fmi2InstantiateTYPE *Instantiate;
-    fmi2FreeInstanceTYPE *FreeInstance;
-    fmi2SetupExperimentTYPE *SetupExperiment;
-    fmi2EnterInitializationModeTYPE *EnterInitializationMode;
-    fmi2ExitInitializationModeTYPE *ExitInitializationMode;
-    fmi2TerminateTYPE *Terminate;
-    fmi2SetRealTYPE *SetReal;
-    fmi2SetBooleanTYPE *SetBoolean;
-    fmi2SetStringTYPE *SetString;
-    fmi2GetRealTYPE *GetReal;
-    fmi2GetIntegerTYPE *GetInteger;
-    fmi2DoStepTYPE *DoStep;
+    Fmi2Api api;
     fmi2Component c;
     Refs reals, integers, inputs, sources;
     Refs linked; /* the Real outputs the other FMU's inputs get, one per input: reals.refs[other's SOURCES] */
@@ -65,18 +57,6 @@ static void fail(int status, const char *format, ...)
     fputc('\n', stderr);
     va_end(args);
     exit(status);
-}
-
-static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status, fmi2String category,
-                   fmi2String message, ...)
-{
-    va_list args;
-    (void)env; (void)category;
-    fprintf(stderr, "[%s] status %d: ", instance ? instance : "?", (int)status);
-    va_start(args, message);
-    vfprintf(stderr, message, args);
-    va_end(args);
-    fputc('\n', stderr);
 }
 
 /* Exits with status 2 unless status is fmi2OK or fmi2Warning. */
@@ -130,22 +110,11 @@ static void open_fmu(char *spec, Fmu *fmu, const fmi2CallbackFunctions *callback
     void *library = dlopen(path, RTLD_NOW | RTLD_LOCAL);
     if (library == NULL)
         fail(1, "cannot load %s: %s", path, dlerror());
-    fmu->Instantiate = symbol(library, "fmi2Instantiate");
-    fmu->FreeInstance = symbol(library, "fmi2FreeInstance");
-    fmu->SetupExperiment = symbol(library, "fmi2SetupExperiment");
-    fmu->EnterInitializationMode = symbol(library, "fmi2EnterInitializationMode");
-    fmu->ExitInitializationMode = symbol(library, "fmi2ExitInitializationMode");
-    fmu->Terminate = symbol(library, "fmi2Terminate");
-    fmu->SetReal = symbol(library, "fmi2SetReal");
-    fmu->SetBoolean = symbol(library, "fmi2SetBoolean");
-    fmu->SetString = symbol(library, "fmi2SetString");
-    fmu->GetReal = symbol(library, "fmi2GetReal");
-    fmu->GetInteger = symbol(library, "fmi2GetInteger");
-    fmu->DoStep = symbol(library, "fmi2DoStep");
+    fmu->api = fmi2_api(library);
     if (realpath(fields[0], absolute) == NULL)
         fail(1, "cannot resolve %s", fields[0]);
     snprintf(uri, sizeof uri, "file://%s/resources", absolute);
-    fmu->c = fmu->Instantiate(fields[1], fmi2CoSimulation, fields[2], uri, callbacks, fmi2False, fmi2False);
+    fmu->c = fmu->api.Instantiate(fields[1], fmi2CoSimulation, fields[2], uri, callbacks, fmi2False, fmi2False);
     if (fmu->c == NULL)
         fail(1, "fmi2Instantiate failed for %s", fields[1]);
 }
@@ -164,11 +133,11 @@ static void assign(Fmu *fmus, const char *arg)
     fmi2Boolean boolean = number != 0;
     Fmu *fmu = &fmus[k];
     if (type == 'r')
-        check(fmu->SetReal(fmu->c, &ref, 1, &number), arg);
+        check(fmu->api.SetReal(fmu->c, &ref, 1, &number), arg);
     else if (type == 'b')
-        check(fmu->SetBoolean(fmu->c, &ref, 1, &boolean), arg);
+        check(fmu->api.SetBoolean(fmu->c, &ref, 1, &boolean), arg);
     else if (type == 's')
-        check(fmu->SetString(fmu->c, &ref, 1, &text), arg);
+        check(fmu->api.SetString(fmu->c, &ref, 1, &text), arg);
     else
         fail(1, "bad assignment '%s': T is r, b or s", arg);
 }
@@ -187,9 +156,9 @@ static void link(Fmu *fmu, const Fmu *other)
 /* Every output (Instance.read_outputs), the wired ones among them into linked_values too. */
 static void read_outputs(Fmu *fmu, const Fmu *other)
 {
-    check(fmu->GetReal(fmu->c, fmu->reals.refs, fmu->reals.n, fmu->real_values), "fmi2GetReal");
+    check(fmu->api.GetReal(fmu->c, fmu->reals.refs, fmu->reals.n, fmu->real_values), "fmi2GetReal");
     if (fmu->integers.n)
-        check(fmu->GetInteger(fmu->c, fmu->integers.refs, fmu->integers.n, fmu->integer_values), "fmi2GetInteger");
+        check(fmu->api.GetInteger(fmu->c, fmu->integers.refs, fmu->integers.n, fmu->integer_values), "fmi2GetInteger");
     for (size_t k = 0; k < other->sources.n; k++)
         fmu->linked_values[k] = fmu->real_values[other->sources.refs[k]];
 }
@@ -198,14 +167,14 @@ static void read_outputs(Fmu *fmu, const Fmu *other)
 static void read_connected(Fmu *fmu)
 {
     if (fmu->linked.n)
-        check(fmu->GetReal(fmu->c, fmu->linked.refs, fmu->linked.n, fmu->linked_values), "fmi2GetReal");
+        check(fmu->api.GetReal(fmu->c, fmu->linked.refs, fmu->linked.n, fmu->linked_values), "fmi2GetReal");
 }
 
 /* fmu's inputs from the other FMU's wired outputs (Instance.write_inputs). */
 static void write_inputs(Fmu *fmu, const Fmu *other)
 {
     if (fmu->inputs.n)
-        check(fmu->SetReal(fmu->c, fmu->inputs.refs, fmu->inputs.n, other->linked_values), "fmi2SetReal");
+        check(fmu->api.SetReal(fmu->c, fmu->inputs.refs, fmu->inputs.n, other->linked_values), "fmi2SetReal");
 }
 
 /* One CSV row: the time, then both FMUs' Real and Integer outputs, to 17 significant digits. */
@@ -235,7 +204,7 @@ int main(int argc, char **argv)
     double step = strtod(argv[2], NULL);
     if (steps < 0 || !(step > 0))
         fail(1, "STEPS must be >= 0 and STEP > 0");
-    fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
+    fmi2CallbackFunctions callbacks = {fmi2_logger, calloc, free, NULL, NULL};
     Fmu fmus[2];
     memset(fmus, 0, sizeof fmus);
     for (int f = 0; f < 2; f++)
@@ -243,9 +212,9 @@ int main(int argc, char **argv)
     for (int k = 5; k < argc; k++)
         assign(fmus, argv[k]);
     for (int f = 0; f < 2; f++) {
-        check(fmus[f].SetupExperiment(fmus[f].c, fmi2False, 0.0, 0.0, fmi2False, 0.0), "fmi2SetupExperiment");
-        check(fmus[f].EnterInitializationMode(fmus[f].c), "fmi2EnterInitializationMode");
-        check(fmus[f].ExitInitializationMode(fmus[f].c), "fmi2ExitInitializationMode");
+        check(fmus[f].api.SetupExperiment(fmus[f].c, fmi2False, 0.0, 0.0, fmi2False, 0.0), "fmi2SetupExperiment");
+        check(fmus[f].api.EnterInitializationMode(fmus[f].c), "fmi2EnterInitializationMode");
+        check(fmus[f].api.ExitInitializationMode(fmus[f].c), "fmi2ExitInitializationMode");
         link(&fmus[f], &fmus[1 - f]);
         read_outputs(&fmus[f], &fmus[1 - f]);
     }
@@ -256,7 +225,7 @@ int main(int argc, char **argv)
         for (int f = 0; f < 2; f++)
             write_inputs(&fmus[f], &fmus[1 - f]);
         for (int f = 0; f < 2; f++)
-            check(fmus[f].DoStep(fmus[f].c, time, step, fmi2True), "fmi2DoStep");
+            check(fmus[f].api.DoStep(fmus[f].c, time, step, fmi2True), "fmi2DoStep");
         int printed = every && ((k + 1) % every == 0 || k + 1 == steps);
         for (int f = 0; f < 2; f++) {
             if (printed)
@@ -268,8 +237,8 @@ int main(int argc, char **argv)
             print_row((k + 1) * step, fmus);
     }
     for (int f = 0; f < 2; f++) {
-        check(fmus[f].Terminate(fmus[f].c), "fmi2Terminate");
-        fmus[f].FreeInstance(fmus[f].c);
+        check(fmus[f].api.Terminate(fmus[f].c), "fmi2Terminate");
+        fmus[f].api.FreeInstance(fmus[f].c);
     }
     return 0;
 }

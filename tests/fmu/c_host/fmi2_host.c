@@ -38,65 +38,22 @@ typedef fmi2ValueReference ValueReference;
 #define PLATFORM "linux64"
 #endif
 
-typedef struct {
-    fmi2InstantiateTYPE *Instantiate;
-    fmi2FreeInstanceTYPE *FreeInstance;
-    fmi2SetupExperimentTYPE *SetupExperiment;
-    fmi2EnterInitializationModeTYPE *EnterInitializationMode;
-    fmi2ExitInitializationModeTYPE *ExitInitializationMode;
-    fmi2TerminateTYPE *Terminate;
-    fmi2SetRealTYPE *SetReal;
-    fmi2SetIntegerTYPE *SetInteger;
-    fmi2SetBooleanTYPE *SetBoolean;
-    fmi2SetStringTYPE *SetString;
-    fmi2GetRealTYPE *GetReal;
-    fmi2DoStepTYPE *DoStep;
-    void (*finalize_python)(void); /* pythonfmu only, optional: see host_exit() */
-} Fmi2Api;
+#include "../../../orchestrator/bench/fmi2_api.h" /* the FMI 2.0 function table and logger, shared with the bench */
 
 typedef struct {
     Fmi2Api api;
+    void (*finalize_python)(void); /* pythonfmu only, optional: see host_exit() */
     fmi2Component c;
 } Fmu;
 
 static Fmu fmus[2]; /* the FMUs' functions and instances: host_exit finalizes through the first */
 
-static const char *status_name(fmi2Status status)
-{
-    static const char *names[] = {"fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal", "fmi2Pending"};
-    return status <= fmi2Pending ? names[status] : "an unknown status";
-}
-
-static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
-                   fmi2String category, fmi2String message, ...)
-{
-    va_list args;
-    (void)env;
-    fprintf(stderr, "[%s] %s %s: ", instance ? instance : "?", status_name(status), category ? category : "");
-    va_start(args, message);
-    vfprintf(stderr, message, args);
-    va_end(args);
-    fputc('\n', stderr);
-}
-
-static Fmi2Api load_api(const char *fmu_dir, const char *model_id)
+/* FMU_DIR's binary loaded: its FMI functions, and pythonfmu's finalizePythonInterpreter where it has one. */
+static void load(Fmu *fmu, const char *fmu_dir, const char *model_id)
 {
     void *library = open_fmu_binary(fmu_dir, PLATFORM, model_id);
-    Fmi2Api api;
-    api.Instantiate = symbol(library, "fmi2Instantiate");
-    api.FreeInstance = symbol(library, "fmi2FreeInstance");
-    api.SetupExperiment = symbol(library, "fmi2SetupExperiment");
-    api.EnterInitializationMode = symbol(library, "fmi2EnterInitializationMode");
-    api.ExitInitializationMode = symbol(library, "fmi2ExitInitializationMode");
-    api.Terminate = symbol(library, "fmi2Terminate");
-    api.SetReal = symbol(library, "fmi2SetReal");
-    api.SetInteger = symbol(library, "fmi2SetInteger");
-    api.SetBoolean = symbol(library, "fmi2SetBoolean");
-    api.SetString = symbol(library, "fmi2SetString");
-    api.GetReal = symbol(library, "fmi2GetReal");
-    api.DoStep = symbol(library, "fmi2DoStep");
-    *(void **)&api.finalize_python = library_symbol(library, "finalizePythonInterpreter");
-    return api;
+    fmu->api = fmi2_api(library);
+    *(void **)&fmu->finalize_python = library_symbol(library, "finalizePythonInterpreter");
 }
 
 /* file:// URI of FMU_DIR/resources. pythonfmu 0.7 decodes only %20, so only spaces are escaped. */
@@ -129,8 +86,8 @@ static int finalize = 1; /* main clears it for -F */
 /* Finalizes the interpreter (unless -F) and exits with status. */
 static void host_exit(int status)
 {
-    if (finalize && fmus[0].api.finalize_python)
-        fmus[0].api.finalize_python();
+    if (finalize && fmus[0].finalize_python)
+        fmus[0].finalize_python();
     exit(status);
 }
 
@@ -139,7 +96,7 @@ static void check(fmi2Status status, const char *call, double time)
 {
     if (status == fmi2OK || status == fmi2Warning)
         return;
-    fprintf(stderr, "fmi2_host: %s at t = %g s returned %s\n", call, time, status_name(status));
+    fprintf(stderr, "fmi2_host: %s at t = %g s returned %s\n", call, time, fmi2_status_name(status));
     if (status != fmi2Fatal)
         for (int f = 0; f < 2; f++)
             if (fmus[f].c) fmus[f].api.FreeInstance(fmus[f].c);
@@ -161,10 +118,10 @@ static fmi2Status assign(const Fmu *fmu, const Assignment *a)
 /* Loads, instantiates and initializes one FMU with its start values. */
 static void start(Fmu *fmu, const FmuOptions *options)
 {
-    fmu->api = load_api(options->fmu_dir, options->model_id);
+    load(fmu, options->fmu_dir, options->model_id);
     char uri[PATH_MAX + 32];
     resource_uri(options->fmu_dir, uri, sizeof uri);
-    static const fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
+    static const fmi2CallbackFunctions callbacks = {fmi2_logger, calloc, free, NULL, NULL};
     fmu->c = fmu->api.Instantiate("host", fmi2CoSimulation, options->token, uri, &callbacks, fmi2False, fmi2True);
     if (fmu->c == NULL)
         fail("fmi2Instantiate failed for %s (resources %s)", options->model_id, uri);
