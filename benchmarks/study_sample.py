@@ -9,9 +9,10 @@ PointRunner of `twolink sweep`), for each way of running it:
 
 Each point is timed by this process's CPU time (the runner runs in it): on a machine shared with other
 jobs its wall time says more about them. It prints, for each, the sample's points per CPU second on one worker
-and the study's estimated wall time on --workers workers of an otherwise idle machine: the sample's mean point
-time x 3456 / (workers x --scaling), --scaling the speed-up of `twolink sweep` with 2 workers over 1 (`twolink
-bench`'s, after the start-up). Not a test: a measurement.
+and the study's estimated wall time on 1 or 2 workers of an otherwise idle machine: the sample's mean point time x
+3456, divided on 2 workers by --scaling, the speed-up of `twolink sweep` with 2 workers over 1 (`twolink bench`'s;
+it was divided by the 2 workers as well before, which halved the estimates). Not a test: a measurement; the
+study's own wall time is measured by running it (docs/studies.md).
 Run: .venv/bin/python benchmarks/study_sample.py --fmu-dir fmus --standalone-dir fmus-c [--every 72]
 """
 import argparse
@@ -47,7 +48,7 @@ def main() -> None:
     parser.add_argument("--fmu-dir", type=Path, default=Path("fmus"))
     parser.add_argument("--standalone-dir", type=Path, required=True)
     parser.add_argument("--every", type=int, default=72, help="run every N-th point of the SPEC (default 72: 48)")
-    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--workers", type=int, choices=(1, 2), default=2)
     parser.add_argument("--scaling", type=float, default=1.8, help="2 workers / 1, over the whole command")
     args = parser.parse_args()
     spec = load_spec(SPEC)
@@ -57,7 +58,7 @@ def main() -> None:
                                   ("container", args.standalone_dir, "container")):
         seconds = sample_seconds(fmu_dir, points, master)
         mean = sum(seconds) / len(seconds)
-        study = mean * len(spec.points) / (args.workers * (args.scaling if args.workers > 1 else 1.0))
+        study = mean * len(spec.points) / (args.scaling if args.workers == 2 else 1.0)
         print(f"{name:<11} {1 / mean:6.1f} points/s, {mean * 1e3:7.1f} ms CPU a point: the study on {args.workers} "
               f"workers about {study / 60:.1f} min")
 
