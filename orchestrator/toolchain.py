@@ -72,8 +72,17 @@ def compile_library(compiler: list[str], sources: list[Path], target: Path, extr
     native/sources (FMU_FLAGS) and extra (include folders, definitions, -fPIC, ...). NativeBuildError "failure: the
     compiler's first error" if they do not compile."""
     command = [*compiler, *flags(*lists), "-shared", *extra, "-o", str(target), *map(str, sources), "-lm"]
-    # The compiler's temporary files (cc*.s, cc*.o) in a folder of its own, removed after it: a Ctrl-C or SIGTERM
-    # that stops it midway leaves nothing in $TMPDIR (seen with subprocess.run: a cc*.s left behind).
+    returncode, stderr = run_compiler(command)
+    if returncode != 0:
+        failure = failure or f"compiling {target.name} with {' '.join(compiler)} failed"
+        raise NativeBuildError(f"{failure}: {first_error(stderr)}")
+    return target
+
+
+def run_compiler(command: list[str]) -> tuple[int, str]:
+    """(exit status, stderr) of a compiler's command line. Its temporary files (cc*.s, cc*.o) go to a folder of
+    their own, removed after it: a Ctrl-C or SIGTERM that stops it midway leaves nothing in $TMPDIR (seen with
+    subprocess.run, which kills the compiler: a cc*.s left behind)."""
     with tempfile.TemporaryDirectory(prefix="twolink-cc-") as scratch, \
             subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                              env={**os.environ, "TMPDIR": scratch}) as compiling:
@@ -83,10 +92,7 @@ def compile_library(compiler: list[str], sources: list[Path], target: Path, extr
             compiling.terminate()
             compiling.wait()
             raise
-    if compiling.returncode != 0:
-        failure = failure or f"compiling {target.name} with {' '.join(compiler)} failed"
-        raise NativeBuildError(f"{failure}: {first_error(stderr)}")
-    return target
+    return compiling.returncode, stderr
 
 
 INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"', re.MULTILINE)

@@ -216,7 +216,7 @@ def _build(cls, given, prefix):
 def values(instance, prefix: str = "") -> dict[str, Any]:
     """The instance's values by FMI name (the inverse of `build`)."""
     result = {}
-    for p in parameters(type(instance), prefix):
+    for p in parameters(type(instance), prefix):  # type: ignore[arg-type]  # mypy takes a class for no Hashable
         value = instance
         for name in p.path:
             value = getattr(value, name)

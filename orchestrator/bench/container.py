@@ -17,9 +17,9 @@ standalone FMUs, for `twolink bench`: each figure against a floor measured in th
 from __future__ import annotations
 
 import shutil
-import subprocess
 import zipfile
 from pathlib import Path
+from typing import Any
 
 from orchestrator.bench.timing import CLOCK, STOP_TIME
 
@@ -34,17 +34,17 @@ def compile_loop_host(out_dir: Path) -> Path:
     """loop_host.c compiled (-O2) against FMPy's FMI 2.0 headers into out_dir."""
     import fmpy
 
-    from orchestrator.build import find_compiler
+    from orchestrator.toolchain import find_compiler, run_compiler
 
     compiler = find_compiler()
     if compiler is None:
         raise RuntimeError("container benchmark: no C compiler for loop_host.c")
     target = out_dir / "loop_host"
-    build = subprocess.run([*compiler, "-O2", "-std=c99", "-Wall", "-Wextra", "-Werror",
-                            f"-I{Path(fmpy.__file__).parent / 'c-code'}", "-o", str(target), str(HOST_SOURCE), "-ldl"],
-                           capture_output=True, text=True)
-    if build.returncode != 0:
-        raise RuntimeError(f"container benchmark: loop_host.c does not compile: {build.stderr.strip()}")
+    returncode, stderr = run_compiler([*compiler, "-O2", "-std=c99", "-Wall", "-Wextra", "-Werror",
+                                       f"-I{Path(fmpy.__file__).parent / 'c-code'}", "-o", str(target),
+                                       str(HOST_SOURCE), "-ldl"])
+    if returncode != 0:
+        raise RuntimeError(f"container benchmark: loop_host.c does not compile: {stderr.strip()}")
     return target
 
 
@@ -154,7 +154,7 @@ def bench_container(ctx) -> dict:
                                                     master="container"))
     per_step = {name: _marginal_us(cpu[name]) for name in runs}
     loops = {name: float(np.median(v)) for name, v in fmi_loops.items()}
-    sweep = {"points": points, "stop_time_s": sweep_stop, "workers_1": sweeps[1], "workers_2": sweeps[2],
+    sweep: dict[str, Any] = {"points": points, "stop_time_s": sweep_stop, "workers_1": sweeps[1], "workers_2": sweeps[2],
              "ratio_2_1": float(np.median([two["points_per_s"] / one["points_per_s"]
                                            for one, two in zip(sweeps[1], sweeps[2])])),
              "setup_share": float(np.median([run["setup_share"] for run in sweeps[1] + sweeps[2]])),
