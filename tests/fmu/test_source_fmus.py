@@ -73,5 +73,5 @@ def test_fmpy_compile_builds_them_and_the_loop_equals_the_prebuilt_one(standalon
 def test_no_sources_without_standalone_is_one_line(tmp_path):
     run = twolink("build", "--no-sources", "--out", str(tmp_path / "fmus"))
     assert run.returncode == 2 and "Traceback" not in run.stderr
-    assert run.stderr.strip() == ("twolink build: error: twolink build --no-sources: only the standalone FMUs carry "
-                                  "sources (add --standalone)")
+    assert run.stderr.strip() == ("twolink build: error: sources=False (--no-sources): only the standalone FMUs carry "
+                                  "sources (standalone=True, --standalone)")

@@ -277,8 +277,8 @@ def test_closed_loops_equal_the_pythonfmu_ones(fmu_dir, standalone_dir):
     delay compensation."""
     controller = {"Nu": 5, "arm.m2": 6.0, "arm.I2": 0.5}
     for tail in ("zero", "hold"):
-        python = run_cases(fmu_dir, tail, 10.0, "gauss-seidel", controller)
-        c = run_cases(standalone_dir, tail, 10.0, "gauss-seidel", controller)
+        python = run_cases(closed_loop_system(fmu_dir, controller=controller), tail, 10.0)
+        c = run_cases(closed_loop_system(standalone_dir, controller=controller), tail, 10.0)
         for case, frame in python.items():
             for column, tolerance in (("plant.q[1]", 1e-9), ("plant.q[2]", 1e-9), ("controller.tau[1]", 1e-6),
                                       ("controller.tau[2]", 1e-6)):
