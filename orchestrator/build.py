@@ -75,8 +75,12 @@ def build_fmus(out_dir: Path, compiled: bool = True, standalone: bool = False, n
     (win64 without mingw-w64) appended to notes.
     fmi_version: 2, or 3 for the standalone FMUs as FMI 3.0 co-simulation FMUs (the pythonfmu ones are FMI 2.0).
     sources: the standalone FMUs carry their C in sources/ (source FMUs too)."""
+    if not sources and not standalone:
+        raise UserError("sources=False (--no-sources): only the standalone FMUs carry sources (standalone=True, "
+                        "--standalone)")
     if fmi_version != 2 and not standalone:
-        raise ValueError("the pythonfmu FMUs are FMI 2.0 only: fmi_version=3 needs standalone=True")
+        raise UserError(f"fmi_version={fmi_version} (--fmi-version): only the standalone FMUs are built for FMI 3.0 "
+                        "(standalone=True, --standalone)")
     check_outputs(out_dir, [model.fmu for model in MODELS.values()])
     if standalone:
         from orchestrator.standalone.build import build_standalone_fmus

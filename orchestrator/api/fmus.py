@@ -10,7 +10,7 @@ from orchestrator.api.options import Parameters, PathLike, system_of, takes_cont
 from orchestrator.build import build_fmus as _build_fmus
 from orchestrator.cosim.description import SystemDescription
 from orchestrator.defaults import CONTAINER_MASTER, FMU_DIR, SSP_MASTER
-from orchestrator.errors import UserError
+from orchestrator.errors import UserError, did_you_mean
 from orchestrator.studies.checks import warn_about
 from orchestrator.studies.scenario import check_sampling
 
@@ -62,12 +62,6 @@ def build_fmus(out_dir: PathLike = FMU_DIR, compiled: bool = True, standalone: b
     >>> sorted(path.name for path in build_fmus(tempfile.mkdtemp()))  # doctest: +SKIP
     ['FLMPCController.fmu', 'TwoLinkPlant.fmu']
     """
-    if not sources and not standalone:
-        raise UserError("sources=False (--no-sources): only the standalone FMUs carry sources (standalone=True, "
-                        "--standalone)")
-    if fmi_version != 2 and not standalone:
-        raise UserError(f"fmi_version={fmi_version} (--fmi-version): only the standalone FMUs are built for FMI 3.0 "
-                        "(standalone=True, --standalone)")
     return _build_fmus(Path(out_dir), compiled, standalone=standalone, notes=notes, fmi_version=fmi_version,
                        sources=sources)
 
@@ -122,7 +116,6 @@ def parameters(*models: str) -> dict[str, dict[str, Parameter]]:
     orchestrator.errors.UserError
         A model that is not the project's (naming the closest).
     """
-    from orchestrator.errors import did_you_mean
     from orchestrator.registry import MODELS, declared_parameters
 
     for model in models:

@@ -360,15 +360,7 @@ class Comparison(list[Path]):
         return list(self)
 
 
-# What the comparison sets on the controller itself: a value given for one would be lost.
-def _compared_parameters() -> set[str]:
-    from controller_fmu.reference import ReferenceSettings
-    from twolink_shared.declarations import values
-
-    return {"technique", "mapping", "tail", *values(ReferenceSettings.default(REFERENCE))}
-
-
-@takes_controller_options(exclude=("technique", "mapping", "tail"))
+@takes_controller_options(exclude=("technique", "mapping", "tail"))  # the cases' (studies.compare.case_parameters)
 def compare(fmu_dir: PathLike | None = None, out_dir: PathLike = RESULTS_DIR, *, stop_time: float = STOP_TIME,
             master: str | None = None, controller: Parameters | None = None, plant: Parameters | None = None,
             param: Parameters | None = None, system: SystemDescription | PathLike | None = None,
@@ -425,12 +417,11 @@ def compare(fmu_dir: PathLike | None = None, out_dir: PathLike = RESULTS_DIR, *,
     ['metrics.csv', 'fig6_square.png']
     """
     from orchestrator.cosim.outputs import checked_output_folder
-    from orchestrator.studies.compare import foreign_files, write_comparison
+    from orchestrator.studies.compare import compared_parameters, foreign_files, write_comparison
 
     checked_output_folder(Path(out_dir))  # before any FMU is read
-    compared = _compared_parameters()
-    given = [f"controller.{name}" for name in (controller or {}) if name in compared] + \
-        [name for name in (param or {}) if str(name).partition(".")[::2] in {(CONTROLLER.instance, n) for n in compared}]
+    named = [f"{CONTROLLER.instance}.{name}" for name in controller or {}] + [str(name) for name in param or {}]
+    given = [name for name in named if name in compared_parameters()]
     if given:
         raise UserError(f"{', '.join(given)}: the comparison runs every technique, mapping and tail on the paper's "
                         "square and sine references; it sets them itself")

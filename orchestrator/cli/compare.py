@@ -7,8 +7,6 @@ from orchestrator.cli.options import add_controller_options, add_master_option, 
     add_system_options, positive_number, system_keywords
 from orchestrator.defaults import RESULTS_DIR, STOP_TIME
 
-COMPARED = ("technique", "mapping", "tail")  # what the comparison varies: no option of its own here
-
 
 def cmd_compare(args) -> int:
     from orchestrator import api
@@ -28,6 +26,8 @@ def cmd_compare(args) -> int:
 
 
 def add_parsers(sub) -> None:
+    from orchestrator import api
+
     p = sub.add_parser("compare", help="the paper's comparison (Fig. 6, 7): metrics.csv and figures, for any arm",
                        description="The paper's comparison: every technique and mapping, on the square and the sine "
                                    "reference, with both tails; for the paper's arm, or yours (--param, --system). "
@@ -40,6 +40,6 @@ def add_parsers(sub) -> None:
                                                            "missing; its parent must exist)")
     p.add_argument("--stop-time", type=positive_number, default=STOP_TIME, help=f"s, each run (default {STOP_TIME:g})")
     add_master_option(p)
-    add_controller_options(p, exclude=COMPARED)
+    add_controller_options(p, taken_by=api.compare)  # not the technique, mapping, tail it varies
     add_strict_option(p)
     p.set_defaults(run=cmd_compare)

@@ -84,13 +84,17 @@ def finite_number(text: str) -> float:
     return _checked_number(text, lambda value: True, "a finite number")
 
 
-def add_controller_options(p, exclude: tuple[str, ...] = ()):
-    """--technique ... --Nu: the controller's parameters with a keyword of the API's (lambda as --lambda)."""
+def add_controller_options(p, taken_by=None):
+    """--technique ... --Nu: the controller's parameters with a keyword of the API's (lambda as --lambda); only those
+    the API function `taken_by` takes, if given."""
+    import inspect
+
     from orchestrator import api
 
     declared = api.parameters(api.CONTROLLER_MODEL)[api.CONTROLLER_MODEL]
+    offered = inspect.signature(taken_by).parameters if taken_by else api.CONTROLLER_KEYWORDS
     for keyword, name in api.CONTROLLER_KEYWORDS.items():
-        if name not in exclude:
+        if keyword in offered:
             p.add_argument(f"--{name}", **{**declared_option(declared[name]), "dest": keyword})
 
 

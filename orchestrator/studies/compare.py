@@ -41,11 +41,21 @@ def case_label(technique: str, mapping: str) -> str:
     return "unconstrained" if technique == "unconstrained" else f"{technique} + {mapping}"
 
 
+def case_parameters(reference: str, technique: str, mapping: str, tail: str) -> dict:
+    """The controller's parameters a case sets: its reference (of kind `reference`, at its documented shape),
+    technique, mapping and tail."""
+    return {**values(ReferenceSettings.default(reference)), "technique": technique, "mapping": mapping, "tail": tail}
+
+
+def compared_parameters() -> set[str]:
+    """``controller.NAME`` of every parameter the cases set: a value given for one would be lost."""
+    return {f"{CONTROLLER.instance}.{name}" for name in case_parameters(REFERENCES[0], *CASES[0], "zero")}
+
+
 def case_system(loop: SystemDescription, reference: str, technique: str, mapping: str, tail: str):
-    """`loop` with its controller's reference (of kind `reference`, at its documented shape), technique, mapping and
-    tail those of the case; the rest (the FMUs, the master, the arm, the limits) is the loop's."""
-    case = {**values(ReferenceSettings.default(reference)), "technique": technique, "mapping": mapping, "tail": tail}
-    return checked(loop.with_parameters({CONTROLLER.instance: case}))
+    """`loop` with its controller's case_parameters; the rest (the FMUs, the master, the arm, the limits) is the
+    loop's."""
+    return checked(loop.with_parameters({CONTROLLER.instance: case_parameters(reference, technique, mapping, tail)}))
 
 
 def run_cases(loop: SystemDescription, tail: str, stop_time: float):

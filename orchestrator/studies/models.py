@@ -37,7 +37,10 @@ def parsed_value(system: SystemDescription, component: str, name: str, text: str
 
 def with_assignments(system: SystemDescription, assignments: Mapping[str, Any]) -> SystemDescription:
     """`system` with the values of {"INSTANCE.NAME": value} set (as ``--param`` sets them: a text value of a
-    variable that is no String is parsed, by its declaration for a project model), checked."""
+    variable that is no String is parsed, by its declaration for a project model), checked; `system` itself
+    when there are none."""
+    if not assignments:
+        return system
     changes: dict[str, dict] = {}
     for qualified, value in assignments.items():
         instance, _, name = str(qualified).partition(".")
