@@ -63,4 +63,8 @@ for folder in extracted:
 with out.open("w", newline="") as file:
     csv.writer(file).writerows([["time", *(f"plant.{n}" for n in STATE), *(f"controller.{n}" for n in TORQUE)],
                                 *rows])
-print(f"wrote {out}: {len(rows)} rows; at t = {rows[-1][0]:g} s q = ({rows[-1][1]:.4f}, {rows[-1][2]:.4f}) rad")
+print(f"wrote {out}: {len(rows)} rows; at t = {rows[-1][0]:g} s q = ({rows[-1][1]:.4f}, {rows[-1][2]:.4f}) rad",
+      flush=True)
+# Every file is written and closed. With pythonfmu FMUs, pythonfmu 0.7's exit-time destructor can abort the process
+# ("corrupted double-linked list", docs/reliability.md): end without running the exit handlers.
+os._exit(0)
