@@ -77,7 +77,8 @@ def system_of(system: SystemDescription | PathLike | None, param: Parameters | N
                         delay_compensation=delay_compensation, controller=controller, plant=plant)
         given = [k for k, v in scenario.items() if v is not None] + list(options)
         if given:
-            raise UserError(f"{', '.join(given)} with a system: the system sets its FMUs and parameters itself; "
+            named = [f"{k} (--{CONTROLLER_KEYWORDS.get(k, k).replace('_', '-')})" for k in given]
+            raise UserError(f"{', '.join(named)} with a system: the system sets its FMUs and parameters itself; "
                             "change them with param={'INSTANCE.NAME': value} (--param)")
         described = checked(system if isinstance(system, SystemDescription) else
                             SystemDescription.from_json(Path(system)))

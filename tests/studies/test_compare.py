@@ -89,6 +89,6 @@ def test_compare_refuses_what_it_sets_itself_and_a_system_with_scenario_keywords
         compare(fmu_dir, tmp_path / "b", param={"controller.reference_period": 4.0})
     with pytest.raises(TypeError, match="unexpected keyword argument 'technique'"):
         compare(fmu_dir, tmp_path / "c", technique="tech1")
-    with pytest.raises(UserError, match="^master with a system: the system sets"):
+    with pytest.raises(UserError, match=r"^master \(--master\) with a system: the system sets"):
         compare(system=closed_loop_system(fmu_dir), out_dir=tmp_path / "d", master="jacobi")
     assert not any((tmp_path / name).exists() for name in "abcd")
